@@ -1,0 +1,316 @@
+"""Bezier curve kernels (paper Section II), vectorised over leading batch axes.
+
+Control points are arrays of shape ``(..., n + 1, 2)`` for a curve of degree ``n``; any leading
+axes (a whole GA population, say) are carried through. Parameters ``t`` are 1-D arrays in [0, 1].
+
+* eq. (1)-(2)  ``P(t) = sum_i B_i^n(t) P_i``, ``B_i^n(t) = C(n, i) t^i (1 - t)^(n - i)``
+* eq. (3)      ``P'(t) = n sum_i B_i^(n-1)(t) (P_(i+1) - P_i)``  (the hodograph, a degree n-1 curve)
+* eq. (4)      the second derivative, the hodograph of the hodograph
+* eq. (5)      ``kappa = (x' y'' - y' x'') / (x'^2 + y'^2)^(3/2)``, signed, left turns positive
+
+:class:`Path` is a composite (piecewise) Bezier path with the few methods the rest of bgtui needs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from math import comb
+
+import numpy as np
+
+# 16-point Gauss-Legendre rule on [0, 1].
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL_X = (_GL_X + 1.0) / 2.0
+_GL_W = _GL_W / 2.0
+
+
+@lru_cache(maxsize=256)
+def _binom(n: int) -> np.ndarray:
+    return np.array([comb(n, i) for i in range(n + 1)], dtype=float)
+
+
+def bernstein(n: int, t: np.ndarray) -> np.ndarray:
+    """Bernstein basis, shape ``(len(t), n + 1)``: column i is ``B_i^n(t)`` (eq. 2)."""
+    t = np.asarray(t, dtype=float)[:, None]
+    i = np.arange(n + 1)
+    return _binom(n) * t**i * (1.0 - t) ** (n - i)
+
+
+def evaluate(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points on the curve, shape ``(..., len(t), 2)`` (eq. 1)."""
+    ctrl = np.asarray(ctrl, dtype=float)
+    return bernstein(ctrl.shape[-2] - 1, t) @ ctrl
+
+
+def hodograph(ctrl: np.ndarray) -> np.ndarray:
+    """Control points of the derivative curve, ``n (P_(i+1) - P_i)``, shape ``(..., n, 2)``."""
+    ctrl = np.asarray(ctrl, dtype=float)
+    n = ctrl.shape[-2] - 1
+    if n == 0:
+        return np.zeros(ctrl.shape, dtype=float)
+    return n * np.diff(ctrl, axis=-2)
+
+
+def derivative(ctrl: np.ndarray, t: np.ndarray, order: int = 1) -> np.ndarray:
+    """The ``order``-th derivative at ``t``, shape ``(..., len(t), 2)`` (eq. 3, 4)."""
+    h = np.asarray(ctrl, dtype=float)
+    for _ in range(order):
+        h = hodograph(h)
+    return evaluate(h, t)
+
+
+def curvature(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Signed curvature at ``t``, shape ``(..., len(t))`` (eq. 5).
+
+    Where the speed is zero (a cusp of coincident control points) the curvature is undefined;
+    it is returned as ``inf`` so that no limit check can pass over it silently.
+    """
+    d1 = derivative(ctrl, t, 1)
+    d2 = derivative(ctrl, t, 2)
+    cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    speed2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = cross / speed2**1.5
+    return np.where(speed2 > 0, k, np.inf)
+
+
+def speed(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``|P'(t)|``, shape ``(..., len(t))``."""
+    d1 = derivative(ctrl, t, 1)
+    return np.hypot(d1[..., 0], d1[..., 1])
+
+
+def length_fixed(ctrl: np.ndarray, pieces: int = 4) -> np.ndarray:
+    """Arc length by a composite 16-point Gauss-Legendre rule over ``pieces`` equal intervals.
+
+    Shape ``(...)``. Cheap and vectorised; used inside the GA. Accurate to about 1e-6 relative
+    on the smooth curves of the paper; :func:`arc_length` is the adaptive, certified-accuracy one.
+    """
+    edges = np.linspace(0.0, 1.0, pieces + 1)
+    t = (edges[:-1, None] + (edges[1:] - edges[:-1])[:, None] * _GL_X[None, :]).ravel()
+    w = np.tile(_GL_W, pieces) / pieces
+    return speed(ctrl, t) @ w
+
+
+def _gl(ctrl: np.ndarray, a: float, b: float) -> float:
+    t = a + (b - a) * _GL_X
+    return float((b - a) * (speed(ctrl, t) @ _GL_W))
+
+
+def arc_length(ctrl: np.ndarray, rtol: float = 1e-10, a: float = 0.0, b: float = 1.0) -> float:
+    """Arc length of one curve over ``[a, b]`` by adaptive 16-point Gauss-Legendre quadrature.
+
+    An interval is accepted when its value and the sum over its two halves agree to ``rtol``
+    of the total (or an absolute 1e-13 for a degenerate curve); the integrand ``|P'(t)|`` is
+    smooth except at cusps, where the bisection concentrates.
+    """
+    ctrl = np.asarray(ctrl, dtype=float)
+    if ctrl.ndim != 2:
+        raise ValueError("arc_length takes one curve, shape (n + 1, 2)")
+    chord_scale = float(np.abs(np.diff(ctrl, axis=0)).sum()) or 1.0
+    tol = max(rtol * chord_scale, 1e-13)
+    total = 0.0
+    stack = [(a, b, _gl(ctrl, a, b), 0)]
+    while stack:
+        lo, hi, whole, depth = stack.pop()
+        mid = 0.5 * (lo + hi)
+        left, right = _gl(ctrl, lo, mid), _gl(ctrl, mid, hi)
+        if abs(left + right - whole) <= tol * (hi - lo) or depth >= 40:
+            total += left + right
+        else:
+            stack.append((lo, mid, left, depth + 1))
+            stack.append((mid, hi, right, depth + 1))
+    return total
+
+
+def split(ctrl: np.ndarray, t: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """de Casteljau subdivision at ``t``: control points of the two halves, each ``(..., n+1, 2)``.
+
+    The left half runs over [0, t] and the right over [t, 1], both reparametrised to [0, 1].
+    """
+    pts = np.asarray(ctrl, dtype=float)
+    n = pts.shape[-2] - 1
+    left = [pts[..., 0, :]]
+    right = [pts[..., n, :]]
+    cur = pts
+    for _ in range(n):
+        cur = (1.0 - t) * cur[..., :-1, :] + t * cur[..., 1:, :]
+        left.append(cur[..., 0, :])
+        right.append(cur[..., -1, :])
+    return np.stack(left, axis=-2), np.stack(right[::-1], axis=-2)
+
+
+def arc_param_samples(ctrl: np.ndarray, count: int) -> np.ndarray:
+    """``count`` parameters whose points are (nearly) equally spaced in arc length."""
+    dense = np.linspace(0.0, 1.0, max(64, 8 * count))
+    sp = speed(ctrl, dense)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (sp[1:] + sp[:-1]) * np.diff(dense))])
+    if cum[-1] <= 0:
+        return np.linspace(0.0, 1.0, count)
+    return np.interp(np.linspace(0.0, cum[-1], count), cum, dense)
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """A composite Bezier path: ``segments[k]`` is an ``(n_k + 1, 2)`` array, any degree >= 1.
+
+    Consecutive segments share their end and start points (C0); how smooth the joins are is up
+    to the constructor (see :func:`composite_c2`).
+    """
+
+    segments: tuple[np.ndarray, ...]
+
+    def __post_init__(self) -> None:
+        segs = []
+        for s in self.segments:
+            a = np.array(s, dtype=float)
+            if a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 2:
+                raise ValueError("each segment needs two or more 2-D control points")
+            a.flags.writeable = False
+            segs.append(a)
+        if not segs:
+            raise ValueError("a path needs at least one segment")
+        for a, b in zip(segs, segs[1:]):
+            if not np.array_equal(a[-1], b[0]):
+                raise ValueError("segments must join end to start (C0)")
+        object.__setattr__(self, "segments", tuple(segs))
+
+    @classmethod
+    def single(cls, ctrl: np.ndarray) -> "Path":
+        return cls((np.asarray(ctrl, dtype=float),))
+
+    @classmethod
+    def polyline(cls, points: np.ndarray) -> "Path":
+        pts = np.asarray(points, dtype=float)
+        return cls(tuple(pts[i : i + 2] for i in range(len(pts) - 1)))
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.segments[0][0]
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.segments[-1][-1]
+
+    def control_points(self) -> np.ndarray:
+        """All control points in order, join points once."""
+        pts = [self.segments[0]] + [s[1:] for s in self.segments[1:]]
+        return np.concatenate(pts, axis=0)
+
+    def segment_lengths(self) -> list[float]:
+        return [arc_length(s) for s in self.segments]
+
+    def length(self) -> float:
+        return float(sum(self.segment_lengths()))
+
+    def reversed(self) -> "Path":
+        return Path(tuple(s[::-1] for s in reversed(self.segments)))
+
+    def sample(self, spacing: float, min_per_segment: int = 8) -> dict[str, np.ndarray]:
+        """Samples along the path about ``spacing`` apart in arc length.
+
+        Returns arrays ``s`` (arc length from the start), ``x``, ``y``, ``heading`` (radians,
+        atan2 of the tangent) and ``curvature`` (eq. 5; 0 on straight degree-1 pieces). Each
+        segment's end point is included once.
+        """
+        out = {k: [] for k in ("s", "x", "y", "heading", "curvature")}
+        offset = 0.0
+        for k, seg in enumerate(self.segments):
+            seg_len = arc_length(seg)
+            count = max(min_per_segment, int(np.ceil(seg_len / spacing)) + 1)
+            t = arc_param_samples(seg, count)
+            if k > 0:
+                t = t[1:]
+            pts = evaluate(seg, t)
+            d1 = derivative(seg, t, 1)
+            if seg.shape[0] == 2:
+                kap = np.zeros(len(t))
+            else:
+                kap = curvature(seg, t)
+            s_local = np.array([arc_length(seg, b=float(tt)) if tt > 0 else 0.0 for tt in t])
+            out["s"].append(offset + s_local)
+            out["x"].append(pts[:, 0])
+            out["y"].append(pts[:, 1])
+            out["heading"].append(np.arctan2(d1[:, 1], d1[:, 0]))
+            out["curvature"].append(kap)
+            offset += seg_len
+        return {k: np.concatenate(v) for k, v in out.items()}
+
+    def max_abs_curvature(self) -> float:
+        """max |kappa| over the whole path, found by dense sampling then golden refinement."""
+        best = 0.0
+        for seg in self.segments:
+            if seg.shape[0] == 2:
+                continue
+            best = max(best, max_abs_curvature(seg))
+        return best
+
+
+def max_abs_curvature(ctrl: np.ndarray, grid: int = 2049) -> float:
+    """max over t in [0, 1] of |kappa(t)| for one curve: dense grid, then local refinement.
+
+    ``inf`` if the curve has a cusp (zero speed).
+    """
+    t = np.linspace(0.0, 1.0, grid)
+    k = np.abs(curvature(ctrl, t))
+    if not np.all(np.isfinite(k)):
+        return float("inf")
+    i = int(np.argmax(k))
+    lo, hi = t[max(i - 1, 0)], t[min(i + 1, grid - 1)]
+    phi = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(60):
+        a = hi - phi * (hi - lo)
+        b = lo + phi * (hi - lo)
+        ka, kb = np.abs(curvature(ctrl, np.array([a, b])))
+        if ka > kb:
+            hi = b
+        else:
+            lo = a
+    peak = float(np.abs(curvature(ctrl, np.array([0.5 * (lo + hi)])))[0])
+    return max(peak, float(k[i]))
+
+
+def composite_c2(points: np.ndarray, degree: int = 5) -> Path:
+    """A composite path of degree-``degree`` pieces with zero-curvature C2 joins (paper Sec. II).
+
+    ``points`` are the via points P_0 .. P_m (start, interior joins, goal). Each piece k runs from
+    P_k to P_(k+1). At an interior join J the pieces share a tangent direction d (the direction
+    from P_(k-1) to P_(k+1)) and the two control points either side of J lie on the line through J
+    along d, spaced so that first and second derivatives agree: first derivatives are
+    ``degree * h * d`` on both sides and second derivatives are zero on both sides, so the join is
+    C2 with zero curvature -- "a few adjacent points of the connected Bezier curves are on the
+    same line". The spacing at a join is the shorter neighbouring chord over ``degree``, shared
+    by both sides. ``degree`` must be >= 5 so the two ends' collinear triples do not overlap.
+    """
+    pts = np.asarray(points, dtype=float)
+    m = len(pts) - 1
+    if m < 1:
+        raise ValueError("need at least two points")
+    if degree < 5:
+        raise ValueError("zero-curvature C2 joins need degree >= 5")
+    if m == 1:
+        return Path.single(np.linspace(pts[0], pts[1], degree + 1))
+    tangents = np.zeros_like(pts)
+    tangents[0] = pts[1] - pts[0]
+    tangents[-1] = pts[-1] - pts[-2]
+    tangents[1:-1] = pts[2:] - pts[:-2]
+    norms = np.linalg.norm(tangents, axis=1, keepdims=True)
+    norms[norms == 0] = 1.0
+    tangents = tangents / norms
+    chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    # one spacing per via point, shared by both pieces that meet there: equal first derivatives
+    spacing = np.empty(m + 1)
+    spacing[0], spacing[-1] = chords[0], chords[-1]
+    spacing[1:-1] = np.minimum(chords[:-1], chords[1:])
+    spacing /= degree
+    segs = []
+    for k in range(m):
+        a, b = pts[k], pts[k + 1]
+        ctrl = np.linspace(a, b, degree + 1)
+        ctrl[1] = a + spacing[k] * tangents[k]
+        ctrl[2] = a + 2 * spacing[k] * tangents[k]
+        ctrl[-2] = b - spacing[k + 1] * tangents[k + 1]
+        ctrl[-3] = b - 2 * spacing[k + 1] * tangents[k + 1]
+        segs.append(ctrl)
+    return Path(tuple(segs))
