@@ -84,8 +84,9 @@ def speed(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
 def length_fixed(ctrl: np.ndarray, pieces: int = 4) -> np.ndarray:
     """Arc length by a composite 16-point Gauss-Legendre rule over ``pieces`` equal intervals.
 
-    Shape ``(...)``. Cheap and vectorised; used inside the GA. Accurate to about 1e-6 relative
-    on the smooth curves of the paper; :func:`arc_length` is the adaptive, certified-accuracy one.
+    Shape ``(...)``. Cheap and vectorised; used inside the GA only, where a ranking is all that
+    is needed: about 1e-4 relative on wiggly degree-9 curves with near-cusps, far better on
+    smooth ones. Reported lengths always come from the adaptive :func:`arc_length`.
     """
     edges = np.linspace(0.0, 1.0, pieces + 1)
     t = (edges[:-1, None] + (edges[1:] - edges[:-1])[:, None] * _GL_X[None, :]).ravel()
@@ -98,25 +99,64 @@ def _gl(ctrl: np.ndarray, a: float, b: float) -> float:
     return float((b - a) * (speed(ctrl, t) @ _GL_W))
 
 
+def _power_basis(ctrl: np.ndarray) -> np.ndarray:
+    """Power-basis coefficients ``(n + 1, 2)`` (lowest degree first) of a Bezier curve."""
+    n = ctrl.shape[0] - 1
+    # B_i^n(t) = sum_j C(n, j) C(j, i) (-1)^(j - i) t^j
+    m = np.zeros((n + 1, n + 1))
+    for i in range(n + 1):
+        for j in range(i, n + 1):
+            m[j, i] = comb(n, j) * comb(j, i) * (-1) ** (j - i)
+    return m @ ctrl
+
+
+def _speed_kinks(ctrl: np.ndarray) -> list[float]:
+    """Parameters in (0, 1) where the speed vanishes, so ``|P'(t)|`` has a kink.
+
+    A zero of the speed is a common zero of x' and y'; the real roots of the larger component
+    are found as polynomial roots and kept where the whole velocity (nearly) vanishes. Collinear
+    control points (a curve running back and forth along a grid row) produce these often.
+    """
+    hodo = hodograph(ctrl)
+    if hodo.shape[0] < 2:
+        return []
+    coef = _power_basis(hodo)
+    scale = float(np.abs(hodo).max()) or 1.0
+    axis = int(np.argmax(np.abs(coef).max(axis=0)))
+    c = coef[:, axis]
+    nz = np.flatnonzero(np.abs(c) > 1e-14 * scale)
+    if len(nz) == 0 or nz[-1] == 0:
+        return []
+    roots = np.roots(c[: nz[-1] + 1][::-1])
+    real = roots.real[(np.abs(roots.imag) < 1e-7) & (roots.real > 0) & (roots.real < 1)]
+    if len(real) == 0:
+        return []
+    sp = speed(ctrl, real)
+    return sorted(float(t) for t, v in zip(real, sp) if v <= 1e-6 * scale)
+
+
 def arc_length(ctrl: np.ndarray, rtol: float = 1e-10, a: float = 0.0, b: float = 1.0) -> float:
     """Arc length of one curve over ``[a, b]`` by adaptive 16-point Gauss-Legendre quadrature.
 
-    An interval is accepted when its value and the sum over its two halves agree to ``rtol``
-    of the total (or an absolute 1e-13 for a degenerate curve); the integrand ``|P'(t)|`` is
-    smooth except at cusps, where the bisection concentrates.
+    ``[a, b]`` is first cut at the zeros of the speed (where ``|P'(t)|`` has a kink and
+    Gauss-Legendre converges slowly). Each piece is bisected until an interval's value and the
+    sum over its two halves agree to ``rtol`` times the control polygon's length, in proportion
+    to the interval's width (or an absolute 1e-13 for a degenerate curve); the first three
+    levels are always split so a feature cannot hide between two agreeing coarse estimates.
     """
     ctrl = np.asarray(ctrl, dtype=float)
     if ctrl.ndim != 2:
         raise ValueError("arc_length takes one curve, shape (n + 1, 2)")
     chord_scale = float(np.abs(np.diff(ctrl, axis=0)).sum()) or 1.0
     tol = max(rtol * chord_scale, 1e-13)
+    cuts = [a] + [t for t in _speed_kinks(ctrl) if a < t < b] + [b]
     total = 0.0
-    stack = [(a, b, _gl(ctrl, a, b), 0)]
+    stack = [(lo, hi, _gl(ctrl, lo, hi), 0) for lo, hi in zip(cuts, cuts[1:])]
     while stack:
         lo, hi, whole, depth = stack.pop()
         mid = 0.5 * (lo + hi)
         left, right = _gl(ctrl, lo, mid), _gl(ctrl, mid, hi)
-        if abs(left + right - whole) <= tol * (hi - lo) or depth >= 40:
+        if depth >= 3 and abs(left + right - whole) <= tol * (hi - lo) or depth >= 40:
             total += left + right
         else:
             stack.append((lo, mid, left, depth + 1))

@@ -1,0 +1,103 @@
+"""Planner settings: one frozen, self-validating dataclass, with per-algorithm defaults.
+
+``PlanConfig.for_algorithm("paper")`` gives the paper's Section IV settings: population 200,
+100 generations, crossover probability 0.5, mutation probability 0.1, penalty 10 per infeasible
+sampled point, eight control points. Every field can be overridden; ``validate`` raises a
+:class:`ConfigError` whose message names the option the user typed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+ALGORITHMS = ("paper", "bgtui")
+CURVES = ("bezier", "polyline")
+DEFAULT_ALGORITHM = "paper"
+
+
+class ConfigError(ValueError):
+    """A setting out of range; the message is one line naming the option."""
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    algorithm: str = "paper"
+    population: int = 200
+    generations: int = 100
+    crossover: float = 0.5
+    mutation: float = 0.1
+    penalty: float = 10.0
+    control_points: int = 8
+    curve: str = "bezier"
+    samples: int = 100
+    seed: int = 0
+    max_curvature: float | None = None
+    clearance: float = 0.0
+
+    @classmethod
+    def for_algorithm(cls, algorithm: str = DEFAULT_ALGORITHM, **overrides: Any) -> "PlanConfig":
+        """Defaults of ``algorithm`` with ``overrides`` (None values are ignored) applied."""
+        if algorithm not in ALGORITHMS:
+            raise ConfigError(f"--algorithm must be one of {', '.join(ALGORITHMS)}, "
+                              f"got {algorithm!r}")
+        base = cls(algorithm=algorithm, **_ALGORITHM_DEFAULTS.get(algorithm, {}))
+        given = {k: v for k, v in overrides.items() if v is not None}
+        cfg = replace(base, **given)
+        cfg.validate()
+        return cfg
+
+    def validate(self) -> None:
+        def need(cond: bool, option: str, rule: str, value: Any) -> None:
+            if not cond:
+                raise ConfigError(f"--{option} must be {rule}, got {value!r}")
+
+        def is_int(v: Any) -> bool:
+            return isinstance(v, int) and not isinstance(v, bool)
+
+        def is_num(v: Any) -> bool:
+            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+        need(self.algorithm in ALGORITHMS, "algorithm", "one of " + ", ".join(ALGORITHMS),
+             self.algorithm)
+        need(is_int(self.population) and self.population >= 2, "population",
+             "an integer >= 2", self.population)
+        need(is_int(self.generations) and self.generations >= 1, "generations",
+             "an integer >= 1", self.generations)
+        need(is_num(self.crossover) and 0.0 <= self.crossover <= 1.0, "crossover",
+             "a probability in [0, 1]", self.crossover)
+        need(is_num(self.mutation) and 0.0 <= self.mutation <= 1.0, "mutation",
+             "a probability in [0, 1]", self.mutation)
+        need(is_num(self.penalty) and self.penalty >= 0.0, "penalty", "a number >= 0",
+             self.penalty)
+        need(is_int(self.control_points) and 1 <= self.control_points <= 64, "control-points",
+             "an integer in 1..64", self.control_points)
+        need(self.curve in CURVES, "curve", "one of " + ", ".join(CURVES), self.curve)
+        need(is_int(self.samples) and 2 <= self.samples <= 100_000, "samples",
+             "an integer in 2..100000", self.samples)
+        need(is_int(self.seed) and 0 <= self.seed < 2**63, "seed", "an integer >= 0", self.seed)
+        need(self.max_curvature is None or (is_num(self.max_curvature) and self.max_curvature > 0),
+             "max-curvature", "a number > 0", self.max_curvature)
+        need(is_num(self.clearance) and self.clearance >= 0.0, "clearance", "a number >= 0",
+             self.clearance)
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "PlanConfig":
+        if not isinstance(data, dict):
+            raise ConfigError("planner settings must be a JSON object")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown planner setting {unknown[0]!r}")
+        cfg = cls(**data)
+        cfg.validate()
+        return cfg
+
+
+_ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
+    "paper": {},
+}

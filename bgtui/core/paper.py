@@ -1,0 +1,125 @@
+"""The paper's genetic algorithm, faithfully (Song, Wang, Sheng, Sections III-C to IV).
+
+Readings of the paper this module had to choose (also listed in the README):
+
+* **Chromosome.** K control points (default 8) between the fixed start and goal, each an
+  n-bit binary gene holding a cell number of the padded 2^n x 2^n square (8 bits on 16x16),
+  genes concatenated, most significant bit first. The curve is ONE Bezier curve of degree K+1
+  through start, the K decoded cell centres and goal (Fig. 3 draws a single convex hull).
+* **Sampled points.** "penalty ... for each infeasible point of the Bezier curve path": the
+  curve is evaluated at ``samples`` (default 100) parameters equally spaced in t on [0, 1],
+  endpoints included. A point is infeasible when eq. (8) puts it in an occupied cell, a padding
+  cell, or outside the square. For ``--curve polyline`` the same number of points is spread
+  equally in a parameter that gives each of the K+1 straight pieces an equal share.
+* **Objective.** ``L + penalty * hits`` (the reciprocal of eq. 9's fitness), L the arc length
+  (16-point Gauss-Legendre on 4 pieces for the Bezier curve, exact for the polyline).
+* **Generations.** Generation 0 is the random initial population (uniform random bits);
+  each of the ``generations`` that follow is roulette selection of P parents (eq. 10),
+  single-point crossover of consecutive pairs with probability 0.5, then a one-bit complement
+  in each chromosome with probability 0.1. No elitism: the paper names none, so the
+  population's best can be lost; the best chromosome ever seen is tracked and returned.
+* **Minimal generation** (Table I) is the first generation whose best-so-far objective equals
+  the final best.
+* **Redundant control points** (Remark 3): in the returned result a control point that
+  coincides with an earlier one (or with the start or goal) is removed. That changes the curve,
+  so the exported length, curvature and feasibility are those of the reduced curve.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator
+
+import numpy as np
+
+from bgtui.core import bezier, operators
+from bgtui.core.collision import sampled_hits
+from bgtui.core.config import PlanConfig
+from bgtui.core.engine import Candidate, Step
+from bgtui.core.problem import Problem
+
+
+def _polyline_params(count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    u = np.linspace(0.0, float(pieces), count)
+    seg = np.minimum(np.floor(u).astype(np.int64), pieces - 1)
+    return seg, u - seg
+
+
+class PaperGA:
+    """Drives the paper's GA one generation at a time; see the module docstring."""
+
+    def __init__(self, problem: Problem, config: PlanConfig) -> None:
+        self.problem = problem
+        self.config = config
+        self.grid = problem.grid
+        self.bits = self.grid.bits
+        self.k = config.control_points
+        self.occ = self.grid.padded()
+        self.start = problem.start_xy
+        self.goal = problem.goal_xy
+        t = np.linspace(0.0, 1.0, config.samples)
+        self._basis = bezier.bernstein(self.k + 1, t)  # (S, K+2)
+        self._poly = _polyline_params(config.samples, self.k + 1)
+
+    # -- evaluation -------------------------------------------------------------------------
+    def control_polygons(self, genes: np.ndarray) -> np.ndarray:
+        """(P, K+2, 2): start, decoded cell centres, goal."""
+        p = len(genes)
+        pts = np.empty((p, self.k + 2, 2))
+        pts[:, 0] = self.start
+        pts[:, -1] = self.goal
+        pts[:, 1:-1] = self.grid.gene_centers(genes)
+        return pts
+
+    def evaluate(self, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Length (P,) and sampled infeasible-point counts (P,) of each individual's path."""
+        if self.config.curve == "bezier":
+            samples = np.einsum("sk,pkd->psd", self._basis, ctrl)
+            length = bezier.length_fixed(ctrl)
+        else:
+            seg, frac = self._poly
+            a, b = ctrl[:, seg], ctrl[:, seg + 1]
+            samples = a + (b - a) * frac[None, :, None]
+            length = np.linalg.norm(np.diff(ctrl, axis=1), axis=2).sum(axis=1)
+        hits = sampled_hits(samples, self.occ, self.grid.cell_size)
+        return length, hits
+
+    # -- the loop ---------------------------------------------------------------------------
+    def steps(self, rng: np.random.Generator) -> Iterator[Step]:
+        cfg = self.config
+        pop = rng.integers(0, 2, size=(cfg.population, self.k * self.bits), dtype=np.uint8)
+        best: Candidate | None = None
+        for gen in range(cfg.generations + 1):
+            if gen > 0:
+                parents = pop[operators.roulette(fitness, cfg.population, rng)]
+                pop = operators.single_point_crossover(parents, cfg.crossover, rng)
+                pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
+            genes = operators.decode(pop, self.k, self.bits)
+            ctrl = self.control_polygons(genes)
+            length, hits = self.evaluate(ctrl)
+            objective = length + cfg.penalty * hits
+            fitness = 1.0 / objective
+            i = int(np.argmin(objective))
+            if best is None or objective[i] < best.objective:
+                best = Candidate(objective=float(objective[i]), length=float(length[i]),
+                                 hits=int(hits[i]), points=ctrl[i].copy(), generation=gen)
+            yield Step(generation=gen, best=best, population_best=float(objective[i]),
+                       mean=float(objective.mean()),
+                       feasible_share=float(np.mean(hits == 0)))
+
+    def final_points(self, best: Candidate) -> np.ndarray:
+        """Remark 3: drop interior control points coinciding with an earlier point or the goal."""
+        pts = best.points
+        keep = [pts[0]]
+        seen = {tuple(pts[0]), tuple(pts[-1])}
+        for p in pts[1:-1]:
+            if tuple(p) not in seen:
+                keep.append(p)
+                seen.add(tuple(p))
+        keep.append(pts[-1])
+        return np.array(keep)
+
+    def build_path(self, points: np.ndarray) -> bezier.Path:
+        if self.config.curve == "bezier":
+            return bezier.Path.single(points)
+        return bezier.Path.polyline(points)
+

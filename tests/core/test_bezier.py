@@ -1,0 +1,210 @@
+"""Bezier kernels: hand-checked values and the laws every Bezier curve obeys."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from bgtui.core import bezier
+
+coords = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
+ctrl_polys = st.integers(1, 9).flatmap(lambda n: arrays(float, (n + 1, 2), elements=coords))
+params = arrays(float, st.integers(1, 20), elements=st.floats(0, 1))
+
+
+def test_straight_segment_length_is_its_chord():
+    assert bezier.arc_length(np.array([[0.0, 0.0], [3.0, 4.0]])) == pytest.approx(5.0, rel=1e-14)
+
+
+def test_degree_elevated_line_has_the_same_length_and_zero_curvature():
+    ctrl = np.linspace([1.0, 2.0], [7.0, 10.0], 6)
+    assert bezier.arc_length(ctrl) == pytest.approx(10.0, rel=1e-12)
+    assert np.allclose(bezier.curvature(ctrl, np.linspace(0, 1, 11)), 0.0)
+
+
+def test_curvature_of_a_known_cubic_at_its_ends():
+    # P0=(0,0) P1=(1,0) P2=(1,1) P3=(0,1): P'(0)=(3,0), P''(0)=6(P2-2P1+P0)=(-6,6)
+    # kappa(0) = (3*6 - 0*(-6)) / 3^3 = 18/27 = 2/3 (a left turn, positive)
+    ctrl = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    k = bezier.curvature(ctrl, np.array([0.0, 1.0]))
+    assert k[0] == pytest.approx(2.0 / 3.0, rel=1e-14)
+    assert k[1] == pytest.approx(2.0 / 3.0, rel=1e-14)  # symmetric
+    mirrored = ctrl * np.array([1.0, -1.0])
+    assert bezier.curvature(mirrored, np.array([0.0]))[0] == pytest.approx(-2.0 / 3.0)
+
+
+def test_quadratic_arc_length_matches_the_closed_form():
+    # P(t) = (2t, t^2) from P0=(0,0) P1=(1,0) P2=(2,1); |P'| = 2 sqrt(1 + t^2)
+    exact = math.sqrt(2.0) + math.asinh(1.0)
+    ctrl = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]])
+    assert bezier.arc_length(ctrl) == pytest.approx(exact, rel=1e-12)
+    assert float(bezier.length_fixed(ctrl)) == pytest.approx(exact, rel=1e-10)
+
+
+def test_quarter_circle_cubic_curvature_at_its_ends():
+    # P'(0) = 3(0, c), P''(0) = 6(c - 1, 1 - 2c): kappa(0) = 18 c (1 - c) / (3c)^3 = 2(1-c)/(3c^2)
+    c = 4.0 / 3.0 * (math.sqrt(2.0) - 1.0)  # the standard quarter-circle cubic
+    ctrl = np.array([[1.0, 0.0], [1.0, c], [c, 1.0], [0.0, 1.0]])
+    k = bezier.curvature(ctrl, np.linspace(0, 1, 101))
+    assert k[0] == pytest.approx(2 * (1 - c) / (3 * c * c), rel=1e-13)
+    assert np.all((k > 0.97) & (k < 1.01))  # within 3 % of the unit circle everywhere
+
+
+def test_a_cusp_reports_infinite_curvature():
+    ctrl = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 0.0]])
+    # speed at t=1/2: 3*(B0(P1-P0)+B1(P2-P1)+B2(P3-P2)) = 3*(0.25*(1,1)+0+0.25*(1,-1)) != 0
+    # so use a true cusp: P1 = P2 and P0, P3 symmetric about them gives zero speed only if
+    # (P1-P0) + (P3-P2) = 0
+    ctrl = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [0.0, 0.0]])
+    assert bezier.speed(ctrl, np.array([0.5]))[0] == pytest.approx(0.0, abs=1e-15)
+    assert math.isinf(bezier.curvature(ctrl, np.array([0.5]))[0])
+
+
+@given(st.integers(0, 12), params)
+def test_bernstein_partition_of_unity(n, t):
+    assert np.allclose(bezier.bernstein(n, t).sum(axis=1), 1.0)
+
+
+@given(ctrl_polys)
+def test_endpoints_are_interpolated(ctrl):
+    pts = bezier.evaluate(ctrl, np.array([0.0, 1.0]))
+    assert np.allclose(pts[0], ctrl[0]) and np.allclose(pts[1], ctrl[-1])
+
+
+@given(ctrl_polys, params)
+def test_reversal_runs_the_same_curve_backwards(ctrl, t):
+    assert np.allclose(bezier.evaluate(ctrl[::-1], 1.0 - t), bezier.evaluate(ctrl, t),
+                       atol=1e-9)
+
+
+@given(ctrl_polys, params)
+def test_curve_lies_in_the_bounding_box_of_its_control_points(ctrl, t):
+    pts = bezier.evaluate(ctrl, t)
+    lo, hi = ctrl.min(axis=0), ctrl.max(axis=0)
+    assert np.all(pts >= lo - 1e-9) and np.all(pts <= hi + 1e-9)
+
+
+@given(ctrl_polys, params)
+def test_curve_lies_in_the_convex_hull_of_its_control_points(ctrl, t):
+    # every direction u: u.P(t) <= max_i u.P_i
+    pts = bezier.evaluate(ctrl, t)
+    for ang in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+        u = np.array([np.cos(ang), np.sin(ang)])
+        assert np.all(pts @ u <= (ctrl @ u).max() + 1e-9)
+
+
+@given(ctrl_polys, st.floats(-3, 3), st.floats(0.1, 3), st.floats(-50, 50))
+def test_affine_invariance(ctrl, angle, scale, shift):
+    a = scale * np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    t = np.linspace(0, 1, 7)
+    moved = bezier.evaluate(ctrl @ a.T + shift, t)
+    assert np.allclose(moved, bezier.evaluate(ctrl, t) @ a.T + shift, atol=1e-7)
+
+
+@settings(max_examples=50)
+@given(ctrl_polys)
+def test_length_is_at_least_the_chord_and_at_most_the_control_polygon(ctrl):
+    length = bezier.arc_length(ctrl)
+    chord = float(np.linalg.norm(ctrl[-1] - ctrl[0]))
+    polygon = float(np.linalg.norm(np.diff(ctrl, axis=0), axis=1).sum())
+    assert chord - 1e-9 <= length <= polygon + 1e-9
+
+
+@given(ctrl_polys, st.floats(0.01, 0.99))
+def test_derivative_matches_a_finite_difference(ctrl, t):
+    h = 1e-6
+    fd = (bezier.evaluate(ctrl, np.array([t + h])) - bezier.evaluate(ctrl, np.array([t - h])))
+    fd = fd[0] / (2 * h)
+    scale = 1.0 + float(np.abs(ctrl).max()) * ctrl.shape[0] ** 2
+    assert np.allclose(bezier.derivative(ctrl, np.array([t]))[0], fd, atol=1e-6 * scale)
+
+
+@given(ctrl_polys, st.floats(0.05, 0.95))
+def test_split_halves_trace_the_same_curve_and_add_up_in_length(ctrl, t):
+    left, right = bezier.split(ctrl, t)
+    u = np.linspace(0, 1, 9)
+    assert np.allclose(bezier.evaluate(left, u), bezier.evaluate(ctrl, t * u), atol=1e-8)
+    assert np.allclose(bezier.evaluate(right, u), bezier.evaluate(ctrl, t + (1 - t) * u),
+                       atol=1e-8)
+    whole = bezier.arc_length(ctrl)
+    assert bezier.arc_length(left) + bezier.arc_length(right) == pytest.approx(
+        whole, rel=1e-7, abs=1e-9)
+
+
+def test_batched_evaluation_matches_one_by_one():
+    rng = np.random.default_rng(3)
+    pop = rng.uniform(0, 100, size=(5, 10, 2))
+    t = np.linspace(0, 1, 13)
+    batch = bezier.evaluate(pop, t)
+    assert batch.shape == (5, 13, 2)
+    for i in range(5):
+        assert np.allclose(batch[i], bezier.evaluate(pop[i], t))
+    assert np.allclose(bezier.length_fixed(pop), [bezier.arc_length(p) for p in pop], rtol=1e-3)
+
+
+def test_adaptive_length_reaches_1e_minus_6_on_a_wiggly_degree_9_curve():
+    rng = np.random.default_rng(0)
+    ctrl = rng.uniform(0, 160, size=(10, 2))
+    reference = bezier.arc_length(ctrl, rtol=1e-13)
+    t = np.linspace(0, 1, 2_000_001)
+    pts = bezier.evaluate(ctrl, t)
+    polyline = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    assert bezier.arc_length(ctrl) == pytest.approx(reference, rel=1e-9)
+    assert polyline == pytest.approx(reference, rel=1e-6)
+
+
+class TestCompositeC2:
+    def test_joins_are_c2_with_zero_curvature(self):
+        pts = np.array([[0.0, 0.0], [30.0, 5.0], [40.0, 40.0], [80.0, 50.0]])
+        path = bezier.composite_c2(pts)
+        for a, b in zip(path.segments, path.segments[1:]):
+            assert np.array_equal(a[-1], b[0])
+            d1a = bezier.derivative(a, np.array([1.0]))[0]
+            d1b = bezier.derivative(b, np.array([0.0]))[0]
+            assert np.allclose(d1a, d1b)
+            assert np.allclose(bezier.derivative(a, np.array([1.0]), 2)[0], 0.0, atol=1e-9)
+            assert np.allclose(bezier.derivative(b, np.array([0.0]), 2)[0], 0.0, atol=1e-9)
+
+    def test_passes_through_the_via_points(self):
+        pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
+        path = bezier.composite_c2(pts)
+        assert np.array_equal(path.start, pts[0]) and np.array_equal(path.end, pts[-1])
+        assert np.array_equal(path.segments[0][-1], pts[1])
+
+    def test_two_points_give_a_straight_line(self):
+        path = bezier.composite_c2(np.array([[0.0, 0.0], [3.0, 4.0]]))
+        assert path.length() == pytest.approx(5.0)
+        assert path.max_abs_curvature() == pytest.approx(0.0, abs=1e-12)
+
+
+class TestPath:
+    def test_rejects_disjoint_segments(self):
+        with pytest.raises(ValueError):
+            bezier.Path((np.array([[0.0, 0], [1, 0]]), np.array([[2.0, 0], [3, 0]])))
+
+    def test_samples_run_from_start_to_end_with_exact_arc_length(self):
+        ctrl = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]])
+        path = bezier.Path((ctrl, np.array([[2.0, 1.0], [2.0, 5.0]])))
+        s = path.sample(0.1)
+        assert s["s"][0] == 0.0
+        assert s["s"][-1] == pytest.approx(path.length(), rel=1e-12)
+        assert np.all(np.diff(s["s"]) > 0)
+        assert (s["x"][-1], s["y"][-1]) == (2.0, 5.0)
+        assert s["curvature"][-1] == 0.0  # the straight piece
+        assert s["heading"][-1] == pytest.approx(math.pi / 2)
+
+    def test_polyline_length_and_reversal(self):
+        path = bezier.Path.polyline(np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 10.0]]))
+        assert path.length() == pytest.approx(11.0)
+        assert path.reversed().length() == pytest.approx(11.0)
+        assert np.array_equal(path.reversed().start, [3.0, 10.0])
+
+    def test_max_curvature_of_the_quarter_circle_cubic(self):
+        c = 4.0 / 3.0 * (math.sqrt(2.0) - 1.0)
+        ctrl = np.array([[10.0, 0.0], [10.0, 10 * c], [10 * c, 10.0], [0.0, 10.0]])
+        k = bezier.curvature(ctrl, np.linspace(0, 1, 100_001))
+        assert bezier.Path.single(ctrl).max_abs_curvature() == pytest.approx(k.max(), rel=1e-9)
+        assert 0.1 < k.max() < 0.101

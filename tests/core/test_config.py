@@ -1,0 +1,39 @@
+"""Planner settings: the paper's defaults, validation naming the option, JSON round trip."""
+
+import pytest
+
+from bgtui.core.config import ConfigError, PlanConfig
+
+
+def test_paper_mode_defaults_are_the_papers_settings():
+    c = PlanConfig.for_algorithm("paper")
+    assert (c.population, c.generations, c.crossover, c.mutation, c.penalty,
+            c.control_points, c.curve) == (200, 100, 0.5, 0.1, 10.0, 8, "bezier")
+
+
+@pytest.mark.parametrize("override, option", [
+    ({"population": 1}, "--population"), ({"generations": 0}, "--generations"),
+    ({"crossover": 1.5}, "--crossover"), ({"mutation": -0.1}, "--mutation"),
+    ({"penalty": -1.0}, "--penalty"), ({"control_points": 0}, "--control-points"),
+    ({"curve": "spline"}, "--curve"), ({"max_curvature": 0.0}, "--max-curvature"),
+    ({"clearance": -1.0}, "--clearance"), ({"seed": -3}, "--seed"),
+    ({"population": 2.5}, "--population")])
+def test_nonsense_settings_are_refused_naming_the_option(override, option):
+    with pytest.raises(ConfigError, match=option):
+        PlanConfig.for_algorithm("paper", **override)
+
+
+def test_unknown_algorithm_is_refused():
+    with pytest.raises(ConfigError, match="--algorithm"):
+        PlanConfig.for_algorithm("astar")
+
+
+def test_none_overrides_keep_the_defaults():
+    assert PlanConfig.for_algorithm("paper", population=None) == PlanConfig.for_algorithm("paper")
+
+
+def test_json_round_trip_and_unknown_keys():
+    c = PlanConfig.for_algorithm("paper", seed=5, max_curvature=0.1)
+    assert PlanConfig.from_json(c.to_json()) == c
+    with pytest.raises(ConfigError, match="unknown"):
+        PlanConfig.from_json({**c.to_json(), "speed": 3})

@@ -1,0 +1,83 @@
+"""The workspace model: eq. (7), (8), numbering from the bottom-left, power-of-two padding."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from bgtui.core.grid import Grid, MapError
+
+
+def test_paper_numbers_cell_0_and_255_centres():
+    g = Grid.empty(16, 16)
+    assert g.center(*g.cell(0)) == (5.0, 5.0)
+    assert g.center(*g.cell(255)) == (155.0, 155.0)
+    assert g.cell(17) == (1, 1)
+    assert g.bits == 8 and g.side == 16
+
+
+def test_eq8_floor_puts_boundary_points_in_the_upper_right_cell():
+    g = Grid.empty(16, 16)
+    assert g.number(*g.cell_at(10.0, 0.0)) == 1
+    assert g.number(*g.cell_at(9.999, 19.999)) == 16
+    assert g.number(*g.cell_at(155.0, 155.0)) == 255
+
+
+def test_rows_text_top_line_is_the_highest_row():
+    g = Grid.from_rows(["@..", "...", "..@"])
+    assert g.occupied[2, 0] and g.occupied[0, 2]
+    assert g.occupied.sum() == 2
+    assert g.to_rows() == ["@..", "...", "..@"]
+
+
+def test_non_square_map_is_padded_with_occupied_cells():
+    g = Grid.empty(24, 40)
+    assert g.side == 64 and g.bits == 12
+    pad = g.padded()
+    assert pad.shape == (64, 64)
+    assert not pad[:40, :24].any()
+    assert pad[40:, :].all() and pad[:, 24:].all()
+    # a gene counts on the padded square, a map cell number on the map's own width
+    assert g.gene_of(3, 2) == 3 + 2 * 64
+    assert g.number(3, 2) == 3 + 2 * 24
+    assert np.array_equal(g.gene_centers(np.array([3 + 2 * 64])), [[35.0, 25.0]])
+
+
+def test_grid_is_immutable_and_edits_make_copies():
+    g = Grid.empty(4, 4)
+    with pytest.raises(ValueError):
+        g.occupied[0, 0] = True
+    h = g.with_cells({(1, 2): True})
+    assert h.occupied[2, 1] and not g.occupied[2, 1]
+    assert h != g and h == g.with_cells({(1, 2): True})
+
+
+@pytest.mark.parametrize("text, message", [
+    ("300", "outside"), ("-1", "outside"), ("a", "not a cell number"),
+    ("16,0", "outside"), ("1,x", "not a cell number")])
+def test_parse_cell_rejects_bad_input_with_a_clear_message(text, message):
+    with pytest.raises(MapError, match=message):
+        Grid.empty(16, 16).parse_cell(text, "--start")
+
+
+def test_parse_cell_accepts_numbers_and_col_row():
+    g = Grid.empty(16, 16)
+    assert g.parse_cell("17") == (1, 1) == g.parse_cell(" 1,1 ")
+
+
+def test_bad_cell_size_is_refused():
+    with pytest.raises(MapError, match="cell size"):
+        Grid(np.zeros((2, 2), bool), cell_size=0)
+
+
+@given(st.integers(1, 70), st.integers(1, 70), st.data())
+def test_cell_number_round_trip(w, h, data):
+    g = Grid.empty(w, h)
+    n = data.draw(st.integers(0, w * h - 1))
+    col, row = g.cell(n)
+    assert g.number(col, row) == n
+    x, y = g.center(col, row)
+    assert g.cell_at(x, y) == (col, row)
+    gene = g.gene_of(col, row)
+    assert g.gene_to_cell(gene) == (col, row)
+    assert tuple(g.gene_centers(np.array([gene]))[0]) == (x, y)
