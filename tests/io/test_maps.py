@@ -1,0 +1,604 @@
+"""Map file formats (bgtui.io.maps, bgtui.io.atomic) and the bundled maps."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bgtui.core.grid import Grid, MapError
+from bgtui.io import atomic, maps
+from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
+from bgtui.io.maps import (
+    MapDocument,
+    ScenQuery,
+    load_document,
+    load_map,
+    load_ros,
+    load_scen,
+    read_json_document,
+    read_json_map,
+    read_movingai,
+    read_pgm,
+    read_scen,
+    save_document,
+    write_json_map,
+    write_movingai,
+    write_ros,
+)
+
+MAPS_DIR = Path(__file__).resolve().parents[2] / "maps"
+BUNDLED = ["paper_fig2", "empty16", "corridor", "maze", "cluttered64", "rect_24x40"]
+
+
+def movingai(rows: list[str], tail: str = "") -> str:
+    return f"type octile\nheight {len(rows)}\nwidth {len(rows[0])}\nmap\n" + "\n".join(rows) \
+        + "\n" + tail
+
+
+# -- MovingAI .map ----------------------------------------------------------------------------
+def test_movingai_hand_checked_orientation_and_characters():
+    text = movingai(["@...", ".GSO", "T..W"], tail="Map from Sturtevant, Benchmarks for Grid-"
+                                                   "Based Pathfinding.\n@@@ not a row\n")
+    g = read_movingai(text, name="tiny")
+    assert (g.width, g.height, g.name) == (4, 3, "tiny")
+    # the LAST text line is row 0 (bottom): "T..W"
+    assert g.occupied[0].tolist() == [True, False, False, True]
+    assert g.occupied[1].tolist() == [False, False, False, True]   # ".GSO"
+    assert g.occupied[2].tolist() == [True, False, False, False]   # "@..." is the top row
+    assert not g.is_free(0, 2) and g.is_free(1, 2) and not g.is_free(0, 0)
+    assert g.cell_size == 10.0 and g.origin == (0.0, 0.0)
+
+
+def test_movingai_crlf_and_no_trailing_newline():
+    g = read_movingai("type octile\r\nheight 2\r\nwidth 2\r\nmap\r\n.@\r\n..")
+    assert g.to_rows() == [".@", ".."]
+
+
+def test_write_movingai_text():
+    g = Grid.from_rows(["..@", "@.."])
+    assert write_movingai(g) == "type octile\nheight 2\nwidth 3\nmap\n..@\n@..\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "line 1: expected 'type octile'"),
+    ("type octagon\nheight 1\nwidth 1\nmap\n.\n", "line 1: expected 'type octile'"),
+    ("type octile\nwidth 1\nheight 1\nmap\n.\n", "line 2: expected 'height N'"),
+    ("type octile\nheight x\nwidth 1\nmap\n.\n", "line 2: height must be a positive"),
+    ("type octile\nheight 1\nwidth 0\nmap\n.\n", "line 3: width must be a positive"),
+    ("type octile\nheight 1\nwidth 1\nmaps\n.\n", "line 4: expected 'map'"),
+    ("type octile\nheight 2\nwidth 3\nmap\n...\n..\n", "line 6: row has 2 cells, expected 3"),
+    ("type octile\nheight 2\nwidth 3\nmap\n...\n....\n", "line 6: row has 4 cells, expected 3"),
+    ("type octile\nheight 2\nwidth 3\nmap\n...\n.x.\n",
+     "line 6, column 2: unknown map character 'x'"),
+    ("type octile\nheight 3\nwidth 3\nmap\n...\n...\n", "line 7: expected map row 3 of 3"),
+    ("type octile\nheight 2\nwidth 1\nmap\n", "line 5: expected map row 1 of 2"),
+])
+def test_movingai_errors_name_the_line(text, message):
+    with pytest.raises(MapError) as err:
+        read_movingai(text)
+    assert str(err.value).startswith(message)
+    assert "\n" not in str(err.value)
+
+
+def test_load_map_prefixes_the_path_and_uses_the_stem(tmp_path):
+    good = tmp_path / "room.map"
+    good.write_text(movingai(["..", "@."]))
+    assert load_map(good) == Grid.from_rows(["..", "@."], name="room")
+    bad = tmp_path / "bad.map"
+    bad.write_text("type octile\nheight 1\nwidth 2\nmap\n.\n")
+    with pytest.raises(MapError, match=r"^.*bad\.map: line 5: row has 1 cells, expected 2$"):
+        load_map(bad)
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(MapError, match=r"nope\.map: cannot read: no such file$"):
+        load_map(tmp_path / "nope.map")
+    folder = tmp_path / "folder.map"
+    folder.mkdir()
+    with pytest.raises(MapError, match=r"folder\.map: cannot read: it is a directory$"):
+        load_map(folder)
+    binary = tmp_path / "binary.map"
+    binary.write_bytes(b"type octile\nheight 1\nwidth 1\nmap\n\xff\xfe\n")
+    with pytest.raises(MapError, match=r"binary\.map: not a text file \(byte 33 is not UTF-8\)"):
+        load_map(binary)
+    other = tmp_path / "map.png"
+    other.write_bytes(b"")
+    with pytest.raises(MapError, match=r"map\.png: unknown map format '\.png'"):
+        load_map(other)
+    with pytest.raises(MapError, match=r"unknown map format '\(no extension\)'"):
+        load_document(tmp_path / "README")
+
+
+# -- MovingAI .scen ---------------------------------------------------------------------------
+def test_scen_hand_checked_y_flip(tmp_path):
+    text = ("version 1\n"
+            "0\tmaps/room.map\t4\t3\t0\t0\t3\t2\t3.41421356\n"
+            "\n"
+            "7\tmaps/room.map\t4\t3\t1\t1\t2\t0\t1.5\n")
+    queries = read_scen(text)
+    # y = 0 is the top row: row = height - 1 - y
+    assert queries == [
+        ScenQuery(0, "maps/room.map", 4, 3, (0, 2), (3, 0), 3.41421356),
+        ScenQuery(7, "maps/room.map", 4, 3, (1, 1), (2, 2), 1.5),
+    ]
+    path = tmp_path / "room.map.scen"
+    path.write_text(text)
+    assert load_scen(path) == queries
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "line 1: expected 'version N'"),
+    ("0\tm\t4\t3\t0\t0\t3\t2\t1\n", "line 1: expected 'version N'"),
+    ("version 1\n0\tm\t4\t3\t0\t0\t3\t2\n", "line 2: expected 9 tab-separated fields, got 8"),
+    ("version 1\n0\tm\t4\t3\t0\t0\t3\tx\t1\n", "line 2: goal y must be a whole number"),
+    ("version 1\n0\tm\t4\t3\t4\t0\t3\t2\t1\n", "line 2: start (4, 0) is outside the 4x3 map"),
+    ("version 1\n\n0\tm\t4\t3\t0\t0\t3\t2\tnan\n", "line 3: optimal length must be a number"),
+    ("version 1\n0\tm\t0\t3\t0\t0\t0\t2\t1\n", "line 2: map size 0x3 must be at least 1x1"),
+])
+def test_scen_errors(text, message):
+    with pytest.raises(MapError) as err:
+        read_scen(text)
+    assert str(err.value).startswith(message)
+
+
+def test_load_scen_error_names_the_file(tmp_path):
+    path = tmp_path / "q.scen"
+    path.write_text("version 1\nnonsense\n")
+    with pytest.raises(MapError, match=r"q\.scen: line 2: expected 9"):
+        load_scen(path)
+
+
+# -- ROS map_server ---------------------------------------------------------------------------
+ROS_YAML = """\
+# saved by hand
+image: "{image}"   # a quoted path
+resolution: 0.05
+origin: [-10.0, -7.5, 0.0]
+negate: {negate}
+occupied_thresh: 0.65
+free_thresh: 0.196
+{extra}"""
+
+
+def write_yaml(path: Path, image: str, negate: int = 0, extra: str = "") -> Path:
+    path.write_text(ROS_YAML.format(image=image, negate=negate, extra=extra))
+    return path
+
+
+def test_ros_p2_occupied_free_unknown(tmp_path):
+    # maxval 100: p = (100 - v) / 100 -> v=0: 1.0 occupied, v=100: 0.0 free,
+    # v=50: 0.5 unknown, v=81: 0.19 free, v=80: 0.2 unknown, v=35: 0.65 unknown, v=34: 0.66 occ
+    (tmp_path / "tiny.pgm").write_text(
+        "P2\n# CREATOR: hand\n3 # width\n2\n# maxval next\n100\n"
+        "0 100 50\n# a comment among the pixels\n81 80 35\n")
+    g = load_ros(write_yaml(tmp_path / "tiny.yaml", "tiny.pgm"))
+    assert (g.width, g.height, g.name) == (3, 2, "tiny")
+    assert g.cell_size == 0.05 and g.origin == (-10.0, -7.5)
+    # the first image row is the TOP of the map
+    assert g.occupied[1].tolist() == [True, False, True]
+    assert g.occupied[0].tolist() == [False, True, True]
+
+
+def test_ros_p5_negate_and_mode(tmp_path):
+    data = b"P5\n# made by hand\n2 2\n255\n" + bytes([0, 255, 200, 10])
+    (tmp_path / "neg.pgm").write_bytes(data)
+    yaml = write_yaml(tmp_path / "neg.yml", "neg.pgm", negate=1, extra="mode: scale\n")
+    g = load_ros(yaml)
+    # negate: p = v / 255 -> 0 free, 255 occupied, 200 (0.78) occupied, 10 (0.04) free
+    assert g.occupied[1].tolist() == [False, True]
+    assert g.occupied[0].tolist() == [True, False]
+
+
+def test_ros_p5_sixteen_bit(tmp_path):
+    pixels = np.array([[0, 65535], [30000, 65000]], dtype=">u2")
+    (tmp_path / "deep.pgm").write_bytes(b"P5 2 2 65535\n" + pixels.tobytes())
+    g = load_ros(write_yaml(tmp_path / "deep.yaml", "deep.pgm"))
+    assert g.occupied[1].tolist() == [True, False]
+    assert g.occupied[0].tolist() == [True, False]
+
+
+def test_ros_image_falls_back_to_basename(tmp_path):
+    (tmp_path / "moved.pgm").write_bytes(b"P5 1 1 255\n\xfe")
+    g = load_ros(write_yaml(tmp_path / "moved.yaml", "/home/robot/maps/moved.pgm"))
+    assert g.to_rows() == ["."]
+    with pytest.raises(MapError, match=r"lost\.yaml: image 'lost\.pgm' not found"):
+        load_ros(write_yaml(tmp_path / "lost.yaml", "lost.pgm"))
+
+
+def test_ros_image_relative_to_the_yaml_directory(tmp_path):
+    (tmp_path / "img").mkdir()
+    (tmp_path / "img" / "a.pgm").write_bytes(b"P5 1 1 255\n\x00")
+    (tmp_path / "a.pgm").write_bytes(b"P5 1 1 255\n\xfe")  # not used: img/a.pgm exists
+    assert load_ros(write_yaml(tmp_path / "a.yaml", "img/a.pgm")).to_rows() == ["@"]
+
+
+@pytest.mark.parametrize("data, message", [
+    (b"P6\n1 1\n255\n\x00\x00\x00", "not a PGM image"),
+    (b"\x89PNG\r\n", "not a PGM image"),
+    (b"P5\n2 2\n255\n\x00\x00\x00", "truncated PGM: 3 bytes of pixel data, expected 4"),
+    (b"P5\n2 2\n65535\n\x00\x00\x00\x00\x00\x00\x00", "truncated PGM: 7 bytes"),
+    (b"P2\n2 2\n255\n1 2 3", "truncated PGM: 3 pixel values, expected 4"),
+    (b"P5\n2 x\n255\n", "bad PGM header: height is not a number"),
+    (b"P5\n2 2\n0\n\x00", "bad PGM header: maxval 0"),
+    (b"P5\n0 2\n255\n", "bad PGM header: image size 0x2"),
+    (b"P5\n2 2\n255", "bad PGM header: expected whitespace after maxval"),
+    (b"P2\n2 1\n9\n1 10\n", "bad PGM: pixel value 10 exceeds maxval 9"),
+    (b"P2\n2 1\n9\n1 -1\n", "bad PGM: pixel values must be whole numbers"),
+])
+def test_pgm_errors(data, message):
+    with pytest.raises(MapError) as err:
+        read_pgm(data)
+    assert str(err.value).startswith(message)
+
+
+def test_ros_bad_image_names_the_image(tmp_path):
+    (tmp_path / "cut.pgm").write_bytes(b"P5\n# truncated\n4 4\n255\n\xfe\xfe")
+    with pytest.raises(MapError, match=r"cut\.pgm: truncated PGM"):
+        load_ros(write_yaml(tmp_path / "cut.yaml", "cut.pgm"))
+
+
+@pytest.mark.parametrize("yaml, message", [
+    ("image: a.pgm\norigin: [0, 0, 0]\n", "missing 'resolution'"),
+    ("image: a.pgm\nresolution: -1\norigin: [0, 0, 0]\n", "resolution must be positive"),
+    ("image: a.pgm\nresolution: 1\norigin: 0\n", "origin must be a list"),
+    ("image: a.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 2\n", "negate must be 0 or 1"),
+    ("image: a.pgm\nresolution: 1\norigin: [0, 0, 0]\nmode: fancy\n", "mode must be one of"),
+    ("image: a.pgm\nresolution: 1\norigin: [0, 0, 0]\nfree_thresh: 1.5\n",
+     "free_thresh must be between 0 and 1"),
+    ("resolution: 1\norigin: [0, 0, 0]\n", "'image' must name the map's image file"),
+    ("image: a.pgm\nimage: b.pgm\n", "line 2: duplicate key 'image'"),
+    ("image: a.pgm\norigin: [0, 0\n", "line 2: origin: unclosed list"),
+    ("origin: ['a' 'b']\n", "line 1: origin: unclosed list, expected ',' or ']'"),
+    ("origin: [1, 2 # comment\n", "line 1: origin: unclosed list"),
+    ("image: 'a.pgm\n", "line 1: image: unclosed single-quoted string"),
+    ("image: a.pgm\n  nested: 1\n", "line 2: nested YAML is not supported"),
+    ("image: {file: a.pgm}\n", "line 1: image: nested YAML is not supported"),
+    ("just text\n", "line 1: expected 'key: value'"),
+    ("origin: [1, 2] extra\n", "line 1: origin: unexpected text 'extra'"),
+])
+def test_ros_yaml_errors(tmp_path, yaml, message):
+    (tmp_path / "a.pgm").write_bytes(b"P5 1 1 255\n\xfe")
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml)
+    with pytest.raises(MapError) as err:
+        load_ros(path)
+    assert str(err.value).startswith(f"{path}: {message}")
+
+
+def test_flat_yaml_values():
+    parsed = maps._parse_flat_yaml(
+        "a: 'it''s # not a comment'  # comment\n"
+        "b: \"x\\ty\"\n"
+        "c: [1, -2.5e3, .5, 'q', plain text]\n"
+        "d:\n"
+        "e: true\n"
+        "f: ~\n"
+        "g: []\n"
+        "h: a#b # c\n")
+    assert parsed == {"a": "it's # not a comment", "b": "x\ty", "c": [1, -2500.0, 0.5, "q",
+                      "plain text"], "d": None, "e": True, "f": None, "g": [], "h": "a#b"}
+
+
+def test_write_ros_files(tmp_path):
+    g = Grid.from_rows([".@", ".."], cell_size=0.25)
+    write_ros(g, tmp_path / "pair.yaml")
+    assert (tmp_path / "pair.pgm").read_bytes() == b"P5\n2 2\n255\n" + bytes([254, 0, 254, 254])
+    assert load_ros(tmp_path / "pair.yaml") == g.with_name("pair")
+
+
+# -- bgtui JSON map ---------------------------------------------------------------------------
+def test_json_text_is_deterministic_and_readable():
+    g = Grid(np.array([[0, 1, 0], [0, 0, 0]], bool), cell_size=0.5, origin=(1.25, -3.0),
+             name="demo")
+    text = write_json_map(g, start=(0, 0), goal=(2, 1))
+    assert text == (
+        '{\n'
+        '  "format": "bgtui.map/1",\n'
+        '  "name": "demo",\n'
+        '  "width": 3,\n'
+        '  "height": 2,\n'
+        '  "cell_size": 0.5,\n'
+        '  "origin": [1.25, -3.0],\n'
+        '  "rows": [\n'
+        '    "...",\n'
+        '    ".@."\n'
+        '  ],\n'
+        '  "start": [0, 0],\n'
+        '  "goal": [2, 1]\n'
+        '}\n')
+    assert read_json_map(text) == g
+    assert read_json_document(text) == MapDocument(g, (0, 0), (2, 1))
+
+
+def test_json_defaults_and_name_fallback():
+    text = '{"format": "bgtui.map/1", "width": 2, "height": 1, "rows": [".@"]}'
+    doc = read_json_document(text, name="fallback")
+    assert doc == MapDocument(Grid.from_rows([".@"], name="fallback"), None, None)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"format": "bgtui.map/2"}, "unsupported bgtui map version '2'"),
+    ({"format": "geojson"}, "not a bgtui map (format is 'geojson'"),
+    ({"width": 3}, "row 1 has 2 cells, expected width 3"),
+    ({"width": True}, "width must be a positive whole number, got True"),
+    ({"height": 0}, "height must be a positive whole number"),
+    ({"height": 3}, "rows has 2 rows, expected height 3"),
+    ({"rows": [".@", "x."]}, "row 2, column 1: unknown map character 'x'"),
+    ({"rows": "..@."}, "rows must be a list of strings"),
+    ({"cell_size": 0}, "cell_size must be a positive number"),
+    ({"cell_size": 10 ** 400}, "cell_size must be a positive number"),
+    ({"origin": [0, "1"]}, "origin must be [x, y]"),
+    ({"name": 3}, "name must be a string"),
+    ({"start": [2, 0]}, "start (2, 0) is outside the 2x2 map"),
+    ({"goal": [0, 1.5]}, "goal must be [col, row] or null"),
+    ({"colour": "red"}, "unknown key 'colour'"),
+])
+def test_json_validation(change, message):
+    data = {"format": "bgtui.map/1", "name": "", "width": 2, "height": 2, "cell_size": 1.0,
+            "origin": [0, 0], "rows": [".@", ".."], "start": None, "goal": None}
+    data.update(change)
+    with pytest.raises(MapError) as err:
+        read_json_map(json.dumps(data))
+    assert str(err.value).startswith(message)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("{", "line 1: not valid JSON"),
+    ("[1, 2]", "a bgtui map must be a JSON object"),
+    ('{"format": "bgtui.map/1"}', "missing key 'width'"),
+    ("[" * 100000, "not valid JSON"),
+])
+def test_json_not_a_map(text, message):
+    with pytest.raises(MapError) as err:
+        read_json_map(text)
+    assert str(err.value).startswith(message)
+
+
+def test_write_json_rejects_a_query_outside_the_map():
+    with pytest.raises(MapError, match=r"goal \(5, 0\) is outside the 2x2 map"):
+        write_json_map(Grid.empty(2, 2), goal=(5, 0))
+    with pytest.raises(MapError, match=r"start \(-1, 0\) is outside"):
+        MapDocument(Grid.empty(2, 2), start=(-1, 0))
+
+
+# -- documents --------------------------------------------------------------------------------
+def test_documents_for_every_format(tmp_path):
+    g = Grid.from_rows(["..", "@."], cell_size=2.0, name="d")
+    doc = MapDocument(g, (0, 1), (1, 0))
+    save_document(doc, tmp_path / "d.json")
+    assert load_document(tmp_path / "d.json") == doc
+    save_document(doc, tmp_path / "d.map")
+    assert load_document(tmp_path / "d.map") == MapDocument(Grid.from_rows(["..", "@."], name="d"))
+    write_ros(g, tmp_path / "d.yaml")
+    assert load_document(tmp_path / "d.yaml") == MapDocument(g)
+    with pytest.raises(MapError, match=r"d\.yaml: cannot save a map as '\.yaml' \(use \.json"):
+        save_document(doc, tmp_path / "d.yaml")
+
+
+def test_save_document_into_a_missing_directory(tmp_path):
+    with pytest.raises(MapError, match=r"x\.json: cannot write: no such file$"):
+        save_document(MapDocument(Grid.empty(1, 1)), tmp_path / "missing" / "x.json")
+
+
+@pytest.mark.parametrize("target", ["os.replace", "os.fsync"])
+def test_save_document_is_atomic(tmp_path, monkeypatch, target):
+    path = tmp_path / "keep.json"
+    old = MapDocument(Grid.empty(2, 2, name="old"))
+    save_document(old, path)
+    before = path.read_bytes()
+
+    def boom(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, target.split(".")[1], boom)
+    with pytest.raises(MapError, match=r"keep\.json: cannot write: No space left on device"):
+        save_document(MapDocument(Grid.empty(3, 3, name="new")), path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.json"]
+
+
+def test_save_document_serialisation_failure_leaves_file(tmp_path, monkeypatch):
+    path = tmp_path / "keep.json"
+    path.write_text("original")
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("serialiser crashed")
+
+    monkeypatch.setattr(maps, "write_json_map", broken)
+    with pytest.raises(RuntimeError):
+        save_document(MapDocument(Grid.empty(1, 1)), path)
+    assert path.read_text() == "original"
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.json"]
+
+
+def test_atomic_write_keeps_mode_and_cleans_up_on_interrupt(tmp_path, monkeypatch):
+    path = tmp_path / "f.txt"
+    atomic_write_text(path, "one\n")
+    assert path.read_text() == "one\n" and (path.stat().st_mode & 0o777) == 0o644
+    path.chmod(0o600)
+    atomic_write_bytes(path, b"two")
+    assert path.read_bytes() == b"two" and (path.stat().st_mode & 0o777) == 0o600
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(atomic.os, "replace", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_text(path, "three")
+    monkeypatch.undo()
+    assert path.read_bytes() == b"two"
+    assert [p.name for p in tmp_path.iterdir()] == ["f.txt"]
+
+
+# -- property tests ---------------------------------------------------------------------------
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+positive = st.floats(min_value=1e-9, max_value=1e9, allow_nan=False, exclude_min=False)
+
+
+@st.composite
+def grids(draw, with_geometry: bool = True, with_name: bool = True):
+    h = draw(st.integers(1, 12))
+    w = draw(st.integers(1, 12))
+    cells = draw(st.lists(st.booleans(), min_size=h * w, max_size=h * w))
+    occ = np.array(cells, dtype=bool).reshape(h, w)
+    if not with_geometry:
+        return Grid(occ, name=draw(st.text(max_size=10)) if with_name else "")
+    return Grid(occ, cell_size=draw(positive), origin=(draw(finite), draw(finite)),
+                name=draw(st.text(max_size=10)) if with_name else "")
+
+
+@given(grids(with_geometry=False))
+def test_movingai_round_trip(g):
+    assert read_movingai(write_movingai(g), name=g.name) == g
+
+
+@given(grids(), st.data())
+def test_json_round_trip(g, data):
+    cell = st.tuples(st.integers(0, g.width - 1), st.integers(0, g.height - 1))
+    start, goal = data.draw(st.none() | cell), data.draw(st.none() | cell)
+    text = write_json_map(g, start, goal)
+    assert read_json_map(text) == g
+    assert read_json_document(text) == MapDocument(g, start, goal)
+    assert write_json_map(read_json_map(text), start, goal) == text
+
+
+@settings(max_examples=50, deadline=None)
+@given(grids(with_name=False))
+def test_ros_round_trip(g):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "ros map.yaml"
+        write_ros(g, path)
+        assert load_ros(path) == g.with_name("ros map")
+
+
+@settings(max_examples=50, deadline=None)
+@given(grids(), st.sampled_from([".json", ".map"]))
+def test_save_load_round_trip(g, ext):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"saved{ext}"
+        save_document(MapDocument(g), path)
+        loaded = load_document(path).grid
+        assert np.array_equal(loaded.occupied, g.occupied)
+        assert os.listdir(folder) == [path.name]
+
+
+def accepts_or_maperror(reader, data):
+    try:
+        reader(data)
+    except MapError as exc:
+        assert "\n" not in str(exc)
+
+
+@given(st.text())
+def test_random_text_readers(text):
+    for reader in (read_movingai, read_scen, read_json_map, maps._parse_flat_yaml):
+        accepts_or_maperror(reader, text)
+
+
+@given(st.text(alphabet=".@GSOTW\n \t0123456789", max_size=60).map(
+    lambda body: "type octile\nheight 2\nwidth 3\nmap\n" + body))
+def test_random_movingai_bodies(text):
+    accepts_or_maperror(read_movingai, text)
+
+
+@given(st.text(alphabet="version 1\t\n-.e0123456789m", max_size=80))
+def test_random_scen_text(text):
+    accepts_or_maperror(read_scen, text)
+
+
+@given(st.binary(max_size=64))
+def test_random_bytes_pgm(data):
+    accepts_or_maperror(read_pgm, data)
+    accepts_or_maperror(read_pgm, b"P5" + data)
+    accepts_or_maperror(read_pgm, b"P2" + data)
+
+
+@given(st.lists(st.integers(0, 70000), max_size=6), st.sampled_from([b"P2", b"P5"]),
+       st.binary(max_size=20))
+def test_random_pgm_headers(numbers, magic, tail):
+    accepts_or_maperror(read_pgm, magic + b" " + b" ".join(b"%d" % n for n in numbers) + b"\n"
+                        + tail)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.binary(max_size=80), st.sampled_from([".map", ".json", ".yaml", ".scen"]))
+def test_random_files(data, ext):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"junk{ext}"
+        path.write_bytes(data)
+        (Path(folder) / "junk.pgm").write_bytes(data)
+        accepts_or_maperror(load_scen if ext == ".scen" else load_map, path)
+
+
+# -- bundled maps -----------------------------------------------------------------------------
+# The Fig. 2 table of the paper lists the numbers of the free cells; these are the numbers 0..255
+# it does not list (derived by hand from /work/shared/seed-paper.md): the occupied cells.
+PAPER_FIG2_OCCUPIED = [
+    7, 8, 23, 24, 36, 37, 38, 39, 40, 55, 56, 71, 72, 76, 77, 78, 79, 87, 88, 92, 93, 94, 95,
+    98, 99, 114, 115, 124, 130, 131, 140, 144, 145, 146, 147, 148, 149, 150, 151, 156, 160, 161,
+    162, 163, 164, 165, 166, 167, 172, 188, 196, 197, 202, 203, 204, 205, 206, 207, 212, 213,
+    228, 229, 244, 245,
+]
+
+
+def test_paper_fig2_transcription():
+    g = load_map(MAPS_DIR / "paper_fig2.map")
+    assert (g.width, g.height, g.name) == (16, 16, "paper_fig2")
+    occupied = [g.number(c, r) for r in range(16) for c in range(16) if g.occupied[r, c]]
+    assert occupied == PAPER_FIG2_OCCUPIED
+    assert len(occupied) == 64
+    # start/goal cells used in the paper's experiments are free
+    for n in (0, 15, 240, 255):
+        assert g.is_free(*g.cell(n))
+    # a few hand-checked obstacles: the wall beside the start, the bar across rows 9-10
+    assert not g.is_free(*g.cell(7)) and not g.is_free(*g.cell(8))
+    assert all(not g.is_free(c, 9) and not g.is_free(c, 10) for c in range(8))
+    assert g.is_free(*g.cell(157)) and not g.is_free(*g.cell(188))
+
+
+def four_connected(g: Grid, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    if not (g.is_free(*a) and g.is_free(*b)):
+        return False
+    seen = {a}
+    queue = deque([a])
+    while queue:
+        c, r = queue.popleft()
+        for nxt in ((c + 1, r), (c - 1, r), (c, r + 1), (c, r - 1)):
+            if nxt not in seen and g.is_free(*nxt):
+                seen.add(nxt)
+                queue.append(nxt)
+    return b in seen
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_bundled_maps_connect_opposite_corners(name):
+    g = load_map(MAPS_DIR / f"{name}.map")
+    assert g.name == name
+    assert four_connected(g, (0, 0), (g.width - 1, g.height - 1))
+    assert load_document(MAPS_DIR / f"{name}.map") == MapDocument(g)
+
+
+def test_bundled_map_sizes():
+    sizes = {name: (load_map(MAPS_DIR / f"{name}.map").width,
+                    load_map(MAPS_DIR / f"{name}.map").height) for name in BUNDLED}
+    assert sizes == {"paper_fig2": (16, 16), "empty16": (16, 16), "corridor": (32, 16),
+                     "maze": (32, 32), "cluttered64": (64, 64), "rect_24x40": (24, 40)}
+    assert not load_map(MAPS_DIR / "empty16.map").occupied.any()
+    assert load_map(MAPS_DIR / "rect_24x40.map").side == 64
+    listed = (MAPS_DIR / "README.md").read_text()
+    assert all(f"`{name}.map`" in listed for name in BUNDLED)
+    assert sorted(p.stem for p in MAPS_DIR.glob("*.map")) == sorted(BUNDLED)
+
+
+def test_four_connected_helper_detects_a_cut():
+    assert not four_connected(Grid.from_rows([".@", "@."]), (0, 0), (1, 1))
+    assert four_connected(Grid.from_rows(["..", ".@"]), (0, 0), (1, 1))
