@@ -43,6 +43,27 @@ def evaluate(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
     return bernstein(ctrl.shape[-2] - 1, t) @ ctrl
 
 
+def derivative_basis(n: int, t: np.ndarray) -> np.ndarray:
+    """Matrix ``(len(t), n + 1)`` mapping control points to first derivatives at ``t`` (eq. 3)."""
+    diff = np.zeros((n, n + 1))
+    idx = np.arange(n)
+    diff[idx, idx], diff[idx, idx + 1] = -float(n), float(n)
+    return bernstein(n - 1, t) @ diff
+
+
+def apply_basis(basis: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
+    """``basis @ ctrl`` for a batch ``ctrl`` of shape (P, n + 1, 2), as (P, S, 2).
+
+    One GEMM per coordinate, ``(P, n + 1) @ (n + 1, S)``, so the result is contiguous in the
+    layout the callers scan (much faster than einsum or a transposed copy).
+    """
+    bt = basis.T
+    out = np.empty((ctrl.shape[0], basis.shape[0], 2))
+    out[..., 0] = ctrl[..., 0] @ bt
+    out[..., 1] = ctrl[..., 1] @ bt
+    return out
+
+
 def hodograph(ctrl: np.ndarray) -> np.ndarray:
     """Control points of the derivative curve, ``n (P_(i+1) - P_i)``, shape ``(..., n, 2)``."""
     ctrl = np.asarray(ctrl, dtype=float)
@@ -88,10 +109,15 @@ def length_fixed(ctrl: np.ndarray, pieces: int = 4) -> np.ndarray:
     is needed: about 1e-4 relative on wiggly degree-9 curves with near-cusps, far better on
     smooth ones. Reported lengths always come from the adaptive :func:`arc_length`.
     """
+    t, w = gauss_nodes(pieces)
+    return speed(ctrl, t) @ w
+
+
+def gauss_nodes(pieces: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights of the composite 16-point Gauss-Legendre rule on [0, 1]."""
     edges = np.linspace(0.0, 1.0, pieces + 1)
     t = (edges[:-1, None] + (edges[1:] - edges[:-1])[:, None] * _GL_X[None, :]).ravel()
-    w = np.tile(_GL_W, pieces) / pieces
-    return speed(ctrl, t) @ w
+    return t, np.tile(_GL_W, pieces) / pieces
 
 
 def _gl(ctrl: np.ndarray, a: float, b: float) -> float:
@@ -141,22 +167,43 @@ def arc_length(ctrl: np.ndarray, rtol: float = 1e-10, a: float = 0.0, b: float =
     ``[a, b]`` is first cut at the zeros of the speed (where ``|P'(t)|`` has a kink and
     Gauss-Legendre converges slowly). Each piece is bisected until an interval's value and the
     sum over its two halves agree to ``rtol`` times the control polygon's length, in proportion
-    to the interval's width (or an absolute 1e-13 for a degenerate curve); the first three
-    levels are always split so a feature cannot hide between two agreeing coarse estimates.
+    to the interval's width (or an absolute 1e-13 for a degenerate curve); intervals wider than
+    1/8 are always split so a feature cannot hide between two agreeing coarse estimates.
     """
     ctrl = np.asarray(ctrl, dtype=float)
     if ctrl.ndim != 2:
         raise ValueError("arc_length takes one curve, shape (n + 1, 2)")
+    return float(cumulative_length(ctrl, np.array([a, b]), rtol)[-1])
+
+
+def cumulative_length(ctrl: np.ndarray, t: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Arc length from ``t[0]`` to each of the sorted parameters ``t`` (first entry 0).
+
+    One adaptive pass (see :func:`arc_length`) over the intervals between consecutive
+    parameters, with the speed's zeros added as extra cuts.
+    """
+    ctrl = np.asarray(ctrl, dtype=float)
+    t = np.asarray(t, dtype=float)
     chord_scale = float(np.abs(np.diff(ctrl, axis=0)).sum()) or 1.0
     tol = max(rtol * chord_scale, 1e-13)
-    cuts = [a] + [t for t in _speed_kinks(ctrl) if a < t < b] + [b]
+    kinks = [k for k in _speed_kinks(ctrl) if t[0] < k < t[-1]]
+    cuts = np.union1d(t, kinks) if kinks else t
+    pieces = np.zeros(len(cuts) - 1)
+    for i, (lo, hi) in enumerate(zip(cuts[:-1], cuts[1:])):
+        if hi > lo:
+            pieces[i] = _adaptive(ctrl, float(lo), float(hi), tol)
+    cum = np.concatenate([[0.0], np.cumsum(pieces)])
+    return cum[np.searchsorted(cuts, t)]
+
+
+def _adaptive(ctrl: np.ndarray, a: float, b: float, tol: float) -> float:
     total = 0.0
-    stack = [(lo, hi, _gl(ctrl, lo, hi), 0) for lo, hi in zip(cuts, cuts[1:])]
+    stack = [(a, b, _gl(ctrl, a, b), 0)]
     while stack:
         lo, hi, whole, depth = stack.pop()
         mid = 0.5 * (lo + hi)
         left, right = _gl(ctrl, lo, mid), _gl(ctrl, mid, hi)
-        if depth >= 3 and abs(left + right - whole) <= tol * (hi - lo) or depth >= 40:
+        if hi - lo <= 0.125 and abs(left + right - whole) <= tol * (hi - lo) or depth >= 40:
             total += left + right
         else:
             stack.append((lo, mid, left, depth + 1))
@@ -268,8 +315,7 @@ class Path:
                 kap = np.zeros(len(t))
             else:
                 kap = curvature(seg, t)
-            s_local = np.array([arc_length(seg, b=float(tt)) if tt > 0 else 0.0 for tt in t])
-            out["s"].append(offset + s_local)
+            out["s"].append(offset + cumulative_length(seg, np.concatenate([[0.0], t]))[1:])
             out["x"].append(pts[:, 0])
             out["y"].append(pts[:, 1])
             out["heading"].append(np.arctan2(d1[:, 1], d1[:, 0]))
@@ -278,7 +324,7 @@ class Path:
         return {k: np.concatenate(v) for k, v in out.items()}
 
     def max_abs_curvature(self) -> float:
-        """max |kappa| over the whole path, found by dense sampling then golden refinement."""
+        """max |kappa| over the whole path (see :func:`max_abs_curvature`)."""
         best = 0.0
         for seg in self.segments:
             if seg.shape[0] == 2:
@@ -287,28 +333,27 @@ class Path:
         return best
 
 
-def max_abs_curvature(ctrl: np.ndarray, grid: int = 2049) -> float:
-    """max over t in [0, 1] of |kappa(t)| for one curve: dense grid, then local refinement.
+def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> float:
+    """max over t in [0, 1] of |kappa(t)| for one curve: a grid, then zooming in on the peak.
 
-    ``inf`` if the curve has a cusp (zero speed).
+    Each round samples 33 points across the two grid intervals around the current peak, which
+    shrinks the bracket 16-fold; six rounds pin the peak's parameter to ~1e-10. ``inf`` if the
+    curve has a cusp (zero speed) on the grid.
     """
     t = np.linspace(0.0, 1.0, grid)
     k = np.abs(curvature(ctrl, t))
     if not np.all(np.isfinite(k)):
         return float("inf")
     i = int(np.argmax(k))
-    lo, hi = t[max(i - 1, 0)], t[min(i + 1, grid - 1)]
-    phi = (np.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(60):
-        a = hi - phi * (hi - lo)
-        b = lo + phi * (hi - lo)
-        ka, kb = np.abs(curvature(ctrl, np.array([a, b])))
-        if ka > kb:
-            hi = b
-        else:
-            lo = a
-    peak = float(np.abs(curvature(ctrl, np.array([0.5 * (lo + hi)])))[0])
-    return max(peak, float(k[i]))
+    best, t0, h = float(k[i]), float(t[i]), 1.0 / (grid - 1)
+    for _ in range(rounds):
+        tt = np.clip(np.linspace(t0 - h, t0 + h, 33), 0.0, 1.0)
+        kk = np.abs(curvature(ctrl, tt))
+        j = int(np.argmax(kk))
+        if kk[j] > best:
+            best, t0 = float(kk[j]), float(tt[j])
+        h /= 16.0
+    return best
 
 
 def composite_c2(points: np.ndarray, degree: int = 5) -> Path:
