@@ -71,8 +71,10 @@ class PlanConfig:
              "a probability in [0, 1]", self.mutation)
         need(is_num(self.penalty) and self.penalty >= 0.0, "penalty", "a number >= 0",
              self.penalty)
-        need(is_int(self.control_points) and 1 <= self.control_points <= 64, "control-points",
-             "an integer in 1..64", self.control_points)
+        low = 0 if self.algorithm == "bgtui" else 1
+        need(is_int(self.control_points) and low <= self.control_points <= 256,
+             "control-points", f"an integer in {low}..256"
+             + (" (0 = fitted to the map)" if low == 0 else ""), self.control_points)
         need(self.curve in CURVES, "curve", "one of " + ", ".join(CURVES), self.curve)
         need(is_int(self.samples) and 2 <= self.samples <= 100_000, "samples",
              "an integer in 2..100000", self.samples)
@@ -100,4 +102,8 @@ class PlanConfig:
 
 _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {},
+    # control_points 0: chosen from the shortest path (dense at its corners); samples are the
+    # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
+    "bgtui": {"population": 12, "generations": 20, "crossover": 0.9, "mutation": 0.5,
+              "penalty": 100.0, "control_points": 0, "samples": 16},
 }

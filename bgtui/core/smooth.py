@@ -1,0 +1,510 @@
+"""bgtui's default planner: a memetic GA over B-spline control points, seeded from the optimum.
+
+The paper's GA searches cell-centre control points of one high-degree Bezier curve with a flat
+penalty, which is cheaper than a detour, so it often cuts through walls and lands 8-16 % above
+the shortest length. This planner keeps the paper's idea -- a GA whose genes are the control
+points of a smooth curve -- and changes what the measurements said to change:
+
+* **Curve.** A clamped cubic B-spline, i.e. a composite of cubic Bezier pieces with C2 joins
+  (:mod:`bgtui.core.spline`), with control points at sub-cell resolution (real numbers).
+  Local control: moving one point bends four pieces, so the curve can hug a corner closely.
+* **Seeding.** The exact shortest path (visibility graph, :mod:`bgtui.core.shortest`) is
+  known, so the initial control polygon follows it, with control points concentrated near
+  its corners; the rest of the population are perturbed copies.
+* **Constraints, not a flat penalty.** Clearance (distance to occupied closed squares and the
+  boundary, computed exactly near each sample) and curvature are hinge constraints
+  ``max(0, g)^2`` weighted by a penalty that grows each generation; selection is
+  feasibility-first (Deb's rules): feasible beats infeasible, then shorter beats longer.
+* **Local refinement.** Every generation each child takes a few L-BFGS steps on the penalised
+  length with the analytic gradient (Lamarckian: the improved genes are kept), and the elite
+  keeps the best individual (elitism never worsens the best).
+* **Certification loop.** The best curve is certified exactly (collision and curvature). If
+  the exact certifier rejects it -- a constraint can be violated between samples -- the margin
+  is doubled and the curve re-polished, a few times, before anything is reported.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Iterator
+
+import numpy as np
+
+from bgtui.core import bezier, spline
+from bgtui.core.config import PlanConfig
+from bgtui.core.engine import Candidate, Step
+from bgtui.core.problem import Problem
+
+# -- exact local clearance ------------------------------------------------------------------
+
+
+class LocalClearance:
+    """Signed distance from points to the nearest occupied closed square within reach.
+
+    Cells outside the map count as occupied, so the boundary is an obstacle too. Only squares
+    within ``reach`` cells of a point's cell are examined, so distances above
+    ``reach * cell_size`` are reported as that cap; inside a square the value is minus the
+    depth to its nearest edge. The gradient is the unit vector away from the nearest obstacle
+    point (the outward edge normal inside a square).
+
+    With ``reach == 1`` (clearance plus margin within one cell) the eight neighbours of a
+    point's cell are all that matter, and the distance is the least of up to four edge
+    distances and four corner distances, picked with a precomputed 8-neighbour mask per cell:
+    exact, and several times faster than the general search used for larger reach.
+    """
+
+    # neighbour order: left, right, below, above, bottom-left, bottom-right, top-left, top-right
+    _NEIGHBOURS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1))
+
+    def __init__(self, occupied: np.ndarray, cell_size: float, reach: int) -> None:
+        h, w = occupied.shape
+        self.k = reach
+        self.cs = cell_size
+        pad = np.ones((h + 2 * reach + 2, w + 2 * reach + 2), dtype=bool)
+        pad[reach + 1 : reach + 1 + h, reach + 1 : reach + 1 + w] = occupied
+        self.pad = pad
+        self.shape = (h, w)
+        r = np.arange(-reach, reach + 1)
+        self.offsets = np.stack(np.meshgrid(r, r, indexing="ij"), axis=-1).reshape(-1, 2)
+        if reach == 1:
+            # per cell (including a ring outside the map): self-occupied flag and 8 neighbours
+            o = reach + 1
+            core = pad[o - 1 : o + h + 1, o - 1 : o + w + 1]  # rows -1..h, cols -1..w
+            big = np.ones((h + 4, w + 4), dtype=bool)
+            big[1:-1, 1:-1] = core
+            self.self_occ = core
+            self.mask = np.stack([big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]
+                                  for dc, dr in self._NEIGHBOURS], axis=-1)
+
+    def __call__(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances (S,) and unit gradients (S, 2) at every point."""
+        d, active, g = self.active(pts, np.inf)
+        full = np.zeros((len(pts), 2))
+        full[active] = g
+        return d, full
+
+    def active(self, pts: np.ndarray,
+               below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Distances (S,), the indices where the distance is below ``below`` (at most the cap),
+        and the gradients (A, 2) at just those points -- the only ones a hinge penalty sees."""
+        if self.k == 1:
+            return self._eight(pts, below)
+        d, g = self._general(pts)
+        act = np.flatnonzero(d < min(below, self.k * self.cs))
+        return d, act, g[act]
+
+    _EDGE_GRAD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    _CORNER_SIGN = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]])
+
+    def _eight(self, pts: np.ndarray,
+               below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cs = self.cs
+        h, w = self.shape
+        col = np.floor(np.clip(pts[:, 0] / cs, -1.0, w + 0.999999)).astype(np.int64)
+        row = np.floor(np.clip(pts[:, 1] / cs, -1.0, h + 0.999999)).astype(np.int64)
+        lx = pts[:, 0] - col * cs
+        by = pts[:, 1] - row * cs
+        rx = cs - lx
+        ty = cs - by
+        cand = np.empty((len(pts), 8))
+        cand[:, 0], cand[:, 1], cand[:, 2], cand[:, 3] = lx, rx, by, ty
+        cand[:, 4] = np.hypot(lx, by)
+        cand[:, 5] = np.hypot(rx, by)
+        cand[:, 6] = np.hypot(lx, ty)
+        cand[:, 7] = np.hypot(rx, ty)
+        cand[~self.mask[row + 1, col + 1]] = cs
+        d = cand.min(axis=1)
+        inside = self.self_occ[row + 1, col + 1]
+        if inside.any():
+            d[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
+        act = np.flatnonzero(d < min(below, cs))
+        g = np.empty((len(act), 2))
+        if len(act):
+            a_in = inside[act]
+            j = np.argmin(cand[act], axis=1)
+            edge = (j < 4) & ~a_in
+            g[edge] = self._EDGE_GRAD[j[edge]]
+            corner = (j >= 4) & ~a_in
+            if corner.any():
+                ai, jc = act[corner], j[corner] - 4
+                sx = self._CORNER_SIGN[jc, 0]
+                sy = self._CORNER_SIGN[jc, 1]
+                vx = np.where(sx > 0, lx[ai], rx[ai]) * sx
+                vy = np.where(sy > 0, by[ai], ty[ai]) * sy
+                n = np.maximum(np.hypot(vx, vy), 1e-300)
+                g[corner, 0], g[corner, 1] = vx / n, vy / n
+            if a_in.any():
+                ai = act[a_in]
+                depth = np.stack([lx[ai], rx[ai], by[ai], ty[ai]], axis=1)
+                g[a_in] = -self._EDGE_GRAD[np.argmin(depth, axis=1)]
+        return d, act, g
+
+    def _general(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        cs = self.cs
+        h, w = self.shape
+        col = np.clip(np.floor(pts[:, 0] / cs).astype(np.int64), -1, w)
+        row = np.clip(np.floor(pts[:, 1] / cs).astype(np.int64), -1, h)
+        cc = col[:, None] + self.offsets[None, :, 0]
+        rr = row[:, None] + self.offsets[None, :, 1]
+        off = self.k + 1
+        occ = self.pad[np.clip(rr + off, 0, self.pad.shape[0] - 1),
+                       np.clip(cc + off, 0, self.pad.shape[1] - 1)]
+        px, py = pts[:, 0:1], pts[:, 1:2]
+        x0, y0 = cc * cs, rr * cs
+        x1, y1 = x0 + cs, y0 + cs
+        dx = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
+        dy = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
+        outside = np.hypot(dx, dy)
+        inside_depth = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
+        signed = np.where(outside > 0, outside, -np.maximum(inside_depth, 0.0))
+        cap = self.k * cs
+        signed = np.where(occ, signed, np.inf)
+        j = np.argmin(signed, axis=1)
+        idx = np.arange(len(pts))
+        d = signed[idx, j]
+        gx = np.zeros(len(pts))
+        gy = np.zeros(len(pts))
+        o = outside[idx, j]
+        ex = np.where(px[:, 0] < x0[idx, j], -dx[idx, j], dx[idx, j])
+        ey = np.where(py[:, 0] < y0[idx, j], -dy[idx, j], dy[idx, j])
+        out = o > 0
+        gx[out] = ex[out] / o[out]
+        gy[out] = ey[out] / o[out]
+        ins = ~out & np.isfinite(d)
+        if ins.any():
+            pxi, pyi = px[ins, 0], py[ins, 0]
+            ji = j[ins]
+            ii = idx[ins]
+            cand = np.stack([pxi - x0[ii, ji], x1[ii, ji] - pxi, pyi - y0[ii, ji],
+                             y1[ii, ji] - pyi], axis=1)
+            side = np.argmin(cand, axis=1)
+            normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+            gx[ins], gy[ins] = normals[side, 0], normals[side, 1]
+        d = np.minimum(d, cap)
+        capped = d >= cap
+        gx[capped] = 0.0
+        gy[capped] = 0.0
+        return d, np.stack([gx, gy], axis=1)
+
+
+# -- the penalised objective ------------------------------------------------------------------
+
+
+@dataclass
+class Objective:
+    """Length plus ``weight * (clearance + curvature violations)`` of a B-spline, with gradient.
+
+    Length is 16-point Gauss-Legendre per piece (exact to rounding for the cubic pieces'
+    smooth speed, away from cusps). Constraints are checked at ``per_piece`` samples a piece.
+    """
+
+    n_ctrl: int
+    clear: LocalClearance
+    threshold: float  # required distance: clearance + margin
+    kmax: float | None
+    per_piece: int
+
+    def __post_init__(self) -> None:
+        gl_x, gl_w = np.polynomial.legendre.leggauss(16)
+        nodes = tuple((gl_x + 1.0) / 2.0)
+        _, dl, _ = spline.sample_matrices(self.n_ctrl, 16, nodes)
+        self.wl = np.tile(gl_w / 2.0, self.n_ctrl - 3)
+        a, d, e = spline.sample_matrices(self.n_ctrl, self.per_piece)
+        # one stacked matrix: a single GEMM gives every quantity, and one gives the gradient
+        self.nl, self.nc = len(dl), len(a)
+        blocks = [dl, a] + ([d, e] if self.kmax is not None else [])
+        self.m = np.vstack(blocks)
+        self.mt = np.ascontiguousarray(self.m.T)
+
+    def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        y = self.m @ q
+        nl, nc = self.nl, self.nc
+        return y, y[:nl], y[nl : nl + nc], y[nl + nc : nl + 2 * nc], y[nl + 2 * nc :]
+
+    def length(self, q: np.ndarray) -> float:
+        _, v, _, _, _ = self._parts(q)
+        return float(np.hypot(v[:, 0], v[:, 1]) @ self.wl)
+
+    def violation(self, q: np.ndarray) -> tuple[float, float]:
+        """(sum of squared clearance shortfalls, sum of squared curvature excesses)."""
+        _, _, pts, p1, p2 = self._parts(q)
+        d, _, _ = self.clear.active(pts, self.threshold)
+        c = float(np.sum(np.maximum(self.threshold - d, 0.0) ** 2))
+        k = 0.0
+        if self.kmax is not None:
+            kap = _kappa(p1, p2)[0]
+            k = float(np.sum(np.maximum(np.abs(kap) - self.kmax, 0.0) ** 2))
+        return c, k
+
+    def value_grad(self, q: np.ndarray, weight: float,
+                   kweight: float) -> tuple[float, np.ndarray]:
+        y, v, pts, p1, p2 = self._parts(q)
+        nl, nc = self.nl, self.nc
+        gy = np.zeros_like(y)
+        sp = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
+        f = float(sp @ self.wl)
+        gy[:nl] = v * (self.wl / sp)[:, None]
+        d, act, dg = self.clear.active(pts, self.threshold)
+        if len(act):
+            short = self.threshold - d[act]
+            f += weight * float(short @ short)
+            gy[nl + act] = (-2.0 * weight * short)[:, None] * dg
+        if self.kmax is not None:
+            kap, cross, s2 = _kappa(p1, p2)
+            ex = np.maximum(np.abs(kap) - self.kmax, 0.0)
+            hot = np.flatnonzero(ex)
+            if len(hot):
+                e, c, s, a1, a2 = ex[hot], cross[hot], s2[hot], p1[hot], p2[hot]
+                f += kweight * float(e @ e)
+                coef = (2.0 * kweight * e * np.sign(kap[hot]))[:, None]
+                s15 = s[:, None] ** 1.5
+                dk1 = (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
+                       - 3.0 * (c / s**2.5)[:, None] * a1)
+                dk2 = np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
+                gy[nl + nc + hot] = coef * dk1
+                gy[nl + 2 * nc + hot] = coef * dk2
+        return f, self.mt @ gy
+
+
+def _kappa(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signed curvature (eq. 5), the cross product and the squared speed at samples."""
+    cross = p1[:, 0] * p2[:, 1] - p1[:, 1] * p2[:, 0]
+    s2 = np.maximum(p1[:, 0] ** 2 + p1[:, 1] ** 2, 1e-300)
+    return cross / s2**1.5, cross, s2
+
+
+def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
+          iters: int, memory: int = 8) -> tuple[np.ndarray, float]:
+    """Minimise ``fun`` (value, gradient) from ``x`` by L-BFGS with Armijo backtracking."""
+    f, g = fun(x)
+    s_hist: list[np.ndarray] = []
+    y_hist: list[np.ndarray] = []
+    for _ in range(iters):
+        # two-loop recursion
+        qv = g.copy()
+        alphas = []
+        for s, y in zip(reversed(s_hist), reversed(y_hist)):
+            rho = 1.0 / float(np.vdot(y, s))
+            a = rho * float(np.vdot(s, qv))
+            alphas.append((rho, a))
+            qv -= a * y
+        if s_hist:
+            gamma = float(np.vdot(s_hist[-1], y_hist[-1]) / np.vdot(y_hist[-1], y_hist[-1]))
+            qv *= gamma
+        else:
+            qv *= 1.0 / max(float(np.abs(g).max()), 1e-12)
+        for (rho, a), s, y in zip(reversed(alphas), s_hist, y_hist):
+            b = rho * float(np.vdot(y, qv))
+            qv += (a - b) * s
+        direction = -qv
+        slope = float(np.vdot(g, direction))
+        if slope >= 0:
+            direction, slope = -g, -float(np.vdot(g, g))
+            s_hist.clear()
+            y_hist.clear()
+        step = 1.0
+        for _ in range(30):
+            xn = x + step * direction
+            fn, gn = fun(xn)
+            if fn <= f + 1e-4 * step * slope:
+                break
+            step *= 0.5
+        else:
+            return x, f
+        s, y = xn - x, gn - g
+        if float(np.vdot(s, y)) > 1e-12:
+            s_hist.append(s)
+            y_hist.append(y)
+            if len(s_hist) > memory:
+                s_hist.pop(0)
+                y_hist.pop(0)
+        if f - fn < 1e-12 * max(1.0, abs(f)):
+            x, f, g = xn, fn, gn
+            break
+        x, f, g = xn, fn, gn
+    return x, f
+
+
+# -- initial control polygon ------------------------------------------------------------------
+
+
+def seed_polygon(waypoints: np.ndarray, spacing: float, corner: float) -> np.ndarray:
+    """Control points along a polyline: every ``spacing`` on straight runs, and at ``corner``
+    and ``2 * corner`` either side of each interior vertex, where the curve must bend tightly.
+    """
+    pts = [waypoints[0]]
+    m = len(waypoints) - 1
+    for i in range(m):
+        a, b = waypoints[i], waypoints[i + 1]
+        seg = b - a
+        ln = float(np.hypot(*seg))
+        if ln == 0:
+            continue
+        u = seg / ln
+        lo = min(2 * corner, ln / 3) if i > 0 else 0.0
+        hi = ln - (min(2 * corner, ln / 3) if i < m - 1 else 0.0)
+        stops = []
+        if i > 0:
+            stops += [min(corner, ln / 6), lo]
+        n_mid = max(int(math.ceil((hi - lo) / spacing)) - 1, 0)
+        stops += list(np.linspace(lo, hi, n_mid + 2)[1:-1])
+        if i < m - 1:
+            stops += [hi, ln - min(corner, ln / 6)]
+        for s in stops:
+            pts.append(a + s * u)
+        if i < m - 1:
+            pts.append(b)
+    pts.append(waypoints[-1])
+    out = np.array(pts)
+    keep = np.r_[True, np.hypot(*np.diff(out, axis=0).T) > 1e-9]
+    out = out[keep]
+    while len(out) < 4:  # a cubic B-spline needs four points: add midpoints
+        i = int(np.argmax(np.hypot(*np.diff(out, axis=0).T)))
+        out = np.insert(out, i + 1, 0.5 * (out[i] + out[i + 1]), axis=0)
+    return out
+
+
+# -- the planner ----------------------------------------------------------------------------
+
+
+class SmoothGA:
+    """The default algorithm; see the module docstring. Yields one Step per generation."""
+
+    def __init__(self, problem: Problem, config: PlanConfig) -> None:
+        from bgtui.core.shortest import shortest_path
+
+        self.problem = problem
+        self.config = config
+        grid = problem.grid
+        cs = grid.cell_size
+        self.cs = cs
+        # margins tried in turn until the exact certifier accepts the polished curve
+        self.margins = tuple(f * cs for f in (0.02, 0.05, 0.1, 0.2, 0.4))
+        self.margin = self.margins[0]
+        clearance = config.clearance
+        sp = shortest_path(grid, tuple(problem.start_xy), tuple(problem.goal_xy),
+                           clearance=clearance)
+        if sp is None:  # clearance makes it impossible; fall back to the plain optimum
+            sp = shortest_path(grid, tuple(problem.start_xy), tuple(problem.goal_xy))
+        self.waypoints = np.array(sp.points, dtype=float)
+        reach = max(1, int(math.ceil((clearance + self.margins[-1]) / cs)))
+        self.clear = LocalClearance(grid.occupied, cs, reach)
+        corner = 0.25 * cs if config.max_curvature is None else max(
+            0.25 * cs, 0.6 / config.max_curvature)
+        spacing = cs if config.control_points == 0 else None
+        base = seed_polygon(self.waypoints, spacing or cs, corner)
+        if config.control_points:
+            base = _resample(base, config.control_points + 2)
+        self.base = base
+        self.n = len(base)
+
+    def objective(self, margin: float) -> Objective:
+        return Objective(self.n, self.clear, self.config.clearance + margin,
+                         None if self.config.max_curvature is None
+                         else self.config.max_curvature * 0.98, self.config.samples)
+
+    def _polish(self, obj: Objective, q: np.ndarray, weight: float, iters: int) -> np.ndarray:
+        inner = q[1:-1].copy()
+        ends = (q[0], q[-1])
+
+        def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
+            full = np.vstack([ends[0], x.reshape(-1, 2), ends[1]])
+            f, g = obj.value_grad(full, weight, weight / max(obj.kmax or 1.0, 1e-9) ** 2)
+            return f, g[1:-1].ravel()
+
+        x, _ = lbfgs(fun, inner.ravel(), iters)
+        return np.vstack([ends[0], x.reshape(-1, 2), ends[1]])
+
+    def _score(self, obj: Objective, q: np.ndarray) -> tuple[float, float]:
+        c, k = obj.violation(q)
+        return c + k, obj.length(q)
+
+    def steps(self, rng: np.random.Generator) -> Iterator[Step]:
+        cfg = self.config
+        obj = self.objective(self.margin)
+        weight = cfg.penalty
+        pop = [self.base]
+        sigma = 0.15 * self.cs
+        while len(pop) < cfg.population:
+            noise = rng.normal(0.0, sigma, self.base.shape)
+            noise[0] = noise[-1] = 0.0
+            pop.append(self.base + noise)
+        pop = [self._polish(obj, q, weight, 15) for q in pop]
+        scores = [self._score(obj, q) for q in pop]
+        best: Candidate | None = None
+        for gen in range(cfg.generations + 1):
+            if gen > 0:
+                weight = min(weight * 2.0, 1e7)
+                children = []
+                for _ in range(cfg.population):
+                    a, b = _tournament(scores, rng), _tournament(scores, rng)
+                    child = pop[a].copy()
+                    if rng.random() < cfg.crossover:
+                        w = rng.random(len(child))[:, None]
+                        child = w * pop[a] + (1 - w) * pop[b]
+                    if rng.random() < cfg.mutation:
+                        i = rng.integers(1, self.n - 1)
+                        lo, hi = max(i - 2, 1), min(i + 3, self.n - 1)
+                        child[lo:hi] += rng.normal(0.0, sigma, (hi - lo, 2))
+                    children.append(self._polish(obj, child, weight, 6))
+                merged = pop + children
+                merged_scores = scores + [self._score(obj, q) for q in children]
+                order = sorted(range(len(merged)), key=lambda i: _rank_key(merged_scores[i]))
+                pop = [merged[i] for i in order[: cfg.population]]
+                scores = [merged_scores[i] for i in order[: cfg.population]]
+                sigma *= 0.85
+            viol = np.array([s[0] for s in scores])
+            lengths = np.array([s[1] for s in scores])
+            objective = lengths + weight * viol
+            i = int(min(range(len(pop)), key=lambda j: _rank_key(scores[j])))
+            cand_obj = float(objective[i])
+            if best is None or _rank_key(scores[i]) < _rank_key((best.hits_violation, best.length)):
+                best = _Cand(objective=cand_obj, length=float(lengths[i]),
+                             hits=int(viol[i] > 0), points=pop[i].copy(), generation=gen,
+                             hits_violation=float(viol[i]))
+            yield Step(generation=gen, best=best, population_best=float(objective.min()),
+                       mean=float(objective.mean()), feasible_share=float(np.mean(viol == 0)))
+
+    def final_points(self, best: Candidate) -> np.ndarray:
+        """Polish the best curve and certify it; widen the margin until the certifier agrees."""
+        from bgtui.core.collision import certify
+        from bgtui.core.curvature import certify_curvature
+
+        q = best.points
+        for margin in self.margins:
+            obj = self.objective(margin)
+            q = self._polish(obj, q, 1e6, 60)
+            path = spline.to_path(q)
+            ok = certify(path, self.problem.grid, clearance=self.config.clearance).feasible
+            if ok and self.config.max_curvature is not None:
+                ok = certify_curvature(path, self.config.max_curvature).ok
+            if ok:
+                return q
+        return q
+
+    def build_path(self, points: np.ndarray) -> bezier.Path:
+        return spline.to_path(points)
+
+
+@dataclass(frozen=True, eq=False)
+class _Cand(Candidate):
+    hits_violation: float = 0.0
+
+
+def _rank_key(score: tuple[float, float]) -> tuple[int, float, float]:
+    """Feasibility first: no violation beats any violation; then less violation, then length."""
+    viol, length = score
+    return (0, 0.0, length) if viol <= 0 else (1, viol, length)
+
+
+def _tournament(scores: list[tuple[float, float]], rng: np.random.Generator) -> int:
+    i, j = rng.integers(0, len(scores), 2)
+    return int(i if _rank_key(scores[i]) <= _rank_key(scores[j]) else j)
+
+
+def _resample(poly: np.ndarray, count: int) -> np.ndarray:
+    seg = np.hypot(*np.diff(poly, axis=0).T)
+    cum = np.r_[0.0, np.cumsum(seg)]
+    s = np.linspace(0.0, cum[-1], max(count, 4))
+    return np.column_stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])])

@@ -1,0 +1,59 @@
+"""The curvature certifier proves |kappa| <= limit, or finds a violation."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from bgtui.core import bezier
+from bgtui.core.curvature import bernstein_parts, certify_curvature
+
+QUARTER = 4.0 / 3.0 * (math.sqrt(2.0) - 1.0)
+ARC10 = np.array([[10.0, 0.0], [10.0, 10 * QUARTER], [10 * QUARTER, 10.0], [0.0, 10.0]])
+
+
+def test_bernstein_parts_reproduce_cross_product_and_speed():
+    rng = np.random.default_rng(4)
+    ctrl = rng.uniform(0, 10, (6, 2))
+    cross, s2 = bernstein_parts(ctrl)
+    t = np.linspace(0, 1, 9)
+    d1, d2 = bezier.derivative(ctrl, t, 1), bezier.derivative(ctrl, t, 2)
+    assert np.allclose(bezier.bernstein(len(cross) - 1, t) @ cross,
+                       d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+    assert np.allclose(bezier.bernstein(len(s2) - 1, t) @ s2, (d1**2).sum(axis=1))
+
+
+def test_quarter_circle_of_radius_10_against_limits_either_side_of_its_peak():
+    peak = float(np.abs(bezier.curvature(ARC10, np.linspace(0, 1, 200_001))).max())
+    assert 0.1 < peak < 0.101
+    ok = certify_curvature(bezier.Path.single(ARC10), peak * 1.001)
+    assert ok.ok and ok.bound <= peak * 1.001
+    bad = certify_curvature(bezier.Path.single(ARC10), peak * 0.999)
+    assert not bad.ok and bad.bound > peak * 0.999
+
+
+def test_straight_pieces_have_zero_curvature():
+    path = bezier.Path.polyline(np.array([[0.0, 0.0], [5.0, 0.0], [5.0, 5.0]]))
+    assert certify_curvature(path, 1e-9).ok
+
+
+def test_a_cusp_is_never_certified():
+    cusp = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [0.0, 0.0]])
+    assert not certify_curvature(bezier.Path.single(cusp), 1e6).ok
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(float, (5, 2), elements=st.floats(0, 50)))
+def test_a_certified_limit_holds_on_a_dense_sample(ctrl):
+    dense = np.abs(bezier.curvature(ctrl, np.linspace(0, 1, 4001)))
+    if not np.all(np.isfinite(dense)):
+        return
+    limit = float(dense.max()) * 1.05 + 1e-6
+    cert = certify_curvature(bezier.Path.single(ctrl), limit)
+    if cert.ok:
+        assert np.all(dense <= limit * (1 + 1e-9))
+    tight = certify_curvature(bezier.Path.single(ctrl), float(dense.max()) * 0.99)
+    assert not tight.ok
