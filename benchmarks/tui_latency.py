@@ -1,0 +1,216 @@
+"""How fast the app answers: key press to repaint, input while the GA runs, work per generation.
+
+    python benchmarks/tui_latency.py [--keys 200] [--size 80x24]
+
+Runs the real app (the CLI's factory) headless in this process. A key is injected through the
+driver exactly as a terminal key would be; its latency is the time until the compositor update
+that repaints the grid has been rendered to terminal bytes (the headless driver skips only the
+final write). A watchdog task sleeping 5 ms measures how long the event loop is ever blocked.
+
+Figures printed:
+
+* key press to repaint on a 64x64 map (and on 256x256), idle;
+* the same while the paper configuration (population 200, 100 generations) runs, restarted
+  whenever it ends, plus the longest event-loop stall during the runs;
+* frame work per generation update: time in the Progress handler and in each screen update,
+  and how many Progress messages were coalesced (``can_replace``).
+
+Targets: under 50 ms per key press, no stall over 100 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import io
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from rich.console import Console
+from textual import events
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from bgtui.core.config import PlanConfig  # noqa: E402
+from bgtui.core.problem import Problem  # noqa: E402
+from bgtui.io.maps import MapDocument, load_document  # noqa: E402
+from bgtui.tui.app import make_app  # noqa: E402
+from bgtui.tui.widgets.grid_view import GridView  # noqa: E402
+
+KEYS = ("right", "up", "left", "down")
+
+
+class Probe:
+    """Timestamps of rendered screen updates and of grid line renders."""
+
+    def __init__(self, app) -> None:
+        self.app = app
+        self.displays: list[float] = []
+        self.grid_renders = 0
+        self.update_seconds: list[float] = []
+        self._console = Console(file=io.StringIO(), force_terminal=True, color_system="truecolor",
+                                width=200, legacy_windows=False)
+        original = app._display
+
+        def display(screen, renderable) -> None:
+            t0 = time.perf_counter()
+            original(screen, renderable)
+            if renderable is not None and hasattr(renderable, "render_segments"):
+                renderable.render_segments(self._console)  # what a real terminal would get
+            t1 = time.perf_counter()
+            self.update_seconds.append(t1 - t0)
+            self.displays.append(t1)
+
+        app._display = display
+        render_line = GridView.render_line
+        probe = self
+
+        def counting(view, y):
+            probe.grid_renders += 1
+            return render_line(view, y)
+
+        GridView.render_line = counting
+
+
+async def watchdog(stalls: list[float], stop: asyncio.Event) -> None:
+    while not stop.is_set():
+        t = time.perf_counter()
+        await asyncio.sleep(0.005)
+        stalls.append(time.perf_counter() - t - 0.005)
+
+
+async def key_latency(app, probe: Probe, count: int, during=None) -> list[float]:
+    """Latency of ``count`` arrow keys; ``during()`` is called between keys (to keep a run going)."""
+    out = []
+    for i in range(count):
+        if during is not None:
+            during()
+        key = KEYS[i % len(KEYS)]
+        renders = probe.grid_renders
+        shown = len(probe.displays)
+        t0 = time.perf_counter()
+        app._driver.send_message(events.Key(key, None))
+        deadline = t0 + 2.0
+        while time.perf_counter() < deadline:
+            await asyncio.sleep(0.0005)
+            if probe.grid_renders > renders and len(probe.displays) > shown:
+                done = next((t for t in probe.displays[shown:] if t > t0), None)
+                if done is not None:
+                    out.append(done - t0)
+                    break
+        await asyncio.sleep(0.02)
+    return out
+
+
+def summary(name: str, values: list[float], unit: float = 1000.0) -> str:
+    if not values:
+        return f"{name}: no samples"
+    v = sorted(values)
+    p95 = v[min(len(v) - 1, int(0.95 * len(v)))]
+    return (f"{name}: n={len(v)} median {statistics.median(v) * unit:.1f} ms, "
+            f"p95 {p95 * unit:.1f} ms, max {v[-1] * unit:.1f} ms")
+
+
+async def idle_keys(doc: MapDocument, size: tuple[int, int], count: int) -> list[float]:
+    app = make_app(doc, None, size_hint=size, cursor_blink=False)
+    async with app.run_test() as pilot:
+        probe = Probe(app)
+        await pilot.pause()
+        return await key_latency(app, probe, count)
+
+
+async def keys_during_runs(doc: MapDocument, size: tuple[int, int], count: int) -> dict:
+    app = make_app(doc, None, size_hint=size, cursor_blink=False)
+    async with app.run_test() as pilot:
+        probe = Probe(app)
+        await pilot.pause()
+        screen = app.main
+        handler_seconds: list[float] = []
+        generations = 0
+        handled = 0
+        cls = type(screen)
+        original = cls.on_progress
+
+        def on_progress(self, message) -> None:
+            nonlocal handled
+            t0 = time.perf_counter()
+            original(self, message)
+            handler_seconds.append(time.perf_counter() - t0)
+            handled += 1
+
+        cls.on_progress = on_progress  # Textual dispatches through the class
+        problem = Problem(doc.grid, doc.start, doc.goal)
+        config = PlanConfig.for_algorithm("paper", population=200, generations=100)
+        runs = 0
+
+        def keep_running() -> None:
+            nonlocal runs, generations
+            if not screen.running:
+                if runs:
+                    generations += config.generations + 1
+                screen.start_run(problem, config)
+                runs += 1
+
+        stalls: list[float] = []
+        stop = asyncio.Event()
+        dog = asyncio.create_task(watchdog(stalls, stop))
+        probe.update_seconds.clear()
+        t0 = time.perf_counter()
+        keys = await key_latency(app, probe, count, during=keep_running)
+        wall = time.perf_counter() - t0
+        stop.set()
+        await dog
+        screen._supersede_run()
+        while any(w.is_running for w in app.workers):
+            await asyncio.sleep(0.01)
+        cls.on_progress = original
+        return {"keys": keys, "stalls": stalls, "handler": handler_seconds,
+                "updates": list(probe.update_seconds), "runs": runs, "wall": wall,
+                "handled": handled, "generations": generations}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--keys", type=int, default=200, help="key presses per measurement")
+    parser.add_argument("--size", default="80x24", help="terminal size, WxH")
+    args = parser.parse_args(argv)
+    size = tuple(int(v) for v in args.size.lower().split("x"))
+    m64 = load_document(ROOT / "maps" / "cluttered64.map")
+    doc64 = MapDocument(m64.grid, start=_free(m64, 0), goal=_free(m64, -1))
+    paper = load_document(ROOT / "maps" / "paper_fig2.map")
+    paper = MapDocument(paper.grid, start=(0, 0), goal=(15, 15))
+    sys.path.insert(0, str(ROOT / "tests" / "tui"))
+    from tui_helpers import large_doc
+
+    print(f"terminal {size[0]}x{size[1]}, {args.keys} key presses per figure")
+    print(summary("key -> repaint, 64x64 map, idle", asyncio.run(idle_keys(doc64, size, args.keys))))
+    print(summary("key -> repaint, 256x256 map, idle",
+                  asyncio.run(idle_keys(large_doc(), size, args.keys))))
+    for name, doc in (("paper 16x16 map", paper), ("64x64 map", doc64)):
+        r = asyncio.run(keys_during_runs(doc, size, args.keys))
+        print(summary(f"key -> repaint during paper-config runs ({name})", r["keys"]))
+        print(f"  longest event-loop stall: {max(r['stalls']) * 1000:.1f} ms "
+              f"({sum(s > 0.1 for s in r['stalls'])} over 100 ms) over {r['wall']:.1f} s, "
+              f"{r['runs']} runs")
+        print("  " + summary("Progress handler per update", r["handler"]))
+        print("  " + summary("screen update (compose + render)", r["updates"]))
+        if r["generations"]:
+            print(f"  Progress messages handled: {r['handled']} for ~{r['generations']} "
+                  f"generations of finished runs (the rest coalesced by can_replace)")
+    return 0
+
+
+def _free(doc: MapDocument, which: int) -> tuple[int, int]:
+    import numpy as np
+
+    rows, cols = np.nonzero(~doc.grid.occupied)
+    order = np.lexsort((cols, rows))
+    i = order[which]
+    return int(cols[i]), int(rows[i])
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
