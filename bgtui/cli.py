@@ -73,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="exit 6 if any plan is not certified feasible")
     q.add_argument("--quiet", action="store_true", help="no summary on stderr")
     g = p.add_argument_group("planner (defaults are the algorithm's own)")
-    g.add_argument("--algorithm", default=None, help="paper (default) or bgtui")
+    g.add_argument("--algorithm", default=None, help="bgtui (default: smooth, certified, near-shortest) or paper (the paper's GA, faithfully)")
     g.add_argument("--seed", type=_int("--seed"), default=None, help="random seed (default 0)")
     g.add_argument("--runs", type=_int("--runs"), default=1, help="seeds per query: seed, seed+1, ...")
     g.add_argument("--population", type=_int("--population"))

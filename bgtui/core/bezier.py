@@ -120,9 +120,11 @@ def gauss_nodes(pieces: int = 4) -> tuple[np.ndarray, np.ndarray]:
     return t, np.tile(_GL_W, pieces) / pieces
 
 
-def _gl(ctrl: np.ndarray, a: float, b: float) -> float:
-    t = a + (b - a) * _GL_X
-    return float((b - a) * (speed(ctrl, t) @ _GL_W))
+def _gl_many(hodo: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """16-point Gauss-Legendre integrals of the speed over many intervals at once."""
+    t = (lo[:, None] + (hi - lo)[:, None] * _GL_X[None, :]).ravel()
+    v = bernstein(len(hodo) - 1, t) @ hodo
+    return (np.hypot(v[:, 0], v[:, 1]).reshape(len(lo), -1) @ _GL_W) * (hi - lo)
 
 
 def _power_basis(ctrl: np.ndarray) -> np.ndarray:
@@ -188,27 +190,32 @@ def cumulative_length(ctrl: np.ndarray, t: np.ndarray, rtol: float = 1e-10) -> n
     tol = max(rtol * chord_scale, 1e-13)
     kinks = [k for k in _speed_kinks(ctrl) if t[0] < k < t[-1]]
     cuts = np.union1d(t, kinks) if kinks else t
-    pieces = np.zeros(len(cuts) - 1)
-    for i, (lo, hi) in enumerate(zip(cuts[:-1], cuts[1:])):
-        if hi > lo:
-            pieces[i] = _adaptive(ctrl, float(lo), float(hi), tol)
+    lo, hi = cuts[:-1], cuts[1:]
+    hodo = hodograph(ctrl)
+    pieces = _adaptive(hodo, lo, hi, _gl_many(hodo, lo, hi), tol, 0)
     cum = np.concatenate([[0.0], np.cumsum(pieces)])
     return cum[np.searchsorted(cuts, t)]
 
 
-def _adaptive(ctrl: np.ndarray, a: float, b: float, tol: float) -> float:
-    total = 0.0
-    stack = [(a, b, _gl(ctrl, a, b), 0)]
-    while stack:
-        lo, hi, whole, depth = stack.pop()
-        mid = 0.5 * (lo + hi)
-        left, right = _gl(ctrl, lo, mid), _gl(ctrl, mid, hi)
-        if hi - lo <= 0.125 and abs(left + right - whole) <= tol * (hi - lo) or depth >= 40:
-            total += left + right
-        else:
-            stack.append((lo, mid, left, depth + 1))
-            stack.append((mid, hi, right, depth + 1))
-    return total
+def _adaptive(hodo: np.ndarray, lo: np.ndarray, hi: np.ndarray, whole: np.ndarray,
+              tol: float, depth: int) -> np.ndarray:
+    """Integrals of the speed over each [lo, hi], bisecting every interval that needs it,
+    all intervals of one level in a single vectorised evaluation."""
+    if len(lo) == 0:
+        return whole
+    mid = 0.5 * (lo + hi)
+    both = _gl_many(hodo, np.concatenate([lo, mid]), np.concatenate([mid, hi]))
+    left, right = both[: len(lo)], both[len(lo):]
+    out = left + right
+    done = (hi - lo <= 0.125) & (np.abs(out - whole) <= tol * (hi - lo))
+    if depth >= 40 or done.all():
+        return out
+    todo = np.flatnonzero(~done)
+    sub = _adaptive(hodo, np.concatenate([lo[todo], mid[todo]]),
+                    np.concatenate([mid[todo], hi[todo]]),
+                    np.concatenate([left[todo], right[todo]]), tol, depth + 1)
+    out[todo] = sub[: len(todo)] + sub[len(todo):]
+    return out
 
 
 def split(ctrl: np.ndarray, t: float = 0.5) -> tuple[np.ndarray, np.ndarray]:

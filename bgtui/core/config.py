@@ -14,7 +14,7 @@ from typing import Any
 
 ALGORITHMS = ("paper", "bgtui")
 CURVES = ("bezier", "polyline")
-DEFAULT_ALGORITHM = "paper"
+DEFAULT_ALGORITHM = "bgtui"
 
 
 class ConfigError(ValueError):
@@ -23,7 +23,7 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class PlanConfig:
-    algorithm: str = "paper"
+    algorithm: str = "paper"  # the dataclass defaults are the paper mode's; see for_algorithm
     population: int = 200
     generations: int = 100
     crossover: float = 0.5
@@ -104,6 +104,6 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {},
     # control_points 0: chosen from the shortest path (dense at its corners); samples are the
     # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
-    "bgtui": {"population": 12, "generations": 20, "crossover": 0.9, "mutation": 0.5,
+    "bgtui": {"population": 6, "generations": 10, "crossover": 0.9, "mutation": 0.5,
               "penalty": 100.0, "control_points": 0, "samples": 16},
 }

@@ -73,9 +73,13 @@ class LocalClearance:
             core = pad[o - 1 : o + h + 1, o - 1 : o + w + 1]  # rows -1..h, cols -1..w
             big = np.ones((h + 4, w + 4), dtype=bool)
             big[1:-1, 1:-1] = core
-            self.self_occ = core
-            self.mask = np.stack([big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]
-                                  for dc, dr in self._NEIGHBOURS], axis=-1)
+            mask = np.stack([big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]
+                             for dc, dr in self._NEIGHBOURS], axis=-1)
+            # added to the candidate distances: 0 for an occupied neighbour, and one cell (the
+            # cap) for a free one, so a gather and an add replace a boolean scatter
+            self.free_add_t = np.ascontiguousarray(
+                np.where(mask, 0.0, cell_size).reshape(-1, 8).T)  # (8, cells)
+            self.self_occ_flat = core.ravel()
 
     def __call__(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distances (S,) and unit gradients (S, 2) at every point."""
@@ -99,30 +103,33 @@ class LocalClearance:
 
     def _eight(self, pts: np.ndarray,
                below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # laid out (8, S): numpy reduces across 8 long rows far faster than along short ones
         cs = self.cs
         h, w = self.shape
         col = np.floor(np.clip(pts[:, 0] / cs, -1.0, w + 0.999999)).astype(np.int64)
         row = np.floor(np.clip(pts[:, 1] / cs, -1.0, h + 0.999999)).astype(np.int64)
+        cell = (row + 1) * (w + 2) + (col + 1)
         lx = pts[:, 0] - col * cs
         by = pts[:, 1] - row * cs
         rx = cs - lx
         ty = cs - by
-        cand = np.empty((len(pts), 8))
-        cand[:, 0], cand[:, 1], cand[:, 2], cand[:, 3] = lx, rx, by, ty
-        cand[:, 4] = np.hypot(lx, by)
-        cand[:, 5] = np.hypot(rx, by)
-        cand[:, 6] = np.hypot(lx, ty)
-        cand[:, 7] = np.hypot(rx, ty)
-        cand[~self.mask[row + 1, col + 1]] = cs
-        d = cand.min(axis=1)
-        inside = self.self_occ[row + 1, col + 1]
+        lx2, rx2, by2, ty2 = lx * lx, rx * rx, by * by, ty * ty
+        cand = np.empty((8, len(pts)))
+        cand[0], cand[1], cand[2], cand[3] = lx, rx, by, ty
+        np.sqrt(lx2 + by2, out=cand[4])
+        np.sqrt(rx2 + by2, out=cand[5])
+        np.sqrt(lx2 + ty2, out=cand[6])
+        np.sqrt(rx2 + ty2, out=cand[7])
+        cand += np.take(self.free_add_t, cell, axis=1)
+        d = np.minimum(np.minimum.reduce(cand, axis=0), cs)
+        inside = np.take(self.self_occ_flat, cell)
         if inside.any():
             d[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
         act = np.flatnonzero(d < min(below, cs))
         g = np.empty((len(act), 2))
         if len(act):
             a_in = inside[act]
-            j = np.argmin(cand[act], axis=1)
+            j = np.argmin(cand[:, act], axis=0)
             edge = (j < 4) & ~a_in
             g[edge] = self._EDGE_GRAD[j[edge]]
             corner = (j >= 4) & ~a_in
@@ -207,20 +214,28 @@ class Objective:
 
     def __post_init__(self) -> None:
         gl_x, gl_w = np.polynomial.legendre.leggauss(16)
-        nodes = tuple((gl_x + 1.0) / 2.0)
-        _, dl, _ = spline.sample_matrices(self.n_ctrl, 16, nodes)
-        self.wl = np.tile(gl_w / 2.0, self.n_ctrl - 3)
-        a, d, e = spline.sample_matrices(self.n_ctrl, self.per_piece)
-        # one stacked matrix: a single GEMM gives every quantity, and one gives the gradient
-        self.nl, self.nc = len(dl), len(a)
-        blocks = [dl, a] + ([d, e] if self.kmax is not None else [])
-        self.m = np.vstack(blocks)
-        self.mt = np.ascontiguousarray(self.m.T)
+        u_len = (gl_x + 1.0) / 2.0
+        u_con = np.linspace(0.0, 1.0, self.per_piece)
+        d1 = bezier.derivative_basis(3, u_len)
+        blocks = [d1, bezier.bernstein(3, u_con)]
+        if self.kmax is not None:
+            blocks += [bezier.derivative_basis(3, u_con),
+                       bezier.bernstein(1, u_con) @ spline.SECOND_DIFF]
+        basis = np.vstack(blocks)  # (S, 4): one piece's samples from its Bezier points
+        pieces = self.n_ctrl - 3
+        # per piece, samples from the four B-spline control points it depends on
+        self.w = basis[None] @ spline.local_extraction(self.n_ctrl)  # (K, S, 4)
+        self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
+        self.idx = np.arange(pieces)[:, None] + np.arange(4)[None, :]
+        self.wl = np.tile(gl_w / 2.0, pieces)
+        self.nl, self.nc = 16, self.per_piece
 
     def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        y = self.m @ q
+        y = self.w @ q[self.idx]  # (K, S, 2)
         nl, nc = self.nl, self.nc
-        return y, y[:nl], y[nl : nl + nc], y[nl + nc : nl + 2 * nc], y[nl + 2 * nc :]
+        flat = lambda a: a.reshape(-1, 2)  # noqa: E731
+        return (y, flat(y[:, :nl]), flat(y[:, nl : nl + nc]),
+                flat(y[:, nl + nc : nl + 2 * nc]), flat(y[:, nl + 2 * nc :]))
 
     def length(self, q: np.ndarray) -> float:
         _, v, _, _, _ = self._parts(q)
@@ -240,16 +255,18 @@ class Objective:
     def value_grad(self, q: np.ndarray, weight: float,
                    kweight: float) -> tuple[float, np.ndarray]:
         y, v, pts, p1, p2 = self._parts(q)
-        nl, nc = self.nl, self.nc
+        pieces, nl, nc = len(y), self.nl, self.nc
         gy = np.zeros_like(y)
         sp = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
         f = float(sp @ self.wl)
-        gy[:nl] = v * (self.wl / sp)[:, None]
+        gy[:, :nl] = (v * (self.wl / sp)[:, None]).reshape(pieces, nl, 2)
         d, act, dg = self.clear.active(pts, self.threshold)
         if len(act):
             short = self.threshold - d[act]
             f += weight * float(short @ short)
-            gy[nl + act] = (-2.0 * weight * short)[:, None] * dg
+            gc = np.zeros((pieces * nc, 2))
+            gc[act] = (-2.0 * weight * short)[:, None] * dg
+            gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
         if self.kmax is not None:
             kap, cross, s2 = _kappa(p1, p2)
             ex = np.maximum(np.abs(kap) - self.kmax, 0.0)
@@ -259,12 +276,18 @@ class Objective:
                 f += kweight * float(e @ e)
                 coef = (2.0 * kweight * e * np.sign(kap[hot]))[:, None]
                 s15 = s[:, None] ** 1.5
-                dk1 = (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
-                       - 3.0 * (c / s**2.5)[:, None] * a1)
-                dk2 = np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
-                gy[nl + nc + hot] = coef * dk1
-                gy[nl + 2 * nc + hot] = coef * dk2
-        return f, self.mt @ gy
+                g1 = np.zeros((pieces * nc, 2))
+                g2 = np.zeros((pieces * nc, 2))
+                g1[hot] = coef * (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
+                                  - 3.0 * (c / s**2.5)[:, None] * a1)
+                g2[hot] = coef * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
+                gy[:, nl + nc : nl + 2 * nc] = g1.reshape(pieces, nc, 2)
+                gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
+        gw = self.wt @ gy  # (K, 4, 2)
+        g = np.zeros((self.n_ctrl, 2))
+        for j in range(4):
+            g[j : j + pieces] += gw[:, j]
+        return f, g
 
 
 def _kappa(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

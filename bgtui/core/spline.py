@@ -20,6 +20,7 @@ from bgtui.core import bezier
 
 _D1 = 3.0 * np.array([[-1.0, 1, 0, 0], [0, -1, 1, 0], [0, 0, -1, 1]])  # cubic -> hodograph
 _D2 = 6.0 * np.array([[1.0, -2, 1, 0], [0, 1, -2, 1]])  # cubic -> second derivative
+SECOND_DIFF = _D2
 
 
 @lru_cache(maxsize=64)
@@ -43,6 +44,19 @@ def extraction(n_ctrl: int) -> np.ndarray:
             ctrl = new
             knots.insert(k + 1, u)
     out = np.stack([ctrl[3 * k : 3 * k + 4] for k in range(pieces)])
+    out.flags.writeable = False
+    return out
+
+
+@lru_cache(maxsize=64)
+def local_extraction(n_ctrl: int) -> np.ndarray:
+    """The nonzero 4x4 blocks of :func:`extraction`: ``piece_k = L[k] @ Q[k : k + 4]``.
+
+    B-spline locality: on the k-th knot span only the basis functions k .. k+3 are nonzero,
+    so each piece depends on four consecutive control points (cost O(N) instead of O(N^2)).
+    """
+    x = extraction(n_ctrl)
+    out = np.stack([x[k][:, k : k + 4] for k in range(len(x))])
     out.flags.writeable = False
     return out
 

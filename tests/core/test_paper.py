@@ -1,0 +1,97 @@
+"""The paper's GA, faithfully: its settings, determinism, history, Remark 3, polyline baseline."""
+
+import numpy as np
+import pytest
+
+from bgtui.core import bezier
+from bgtui.core.config import PlanConfig
+from bgtui.core.engine import Candidate, Planner
+from bgtui.core.grid import Grid
+from bgtui.core.paper import PaperGA
+from bgtui.core.problem import Problem
+from bgtui.io.bundled import path_of
+from bgtui.io.maps import load_map
+
+PAPER = load_map(path_of("paper_fig2.map"))
+
+
+def small(**kw):
+    return PlanConfig.for_algorithm("paper", population=30, generations=15, **kw)
+
+
+def test_same_seed_same_run_bit_for_bit():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    a = Planner(prob, small(seed=4)).run_to_end()
+    b = Planner(prob, small(seed=4)).run_to_end()
+    assert a.history == b.history
+    assert np.array_equal(a.control_points, b.control_points)
+    c = Planner(prob, small(seed=5)).run_to_end()
+    assert c.history != a.history
+
+
+def test_history_has_one_row_per_generation_and_best_never_worsens():
+    prob = Problem(PAPER, PAPER.cell(15), PAPER.cell(240))
+    r = Planner(prob, small(seed=2)).run_to_end()
+    assert [h.generation for h in r.history] == list(range(16))
+    best = [h.best for h in r.history]
+    assert all(b2 <= b1 for b1, b2 in zip(best, best[1:]))
+    assert all(h.population_best >= h.best for h in r.history)
+    # Table I's minimal generation: first generation at which the final best was reached
+    assert best[r.generation_found] == best[-1]
+    assert r.generation_found == 0 or best[r.generation_found - 1] > best[-1]
+
+
+def test_objective_is_length_plus_penalty_per_infeasible_sample():
+    grid = Grid.from_rows(["....", ".@@.", "....", "...."])
+    prob = Problem(grid, (0, 0), (3, 3))
+    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", control_points=1, samples=11))
+    # the control point at the centre of the occupied cell (1, 2): a quadratic through it
+    ctrl = ga.control_polygons(np.array([[grid.gene_of(1, 2)]]))
+    length, hits = ga.evaluate(ctrl)
+    pts = bezier.evaluate(ctrl[0], np.linspace(0, 1, 11))
+    cells = np.floor(pts / 10).astype(int)
+    expected = sum(bool(grid.occupied[r, c]) for c, r in cells)
+    assert hits[0] == expected > 0
+    assert length[0] == pytest.approx(bezier.arc_length(ctrl[0]), rel=1e-9)
+
+
+def test_polyline_mode_scores_the_straight_pieces_through_the_same_points():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", curve="polyline"))
+    ctrl = ga.control_polygons(np.array([[17, 34, 51, 68, 85, 102, 119, 136]]))
+    length, _ = ga.evaluate(ctrl)
+    assert length[0] == pytest.approx(np.linalg.norm(np.diff(ctrl[0], axis=0), axis=1).sum())
+    path = ga.build_path(ctrl[0])
+    assert all(len(s) == 2 for s in path.segments)
+
+
+def test_remark_3_drops_coincident_control_points():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", control_points=4))
+    pts = np.array([[5.0, 5.0], [55.0, 55.0], [55.0, 55.0], [155.0, 5.0], [75.0, 35.0],
+                    [155.0, 5.0]])
+    cand = Candidate(0.0, 0.0, 0, pts, 0)
+    assert ga.final_points(cand).tolist() == [[5.0, 5.0], [55.0, 55.0], [75.0, 35.0],
+                                              [155.0, 5.0]]
+
+
+def test_padding_genes_decode_to_occupied_cells_of_a_non_square_map():
+    grid = Grid.empty(5, 3)  # padded to 8x8
+    prob = Problem(grid, (0, 0), (4, 2))
+    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", control_points=1, samples=3))
+    # gene 63 is cell (7, 7) of the padded square: outside the map, so occupied
+    ctrl = ga.control_polygons(np.array([[63]]))
+    assert tuple(ctrl[0, 1]) == (75.0, 75.0)
+    _, hits = ga.evaluate(ctrl)
+    assert hits[0] >= 1
+
+
+def test_the_result_is_certified_not_trusted():
+    # a tiny population on the paper map usually cuts a wall; the export must say so
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(240))
+    r = Planner(prob, PlanConfig.for_algorithm("paper", population=4, generations=2,
+                                               seed=0)).run_to_end()
+    from bgtui.core.collision import certify
+    assert r.collision_free == certify(r.path, PAPER).feasible
+    if r.sampled_hits > 0:
+        assert not r.feasible

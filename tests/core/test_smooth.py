@@ -1,0 +1,93 @@
+"""The default planner: certified feasible, near the exact lower bound, limits honoured."""
+
+import numpy as np
+import pytest
+
+from bgtui.core.collision import certify, point_clearance
+from bgtui.core.config import PlanConfig
+from bgtui.core.curvature import certify_curvature
+from bgtui.core.engine import Planner
+from bgtui.core.grid import Grid
+from bgtui.core.problem import Problem
+from bgtui.core.smooth import LocalClearance
+from bgtui.io.bundled import path_of
+from bgtui.io.maps import load_map
+
+PAPER = load_map(path_of("paper_fig2.map"))
+
+
+@pytest.mark.parametrize("start, goal", [(0, 15), (15, 255)])
+def test_paper_queries_are_certified_and_within_one_percent(start, goal):
+    prob = Problem(PAPER, PAPER.cell(start), PAPER.cell(goal))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=1)).run_to_end()
+    assert r.feasible and certify(r.path, PAPER).feasible
+    assert 0.0 <= r.gap + 1e-12 and r.gap < 0.01
+
+
+def test_curvature_limit_is_certified_on_the_paper_map():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(240))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=3,
+                                               max_curvature=0.1)).run_to_end()
+    assert r.feasible and r.max_curvature <= 0.1
+    assert certify_curvature(r.path, 0.1).ok
+    assert r.length < 247.8467  # the paper's Table I value for this query
+    assert r.gap < 0.03
+
+
+def test_clearance_is_kept_from_every_square_and_the_boundary():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, clearance=2.0)).run_to_end()
+    assert r.feasible
+    assert certify(r.path, PAPER, clearance=2.0).feasible
+    s = r.path.sample(0.5)
+    assert point_clearance(PAPER, np.column_stack([s["x"], s["y"]])).min() >= 2.0
+
+
+def test_joins_are_c2():
+    prob = Problem(PAPER, PAPER.cell(15), PAPER.cell(240))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
+    from bgtui.core.bezier import derivative
+    one, zero = np.array([1.0]), np.array([0.0])
+    for a, b in zip(r.path.segments, r.path.segments[1:]):
+        assert np.allclose(derivative(a, one), derivative(b, zero), atol=1e-7)
+        assert np.allclose(derivative(a, one, 2), derivative(b, zero, 2), atol=1e-6)
+
+
+def test_elitism_never_worsens_the_best():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=2)).run_to_end()
+    best = [h.best for h in r.history]
+    assert all(b2 <= b1 + 1e-9 for b1, b2 in zip(best, best[1:]))
+
+
+def test_same_seed_same_result():
+    prob = Problem(PAPER, PAPER.cell(240), PAPER.cell(255))
+    cfg = PlanConfig.for_algorithm("bgtui", seed=7, generations=3, population=4)
+    a, b = Planner(prob, cfg).run_to_end(), Planner(prob, cfg).run_to_end()
+    assert np.array_equal(a.control_points, b.control_points) and a.history == b.history
+
+
+class TestLocalClearance:
+    GRID = Grid.from_rows(["...", ".@.", "..."])
+
+    def test_edge_corner_and_inside_distances(self):
+        lc = LocalClearance(self.GRID.occupied, 10.0, 1)
+        pts = np.array([[15.0, 5.0], [5.0, 5.0], [15.0, 15.0], [12.0, 15.0], [15.0, 25.5]])
+        d, g = lc(pts)
+        assert d[0] == pytest.approx(5.0)  # below the square: edge distance
+        assert d[1] == pytest.approx(5.0)  # the bottom-left boundary is 5 away too
+        assert d[2] == pytest.approx(-5.0)  # centre of the square: depth 5
+        assert d[3] == pytest.approx(-2.0)
+        assert g[3].tolist() == [-1.0, 0.0]  # pushed out through the nearest edge
+        assert d[4] == pytest.approx(4.5)  # the top boundary at y = 30
+        assert g[4].tolist() == [0.0, -1.0]
+
+    def test_fast_and_general_paths_agree(self):
+        rng = np.random.default_rng(0)
+        occ = rng.random((12, 9)) < 0.3
+        fast = LocalClearance(occ, 10.0, 1)
+        pts = rng.uniform(-3, 100, (4000, 2))
+        d1, g1 = fast(pts)
+        d2, g2 = fast._general(pts)
+        near = d2 < 10.0
+        assert np.allclose(d1[near], d2[near]) and np.allclose(g1[near], g2[near])

@@ -1,0 +1,146 @@
+"""The headless CLI as an API: exit codes, stdout is JSON Lines, errors are one line."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bgtui.cli import Exit, main
+from bgtui.io.bundled import path_of
+
+PAPER = str(path_of("paper_fig2.map"))
+FAST = ["--population", "20", "--generations", "5"]
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_batch_writes_an_export_and_a_json_line(tmp_path, capsys):
+    out = tmp_path / "p.json"
+    code, stdout, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                            "--algorithm", "paper", "--seed", "1", *FAST, "--out", str(out))
+    assert code == Exit.OK
+    (line,) = stdout.splitlines()
+    rec = json.loads(line)
+    doc = json.loads(out.read_text())
+    assert rec["type"] == "run" and rec["out"] == str(out)
+    assert rec["length"] == doc["length"] and rec["feasible"] == doc["feasible"]
+    assert doc["format"] == "bgtui.path/1" and doc["planner"]["algorithm"] == "paper"
+    assert doc["start"] == {"cell": 0, "col": 0, "row": 0, "x": 5.0, "y": 5.0}
+    assert "0 -> 15" in err
+
+
+def test_col_row_queries_and_the_default_algorithm(tmp_path, capsys):
+    out = tmp_path / "p.json"
+    code, stdout, _ = run(capsys, "--batch", PAPER, "--start", "0,15", "--goal", "15,15",
+                          "--generations", "2", "--population", "4", "--out", str(out),
+                          "--quiet")
+    assert code == Exit.OK
+    rec = json.loads(stdout)
+    assert (rec["start"], rec["goal"], rec["algorithm"]) == (240, 255, "bgtui")
+    assert rec["feasible"] is True
+
+
+def test_runs_give_one_export_per_seed_and_a_summary(tmp_path, capsys):
+    code, stdout, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                          "--algorithm", "paper", *FAST, "--runs", "3", "--seed", "10",
+                          "--out", str(tmp_path / "runs"), "--quiet")
+    assert code == Exit.OK
+    lines = [json.loads(x) for x in stdout.splitlines()]
+    assert [x["type"] for x in lines] == ["run", "run", "run", "summary"]
+    assert [x["seed"] for x in lines[:3]] == [10, 11, 12]
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 3
+    s = lines[3]
+    assert s["length_best"] == min(x["length"] for x in lines[:3])
+
+
+def test_scen_file_plans_every_query(tmp_path, capsys):
+    scen = tmp_path / "q.scen"
+    # y counts from the top: (0, 15) is cell 0, (15, 0) is cell 255
+    scen.write_text("version 1\n0\tpaper_fig2.map\t16\t16\t0\t15\t15\t15\t190.3\n"
+                    "0\tpaper_fig2.map\t16\t16\t0\t15\t15\t0\t218.5\n")
+    code, stdout, _ = run(capsys, "--batch", PAPER, "--scen", str(scen), "--algorithm",
+                          "paper", *FAST, "--out", str(tmp_path / "o"), "--quiet")
+    assert code == Exit.OK
+    recs = [json.loads(x) for x in stdout.splitlines()]
+    assert [(r["start"], r["goal"]) for r in recs] == [(0, 15), (0, 255)]
+
+
+@pytest.mark.parametrize("argv, code, words", [
+    (["--batch", "nope.map", "--start", "0", "--goal", "1"], Exit.INPUT, "nope.map"),
+    (["--batch", PAPER, "--start", "7", "--goal", "0"], Exit.QUERY, "occupied"),
+    (["--batch", PAPER, "--start", "0", "--goal", "0"], Exit.QUERY, "same cell"),
+    (["--batch", PAPER, "--start", "0", "--goal", "999"], Exit.QUERY, "--goal"),
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--population", "1"], Exit.USAGE,
+     "--population"),
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--crossover", "2"], Exit.USAGE,
+     "--crossover"),
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--generations", "0"], Exit.USAGE,
+     "--generations"),
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--mutation", "x"], Exit.USAGE,
+     "--mutation"),
+    (["--batch", PAPER, "--goal", "15"], Exit.USAGE, "--start"),
+    (["--bogus"], Exit.USAGE, "--bogus"),
+])
+def test_bad_input_is_one_line_and_a_nonzero_exit(tmp_path, capsys, argv, code, words):
+    out = tmp_path / "never.json"
+    got, stdout, err = run(capsys, *argv, "--out", str(out))
+    assert got == code
+    assert stdout == ""
+    assert len(err.strip().splitlines()) == 1 and words in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_an_unreachable_goal_is_found_before_any_ga_runs(tmp_path, capsys):
+    walled = tmp_path / "w.map"
+    walled.write_text("type octile\nheight 3\nwidth 3\nmap\n.@.\n.@.\n.@.\n")
+    got, _, err = run(capsys, "--batch", str(walled), "--start", "0", "--goal", "2",
+                      "--out", str(tmp_path / "o.json"))
+    assert got == Exit.QUERY and "unreachable" in err
+
+
+def test_an_unwritable_output_is_reported(tmp_path, capsys):
+    target = tmp_path / "missing-dir" / "p.json"
+    got, _, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                      "--algorithm", "paper", *FAST, "--out", str(target))
+    assert got == Exit.OUTPUT and str(target) in err
+    assert not target.exists()
+
+
+def test_strict_exits_6_when_a_plan_is_not_certified(tmp_path, capsys):
+    # two individuals, one generation: the paper's GA cannot avoid the walls on 0 -> 240
+    got, stdout, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "240",
+                         "--algorithm", "paper", "--population", "2", "--generations", "1",
+                         "--strict", "--quiet", "--out", str(tmp_path / "p.json"))
+    rec = json.loads(stdout)
+    assert got == (Exit.OK if rec["feasible"] else Exit.INFEASIBLE)
+
+
+def test_version_and_help():
+    for flag, word in (("--version", "bgtui 0."), ("--help", "--batch")):
+        p = subprocess.run([sys.executable, "-m", "bgtui", flag], capture_output=True,
+                           text=True)
+        assert p.returncode == 0 and word in p.stdout
+
+
+def test_batch_as_a_real_process_imports_no_textual(tmp_path):
+    out = tmp_path / "p.json"
+    code = ("import runpy, sys; sys.argv = ['bgtui'] + sys.argv[1:];"
+            "from bgtui.cli import main; rc = main();"
+            "bad = [m for m in sys.modules if m.split('.')[0] in "
+            "('textual', 'plotext', 'textual_plotext')];"
+            "print('UI:', bad, file=sys.stderr); raise SystemExit(rc)")
+    p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, "--start", "0",
+                        "--goal", "15", "--algorithm", "paper", *FAST, "--out", str(out)],
+                       capture_output=True, text=True, env={**os.environ, "NO_COLOR": "1"})
+    assert p.returncode == 0, p.stderr
+    assert "UI: []" in p.stderr
+    assert json.loads(p.stdout)["out"] == str(out)
+    assert json.loads(Path(out).read_text())["format"] == "bgtui.path/1"
