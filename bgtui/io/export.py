@@ -114,7 +114,22 @@ def metrics(result: PlanResult) -> dict[str, Any]:
 
 
 def dumps(result: PlanResult) -> str:
-    return json.dumps(to_document(result), indent=2, allow_nan=False) + "\n"
+    """The export as text: indented, with every flat list or object (a point, a sample, a
+    history row) on one line, so a 2,000-sample export stays readable and diffable."""
+    return _format(to_document(result), 0) + "\n"
+
+
+def _format(obj: Any, level: int) -> str:
+    flat = lambda v: not isinstance(v, (dict, list))  # noqa: E731
+    if isinstance(obj, dict) and obj and not all(flat(v) for v in obj.values()):
+        pad = "  " * (level + 1)
+        items = [f"{pad}{json.dumps(k)}: {_format(v, level + 1)}" for k, v in obj.items()]
+        return "{\n" + ",\n".join(items) + "\n" + "  " * level + "}"
+    if isinstance(obj, list) and obj and not all(flat(v) for v in obj):
+        pad = "  " * (level + 1)
+        items = [pad + _format(v, level + 1) for v in obj]
+        return "[\n" + ",\n".join(items) + "\n" + "  " * level + "]"
+    return json.dumps(obj, allow_nan=False)
 
 
 def write(result: PlanResult, path: str) -> None:

@@ -1,0 +1,92 @@
+"""The bgtui.path/1 export: the bytes are the contract, and every figure is the curve's own."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from syrupy.extensions.single_file import SingleFileSnapshotExtension, WriteMode
+
+from bgtui.core import bezier
+from bgtui.core.collision import certify
+from bgtui.core.config import PlanConfig
+from bgtui.core.engine import Planner
+from bgtui.core.grid import Grid
+from bgtui.core.problem import Problem
+from bgtui.io import export
+
+
+class JSONSnapshot(SingleFileSnapshotExtension):
+    _write_mode = WriteMode.TEXT
+    _file_extension = "json"
+
+
+GRID = Grid.from_rows([
+    "........",
+    "..@@....",
+    "..@@..@.",
+    "......@.",
+], name="golden")
+
+
+def golden_result(curve: str = "polyline"):
+    prob = Problem(GRID, (0, 0), (7, 3))
+    cfg = PlanConfig.for_algorithm("paper", population=8, generations=3, control_points=2,
+                                   samples=20, curve=curve, seed=3)
+    r = Planner(prob, cfg).run_to_end()
+    # timings are the only thing that varies between runs
+    return dataclasses.replace(r, timings={k: 0.0 for k in r.timings})
+
+
+def test_polyline_export_bytes_are_stable(snapshot):
+    assert export.dumps(golden_result()) == snapshot(extension_class=JSONSnapshot)
+
+
+def test_export_figures_are_what_the_curve_really_has(tmp_path):
+    r = golden_result("bezier")
+    out = tmp_path / "p.json"
+    export.write(r, str(out))
+    doc = json.loads(out.read_text())
+    segs = [np.array(s) for s in doc["segments"]]
+    path = bezier.Path(tuple(segs))
+    assert doc["length"] == pytest.approx(path.length(), rel=1e-12)
+    assert doc["feasible"] == certify(path, GRID).feasible
+    assert doc["max_curvature"] == pytest.approx(path.max_abs_curvature(), rel=1e-9)
+    s = doc["samples"]
+    assert s[0]["s"] == 0.0 and s[-1]["s"] == pytest.approx(doc["length"], rel=1e-9)
+    assert (s[-1]["x"], s[-1]["y"]) == (75.0, 35.0)
+    assert max(abs(x["curvature"]) for x in s) <= doc["max_curvature"] * (1 + 1e-9)
+    assert doc["map"] == {"name": "golden", "width": 8, "height": 4, "cell_size": 10.0,
+                          "origin": [0.0, 0.0]}
+    assert len(doc["planner"]["history"]) == 4
+    assert doc["planner"]["parameters"]["population"] == 8
+
+
+def test_map_origin_shifts_every_exported_coordinate(tmp_path):
+    grid = Grid(GRID.occupied, cell_size=0.5, origin=(-2.0, 3.0), name="ros")
+    prob = Problem(grid, (0, 0), (7, 3))
+    cfg = PlanConfig.for_algorithm("paper", population=6, generations=2, control_points=2,
+                                   curve="polyline", seed=1)
+    doc = export.to_document(Planner(prob, cfg).run_to_end())
+    assert doc["start"]["x"] == pytest.approx(-2.0 + 0.25)
+    assert doc["start"]["y"] == pytest.approx(3.0 + 0.25)
+    assert doc["segments"][0][0] == [doc["start"]["x"], doc["start"]["y"]]
+    assert doc["goal"]["cell"] == 7 + 3 * 8
+
+
+def test_a_failed_write_leaves_the_old_file(tmp_path, monkeypatch):
+    out = tmp_path / "p.json"
+    out.write_text("old")
+    r = golden_result()
+    monkeypatch.setattr(export, "dumps", lambda _r: (_ for _ in ()).throw(OSError("disk")))
+    with pytest.raises(OSError):
+        export.write(r, str(out))
+    assert out.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["p.json"]
+
+
+def test_non_finite_values_are_written_as_null():
+    r = dataclasses.replace(golden_result(), lower_bound=math.inf, max_curvature=math.inf)
+    doc = json.loads(export.dumps(r))
+    assert doc["lower_bound"] is None and doc["gap"] is None and doc["max_curvature"] is None
