@@ -57,9 +57,11 @@ class PaperGA:
         self.start = problem.start_xy
         self.goal = problem.goal_xy
         t = np.linspace(0.0, 1.0, config.samples)
-        self._basis = bezier.bernstein(self.k + 1, t)  # (S, K+2)
         nodes, self._gl_w = bezier.gauss_nodes()
-        self._gl_basis = bezier.derivative_basis(self.k + 1, nodes)  # (64, K+2)
+        # sample points and Gauss-Legendre velocities from one GEMM: (S + 64, K + 2)
+        self._basis = np.vstack([bezier.bernstein(self.k + 1, t),
+                                 bezier.derivative_basis(self.k + 1, nodes)])
+        self._s = len(t)
         self._poly = _polyline_params(config.samples, self.k + 1)
 
     # -- evaluation -------------------------------------------------------------------------
@@ -75,9 +77,9 @@ class PaperGA:
     def evaluate(self, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Length (P,) and sampled infeasible-point counts (P,) of each individual's path."""
         if self.config.curve == "bezier":
-            samples = bezier.apply_basis(self._basis, ctrl)
-            vel = bezier.apply_basis(self._gl_basis, ctrl)
-            length = np.hypot(vel[..., 0], vel[..., 1]) @ self._gl_w
+            both = bezier.apply_basis(self._basis, ctrl)
+            samples, vel = both[:, : self._s], both[:, self._s :]
+            length = np.sqrt(vel[..., 0] ** 2 + vel[..., 1] ** 2) @ self._gl_w
         else:
             seg, frac = self._poly
             a, b = ctrl[:, seg], ctrl[:, seg + 1]
