@@ -88,28 +88,29 @@ def reference_ga(grid: Grid, start: tuple[int, int], goal: tuple[int, int], cfg:
 
     nb = k * bits
     pop = [[rnd.randrange(2) for _ in range(nb)] for _ in range(cfg.population)]
-    best = math.inf
-    for gen in range(cfg.generations + 1):
-        if gen:
-            fit = [1.0 / o for o in objs]
-            total = sum(fit)
-            parents = []
-            for _ in range(cfg.population):
-                pick, acc = rnd.random() * total, 0.0
-                for i, f in enumerate(fit):
-                    acc += f
-                    if acc > pick:
-                        break
-                parents.append(list(pop[i]))
-            for i in range(0, cfg.population - 1, 2):
-                if rnd.random() < cfg.crossover:
-                    cut = rnd.randrange(1, nb)
-                    a, b = parents[i], parents[i + 1]
-                    a[cut:], b[cut:] = b[cut:], a[cut:]
-            for c in parents:
-                if rnd.random() < cfg.mutation:
-                    c[rnd.randrange(nb)] ^= 1
-            pop = parents
+    objs = [objective(c) for c in pop]
+    best = min(objs)
+    for _ in range(cfg.generations):
+        fit = [1.0 / o for o in objs]
+        total = sum(fit)
+        parents = []
+        for _ in range(cfg.population):
+            pick, acc, chosen = rnd.random() * total, 0.0, len(fit) - 1
+            for j, f in enumerate(fit):
+                acc += f
+                if acc > pick:
+                    chosen = j
+                    break
+            parents.append(list(pop[chosen]))
+        for j in range(0, cfg.population - 1, 2):
+            if rnd.random() < cfg.crossover:
+                cut = rnd.randrange(1, nb)
+                a, b = parents[j], parents[j + 1]
+                a[cut:], b[cut:] = b[cut:], a[cut:]
+        for c in parents:
+            if rnd.random() < cfg.mutation:
+                c[rnd.randrange(nb)] ^= 1
+        pop = parents
         objs = [objective(c) for c in pop]
         best = min(best, min(objs))
     return best

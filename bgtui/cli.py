@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import statistics
 import sys
 from enum import IntEnum
@@ -69,13 +68,19 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--goal", help="goal cell: a cell number or col,row")
     q.add_argument("--scen", help="MovingAI .scen file: plan every query in it")
     q.add_argument("--out", help="export file (a folder when there are several plans)")
+    q.add_argument("--svg", help="also write an SVG picture (map, control points, hull, path) "
+                   "and its .convergence.svg and .curvature.svg plots; a folder when there "
+                   "are several plans")
     q.add_argument("--strict", action="store_true",
                    help="exit 6 if any plan is not certified feasible")
     q.add_argument("--quiet", action="store_true", help="no summary on stderr")
     g = p.add_argument_group("planner (defaults are the algorithm's own)")
-    g.add_argument("--algorithm", default=None, help="bgtui (default: smooth, certified, near-shortest) or paper (the paper's GA, faithfully)")
+    g.add_argument("--algorithm", default=None,
+                   help="bgtui (default: smooth, certified, near-shortest) or paper (the "
+                   "paper's GA, faithfully)")
     g.add_argument("--seed", type=_int("--seed"), default=None, help="random seed (default 0)")
-    g.add_argument("--runs", type=_int("--runs"), default=1, help="seeds per query: seed, seed+1, ...")
+    g.add_argument("--runs", type=_int("--runs"), default=1,
+                   help="seeds per query: seed, seed+1, ...")
     g.add_argument("--population", type=_int("--population"))
     g.add_argument("--generations", type=_int("--generations"))
     g.add_argument("--crossover", type=_float("--crossover"), help="crossover probability")
@@ -215,6 +220,12 @@ def _batch(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CliError(Exit.OUTPUT, f"{args.out}: cannot create the output folder: "
                            f"{exc.strerror or exc}")
+        if args.svg:
+            try:
+                FsPath(args.svg).mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise CliError(Exit.OUTPUT, f"{args.svg}: cannot create the SVG folder: "
+                               f"{exc.strerror or exc}")
     elif outdir.is_dir():
         raise CliError(Exit.OUTPUT, f"{args.out}: is a folder; give a file name for --out")
     ui = _Summary(quiet=args.quiet)
@@ -224,6 +235,9 @@ def _batch(args: argparse.Namespace) -> int:
         for cfg in configs:
             target = _target(outdir, grid.name or FsPath(args.map).stem, prob, cfg.seed, many)
             result = _plan_one(prob, cfg, target)
+            if args.svg:
+                svg = FsPath(args.svg) / (target.stem + ".svg") if many else FsPath(args.svg)
+                _write_svgs(result, svg)
             results.append(result)
             all_feasible &= result.feasible
             _emit({"type": "run", "out": str(target), **_run_record(result)})
@@ -255,6 +269,22 @@ def _plan_one(prob, cfg, target: FsPath):
     except OSError as exc:
         raise CliError(Exit.OUTPUT, f"{target}: cannot write the export: {exc.strerror or exc}")
     return result
+
+
+def _write_svgs(result, target: FsPath) -> None:
+    """The plan picture at ``target`` and its two plots beside it."""
+    from bgtui.io import svg
+
+    base = target.with_suffix("") if target.suffix.lower() == ".svg" else target
+    for name, text in ((target, svg.plan_svg(result)),
+                       (base.with_name(base.name + ".convergence.svg"),
+                        svg.convergence_svg(result)),
+                       (base.with_name(base.name + ".curvature.svg"),
+                        svg.curvature_svg(result))):
+        try:
+            svg.write_svg(text, str(name))
+        except OSError as exc:
+            raise CliError(Exit.OUTPUT, f"{name}: cannot write the SVG: {exc.strerror or exc}")
 
 
 def _finite(v: float) -> float | None:

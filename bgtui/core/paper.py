@@ -93,16 +93,11 @@ class PaperGA:
         cfg = self.config
         pop = rng.integers(0, 2, size=(cfg.population, self.k * self.bits), dtype=np.uint8)
         best: Candidate | None = None
-        for gen in range(cfg.generations + 1):
-            if gen > 0:
-                parents = pop[operators.roulette(fitness, cfg.population, rng)]
-                pop = operators.single_point_crossover(parents, cfg.crossover, rng)
-                pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
-            genes = operators.decode(pop, self.k, self.bits)
-            ctrl = self.control_polygons(genes)
+        gen = 0
+        while True:
+            ctrl = self.control_polygons(operators.decode(pop, self.k, self.bits))
             length, hits = self.evaluate(ctrl)
             objective = length + cfg.penalty * hits
-            fitness = 1.0 / objective
             i = int(np.argmin(objective))
             if best is None or objective[i] < best.objective:
                 best = Candidate(objective=float(objective[i]), length=float(length[i]),
@@ -110,6 +105,13 @@ class PaperGA:
             yield Step(generation=gen, best=best, population_best=float(objective[i]),
                        mean=float(objective.mean()),
                        feasible_share=float(np.mean(hits == 0)))
+            if gen == cfg.generations:
+                return
+            # the next generation: roulette on fitness 1 / objective (eq. 9, 10), then operators
+            parents = pop[operators.roulette(1.0 / objective, cfg.population, rng)]
+            pop = operators.single_point_crossover(parents, cfg.crossover, rng)
+            pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
+            gen += 1
 
     def final_points(self, best: Candidate) -> np.ndarray:
         """Remark 3: drop interior control points coinciding with an earlier point or the goal."""

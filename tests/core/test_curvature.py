@@ -3,7 +3,6 @@
 import math
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -55,5 +54,6 @@ def test_a_certified_limit_holds_on_a_dense_sample(ctrl):
     cert = certify_curvature(bezier.Path.single(ctrl), limit)
     if cert.ok:
         assert np.all(dense <= limit * (1 + 1e-9))
-    tight = certify_curvature(bezier.Path.single(ctrl), float(dense.max()) * 0.99)
-    assert not tight.ok
+    if dense.max() > 1e-6:  # a straight (collinear, cusp-free) curve has kappa = 0 exactly
+        tight = certify_curvature(bezier.Path.single(ctrl), float(dense.max()) * 0.99)
+        assert not tight.ok
