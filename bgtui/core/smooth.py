@@ -394,6 +394,8 @@ def seed_polygon(waypoints: np.ndarray, spacing: float, corner: float) -> np.nda
 class SmoothGA:
     """The default algorithm; see the module docstring. Yields one Step per generation."""
 
+    penalty_growth = 2.0  # the constraint weight's factor per generation
+
     def __init__(self, problem: Problem, config: PlanConfig) -> None:
         from bgtui.core.shortest import shortest_path
 
@@ -458,7 +460,7 @@ class SmoothGA:
         best: Candidate | None = None
         for gen in range(cfg.generations + 1):
             if gen > 0:
-                weight = min(weight * 2.0, 1e7)
+                weight = min(weight * self.penalty_growth, 1e7)
                 children = []
                 for _ in range(cfg.population):
                     a, b = _tournament(scores, rng), _tournament(scores, rng)

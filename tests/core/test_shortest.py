@@ -1,0 +1,414 @@
+"""The exact shortest-path lower bound (bgtui.core.shortest)."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import deque
+from fractions import Fraction
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bgtui.core.grid import Grid
+from bgtui.core.shortest import ShortestPath, lower_bound, shortest_path
+
+MAPS = Path(__file__).resolve().parents[2] / "maps"
+
+
+# -- independent references ---------------------------------------------------------------------
+def _blocked_cell(occ: np.ndarray, c: int, r: int) -> bool:
+    h, w = occ.shape
+    return not (0 <= c < w and 0 <= r < h) or bool(occ[r, c])
+
+
+_QUADRANTS = ((0, 0), (-1, 0), (-1, -1), (0, -1))    # NE, NW, SW, SE cells of a vertex, in turn
+
+
+def _sides(dx: Fraction, dy: Fraction) -> set[int]:
+    """The quadrants next to the direction (dx, dy) leaving a vertex."""
+    if dx and dy:
+        return {0 if dx > 0 < dy else 1 if dx < 0 < dy else 2 if dx < 0 > dy else 3}
+    if dx:
+        return {0, 3} if dx > 0 else {1, 2}
+    return {0, 1} if dy > 0 else {2, 3}
+
+
+def ref_visible(occ: np.ndarray, p: tuple[Fraction, Fraction],
+                q: tuple[Fraction, Fraction]) -> bool:
+    """Visibility in the closure of the free space with pinches cut, by brute force.
+
+    Every piece between consecutive grid-line crossings is tested at its midpoint; at every grid
+    vertex passed, the free quadrants touched before and after must be joined around the vertex.
+    """
+    (px, py), (qx, qy) = p, q
+    dx, dy = qx - px, qy - py
+    if dx == 0 and dy == 0:
+        return True
+    ts = {Fraction(0), Fraction(1)}
+    for a, d in ((px, dx), (py, dy)):
+        if d:
+            lo, hi = sorted((a, a + d))
+            ts.update((k - a) / d for k in range(math.ceil(lo), math.floor(hi) + 1))
+    ts = sorted(ts)
+    for a, b in pairwise(ts):
+        x, y = px + (a + b) / 2 * dx, py + (a + b) / 2 * dy
+        if x.denominator == 1:
+            cells = [(x - 1, math.floor(y)), (x, math.floor(y))]
+        elif y.denominator == 1:
+            cells = [(math.floor(x), y - 1), (math.floor(x), y)]
+        else:
+            cells = [(math.floor(x), math.floor(y))]
+        if all(_blocked_cell(occ, int(c), int(r)) for c, r in cells):
+            return False
+    for t in ts[1:-1]:
+        x, y = px + t * dx, py + t * dy
+        if x.denominator == 1 and y.denominator == 1:
+            free, comp = _around(occ, int(x), int(y))
+            if not any(free[a] and free[b] and comp[a] == comp[b]
+                       for a in _sides(-dx, -dy) for b in _sides(dx, dy)):
+                return False
+    return True
+
+
+def _around(occ: np.ndarray, x: int, y: int) -> tuple[list[bool], list[int]]:
+    """Free flags of a vertex's quadrants and their components (neighbours share an edge)."""
+    free = [not _blocked_cell(occ, x + ox, y + oy) for ox, oy in _QUADRANTS]
+    comp = list(range(4))
+    for _ in range(4):
+        for i in range(4):
+            j = (i + 1) % 4
+            if free[i] and free[j]:
+                comp[i] = comp[j] = min(comp[i], comp[j])
+    return free, comp
+
+
+def ref_length(grid: Grid, start: tuple[float, float], goal: tuple[float, float]) -> float:
+    """Dijkstra over start, goal and every grid vertex with :func:`ref_visible` (cell size 1).
+
+    Pinch vertices (free quadrants in two components) are left out: a path bending there would
+    pass from one side of the pinch to the other, and within one side it is a useless bend.
+    """
+    occ = grid.occupied
+    s = (Fraction(start[0]), Fraction(start[1]))
+    t = (Fraction(goal[0]), Fraction(goal[1]))
+    for x, y in (s, t):
+        cols = [x - 1, x] if x.denominator == 1 else [math.floor(x)]
+        rows = [y - 1, y] if y.denominator == 1 else [math.floor(y)]
+        if not (0 <= x <= grid.width and 0 <= y <= grid.height) or all(
+                _blocked_cell(occ, int(c), int(r)) for c in cols for r in rows):
+            return math.inf
+    def pinch(x: int, y: int) -> bool:
+        free, comp = _around(occ, x, y)
+        return len({comp[i] for i in range(4) if free[i]}) > 1
+
+    nodes = [s, t] + [(Fraction(x), Fraction(y)) for x in range(grid.width + 1)
+                      for y in range(grid.height + 1) if not pinch(x, y)]
+    dist = [math.inf] * len(nodes)
+    dist[0] = 0.0
+    done = [False] * len(nodes)
+    heap = [(0.0, 0)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if done[u]:
+            continue
+        done[u] = True
+        if u == 1:
+            return d
+        for v in range(len(nodes)):
+            if not done[v] and ref_visible(occ, nodes[u], nodes[v]):
+                nd = d + math.hypot(nodes[v][0] - nodes[u][0], nodes[v][1] - nodes[u][1])
+                if nd < dist[v]:
+                    dist[v] = nd
+                    heapq.heappush(heap, (nd, v))
+    return math.inf
+
+
+def bfs_length(grid: Grid, a: tuple[int, int], b: tuple[int, int]) -> float:
+    """Length of a 4-connected path through free cell centres (a feasible path), inf if none."""
+    steps = {a: 0}
+    todo = deque([a])
+    while todo:
+        c, r = todo.popleft()
+        if (c, r) == b:
+            return steps[b] * grid.cell_size
+        for nb in ((c + 1, r), (c - 1, r), (c, r + 1), (c, r - 1)):
+            if nb not in steps and grid.is_free(*nb):
+                steps[nb] = steps[(c, r)] + 1
+                todo.append(nb)
+    return math.inf
+
+
+def min_clearance(grid: Grid, path: ShortestPath) -> float:
+    """Smallest distance from densely sampled points of the path to obstacles or the boundary."""
+    cs = grid.cell_size
+    pts = []
+    for (a, b), centre in zip(pairwise(path.points), path.arcs):
+        t = np.linspace(0.0, 1.0, 200)
+        if centre is None:
+            pts.append(np.outer(1 - t, a) + np.outer(t, b))
+        else:
+            r = math.dist(centre, a)
+            t0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
+            t1 = math.atan2(b[1] - centre[1], b[0] - centre[0])
+            t1 = t0 + (t1 - t0 + math.pi) % (2 * math.pi) - math.pi
+            ang = t0 + t * (t1 - t0)
+            pts.append(np.stack([centre[0] + r * np.cos(ang), centre[1] + r * np.sin(ang)], 1))
+    p = np.concatenate(pts)
+    w, h = grid.extent
+    best = np.minimum.reduce([p[:, 0], w - p[:, 0], p[:, 1], h - p[:, 1]])
+    for r, c in zip(*np.nonzero(grid.occupied)):
+        dx = np.maximum(np.maximum(c * cs - p[:, 0], 0), p[:, 0] - (c + 1) * cs)
+        dy = np.maximum(np.maximum(r * cs - p[:, 1], 0), p[:, 1] - (r + 1) * cs)
+        best = np.minimum(best, np.hypot(dx, dy))
+    return float(best.min())
+
+
+def piece_lengths(path: ShortestPath) -> float:
+    total = 0.0
+    for (a, b), centre in zip(pairwise(path.points), path.arcs):
+        if centre is None:
+            total += math.dist(a, b)
+        else:
+            r = math.dist(centre, a)
+            cos = ((a[0] - centre[0]) * (b[0] - centre[0])
+                   + (a[1] - centre[1]) * (b[1] - centre[1])) / (r * r)
+            total += r * math.acos(max(-1.0, min(1.0, cos)))
+    return total
+
+
+# -- hand-checked cases ----------------------------------------------------------------------------
+def test_empty_map_is_the_straight_line_exactly():
+    g = Grid.empty(8, 8)
+    sp = shortest_path(g, (5.0, 5.0), (75.0, 35.0))
+    assert sp.length == math.hypot(70.0, 30.0)
+    assert sp.points == ((5.0, 5.0), (75.0, 35.0)) and sp.arcs == (None,)
+    assert lower_bound(g, (5.0, 5.0), (5.0, 5.0)) == 0.0
+
+
+def test_one_square_in_the_way_goes_round_its_corners():
+    g = Grid.empty(5, 3).with_cells({(2, 1): True})          # cell [20, 30] x [10, 20]
+    sp = shortest_path(g, (5.0, 15.0), (45.0, 15.0))
+    assert sp.length == pytest.approx(2 * math.hypot(15.0, 5.0) + 10.0, rel=1e-15)
+    assert sp.points[1:-1] in (((20.0, 10.0), (30.0, 10.0)), ((20.0, 20.0), (30.0, 20.0)))
+    # seen diagonally the square only costs a detour round one corner
+    sp = shortest_path(g, (5.0, 5.0), (45.0, 25.0))
+    assert sp.length == pytest.approx(math.hypot(25.0, 5.0) + math.hypot(15.0, 15.0), rel=1e-15)
+    assert sp.points == ((5.0, 5.0), (30.0, 10.0), (45.0, 25.0))
+
+
+def test_wall_with_a_gap_goes_through_the_gap():
+    rows = ["...@...", ".......", "...@...", "...@...", "...@...", "...@...", "...@..."]
+    g = Grid.from_rows(rows)                                 # col 3 blocked except row 5
+    sp = shortest_path(g, (5.0, 5.0), (65.0, 5.0))
+    assert sp.points == ((5.0, 5.0), (30.0, 50.0), (40.0, 50.0), (65.0, 5.0))
+    assert sp.length == pytest.approx(2 * math.hypot(25.0, 45.0) + 10.0, rel=1e-15)
+
+
+def test_a_diagonal_pinch_is_not_passable():
+    # two blocked cells touching at a corner; the free cells meet only at that point
+    g = Grid.from_rows(["@.", ".@"])
+    assert shortest_path(g, (5.0, 5.0), (15.0, 15.0)) is None
+    assert shortest_path(g, (5.0, 5.0), (15.0, 15.0), clearance=0.1) is None
+    assert lower_bound(g, (5.0, 5.0), (15.0, 15.0)) == math.inf
+    # a staircase wall whose steps touch at (30, 30); the way round is through the bottom
+    g = Grid.from_rows(["...@..", "...@..", "...@..", "..@...", "..@...", "......"])
+    sp = shortest_path(g, (25.0, 35.0), (35.0, 25.0))
+    assert sp.points == ((25.0, 35.0), (20.0, 30.0), (20.0, 10.0), (30.0, 10.0), (35.0, 25.0))
+    assert sp.length == pytest.approx(math.sqrt(50.0) + 30.0 + math.sqrt(250.0), rel=1e-15)
+    # running along a grid line cannot switch sides at a pinch either
+    g = Grid.from_rows(["@.", ".@"])
+    assert shortest_path(g, (10.0, 0.0), (10.0, 20.0)) is None
+    assert lower_bound(g, (10.0, 0.0), (10.0, 10.0)) == 10.0
+    # a start on the pinch point itself lies on both sides
+    assert lower_bound(g, (10.0, 10.0), (5.0, 5.0)) == lower_bound(g, (10.0, 10.0), (15.0, 15.0))
+
+
+def test_grazing_a_convex_corner_and_running_along_walls_is_allowed():
+    g = Grid.from_rows(["....", ".@@.", "...."])              # block [10, 30] x [10, 20]
+    sp = shortest_path(g, (5.0, 15.0), (15.0, 5.0))           # touches the corner (10, 10)
+    assert sp.points == ((5.0, 15.0), (15.0, 5.0)) and sp.length == math.hypot(10.0, 10.0)
+    sp = shortest_path(g, (5.0, 20.0), (35.0, 20.0))          # along the block's top edge
+    assert sp.points == ((5.0, 20.0), (35.0, 20.0)) and sp.length == 30.0
+    # but not along x = 20, between the two blocked cells: round the block instead
+    assert lower_bound(g, (20.0, 5.0), (20.0, 25.0)) == pytest.approx(
+        2 * math.hypot(10.0, 5.0) + 10.0, rel=1e-15)
+
+
+def test_the_map_boundary_can_be_followed_but_not_left():
+    g = Grid.from_rows(["@.", ".."])
+    assert lower_bound(g, (0.0, 0.0), (0.0, 10.0)) == 10.0      # along x = 0 below the block
+    assert lower_bound(g, (0.0, 0.0), (0.0, 15.0)) == math.inf  # (0, 15) is on the block only
+    assert lower_bound(g, (-1.0, 5.0), (5.0, 5.0)) == math.inf
+    assert lower_bound(g, (0.0, 0.0), (5.0, 20.0)) == math.inf  # top edge of the block only
+    sp = shortest_path(g, (0.0, 0.0), (15.0, 20.0))
+    assert sp.points == ((0.0, 0.0), (10.0, 10.0), (15.0, 20.0))
+
+
+def test_unreachable_or_blocked_ends_give_none():
+    g = Grid.from_rows([".....", ".@@@.", ".@.@.", ".@@@.", "....."])
+    assert shortest_path(g, (5.0, 5.0), (25.0, 25.0)) is None       # goal walled in
+    assert shortest_path(g, (5.0, 5.0), (15.0, 15.0)) is None       # goal on a blocked cell
+    assert lower_bound(g, (25.0, 25.0), (25.0, 25.0)) == 0.0        # inside the pocket is fine
+    assert shortest_path(g, (5.0, 5.0), (25.0, 25.0), clearance=2.0) is None
+    with pytest.raises(ValueError):
+        shortest_path(g, (5.0, 5.0), (45.0, 45.0), clearance=-1.0)
+    with pytest.raises(ValueError):
+        shortest_path(g, (math.nan, 5.0), (45.0, 45.0))
+
+
+def test_paper_map_reference_lower_bounds():
+    lines = (MAPS / "paper_fig2.map").read_text().splitlines()
+    header = dict(line.split(None, 1) for line in lines[:lines.index("map")])
+    assert header["type"] == "octile" and header["height"] == "16" and header["width"] == "16"
+    rows = lines[lines.index("map") + 1:][:16]
+    occ = np.array([[ch == "@" for ch in row] for row in reversed(rows)])
+    g = Grid(occ, cell_size=10.0)
+
+    def centre(cell: int) -> tuple[float, float]:
+        return ((cell % 16 + 0.5) * 10.0, (cell // 16 + 0.5) * 10.0)
+
+    expected = {(0, 15): 190.29, (15, 255): 202.37, (240, 255): 170.74, (0, 240): 224.09}
+    for (a, b), value in expected.items():
+        assert lower_bound(g, centre(a), centre(b)) == pytest.approx(value, abs=0.005)
+        assert lower_bound(g, centre(b), centre(a)) == pytest.approx(value, abs=0.005)
+
+
+# -- clearance -------------------------------------------------------------------------------------
+def test_clearance_on_an_empty_map_keeps_a_clear_straight_line():
+    g = Grid.empty(10, 10)
+    sp = shortest_path(g, (25.0, 25.0), (75.0, 65.0), clearance=5.0)
+    assert sp.length == pytest.approx(math.hypot(50.0, 40.0), rel=1e-14)
+    assert sp.arcs == (None,)
+    assert shortest_path(g, (25.0, 25.0), (75.0, 65.0), clearance=25.0) is not None
+    assert shortest_path(g, (25.0, 25.0), (75.0, 65.0), clearance=25.1) is None   # start too near
+
+
+def test_clearance_round_one_square_is_tangent_arc_tangent():
+    g = Grid.empty(5, 3).with_cells({(2, 1): True})
+    r = 2.0
+    sp = shortest_path(g, (5.0, 15.0), (45.0, 15.0), clearance=r)
+    # from the start (15, 5) away from corner (20, 20): tangent of length sqrt(d^2 - r^2), then
+    # an arc from the tangent point up to the top of the circle, then 10 along the top, mirrored
+    d = math.hypot(15.0, 5.0)
+    tangent_angle = math.pi + math.atan2(5.0, 15.0) - math.acos(r / d)
+    expected = 2 * (math.sqrt(d * d - r * r) + r * (tangent_angle - math.pi / 2)) + 10.0
+    assert sp.length == pytest.approx(expected, rel=1e-12)
+    assert sp.length > lower_bound(g, (5.0, 15.0), (45.0, 15.0))
+    assert [c for c in sp.arcs if c is not None] in ([(20.0, 20.0), (30.0, 20.0)],
+                                                     [(20.0, 10.0), (30.0, 10.0)])
+    assert piece_lengths(sp) == pytest.approx(sp.length, rel=1e-12)
+    assert min_clearance(g, sp) >= r - 1e-6
+
+
+def test_clearance_gap_of_exactly_two_radii_is_passable():
+    g = Grid.from_rows([".....", ".....", "@@.@@", ".....", "....."])   # a door [20, 30] wide
+    start, goal = (25.0, 15.0), (25.0, 35.0)
+    assert lower_bound(g, start, goal, clearance=5.0) == pytest.approx(20.0, rel=1e-12)
+    assert lower_bound(g, start, goal, clearance=5.001) == math.inf
+    assert lower_bound(g, (5.0, 15.0), (45.0, 35.0), clearance=5.0) == pytest.approx(
+        lower_bound(g, (5.0, 15.0), (45.0, 35.0), clearance=4.999), abs=0.01)
+
+
+# -- properties ------------------------------------------------------------------------------------
+@st.composite
+def maps(draw, max_side: int = 8, cell_size: float = 10.0):
+    w = draw(st.integers(1, max_side))
+    h = draw(st.integers(1, max_side))
+    cells = st.sampled_from([False, False, True])             # about a third blocked
+    occ = np.array(draw(st.lists(cells, min_size=w * h, max_size=w * h))).reshape(h, w)
+    g = Grid(occ, cell_size=cell_size)
+    free = [(c, r) for r in range(h) for c in range(w) if g.is_free(c, r)]
+    if not free:
+        g = g.with_cells({(0, 0): False})
+        free = [(0, 0)]
+    cells = draw(st.lists(st.sampled_from(free), min_size=3, max_size=3))
+    return g, cells
+
+
+@settings(max_examples=60, deadline=None)
+@given(maps())
+def test_symmetric_triangle_and_between_euclid_and_a_grid_path(case):
+    g, (a, b, c) = case
+    pa, pb, pc = g.center(*a), g.center(*b), g.center(*c)
+    ab = lower_bound(g, pa, pb)
+    assert ab == pytest.approx(lower_bound(g, pb, pa), rel=1e-12)
+    bfs = bfs_length(g, a, b)
+    assert (ab == math.inf) == (bfs == math.inf)
+    if ab < math.inf:
+        assert math.dist(pa, pb) <= ab * (1 + 1e-12)
+        assert ab <= bfs * (1 + 1e-12)
+        bc = lower_bound(g, pb, pc)
+        if bc < math.inf:
+            assert lower_bound(g, pa, pc) <= (ab + bc) * (1 + 1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(maps(max_side=4, cell_size=1.0),
+       st.lists(st.sampled_from([0.0, 0.25, 0.5, 1.0]), min_size=4, max_size=4))
+def test_matches_brute_force_over_all_grid_vertices(case, offsets):
+    """Only convex corners and bitangent edges are searched; every vertex is in the reference."""
+    g, (a, b, _) = case
+    start = (a[0] + offsets[0], a[1] + offsets[1])           # also points on edges and vertices
+    goal = (b[0] + offsets[2], b[1] + offsets[3])
+    mine = lower_bound(g, start, goal)
+    ref = ref_length(g, start, goal)
+    assert mine == pytest.approx(ref, rel=1e-12) or mine == ref == math.inf
+    sp = shortest_path(g, start, goal)
+    if sp is not None:
+        exact = [(Fraction(x), Fraction(y)) for x, y in sp.points]
+        assert all(ref_visible(g.occupied, p, q) for p, q in pairwise(exact))
+
+
+@settings(max_examples=15, deadline=None)
+@given(maps(max_side=4, cell_size=1.0))
+def test_unrepresentable_floats_use_exact_big_integers(case):
+    """0.1 has no small binary denominator: the object-array path must agree with the reference."""
+    g, (a, b, _) = case
+    start, goal = (a[0] + 0.1, a[1] + 0.7), (b[0] + 0.9, b[1] + 0.3)
+    assert lower_bound(g, start, goal) == pytest.approx(ref_length(g, start, goal), rel=1e-12)
+
+
+def test_cell_size_scales_the_length():
+    rng = np.random.default_rng(7)
+    occ = rng.random((12, 12)) < 0.3
+    occ[0, 0] = occ[11, 11] = False
+    ref = lower_bound(Grid(occ, cell_size=1.0), (0.5, 0.5), (11.5, 11.5))
+    g = Grid(occ, cell_size=0.05)                     # centres are inexact floats here
+    got = lower_bound(g, g.center(0, 0), g.center(11, 11))
+    assert ref < math.inf and got == pytest.approx(ref * 0.05, rel=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(maps(max_side=6), st.floats(0.5, 5.0))
+def test_clearance_is_monotone_feasible_and_tends_to_clearance_zero(case, r):
+    g, (a, b, _) = case
+    pa, pb = g.center(*a), g.center(*b)
+    zero = lower_bound(g, pa, pb)
+    tiny = lower_bound(g, pa, pb, clearance=1e-5)            # 1e-6 cell: the tangent graph
+    assert tiny == pytest.approx(zero, rel=1e-5) or tiny == zero == math.inf
+    small = lower_bound(g, pa, pb, clearance=r / 2)
+    big = shortest_path(g, pa, pb, clearance=r)
+    assert zero <= small * (1 + 1e-12)
+    assert small <= (math.inf if big is None else big.length * (1 + 1e-12))
+    assert small <= bfs_length(g, a, b) * (1 + 1e-12)    # cell-centre paths keep 5 = half a cell
+    assert lower_bound(g, pb, pa, clearance=r / 2) == pytest.approx(small, rel=1e-9)
+    if big is not None:
+        assert min_clearance(g, big) >= r - 1e-6
+        assert piece_lengths(big) == pytest.approx(big.length, rel=1e-9)
+
+
+def test_random_64_map_path_is_visible_and_between_bounds():
+    rng = np.random.default_rng(0)
+    occ = rng.random((64, 64)) < 0.25
+    occ[0, 0] = occ[63, 63] = False
+    g = Grid(occ)
+    sp = shortest_path(g, g.center(0, 0), g.center(63, 63))
+    assert sp is not None
+    assert math.dist(sp.points[0], sp.points[-1]) < sp.length < bfs_length(g, (0, 0), (63, 63))
+    exact = [(Fraction(x) / 10, Fraction(y) / 10) for x, y in sp.points]
+    assert all(ref_visible(g.occupied, p, q) for p, q in pairwise(exact))
