@@ -177,6 +177,11 @@ def main() -> None:
         print(f"{side:4d}x{side:<4d} ({g.bits:2d}-bit genes): {gps:8.0f} generations/s, "
               f"peak traced memory {peak / 2**20:6.1f} MiB")
 
+    import resource
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak resident memory of this whole benchmark process so far: {rss:.0f} MiB")
+
     print("\n== 3. bgtui --batch as a process ==")
     out = ROOT / "benchmarks" / ".bench_out.json"
     cmd = [sys.executable, "-m", "bgtui", "--batch", str(ROOT / "maps" / "paper_fig2.map"),

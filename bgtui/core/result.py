@@ -71,7 +71,9 @@ class PlanResult:
         """length / lower_bound - 1: how far from the shortest possible path."""
         if not math.isfinite(self.lower_bound) or self.lower_bound <= 0:
             return math.nan
-        return self.length / self.lower_bound - 1.0
+        gap = self.length / self.lower_bound - 1.0
+        # a straight optimum: quadrature and the exact bound agree to ~1e-12, not bit for bit
+        return 0.0 if abs(gap) < 1e-9 else gap
 
     @property
     def generations_run(self) -> int:
