@@ -87,6 +87,7 @@ import math
 from collections import deque
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import lru_cache
 from itertools import pairwise
 
 import numpy as np
@@ -122,7 +123,17 @@ def shortest_path(grid: Grid, start_xy: tuple[float, float], goal_xy: tuple[floa
     local units. None when start or goal is not admissible or the goal is unreachable. A
     clearance below ``1e-7`` cell is computed as clearance 0 (a lower bound within O(clearance)),
     because the tolerance of the clearance geometry would dominate it.
+
+    Results are memoised per (grid, start, goal, clearance): a plan asks twice, once to seed
+    the default planner and once for the lower bound of its result, and big maps take seconds.
     """
+    return _memo(grid, (float(start_xy[0]), float(start_xy[1])),
+                 (float(goal_xy[0]), float(goal_xy[1])), float(clearance))
+
+
+@lru_cache(maxsize=32)
+def _memo(grid: Grid, start_xy: tuple[float, float], goal_xy: tuple[float, float],
+          clearance: float) -> ShortestPath | None:
     points = [(float(start_xy[0]), float(start_xy[1])), (float(goal_xy[0]), float(goal_xy[1]))]
     if not all(math.isfinite(v) for p in points for v in p):
         raise ValueError("start and goal must be finite points")
