@@ -1,6 +1,6 @@
 """Which parts of the default planner pay? Prints gap, feasibility and time per variant.
 
-    python benchmarks/ablation.py [--seeds 5]
+    python -m benchmarks.ablation [--seeds 5]
 
 Each variant runs the six paper-map queries (Table I's four and the two diagonals) over the
 seeds, with and without the 0.1 curvature limit. Variants change one design choice each:
@@ -16,16 +16,14 @@ seeds, with and without the 0.1 curvature limit. Variants change one design choi
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from bgtui.core import smooth
+from benchmarks.common import Cell
 from bgtui.core.config import PlanConfig
-from bgtui.core.engine import Planner
 from bgtui.core.problem import Problem
 from bgtui.io.maps import load_map
 
@@ -85,24 +83,14 @@ def main() -> None:
           f"{'time med':>9s}")
     for name, (overrides, context) in VARIANTS.items():
         for kmax in (None, 0.1):
-            gaps, times, feasible, total = [], [], 0, 0
+            cell = Cell()
             with context():
                 for s, g in QUERIES:
                     prob = Problem(grid, grid.cell(s), grid.cell(g))
                     for seed in range(args.seeds):
-                        cfg = PlanConfig.for_algorithm("bgtui", seed=seed, max_curvature=kmax,
-                                                       **overrides)
-                        t0 = time.perf_counter()
-                        r = Planner(prob, cfg).run_to_end()
-                        times.append(time.perf_counter() - t0)
-                        total += 1
-                        if r.feasible:
-                            feasible += 1
-                            gaps.append(r.gap)
-            med = f"{statistics.median(gaps):.2%}" if gaps else "-"
-            worst = f"{max(gaps):.2%}" if gaps else "-"
-            print(f"{name:14s} {kmax or '-':>6} {feasible:4d}/{total:<4d} {med:>8s} {worst:>8s} "
-                  f"{statistics.median(times) * 1000:7.0f}ms")
+                        cell.run(prob, PlanConfig.for_algorithm(
+                            "bgtui", seed=seed, max_curvature=kmax, **overrides))
+            print(f"{name:14s} {kmax or '-':>6} {cell.figures()}", flush=True)
 
 
 if __name__ == "__main__":

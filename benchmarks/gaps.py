@@ -1,6 +1,6 @@
 """Gap to the exact lower bound on every bundled map, for the default planner's options.
 
-    python benchmarks/gaps.py [--seeds 3]
+    python -m benchmarks.gaps [--seeds 3]
 
 Per map: the bottom-left to top-right query and two more between free cells picked by a
 fixed-seed generator, each over the seeds, without limits, with ``--max-curvature 0.1`` and with
@@ -12,14 +12,12 @@ gap, and median time.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.common import Cell
 from bgtui.core.config import PlanConfig
-from bgtui.core.engine import Planner
 from bgtui.core.problem import Problem, reachable
 from bgtui.io.maps import load_map
 
@@ -52,22 +50,13 @@ def main() -> None:
         grid = load_map(ROOT / "maps" / f"{name}.map")
         qs = queries(grid, args.queries, rng)
         for label, opts in OPTIONS.items():
-            gaps, times, ok, total = [], [], 0, 0
+            cell = Cell()
             for s, g in qs:
-                prob = Problem(grid, s, g)
                 for seed in range(args.seeds):
-                    cfg = PlanConfig.for_algorithm("bgtui", seed=seed, **opts)
-                    t0 = time.perf_counter()
-                    r = Planner(prob, cfg).run_to_end()
-                    times.append(time.perf_counter() - t0)
-                    total += 1
-                    if r.feasible:
-                        ok += 1
-                        gaps.append(r.gap)
-            med = f"{statistics.median(gaps):.2%}" if gaps else "-"
-            worst = f"{max(gaps):.2%}" if gaps else "-"
-            print(f"{name:12s} {grid.width:3d}x{grid.height:<3d} {label:>8s} {ok:4d}/{total:<4d} "
-                  f"{med:>8s} {worst:>8s} {statistics.median(times) * 1000:7.0f}ms", flush=True)
+                    cell.run(Problem(grid, s, g),
+                             PlanConfig.for_algorithm("bgtui", seed=seed, **opts))
+            print(f"{name:12s} {grid.width:3d}x{grid.height:<3d} {label:>8s} {cell.figures()}",
+                  flush=True)
 
 
 if __name__ == "__main__":

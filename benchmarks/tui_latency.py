@@ -83,7 +83,7 @@ async def watchdog(stalls: list[float], stop: asyncio.Event) -> None:
 
 
 async def key_latency(app, probe: Probe, count: int, during=None) -> list[float]:
-    """Latency of ``count`` arrow keys; ``during()`` is called between keys (to keep a run going)."""
+    """Latency of ``count`` arrow keys; ``during()`` runs between keys (keeps a run going)."""
     out = []
     for i in range(count):
         if during is not None:
@@ -186,7 +186,8 @@ def main(argv: list[str] | None = None) -> int:
     from tui_helpers import large_doc
 
     print(f"terminal {size[0]}x{size[1]}, {args.keys} key presses per figure")
-    print(summary("key -> repaint, 64x64 map, idle", asyncio.run(idle_keys(doc64, size, args.keys))))
+    print(summary("key -> repaint, 64x64 map, idle",
+                  asyncio.run(idle_keys(doc64, size, args.keys))))
     print(summary("key -> repaint, 256x256 map, idle",
                   asyncio.run(idle_keys(large_doc(), size, args.keys))))
     for name, doc in (("paper 16x16 map", paper), ("64x64 map", doc64)):
