@@ -41,6 +41,24 @@ from bgtui.tui.app import make_app  # noqa: E402
 from bgtui.tui.widgets.grid_view import GridView  # noqa: E402
 
 KEYS = ("right", "up", "left", "down")
+FRAMES: list[tuple[float, float]] = []  # (wall, main-thread CPU) of every screen update
+
+
+def _time_frames() -> None:
+    """Time every screen update (layout if needed, compose, render): Screen._on_timer_update."""
+    from textual.screen import Screen
+
+    original = Screen._on_timer_update
+
+    def timed(self) -> None:
+        t, c = time.perf_counter(), time.thread_time()
+        original(self)
+        FRAMES.append((time.perf_counter() - t, time.thread_time() - c))
+
+    Screen._on_timer_update = timed
+
+
+_time_frames()
 
 
 class Probe:
@@ -50,7 +68,7 @@ class Probe:
         self.app = app
         self.displays: list[float] = []
         self.grid_renders = 0
-        self.update_seconds: list[float] = []
+        self.update_seconds: list[float] = []  # the final render to terminal bytes
         self._console = Console(file=io.StringIO(), force_terminal=True, color_system="truecolor",
                                 width=200, legacy_windows=False)
         original = app._display
@@ -158,6 +176,7 @@ async def keys_during_runs(doc: MapDocument, size: tuple[int, int], count: int) 
         stop = asyncio.Event()
         dog = asyncio.create_task(watchdog(stalls, stop))
         probe.update_seconds.clear()
+        FRAMES.clear()
         t0 = time.perf_counter()
         keys = await key_latency(app, probe, count, during=keep_running)
         wall = time.perf_counter() - t0
@@ -168,8 +187,8 @@ async def keys_during_runs(doc: MapDocument, size: tuple[int, int], count: int) 
             await asyncio.sleep(0.01)
         cls.on_progress = original
         return {"keys": keys, "stalls": stalls, "handler": handler_seconds,
-                "updates": list(probe.update_seconds), "runs": runs, "wall": wall,
-                "handled": handled, "generations": generations}
+                "frames": [w for w, _ in FRAMES], "frames_cpu": [c for _, c in FRAMES],
+                "runs": runs, "wall": wall, "handled": handled, "generations": generations}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -197,7 +216,8 @@ def main(argv: list[str] | None = None) -> int:
               f"({sum(s > 0.1 for s in r['stalls'])} over 100 ms) over {r['wall']:.1f} s, "
               f"{r['runs']} runs")
         print("  " + summary("Progress handler per update", r["handler"]))
-        print("  " + summary("screen update (compose + render)", r["updates"]))
+        print("  " + summary("screen update, wall (layout + compose + render)", r["frames"]))
+        print("  " + summary("screen update, UI-thread CPU", r["frames_cpu"]))
         if r["generations"]:
             print(f"  Progress messages handled: {r['handled']} for ~{r['generations']} "
                   f"generations of finished runs (the rest coalesced by can_replace)")

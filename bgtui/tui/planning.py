@@ -1,0 +1,54 @@
+"""The body of the planning worker: the same engine loop ``--batch`` drives, one message per
+generation. It runs in a thread; its only link to the UI is ``post`` (``post_message``, the one
+thread-safe call) and ``is_cancelled``, checked between generations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from bgtui.core.config import ConfigError, PlanConfig
+from bgtui.core.engine import Candidate, Planner
+from bgtui.core.problem import PlanError, Problem
+from bgtui.tui import raster
+from bgtui.tui.messages import Progress, RunFailed, RunFinished
+
+
+@dataclass
+class Ticket:
+    """One run as the screen knows it. ``keep_partial`` is cleared when the run is superseded
+    (a new run, a map edit): then a cancelled run does not bother to certify its partial result."""
+
+    run_id: int
+    keep_partial: bool = True
+
+
+def drive(problem: Problem, config: PlanConfig, ticket: Ticket,
+          post: Callable[[object], object], is_cancelled: Callable[[], bool]) -> None:
+    try:
+        planner = Planner(problem, config)
+    except (PlanError, ConfigError) as exc:
+        post(RunFailed(ticket.run_id, str(exc)))
+        return
+    grid = problem.grid
+    last: Candidate | None = None
+    overlay = curvature = None
+    try:
+        for progress in planner.run():
+            if progress.best is not last:  # rasterise only when the best curve changed
+                last = progress.best
+                overlay = raster.overlay(progress.path, progress.best.points, grid)
+                curvature = raster.curvature_profile(progress.path)
+            post(Progress(ticket.run_id, progress, overlay, curvature))
+            if is_cancelled():
+                break
+        if is_cancelled() and not ticket.keep_partial:
+            return
+        result = planner.result()
+        samples = result.samples()
+        post(RunFinished(ticket.run_id, result,
+                         raster.overlay(result.path, result.control_points, grid),
+                         (samples["s"], samples["curvature"])))
+    except Exception as exc:  # the app must keep running whatever the engine does
+        post(RunFailed(ticket.run_id, f"planning failed: {type(exc).__name__}: {exc}"))

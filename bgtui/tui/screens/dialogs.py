@@ -1,0 +1,127 @@
+"""Modal dialogs: unsaved edits, a file name, a new map's size."""
+
+from __future__ import annotations
+
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.screen import ModalScreen
+from textual.widgets import Button, Input, Label, Static
+
+MAX_SIDE = 1024
+
+
+class UnsavedDialog(ModalScreen[str]):
+    """Unsaved edits: dismisses with "save", "discard" or "cancel"."""
+
+    BINDINGS = [
+        Binding("escape,c", "choose('cancel')", "Cancel"),
+        Binding("s", "choose('save')", "Save"),
+        Binding("d", "choose('discard')", "Discard"),
+    ]
+
+    def __init__(self, what: str, action: str) -> None:
+        super().__init__()
+        self._what = what
+        self._action = action
+
+    def compose(self) -> ComposeResult:
+        with Vertical(classes="dialog"):
+            yield Static(f"{self._what} has unsaved edits.", classes="dialog-title")
+            yield Static(f"Save them before you {self._action}? Discard loses them.")
+            with Horizontal(classes="dialog-buttons"):
+                yield Button("Save (s)", id="save", variant="primary", compact=True)
+                yield Button("Discard (d)", id="discard", variant="error", compact=True)
+                yield Button("Cancel (esc)", id="cancel", compact=True)
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        event.stop()
+        self.dismiss(event.button.id or "cancel")
+
+    def action_choose(self, choice: str) -> None:
+        self.dismiss(choice)
+
+
+class PromptDialog(ModalScreen[str | None]):
+    """Ask for one line of text (a file name); dismisses with it, or None if cancelled."""
+
+    BINDINGS = [Binding("escape", "cancel", "Cancel")]
+
+    def __init__(self, title: str, value: str = "", hint: str = "",
+                 cursor_blink: bool = True) -> None:
+        super().__init__()
+        self._title = title
+        self._value = value
+        self._hint = hint
+        self._cursor_blink = cursor_blink
+
+    def compose(self) -> ComposeResult:
+        with Vertical(classes="dialog"):
+            yield Static(self._title, classes="dialog-title")
+            inp = Input(self._value, id="prompt-input", compact=True, select_on_focus=False)
+            inp.cursor_blink = self._cursor_blink
+            yield inp
+            yield Static(self._hint or "enter: ok   esc: cancel", classes="dialog-hint")
+
+    def on_mount(self) -> None:
+        inp = self.query_one(Input)
+        inp.focus()
+        inp.cursor_position = len(inp.value)
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        text = event.value.strip()
+        self.dismiss(text or None)
+
+    def action_cancel(self) -> None:
+        self.dismiss(None)
+
+
+class NewMapDialog(ModalScreen[tuple[int, int] | None]):
+    """Width and height of a new, empty map."""
+
+    BINDINGS = [Binding("escape", "cancel", "Cancel")]
+
+    def __init__(self, width: int, height: int, cursor_blink: bool = True) -> None:
+        super().__init__()
+        self._initial = (width, height)
+        self._cursor_blink = cursor_blink
+
+    def compose(self) -> ComposeResult:
+        with Vertical(classes="dialog"):
+            yield Static("New empty map", classes="dialog-title")
+            for name, value in zip(("width", "height"), self._initial):
+                with Horizontal(classes="dialog-row"):
+                    yield Label(f"{name} (cells)", classes="dialog-label")
+                    inp = Input(str(value), id=f"new-{name}", compact=True, type="integer")
+                    inp.cursor_blink = self._cursor_blink
+                    yield inp
+            yield Static("", id="new-error", classes="dialog-error")
+            yield Static("enter: create   tab: next field   esc: cancel", classes="dialog-hint")
+
+    def on_mount(self) -> None:
+        self.query_one("#new-width", Input).focus()
+
+    def _size_or_error(self) -> tuple[int, int] | str:
+        out = []
+        for name in ("width", "height"):
+            text = self.query_one(f"#new-{name}", Input).value.strip()
+            try:
+                value = int(text)
+            except ValueError:
+                return f"{name} must be a whole number, got {text!r}"
+            if not 1 <= value <= MAX_SIDE:
+                return f"{name} must be between 1 and {MAX_SIDE}, got {value}"
+            out.append(value)
+        return out[0], out[1]
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        result = self._size_or_error()
+        if isinstance(result, str):
+            self.query_one("#new-error", Static).update(result)
+        else:
+            self.dismiss(result)
+
+    def action_cancel(self) -> None:
+        self.dismiss(None)

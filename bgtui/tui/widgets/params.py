@@ -1,0 +1,189 @@
+"""The planner's settings: one compact row per option, checked as you type.
+
+An empty field means "the algorithm's default", shown as the placeholder, so switching the
+algorithm changes every untouched field with it. Each field is checked on its own with
+:meth:`PlanConfig.for_algorithm` (the rules live in the engine, not here) and the engine's
+message -- ``--population must be an integer >= 2, got 1`` -- is shown under the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from textual.app import ComposeResult
+from textual.containers import Horizontal, VerticalScroll
+from textual.widgets import Input, Label, Select, Static
+
+from bgtui.core.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str  # PlanConfig attribute
+    label: str
+    kind: str  # "int", "float", "float?" (empty = none), "choice"
+    choices: tuple[str, ...] = ()
+
+    @property
+    def option(self) -> str:
+        return "--" + self.name.replace("_", "-")
+
+
+FIELDS: tuple[Field, ...] = (
+    Field("algorithm", "algorithm", "choice", ALGORITHMS),
+    Field("population", "population", "int"),
+    Field("generations", "generations", "int"),
+    Field("crossover", "crossover", "float"),
+    Field("mutation", "mutation", "float"),
+    Field("penalty", "penalty", "float"),
+    Field("control_points", "control pts", "int"),
+    Field("curve", "curve", "choice", CURVES),
+    Field("samples", "samples", "int"),
+    Field("seed", "seed", "int"),
+    Field("max_curvature", "max curv.", "float?"),
+    Field("clearance", "clearance", "float"),
+)
+_BY_NAME = {f.name: f for f in FIELDS}
+
+
+def parse(field: Field, text: str) -> Any:
+    """The value typed in ``field`` (None for empty = default); ConfigError if it is not one."""
+    text = text.strip()
+    if not text:
+        return None
+    if field.kind == "int":
+        try:
+            return int(text)
+        except ValueError:
+            raise ConfigError(f"{field.option} must be an integer, got {text!r}") from None
+    if field.kind in ("float", "float?"):
+        if field.kind == "float?" and text.lower() in ("none", "-", "off"):
+            return None
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value):
+            raise ConfigError(f"{field.option} must be a number, got {text!r}")
+        return value
+    return text
+
+
+class ParamsPanel(VerticalScroll, can_focus=False):
+    """Inputs for every planner setting, with the error beside each field."""
+
+    DEFAULT_CSS = """
+    ParamsPanel {
+        height: auto;
+        max-height: 100%;
+        padding: 0 1;
+        & .param-row { height: 1; }
+        & .param-label { width: 12; color: $text-muted; }
+        & Input { width: 1fr; max-width: 20; }
+        & Select { width: 1fr; max-width: 20; }
+        & .param-error { color: #ff6e6e; height: auto; padding-left: 12; display: none; }
+        & .param-error.-shown { display: block; }
+        & Input.-invalid { color: #ff6e6e; text-style: bold underline; }
+    }
+    """
+
+    def __init__(self, *, id: str | None = None, cursor_blink: bool = True) -> None:
+        super().__init__(id=id)
+        self._cursor_blink = cursor_blink
+        self.errors: dict[str, str] = {}
+
+    def compose(self) -> ComposeResult:
+        defaults = PlanConfig.for_algorithm(DEFAULT_ALGORITHM)
+        for f in FIELDS:
+            with Horizontal(classes="param-row"):
+                yield Label(f.label, classes="param-label")
+                if f.kind == "choice":
+                    yield Select([(c, c) for c in f.choices], value=getattr(defaults, f.name),
+                                 allow_blank=False, compact=True, id=f"param-{f.name}")
+                else:
+                    inp = Input(placeholder=_shown(getattr(defaults, f.name)), compact=True,
+                                id=f"param-{f.name}", select_on_focus=False)
+                    inp.cursor_blink = self._cursor_blink
+                    yield inp
+            yield Static("", classes="param-error", id=f"error-{f.name}")
+
+    # -- values ---------------------------------------------------------------------------------
+    @property
+    def algorithm(self) -> str:
+        value = self.query_one("#param-algorithm", Select).value
+        return value if isinstance(value, str) else DEFAULT_ALGORITHM
+
+    def raw(self, name: str) -> Any:
+        """The value of one field as typed (None when empty)."""
+        widget = self.query_one(f"#param-{name}")
+        if isinstance(widget, Select):
+            return widget.value if isinstance(widget.value, str) else None
+        return parse(_BY_NAME[name], widget.value)
+
+    def set_value(self, name: str, value: Any) -> None:
+        widget = self.query_one(f"#param-{name}")
+        if isinstance(widget, Select):
+            widget.value = value
+        else:
+            widget.value = "" if value is None else str(value)
+        self.check(name)
+
+    def config(self) -> PlanConfig:
+        """The settings as a PlanConfig; ConfigError (also shown by its field) if any is bad."""
+        self.check_all()
+        if self.errors:
+            name = next(f.name for f in FIELDS if f.name in self.errors)
+            raise ConfigError(self.errors[name])
+        overrides = {f.name: self.raw(f.name) for f in FIELDS if f.name != "algorithm"}
+        return PlanConfig.for_algorithm(self.algorithm, **overrides)
+
+    # -- checking -------------------------------------------------------------------------------
+    def check(self, name: str) -> str:
+        """Check one field; show and return its error ('' if fine)."""
+        f = _BY_NAME[name]
+        error = ""
+        try:
+            value = self.raw(name)
+            if name != "algorithm":
+                PlanConfig.for_algorithm(self.algorithm, **{name: value})
+        except ConfigError as exc:
+            error = str(exc)
+        if error:
+            self.errors[name] = error
+        else:
+            self.errors.pop(name, None)
+        label = self.query_one(f"#error-{name}", Static)
+        label.update(error)
+        label.set_class(bool(error), "-shown")
+        if f.kind != "choice":
+            self.query_one(f"#param-{name}", Input).set_class(bool(error), "-invalid")
+        return error
+
+    def check_all(self) -> None:
+        for f in FIELDS:
+            self.check(f.name)
+
+    def on_input_changed(self, event: Input.Changed) -> None:
+        if event.input.id and event.input.id.startswith("param-"):
+            self.check(event.input.id.removeprefix("param-"))
+
+    def on_select_changed(self, event: Select.Changed) -> None:
+        if event.select.id == "param-algorithm":
+            defaults = PlanConfig.for_algorithm(self.algorithm)
+            for f in FIELDS:
+                if f.name == "algorithm":
+                    continue
+                widget = self.query_one(f"#param-{f.name}")
+                if isinstance(widget, Select):
+                    widget.value = getattr(defaults, f.name)  # e.g. the algorithm's curve
+                else:
+                    widget.placeholder = _shown(getattr(defaults, f.name))
+            self.check_all()
+        elif event.select.id and event.select.id.startswith("param-"):
+            self.check(event.select.id.removeprefix("param-"))
+
+
+def _shown(value: Any) -> str:
+    return "none" if value is None else str(value)

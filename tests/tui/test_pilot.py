@@ -1,0 +1,457 @@
+"""The app's behaviour, driven with Textual's Pilot: mouse and keys edit the map, a run posts its
+messages and can be cancelled, quitting asks about unsaved edits, export writes a certified file."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path as FsPath
+
+import numpy as np
+from textual import events
+from textual.notifications import Notify
+from textual.worker import WorkerState
+
+from bgtui.core.bezier import Path
+from bgtui.core.collision import certify
+from bgtui.io.maps import load_document
+from bgtui.tui.messages import Progress, RunFinished
+from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
+from bgtui.tui.screens.help import HelpScreen
+from tui_helpers import app_for, cell_offset, paper_doc
+
+# the paper's GA: milliseconds a generation, so the tests exercise the UI, not the optimiser
+SMALL_RUN = {"algorithm": "paper", "population": 30, "generations": 8}
+ENDLESS_RUN = {"algorithm": "paper", "population": 40, "generations": 100000}
+
+
+async def settle(pilot, until, timeout: float = 10.0) -> None:
+    """Pause until ``until()`` holds (a thread worker's messages arrive asynchronously)."""
+    waited = 0.0
+    while not until():
+        assert waited < timeout, "timed out waiting for the app"
+        await pilot.pause(0.02)
+        waited += 0.02
+
+
+async def set_query(pilot, start=(0, 0), goal=(15, 15)) -> None:
+    """Put the start and the goal through the s and g actions (TestKeys presses the keys)."""
+    main = pilot.app.main
+    main.grid_view.move_cursor(*start)
+    main.action_set_start()
+    main.grid_view.move_cursor(*goal)
+    main.action_set_goal()
+    await pilot.pause()
+
+
+def configure(pilot, settings: dict) -> None:
+    for name, value in settings.items():
+        pilot.app.main.params.set_value(name, value)
+
+
+async def tap(pilot, key: str) -> None:
+    """Press a key through the driver, as a terminal would, without Pilot's wait for an idle
+    process (which a busy planning thread would stretch to a second)."""
+    pilot.app._driver.send_message(events.Key(key, key if len(key) == 1 else None))
+    await pilot.pause(0.05)
+
+
+def notes(seen, severity: str | None = None) -> list[str]:
+    return [m.notification.message for m in seen if isinstance(m, Notify)
+            and (severity is None or m.notification.severity == severity)]
+
+
+class TestMouse:
+    async def test_click_toggles_a_cell(self, paper):
+        """A click makes a free cell occupied, a second click frees it again."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            assert not app.main.editor.is_occupied((2, 3))
+            await pilot.click("#grid", offset=cell_offset(app, 2, 3))
+            assert app.main.editor.is_occupied((2, 3))
+            assert app.main.grid_view.cursor == (2, 3)
+            await pilot.click("#grid", offset=cell_offset(app, 2, 3))
+            assert not app.main.editor.is_occupied((2, 3))
+
+    async def test_drag_paints_from_a_free_cell(self, paper):
+        """Dragging from a free cell paints every cell passed over, as one undo step."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            row = 3
+            assert not paper.grid.occupied[row, 0:4].any()
+            await pilot.mouse_down("#grid", offset=cell_offset(app, 0, row))
+            await pilot.hover("#grid", offset=cell_offset(app, 3, row))
+            await pilot.mouse_up("#grid", offset=cell_offset(app, 3, row))
+            await pilot.pause()
+            assert app.main.editor.grid.occupied[row, 0:4].all()
+            await pilot.press("u")
+            assert not app.main.editor.grid.occupied[row, 0:4].any()
+
+    async def test_drag_erases_from_an_occupied_cell(self, paper):
+        """Dragging from an occupied cell erases."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            row = 10  # "@@@@@@@@...." on the screen
+            assert paper.grid.occupied[row, 0:8].all()
+            await pilot.mouse_down("#grid", offset=cell_offset(app, 0, row))
+            await pilot.hover("#grid", offset=cell_offset(app, 7, row))
+            await pilot.mouse_up("#grid", offset=cell_offset(app, 7, row))
+            await pilot.pause()
+            assert not app.main.editor.grid.occupied[row, 0:8].any()
+
+    async def test_paint_never_covers_the_start(self, paper):
+        """A stroke over the start leaves it free and says why, once."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await set_query(pilot, start=(1, 3))
+            await pilot.mouse_down("#grid", offset=cell_offset(app, 0, 3))
+            await pilot.hover("#grid", offset=cell_offset(app, 3, 3))
+            await pilot.mouse_up("#grid", offset=cell_offset(app, 3, 3))
+            await pilot.pause()
+            occ = app.main.editor.grid.occupied
+            assert occ[3, 0] and not occ[3, 1] and occ[3, 2] and occ[3, 3]
+            assert len([n for n in notes(seen, "warning") if "start" in n]) == 1
+
+
+class TestKeys:
+    async def test_keys_set_start_and_goal(self, paper):
+        """s and g put the start and the goal on the cursor's cell."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("right", "right", "up", "s")
+            assert app.main.editor.doc.start == (2, 1)
+            app.main.grid_view.move_cursor(2, 15)
+            await pilot.press("g")
+            assert app.main.editor.doc.goal == (2, 15)
+            assert app.main.editor.dirty
+
+    async def test_start_refused_on_an_occupied_cell(self, paper):
+        """The start cannot go on an occupied cell; a warning says so and nothing changes."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            app.main.grid_view.move_cursor(0, 10)  # occupied
+            await pilot.press("s")
+            assert app.main.editor.doc.start is None
+            assert any("occupied" in n for n in notes(seen, "warning"))
+
+    async def test_space_toggles_undo_redo(self, paper):
+        """space toggles, u undoes, U redoes."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("space")
+            assert app.main.editor.is_occupied((0, 0))
+            await pilot.press("u")
+            assert not app.main.editor.is_occupied((0, 0))
+            await pilot.press("U")
+            assert app.main.editor.is_occupied((0, 0))
+            await pilot.press("u", "ctrl+r")
+            assert app.main.editor.is_occupied((0, 0))
+
+    async def test_arrows_scroll_a_large_map(self):
+        """On a map larger than the view the grid scrolls to keep the cursor visible."""
+        from tui_helpers import large_doc
+
+        app = app_for(large_doc())
+        async with app.run_test() as pilot:
+            view = app.main.grid_view
+            await pilot.press(*(["shift+up"] * 5), *(["shift+right"] * 4), "pageup", "end")
+            assert view.cursor[0] == 255 and view.cursor[1] > 40
+            assert view.cursor_visible and view.scroll_offset.y > 0 and view.scroll_offset.x > 0
+            assert view.scroll_offset.y > 0 and view.scroll_offset.x > 0
+
+    async def test_help_lists_every_binding(self, paper):
+        """? opens the help screen and it names each key of the main screen."""
+        from bgtui.tui.screens.help import KEYS
+        from bgtui.tui.screens.main import MainScreen
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("question_mark")
+            assert isinstance(app.screen, HelpScreen)
+            listed = " ".join(k for k, _ in KEYS)
+            for binding in MainScreen.BINDINGS:
+                for key in binding.key.split(","):
+                    shown = {"question_mark": "?", "space": "space"}.get(key, key)
+                    assert shown in listed, key
+            await pilot.press("escape")
+            assert not isinstance(app.screen, HelpScreen)
+
+
+class TestParams:
+    async def test_bad_value_is_shown_beside_its_field(self, paper):
+        """A population of 1 shows the engine's message under the field and blocks the run."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.click("#param-population")
+            await pilot.press("1")
+            error = app.main.query_one("#error-population")
+            assert "--population must be an integer >= 2, got 1" in str(error.render())
+            assert error.has_class("-shown")
+            await pilot.press("enter")  # back to the map
+            assert app.focused is app.main.grid_view
+            await set_query(pilot)
+            await pilot.press("r")
+            assert any("--population" in n for n in notes(seen, "error"))
+            assert not app.workers
+
+    async def test_empty_field_means_the_default(self, paper):
+        """Untouched fields give the algorithm's defaults."""
+        from bgtui.core.config import DEFAULT_ALGORITHM, PlanConfig
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            assert app.main.params.config() == PlanConfig.for_algorithm(DEFAULT_ALGORITHM)
+            app.main.params.set_value("algorithm", "paper")
+            await pilot.pause()
+            assert app.main.params.config() == PlanConfig.for_algorithm("paper")
+
+
+class TestRun:
+    async def test_run_without_start_is_an_error_message(self, paper):
+        """r with no start or goal says what is missing and starts nothing."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("r")
+            assert any("start" in n and "goal" in n for n in notes(seen, "error"))
+            assert not app.workers
+
+    async def test_unreachable_goal_is_an_error_message(self, paper):
+        """A goal walled off from the start is refused with the engine's PlanError."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await set_query(pilot, start=(0, 0), goal=(0, 15))
+            app.main.editor.paint([(col, 8) for col in range(16)], True)  # a wall across row 8
+            app.main._edited()
+            await pilot.press("r")
+            assert any("unreachable" in n for n in notes(seen, "error"))
+
+    async def test_run_posts_progress_and_a_result(self, paper):
+        """A seeded run posts Progress messages, then RunFinished with a certified result."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await app.workers.wait_for_complete()
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            progress = [m for m in seen if isinstance(m, Progress)]
+            assert progress and progress[-1].progress.generation <= SMALL_RUN["generations"]
+            result = app.main.result
+            assert result is not None and not result.cancelled
+            assert len(result.history) == SMALL_RUN["generations"] + 1
+            assert app.main.grid_view.overlay.path.any()  # the curve is drawn
+            assert "verdict: " in app.main.result_panel.plain
+
+    async def test_cancel_stops_the_worker_and_keeps_the_partial_result(self, paper):
+        """escape cancels the run; the best path so far is certified and marked cancelled."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, ENDLESS_RUN)
+            await set_query(pilot)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+            worker = app.main._worker
+            await tap(pilot, "escape")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            assert worker.state == WorkerState.CANCELLED
+            result = app.main.result
+            assert result.cancelled and result.generations_run < ENDLESS_RUN["generations"]
+            count = len(seen)
+            await pilot.pause(0.2)
+            assert not any(isinstance(m, Progress) for m in seen[count:])  # the thread stopped
+
+    async def test_map_edit_cancels_the_run(self, paper):
+        """Toggling a cell during a run stops it, and its late messages are ignored."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, ENDLESS_RUN)
+            await set_query(pilot)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+            worker = app.main._worker
+            app.main.grid_view.move_cursor(5, 5)
+            await tap(pilot, "space")
+            assert worker.is_cancelled and not app.main.running
+            await pilot.pause(0.2)
+            assert app.main.result is None
+
+    async def test_new_run_replaces_the_running_one(self, paper):
+        """r during a run cancels it (exclusive worker) and the new run's result is shown."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, ENDLESS_RUN)
+            await set_query(pilot)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+            first = app.main._worker
+            app.main.params.set_value("generations", 5)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: app.main.result is not None)
+            assert first.is_cancelled
+            assert not app.main.result.cancelled
+            assert app.main.result.generations_run == 5
+
+
+class TestQuit:
+    async def test_quit_without_edits_exits_at_once(self, paper):
+        """q on an unedited map quits with no question."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("q")
+            assert app.return_code == 0 or not app.is_running
+
+    async def test_quit_with_unsaved_edits_asks(self, paper):
+        """q with unsaved edits asks; cancel keeps the app and the edit, discard quits."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            exits: list = []
+            app.exit = lambda *a, **k: exits.append(a)
+            await pilot.press("space", "q")
+            assert isinstance(app.screen, UnsavedDialog)
+            await pilot.press("escape")
+            assert not isinstance(app.screen, UnsavedDialog) and not exits
+            assert app.main.editor.is_occupied((0, 0))
+            await pilot.press("q", "d")
+            assert exits
+
+    async def test_save_then_quit(self, paper_copy):
+        """Choosing save asks for the file, writes it, then quits."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            exits: list = []
+            app.exit = lambda *a, **k: exits.append(a)
+            await pilot.press("space", "q", "s")
+            assert isinstance(app.screen, PromptDialog)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert exits
+            assert load_document(paper_copy).grid.occupied[0, 0]
+
+    async def test_ctrl_q_asks_too(self, paper):
+        """Textual's ctrl+q is routed through the same question."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "ctrl+q")
+            assert isinstance(app.screen, UnsavedDialog)
+
+
+class TestFiles:
+    async def test_open_a_broken_map_keeps_the_current_one(self, paper, tmp_path):
+        """A map that fails to load is an error message; the edited map is untouched."""
+        bad = tmp_path / "bad.map"
+        bad.write_text("type octile\nheight x\n")
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("space", "o", "d")  # edited: discard when asked
+            assert isinstance(app.screen, PromptDialog)
+            app.screen.query_one("#prompt-input").value = str(bad)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert any("bad.map" in n for n in notes(seen, "error"))
+            assert app.main.editor.is_occupied((0, 0))  # nothing lost
+
+    async def test_open_asks_about_unsaved_edits(self, paper):
+        """o with unsaved edits asks first; cancel keeps everything."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "o")
+            assert isinstance(app.screen, UnsavedDialog)
+            await pilot.press("escape")
+            assert app.main.editor.dirty
+
+    async def test_save_json_keeps_start_and_goal(self, paper, tmp_path):
+        """w writes a bgtui JSON map; reopening it gives the same map and query."""
+        target = tmp_path / "edited.json"
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await set_query(pilot)
+            await pilot.press("w")
+            app.screen.query_one("#prompt-input").value = str(target)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert not app.main.editor.dirty
+        doc = load_document(target)
+        assert doc.start == (0, 0) and doc.goal == (15, 15)
+        assert doc.grid.occupied.tolist() == paper.grid.occupied.tolist()
+
+    async def test_failed_write_is_an_error_message(self, paper, tmp_path):
+        """Saving into a folder that does not exist says so and keeps the edits unsaved."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("space", "w")
+            app.screen.query_one("#prompt-input").value = str(tmp_path / "no" / "such.json")
+            await pilot.press("enter")
+            await pilot.pause()
+            assert notes(seen, "error") and app.main.editor.dirty
+
+    async def test_new_map_of_a_chosen_size(self, paper):
+        """n asks for the size and replaces the map with an empty one."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("n")
+            app.screen.query_one("#new-width").value = "40"
+            app.screen.query_one("#new-height").value = "20"
+            await pilot.press("enter")
+            await pilot.pause()
+            grid = app.main.editor.grid
+            assert (grid.width, grid.height) == (40, 20) and not grid.occupied.any()
+
+
+class TestExport:
+    async def test_export_writes_a_file_the_certifier_accepts(self, paper_copy):
+        """e writes <mapstem>.path.json beside the map; its `feasible` agrees with certify()."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await app.workers.wait_for_complete()
+            await settle(pilot, lambda: app.main.result is not None)
+            await pilot.press("e")
+            prompt = app.screen.query_one("#prompt-input")
+            expected = str(FsPath(paper_copy).with_name("paper_fig2.path.json"))
+            assert prompt.value == expected
+            await pilot.press("enter")
+            await pilot.pause()
+        data = json.loads(FsPath(expected).read_text())
+        ox, oy = data["map"]["origin"]
+        segments = tuple(np.array(s) - [ox, oy] for s in data["segments"])
+        cert = certify(Path(segments), paper_doc().grid,
+                       clearance=data["planner"]["parameters"]["clearance"])
+        assert cert.feasible == data["collision_free"]
+        assert data["feasible"] == (cert.feasible and data["curvature_ok"])
+
+    async def test_export_svg_writes_three_pictures(self, paper_copy):
+        """v writes the map+path picture and the convergence and curvature charts beside it."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await app.workers.wait_for_complete()
+            await settle(pilot, lambda: app.main.result is not None)
+            await pilot.press("v", "enter")
+            await pilot.pause()
+        folder = FsPath(paper_copy).parent
+        for name in ("paper_fig2.path.svg", "paper_fig2.convergence.svg",
+                     "paper_fig2.curvature.svg"):
+            assert (folder / name).read_text().lstrip().startswith("<")
+
+    async def test_export_before_a_run_says_so(self, paper):
+        """e with no result yet is a warning, not a prompt."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("e")
+            assert not isinstance(app.screen, PromptDialog)
+            assert notes(seen, "warning")

@@ -1,0 +1,65 @@
+"""The planning worker's body and its messages, without an app: what it posts, and when."""
+
+from __future__ import annotations
+
+from bgtui.core.config import PlanConfig
+from bgtui.core.problem import Problem
+from bgtui.tui.messages import Progress, RunFailed, RunFinished
+from bgtui.tui.planning import Ticket, drive
+from tui_helpers import paper_doc
+
+CONFIG = PlanConfig.for_algorithm("paper", population=20, generations=5)
+
+
+def problem(goal=(15, 15)) -> Problem:
+    return Problem(paper_doc().grid, (0, 0), goal)
+
+
+class TestDrive:
+    def test_one_progress_per_generation_then_the_result(self):
+        """Generation 0 and each of the 5 that follow post a Progress, then RunFinished."""
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1), posted.append, lambda: False)
+        assert [type(m) for m in posted] == [Progress] * 6 + [RunFinished]
+        assert [m.progress.generation for m in posted[:-1]] == list(range(6))
+        assert not posted[-1].result.cancelled
+
+    def test_cancel_keeps_the_partial_result(self):
+        """Cancelled after the first generation, the best so far is certified and marked."""
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1), posted.append, lambda: bool(posted))
+        assert [type(m) for m in posted] == [Progress, RunFinished]
+        assert posted[-1].result.cancelled
+
+    def test_superseded_run_posts_no_result(self):
+        """A run cancelled because it was superseded does not certify anything."""
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1, keep_partial=False), posted.append,
+              lambda: bool(posted))
+        assert [type(m) for m in posted] == [Progress]
+
+    def test_impossible_query_is_a_failure_message(self):
+        """An occupied goal is the engine's PlanError, posted as RunFailed."""
+        posted: list = []
+        drive(problem(goal=(0, 10)), CONFIG, Ticket(3), posted.append, lambda: False)
+        assert len(posted) == 1 and isinstance(posted[0], RunFailed)
+        assert posted[0].run_id == 3 and "occupied" in posted[0].error
+
+
+class TestMessages:
+    def test_progress_replaces_progress_of_the_same_run(self):
+        """A queued Progress may be superseded by a newer one of its run, nothing else."""
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1), posted.append, lambda: False)
+        a, b, finished = posted[0], posted[1], posted[-1]
+        other = Progress(2, b.progress, b.overlay, b.curvature)
+        assert a.can_replace(b)
+        assert not a.can_replace(other)
+        assert not a.can_replace(finished)
+
+    def test_each_progress_carries_the_whole_history(self):
+        """Dropping intermediate messages loses nothing the plots need."""
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1), posted.append, lambda: False)
+        last = [m for m in posted if isinstance(m, Progress)][-1]
+        assert len(last.progress.history) == CONFIG.generations + 1

@@ -1,0 +1,150 @@
+"""Snapshot tests of the app's screens (pytest-textual-snapshot).
+
+The apps come from :func:`bgtui.tui.app.make_app`, the CLI's own factory, with the terminal size,
+theme, seed (the settings' default, 0), clock (frozen: elapsed times read 0.0 s) and cursor blink
+pinned. Runs are seeded and small, and each test waits for the planner before the screenshot.
+Regenerate with ``pytest tests/tui --snapshot-update`` and look at the report before committing.
+"""
+
+from __future__ import annotations
+
+from tui_helpers import PAPER_MAP, app_for, large_doc, paper_doc
+
+WIDE = (140, 45)
+# the paper's algorithm, whose results change least as the engine evolves; small and seeded
+SMALL = {"algorithm": "paper", "population": 40, "generations": 12}
+
+
+async def wait_for_result(pilot, timeout: float = 20.0) -> None:
+    """Wait until the planning worker has finished and its result is on the screen."""
+    waited = 0.0
+    main = pilot.app.main
+    while main.result is None or not main.settled:
+        assert waited < timeout, "the run did not finish"
+        await pilot.pause(0.05)
+        waited += 0.05
+    await pilot.app.workers.wait_for_complete()
+    await pilot.pause()
+
+
+async def seeded_run(pilot, *keys: str) -> None:
+    """Start (0,0), goal (15,15), a small seeded run of the paper's GA, then ``keys``."""
+    await pilot.pause()  # the screen is composed
+    main = pilot.app.main
+    for name, value in SMALL.items():
+        main.params.set_value(name, value)
+    await pilot.press("s")
+    main.grid_view.move_cursor(15, 15)
+    await pilot.press("g", "r")
+    await wait_for_result(pilot)
+    if keys:
+        await pilot.press(*keys)
+
+
+class TestFirstScreen:
+    def test_paper_map_80x24(self, snap_compare):
+        """The paper's Fig. 2 map at 80x24: the grid, the settings tab, status and footer."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24))
+
+    def test_paper_map_140x45(self, snap_compare):
+        """At 140x45 the settings, the result and both plots are shown together."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP, WIDE), terminal_size=WIDE)
+
+
+class TestEditing:
+    def test_wall_start_goal_and_undo(self, snap_compare):
+        """A wall drawn with space, a start and a goal set with s and g, the last cell undone:
+        the title says the map is edited, the cursor sits on the goal."""
+
+        async def edit(pilot):
+            await pilot.pause()
+            await pilot.press("right", "s")
+            view = pilot.app.main.grid_view
+            view.move_cursor(9, 2)
+            await pilot.press("space", "up", "space", "up", "space", "up", "space", "u")
+            view.move_cursor(14, 14)
+            await pilot.press("g")
+
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            run_before=edit)
+
+    def test_unsaved_edits_dialog(self, snap_compare):
+        """q after an edit asks whether to save, discard or cancel."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            press=["space", "q"])
+
+    def test_new_map_dialog(self, snap_compare):
+        """n asks for the size of the new map, prefilled with the current one."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            press=["n"])
+
+
+class TestRun:
+    def test_finished_seeded_run_80x24(self, snap_compare):
+        """After a seeded run at 80x24 the result tab shows the certifier's verdict and the
+        curve is drawn over the map in braille with its control points."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            run_before=seeded_run)
+
+    def test_plots_tab_80x24(self, snap_compare):
+        """t brings the plots tab forward: Fig. 4 (best objective) and Fig. 5 (curvature)."""
+
+        async def run_then_plots(pilot):
+            await seeded_run(pilot, "t")
+
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            run_before=run_then_plots)
+
+    def test_finished_run_wide_with_hull(self, snap_compare):
+        """At 140x45 with the convex hull on (h): map, settings, result and both plots."""
+
+        async def run_with_hull(pilot):
+            await seeded_run(pilot, "h")
+
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP, WIDE), terminal_size=WIDE,
+                            run_before=run_with_hull)
+
+
+class TestHelp:
+    def test_help_screen(self, snap_compare):
+        """? lists every key and the meaning of each glyph on the map."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            press=["question_mark"])
+
+
+class TestErrors:
+    def test_run_without_start_and_goal(self, snap_compare):
+        """r on a map with no start or goal: an error notification, nothing else changes."""
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            press=["r"])
+
+    def test_bad_setting_shown_beside_its_field(self, snap_compare):
+        """A population of 1: the engine's message appears under the field, in red."""
+
+        async def bad_population(pilot):
+            await pilot.pause()
+            await pilot.click("#param-population")
+            await pilot.press("1", "enter")
+
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            run_before=bad_population)
+
+
+class TestLargeMap:
+    def test_256_map_scrolled(self, snap_compare):
+        """A 256x256 map scrolled with the cursor (shift+arrows move 8 cells, pgdn a page)."""
+        async def scroll(pilot):
+            await pilot.pause()
+            pilot.app.main.grid_view.move_cursor(70, 92)
+            await pilot.press("shift+up", "shift+right", "pagedown", "up", "right")
+
+        assert snap_compare(app_for(large_doc()), terminal_size=(80, 24), run_before=scroll)
+
+
+class TestNoColor:
+    def test_glyphs_without_colour(self, snap_compare, monkeypatch):
+        """With NO_COLOR set the map still reads: free, occupied, start, goal, cursor, curve."""
+        monkeypatch.setenv("NO_COLOR", "1")
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            run_before=seeded_run)
+
