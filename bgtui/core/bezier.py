@@ -13,11 +13,13 @@ axes (a whole GA population, say) are carried through. Parameters ``t`` are 1-D 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 from math import comb
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 # 16-point Gauss-Legendre rule on [0, 1].
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -361,6 +363,33 @@ def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> flo
             best, t0 = float(kk[j]), float(tt[j])
         h /= 16.0
     return best
+
+
+def convex_hull(points: ArrayLike) -> np.ndarray:
+    """Convex hull of 2-D points by Andrew's monotone chain, shape ``(h, 2)``, counter-clockwise.
+
+    Non-finite points and duplicates are ignored; collinear points on an edge are dropped, so a
+    set of collinear points gives its two extreme points and a single point gives itself.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    uniq = sorted({(float(x), float(y)) for x, y in pts})
+    if len(uniq) <= 2:
+        return np.array(uniq, dtype=float).reshape(-1, 2)
+
+    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    def chain(seq: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:
+        out: list[tuple[float, float]] = []
+        for p in seq:
+            while len(out) >= 2 and cross(out[-2], out[-1], p) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = chain(uniq), chain(reversed(uniq))
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
 
 
 def composite_c2(points: np.ndarray, degree: int = 5) -> Path:

@@ -46,7 +46,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Replace ``path`` with ``text`` encoded as UTF-8, atomically; newlines are written as given."""
+    """Replace ``path`` with ``text`` as UTF-8, atomically; newlines are written as given."""
     atomic_write_bytes(path, text.encode("utf-8"))
 
 

@@ -46,14 +46,14 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from html import escape
 from typing import Any
 
 import numpy as np
 
-from bgtui.core.bezier import evaluate
+from bgtui.core.bezier import convex_hull, evaluate
 from bgtui.io.atomic import atomic_write_text
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -97,33 +97,6 @@ def _finite(a: Any) -> np.ndarray:
 
 
 # -- geometry ---------------------------------------------------------------------------------
-def convex_hull(points: Any) -> np.ndarray:
-    """Convex hull of 2-D points by Andrew's monotone chain, shape ``(h, 2)``, counter-clockwise.
-
-    Non-finite points and duplicates are ignored; collinear points on an edge are dropped, so a
-    set of collinear points gives its two extreme points and a single point gives itself.
-    """
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    pts = pts[np.all(np.isfinite(pts), axis=1)]
-    uniq = sorted({(float(x), float(y)) for x, y in pts})
-    if len(uniq) <= 2:
-        return np.array(uniq, dtype=float).reshape(-1, 2)
-
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    def chain(seq: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:
-        out: list[tuple[float, float]] = []
-        for p in seq:
-            while len(out) >= 2 and cross(out[-2], out[-1], p) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = chain(uniq), chain(reversed(uniq))
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
-
-
 def _segments(path: Any) -> tuple[np.ndarray, ...]:
     """A :class:`~bgtui.core.bezier.Path`'s segments, or a plain sequence of control arrays."""
     if path is None:

@@ -94,34 +94,14 @@ def braille(points: np.ndarray, grid: Grid, every: int = 1) -> np.ndarray:
     return layer
 
 
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Vertices of the convex hull of (N, 2) points, counter-clockwise, first one repeated."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)})
-    if len(pts) <= 2:
-        return np.array(pts + pts[:1], dtype=float)
-
-    def cross(o, a, b) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    def half(seq):
-        out: list[tuple[float, float]] = []
-        for p in seq:
-            while len(out) >= 2 and cross(out[-2], out[-1], p) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(reversed(pts))
-    ring = lower[:-1] + upper[:-1]
-    return np.array(ring + ring[:1], dtype=float)
-
-
 def overlay(path: bezier.Path, control_points: np.ndarray, grid: Grid) -> Overlay:
     """The curve, its control points and their convex hull as braille layers."""
     dot = grid.cell_size / 4.0
     curve = braille(curve_points(path, dot / 2.0), grid)
     ctrl = np.asarray(control_points, dtype=float)
-    hull = braille(densify(convex_hull(ctrl), dot / 2.0), grid, every=4)
+    ring = bezier.convex_hull(ctrl)
+    ring = np.vstack([ring, ring[:1]])  # closed
+    hull = braille(densify(ring, dot / 2.0), grid, every=4)
     marks = np.zeros(curve.shape, bool)
     dx, dy = _dots(ctrl[1:-1], grid)  # start and goal have their own glyphs
     marks[dy // 4, dx // 2] = True

@@ -208,3 +208,20 @@ class TestPath:
         k = bezier.curvature(ctrl, np.linspace(0, 1, 100_001))
         assert bezier.Path.single(ctrl).max_abs_curvature() == pytest.approx(k.max(), rel=1e-9)
         assert 0.1 < k.max() < 0.101
+
+
+def test_convex_hull_of_a_square_with_its_centre():
+    hull = bezier.convex_hull([[0, 0], [2, 0], [2, 2], [0, 2], [1, 1]])
+    assert hull.tolist() == [[0, 0], [2, 0], [2, 2], [0, 2]]  # counter-clockwise, no centre
+
+
+@given(arrays(float, st.tuples(st.integers(3, 12), st.just(2)), elements=coords))
+def test_every_point_lies_in_the_convex_hull(pts):
+    hull = bezier.convex_hull(pts)
+    if len(hull) < 3:
+        return
+    edges = np.roll(hull, -1, axis=0) - hull
+    rel = pts[:, None, :] - hull[None, :, :]
+    cross = edges[None, :, 0] * rel[..., 1] - edges[None, :, 1] * rel[..., 0]
+    scale = 1.0 + float(np.abs(pts).max()) ** 2
+    assert np.all(cross >= -1e-9 * scale)

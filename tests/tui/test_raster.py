@@ -40,13 +40,6 @@ class TestBraille:
 
 
 class TestHull:
-    def test_hull_of_a_square_with_centre(self):
-        """The centre point is not a hull vertex; the ring is closed."""
-        pts = np.array([[0, 0], [2, 0], [2, 2], [0, 2], [1, 1]], dtype=float)
-        ring = raster.convex_hull(pts)
-        assert len(ring) == 5 and np.array_equal(ring[0], ring[-1])
-        assert not any(np.array_equal(p, [1, 1]) for p in ring)
-
     def test_marks_skip_start_and_goal(self):
         """Interior control points are marked; start and goal have their own glyphs."""
         g = Grid.empty(4, 4)
