@@ -141,28 +141,31 @@ def _power_basis(ctrl: np.ndarray) -> np.ndarray:
 
 
 def _speed_kinks(ctrl: np.ndarray) -> list[float]:
-    """Parameters in (0, 1) where the speed vanishes, so ``|P'(t)|`` has a kink.
+    """Parameters in (0, 1) where the speed has a local minimum.
 
-    A zero of the speed is a common zero of x' and y'; the real roots of the larger component
-    are found as polynomial roots and kept where the whole velocity (nearly) vanishes. Collinear
-    control points (a curve running back and forth along a grid row) produce these often.
+    ``|P'(t)|`` has a kink where the speed vanishes (a cusp; collinear control points running
+    back and forth make these often) and a sharp valley where it nearly does; both sit at a
+    local minimum of the squared speed ``x'^2 + y'^2``, i.e. a real root of its derivative
+    ``2 (x' x'' + y' y'')``, a polynomial found in the power basis. Cutting there leaves pieces
+    on which the integrand is smooth, so Gauss-Legendre converges fast.
     """
     hodo = hodograph(ctrl)
     if hodo.shape[0] < 2:
         return []
-    coef = _power_basis(hodo)
-    scale = float(np.abs(hodo).max()) or 1.0
-    axis = int(np.argmax(np.abs(coef).max(axis=0)))
-    c = coef[:, axis]
-    nz = np.flatnonzero(np.abs(c) > 1e-14 * scale)
+    coef = _power_basis(hodo)  # x'(t), y'(t), lowest degree first
+    poly = np.polynomial.polynomial
+    s2 = poly.polyadd(poly.polymul(coef[:, 0], coef[:, 0]),
+                      poly.polymul(coef[:, 1], coef[:, 1]))
+    ds2 = poly.polyder(s2)
+    scale = float(np.abs(ds2).max())
+    if scale == 0.0:
+        return []
+    nz = np.flatnonzero(np.abs(ds2) > 1e-13 * scale)
     if len(nz) == 0 or nz[-1] == 0:
         return []
-    roots = np.roots(c[: nz[-1] + 1][::-1])
+    roots = poly.polyroots(ds2[: nz[-1] + 1])
     real = roots.real[(np.abs(roots.imag) < 1e-7) & (roots.real > 0) & (roots.real < 1)]
-    if len(real) == 0:
-        return []
-    sp = speed(ctrl, real)
-    return sorted(float(t) for t, v in zip(real, sp) if v <= 1e-6 * scale)
+    return sorted(float(t) for t in real)
 
 
 def arc_length(ctrl: np.ndarray, rtol: float = 1e-10, a: float = 0.0, b: float = 1.0) -> float:

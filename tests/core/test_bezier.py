@@ -225,3 +225,16 @@ def test_every_point_lies_in_the_convex_hull(pts):
     cross = edges[None, :, 0] * rel[..., 1] - edges[None, :, 1] * rel[..., 0]
     scale = 1.0 + float(np.abs(pts).max()) ** 2
     assert np.all(cross >= -1e-9 * scale)
+
+
+def test_length_across_a_near_cusp():
+    # found by hypothesis: x' changes sign where y' is tiny, a sharp valley in the speed
+    ctrl = np.array([[-33.125, 0.0], [99.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0],
+                     [0.0, 0.0625]])
+    left, right = bezier.split(ctrl, 0.5)
+    t = np.linspace(0, 1, 2_000_001)
+    pts = bezier.evaluate(ctrl, t)
+    dense = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    whole = bezier.arc_length(ctrl)
+    assert whole == pytest.approx(dense, rel=1e-8)
+    assert bezier.arc_length(left) + bezier.arc_length(right) == pytest.approx(whole, rel=1e-9)
