@@ -61,10 +61,10 @@ class PlanConfig:
 
         need(self.algorithm in ALGORITHMS, "algorithm", "one of " + ", ".join(ALGORITHMS),
              self.algorithm)
-        need(is_int(self.population) and self.population >= 2, "population",
-             "an integer >= 2", self.population)
-        need(is_int(self.generations) and self.generations >= 1, "generations",
-             "an integer >= 1", self.generations)
+        need(is_int(self.population) and 2 <= self.population <= 100_000, "population",
+             "an integer in 2..100000", self.population)
+        need(is_int(self.generations) and 1 <= self.generations <= 1_000_000, "generations",
+             "an integer in 1..1000000", self.generations)
         need(is_num(self.crossover) and 0.0 <= self.crossover <= 1.0, "crossover",
              "a probability in [0, 1]", self.crossover)
         need(is_num(self.mutation) and 0.0 <= self.mutation <= 1.0, "mutation",

@@ -187,7 +187,7 @@ class TestParams:
             await pilot.click("#param-population")
             await pilot.press("1")
             error = app.main.query_one("#error-population")
-            assert "--population must be an integer >= 2, got 1" in str(error.render())
+            assert "--population must be an integer in 2..100000, got 1" in str(error.render())
             assert error.has_class("-shown")
             await pilot.press("enter")  # back to the map
             assert app.focused is app.main.grid_view

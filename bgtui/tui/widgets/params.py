@@ -3,7 +3,7 @@
 An empty field means "the algorithm's default", shown as the placeholder, so switching the
 algorithm changes every untouched field with it. Each field is checked on its own with
 :meth:`PlanConfig.for_algorithm` (the rules live in the engine, not here) and the engine's
-message -- ``--population must be an integer >= 2, got 1`` -- is shown under the field.
+message -- ``--population must be an integer in 2..100000, got 1`` -- is shown under the field.
 """
 
 from __future__ import annotations
