@@ -241,16 +241,19 @@ class Objective:
         _, v, _, _, _ = self._parts(q)
         return float(np.hypot(v[:, 0], v[:, 1]) @ self.wl)
 
-    def violation(self, q: np.ndarray) -> tuple[float, float]:
-        """(sum of squared clearance shortfalls, sum of squared curvature excesses)."""
+    def violation(self, q: np.ndarray) -> tuple[float, float, int]:
+        """(sum of squared clearance shortfalls, sum of squared curvature excesses, number of
+        samples violating either)."""
         _, _, pts, p1, p2 = self._parts(q)
         d, _, _ = self.clear.active(pts, self.threshold)
-        c = float(np.sum(np.maximum(self.threshold - d, 0.0) ** 2))
+        short = np.maximum(self.threshold - d, 0.0)
+        bad = short > 0
         k = 0.0
         if self.kmax is not None:
-            kap = _kappa(p1, p2)[0]
-            k = float(np.sum(np.maximum(np.abs(kap) - self.kmax, 0.0) ** 2))
-        return c, k
+            excess = np.maximum(np.abs(_kappa(p1, p2)[0]) - self.kmax, 0.0)
+            k = float(excess @ excess)
+            bad |= excess > 0
+        return float(short @ short), k, int(bad.sum())
 
     def value_grad(self, q: np.ndarray, weight: float,
                    kweight: float) -> tuple[float, np.ndarray]:
@@ -406,7 +409,6 @@ class SmoothGA:
         self.cs = cs
         # margins tried in turn until the exact certifier accepts the polished curve
         self.margins = tuple(f * cs for f in (0.02, 0.05, 0.1, 0.2, 0.4))
-        self.margin = self.margins[0]
         clearance = config.clearance
         sp = shortest_path(grid, tuple(problem.start_xy), tuple(problem.goal_xy),
                            clearance=clearance)
@@ -417,8 +419,7 @@ class SmoothGA:
         self.clear = LocalClearance(grid.occupied, cs, reach)
         corner = 0.25 * cs if config.max_curvature is None else max(
             0.25 * cs, 0.6 / config.max_curvature)
-        spacing = cs if config.control_points == 0 else None
-        base = seed_polygon(self.waypoints, spacing or cs, corner)
+        base = seed_polygon(self.waypoints, cs, corner)
         if config.control_points:
             base = _resample(base, config.control_points + 2)
         self.base = base
@@ -435,19 +436,21 @@ class SmoothGA:
 
         def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
             full = np.vstack([ends[0], x.reshape(-1, 2), ends[1]])
+            # curvature excess is measured relative to the limit, so its weight is scaled
             f, g = obj.value_grad(full, weight, weight / max(obj.kmax or 1.0, 1e-9) ** 2)
             return f, g[1:-1].ravel()
 
         x, _ = lbfgs(fun, inner.ravel(), iters)
         return np.vstack([ends[0], x.reshape(-1, 2), ends[1]])
 
-    def _score(self, obj: Objective, q: np.ndarray) -> tuple[float, float]:
-        c, k = obj.violation(q)
-        return c + k, obj.length(q)
+    def _score(self, obj: Objective, q: np.ndarray) -> tuple[float, float, int]:
+        """(summed squared violations, length, number of violating samples)."""
+        c, k, count = obj.violation(q)
+        return c + k, obj.length(q), count
 
     def steps(self, rng: np.random.Generator) -> Iterator[Step]:
         cfg = self.config
-        obj = self.objective(self.margin)
+        obj = self.objective(self.margins[0])
         weight = cfg.penalty
         pop = [self.base]
         sigma = 0.15 * self.cs
@@ -458,6 +461,7 @@ class SmoothGA:
         pop = [self._polish(obj, q, weight, 15) for q in pop]
         scores = [self._score(obj, q) for q in pop]
         best: Candidate | None = None
+        best_key: tuple[int, float, float] | None = None
         for gen in range(cfg.generations + 1):
             if gen > 0:
                 weight = min(weight * self.penalty_growth, 1e7)
@@ -483,11 +487,10 @@ class SmoothGA:
             lengths = np.array([s[1] for s in scores])
             objective = lengths + weight * viol
             i = int(min(range(len(pop)), key=lambda j: _rank_key(scores[j])))
-            cand_obj = float(objective[i])
-            if best is None or _rank_key(scores[i]) < _rank_key((best.hits_violation, best.length)):
-                best = _Cand(objective=cand_obj, length=float(lengths[i]),
-                             hits=int(viol[i] > 0), points=pop[i].copy(), generation=gen,
-                             hits_violation=float(viol[i]))
+            if best_key is None or _rank_key(scores[i]) < best_key:
+                best_key = _rank_key(scores[i])
+                best = Candidate(objective=float(objective[i]), length=float(lengths[i]),
+                                 hits=scores[i][2], points=pop[i].copy(), generation=gen)
             yield Step(generation=gen, best=best, population_best=float(objective.min()),
                        mean=float(objective.mean()), feasible_share=float(np.mean(viol == 0)))
 
@@ -512,18 +515,13 @@ class SmoothGA:
         return spline.to_path(points)
 
 
-@dataclass(frozen=True, eq=False)
-class _Cand(Candidate):
-    hits_violation: float = 0.0
-
-
-def _rank_key(score: tuple[float, float]) -> tuple[int, float, float]:
+def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:
     """Feasibility first: no violation beats any violation; then less violation, then length."""
-    viol, length = score
+    viol, length, _ = score
     return (0, 0.0, length) if viol <= 0 else (1, viol, length)
 
 
-def _tournament(scores: list[tuple[float, float]], rng: np.random.Generator) -> int:
+def _tournament(scores: list[tuple[float, float, int]], rng: np.random.Generator) -> int:
     i, j = rng.integers(0, len(scores), 2)
     return int(i if _rank_key(scores[i]) <= _rank_key(scores[j]) else j)
 
