@@ -104,6 +104,6 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {},
     # control_points 0: chosen from the shortest path (dense at its corners); samples are the
     # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
-    "bgtui": {"population": 6, "generations": 10, "crossover": 0.9, "mutation": 0.5,
+    "bgtui": {"population": 4, "generations": 8, "crossover": 0.9, "mutation": 0.5,
               "penalty": 100.0, "control_points": 0, "samples": 16},
 }
