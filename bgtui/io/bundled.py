@@ -3,19 +3,23 @@ a source checkout."""
 
 from __future__ import annotations
 
-from importlib import resources
+from importlib.util import find_spec
 from pathlib import Path
 
 _CHECKOUT = Path(__file__).resolve().parents[2] / "maps"
 
 
 def maps_dir() -> Path:
+    """The folder of bundled maps. ``bgtui.maps`` is a data-only (namespace) package, so its
+    folder is found through the import system's search locations rather than a module file."""
     try:
-        found = Path(str(resources.files("bgtui.maps")))
-        if found.is_dir():
-            return found
+        spec = find_spec("bgtui.maps")
     except ModuleNotFoundError:
-        pass
+        spec = None
+    for location in (spec.submodule_search_locations or []) if spec else []:
+        found = Path(location)
+        if (found / "paper_fig2.map").is_file():
+            return found
     return _CHECKOUT
 
 
