@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Iterator, Protocol
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -62,6 +63,34 @@ class HistoryRow:
                 "feasible_share": self.feasible_share}
 
 
+class HistoryView(Sequence[HistoryRow]):
+    """The first ``n`` rows of the planner's history list, without copying them.
+
+    The planner only appends, so a view stays valid and unchanged while the run goes on; each
+    Progress gets one in O(1) instead of a tuple copy that would make a long run quadratic.
+    """
+
+    __slots__ = ("_rows", "_n")
+
+    def __init__(self, rows: list[HistoryRow], n: int) -> None:
+        self._rows, self._n = rows, n
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return tuple(self._rows[: self._n][i])
+        if not -self._n <= i < self._n:
+            raise IndexError("history index out of range")
+        return self._rows[i % self._n]
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and tuple(self) == tuple(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
 @dataclass(frozen=True, eq=False)
 class Progress:
     """One generation as a driver sees it."""
@@ -70,7 +99,7 @@ class Progress:
     generations: int  # total planned, for progress bars
     best: Candidate
     path: Path  # the best-so-far curve
-    history: tuple[HistoryRow, ...]
+    history: HistoryView  # every generation so far
     elapsed: float  # seconds of engine time so far
 
 
@@ -120,8 +149,8 @@ class Planner:
                                            step.population_best, step.mean,
                                            step.feasible_share))
             yield Progress(step.generation, self.config.generations, step.best,
-                           self.algorithm.build_path(step.best.points), tuple(self.history),
-                           self.ga_seconds)
+                           self.algorithm.build_path(step.best.points),
+                           HistoryView(self.history, len(self.history)), self.ga_seconds)
 
     def run_to_end(self) -> "PlanResult":
         for _ in self.run():

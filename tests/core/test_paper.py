@@ -95,3 +95,13 @@ def test_the_result_is_certified_not_trusted():
     assert r.collision_free == certify(r.path, PAPER).feasible
     if r.sampled_hits > 0:
         assert not r.feasible
+
+
+def test_each_progress_sees_exactly_the_generations_so_far():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    seen = [(p.generation, p.history) for p in Planner(prob, small(seed=1)).run()]
+    for gen, hist in seen:
+        assert len(hist) == gen + 1 and hist[-1].generation == gen
+        assert [h.generation for h in hist] == list(range(gen + 1))
+    final = seen[-1][1]
+    assert seen[3][1] == tuple(final[:4])  # an early view did not grow with the run
