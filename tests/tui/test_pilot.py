@@ -55,6 +55,14 @@ async def tap(pilot, key: str) -> None:
     await pilot.pause(0.05)
 
 
+async def start_endless_run(pilot, seen: list) -> None:
+    """Set a query, start a run too long to finish, and wait for its first Progress."""
+    configure(pilot, ENDLESS_RUN)
+    await set_query(pilot)
+    await tap(pilot, "r")
+    await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+
+
 def notes(seen, severity: str | None = None) -> list[str]:
     return [m.notification.message for m in seen if isinstance(m, Notify)
             and (severity is None or m.notification.severity == severity)]
@@ -252,10 +260,7 @@ class TestRun:
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
-            configure(pilot, ENDLESS_RUN)
-            await set_query(pilot)
-            await tap(pilot, "r")
-            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+            await start_endless_run(pilot, seen)
             worker = app.main._worker
             await tap(pilot, "escape")
             await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
@@ -271,10 +276,7 @@ class TestRun:
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
-            configure(pilot, ENDLESS_RUN)
-            await set_query(pilot)
-            await tap(pilot, "r")
-            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+            await start_endless_run(pilot, seen)
             worker = app.main._worker
             app.main.grid_view.move_cursor(5, 5)
             await tap(pilot, "space")
@@ -287,10 +289,7 @@ class TestRun:
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
-            configure(pilot, ENDLESS_RUN)
-            await set_query(pilot)
-            await tap(pilot, "r")
-            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+            await start_endless_run(pilot, seen)
             first = app.main._worker
             app.main.params.set_value("generations", 5)
             await tap(pilot, "r")
