@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bgtui.core import smooth
+from bgtui.core.algorithms import smooth
 from benchmarks.common import Cell
-from bgtui.core.config import PlanConfig
-from bgtui.core.problem import Problem
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.problem import Problem
 from bgtui.io.maps import load_map
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bgtui.core.config import PlanConfig
+from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
-from bgtui.core.grid import Grid
-from bgtui.core.problem import Problem
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import Problem
 from bgtui.io.maps import load_map
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,9 +6,9 @@ import statistics
 import time
 from dataclasses import dataclass, field
 
-from bgtui.core.config import PlanConfig
+from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
-from bgtui.core.problem import Problem
+from bgtui.core.model.problem import Problem
 
 
 @dataclass

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import Cell
-from bgtui.core.config import PlanConfig
-from bgtui.core.problem import Problem, reachable
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.problem import Problem, reachable
 from bgtui.io.maps import load_map
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -34,8 +34,8 @@ from textual import events
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bgtui.core.config import PlanConfig  # noqa: E402
-from bgtui.core.problem import Problem  # noqa: E402
+from bgtui.core.model.config import PlanConfig  # noqa: E402
+from bgtui.core.model.problem import Problem  # noqa: E402
 from bgtui.io.maps import MapDocument, load_document  # noqa: E402
 from bgtui.tui.app import make_app  # noqa: E402
 from bgtui.tui.widgets.grid_view import GridView  # noqa: E402

@@ -138,7 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _open_app(args: argparse.Namespace) -> int:
     from bgtui.io.maps import load_document
-    from bgtui.core.grid import MapError
+    from bgtui.core.model.grid import MapError
 
     path = args.map or str(bundled_map())
     try:
@@ -152,7 +152,7 @@ def _open_app(args: argparse.Namespace) -> int:
 
 
 def _config(args: argparse.Namespace, seed: int):
-    from bgtui.core.config import DEFAULT_ALGORITHM, ConfigError, PlanConfig
+    from bgtui.core.model.config import DEFAULT_ALGORITHM, ConfigError, PlanConfig
 
     try:
         return PlanConfig.for_algorithm(
@@ -165,8 +165,8 @@ def _config(args: argparse.Namespace, seed: int):
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from bgtui.core.grid import MapError
-    from bgtui.core.problem import PlanError, Problem
+    from bgtui.core.model.grid import MapError
+    from bgtui.core.model.problem import PlanError, Problem
     from bgtui.io.maps import load_document, load_scen
 
     if not args.map:

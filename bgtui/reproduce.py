@@ -20,9 +20,9 @@ import statistics
 import sys
 from typing import Any, Sequence
 
-from bgtui.core.config import PlanConfig
+from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
-from bgtui.core.problem import Problem
+from bgtui.core.model.problem import Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
 

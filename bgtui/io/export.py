@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from bgtui.core.result import PlanResult
+from bgtui.core.model.result import PlanResult
 from bgtui.io.atomic import atomic_write_text
 
 FORMAT = "bgtui.path/1"

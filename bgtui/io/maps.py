@@ -1,6 +1,6 @@
 """Map files: MovingAI ``.map``/``.scen``, ROS map_server ``.yaml`` + PGM, and bgtui ``.json``.
 
-Every reader returns a :class:`~bgtui.core.grid.Grid` (``occupied[row, col]``, row 0 at the
+Every reader returns a :class:`~bgtui.core.model.grid.Grid` (``occupied[row, col]``, row 0 at the
 bottom) and reports any problem with the content as a one-line :class:`MapError`. The ``read_*``
 functions take text or bytes and name the line at fault (``line 3: expected 'height N'``); the
 ``load_*`` functions take a path and put it in front (``maps/x.map: line 3: ...``). Unreadable
@@ -73,7 +73,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from bgtui.core.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError
 from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
 
 __all__ = [

@@ -38,7 +38,7 @@ and labelled markers, in pixel coordinates.
 **Non-finite values** never raise. A control point or a path piece with a non-finite coordinate is
 left out (the path restarts with ``M`` after it). In a chart, a non-finite sample is skipped and
 the line is broken there; the curvature chart also draws a dashed vertical "cusp" line where the
-curvature is infinite (zero speed, see :func:`bgtui.core.bezier.curvature`) and labels the
+curvature is infinite (zero speed, see :func:`bgtui.core.curves.bezier.curvature`) and labels the
 maximum as ``inf``. Captions print ``inf`` / ``n/a`` for non-finite figures.
 """
 
@@ -53,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-from bgtui.core.bezier import convex_hull, evaluate
+from bgtui.core.curves.bezier import convex_hull, evaluate
 from bgtui.io.atomic import atomic_write_text
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -98,7 +98,7 @@ def _finite(a: Any) -> np.ndarray:
 
 # -- geometry ---------------------------------------------------------------------------------
 def _segments(path: Any) -> tuple[np.ndarray, ...]:
-    """A :class:`~bgtui.core.bezier.Path`'s segments, or a plain sequence of control arrays."""
+    """A :class:`~bgtui.core.curves.bezier.Path`'s segments, or a sequence of control arrays."""
     if path is None:
         return ()
     segs = getattr(path, "segments", path)
@@ -288,8 +288,8 @@ def plan_caption(result: Any) -> str:
 
 
 def plan_svg(result: Any, *, hull: bool = True, title: str | None = None) -> str:
-    """The map picture (Fig. 3) of a :class:`~bgtui.core.result.PlanResult`, captioned with its
-    length, feasibility, max curvature and gap. ``title=None`` gives "Smooth path from cell A to
+    """The map picture (Fig. 3) of a :class:`~bgtui.core.model.result.PlanResult`, captioned with
+    its length, feasibility, max curvature and gap. ``title=None`` gives "Smooth path from cell A to
     cell B" (the paper's Fig. 3 caption); pass ``""`` for an empty title line.
     """
     problem = result.problem

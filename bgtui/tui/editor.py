@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
 
 Cell = tuple[int, int]

@@ -11,11 +11,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from textual.message import Message
 
-from bgtui.core import engine
+from bgtui.core import records
 from bgtui.tui.raster import Overlay
 
 if TYPE_CHECKING:
-    from bgtui.core.result import PlanResult
+    from bgtui.core.model.result import PlanResult
 
 
 class Progress(Message, bubble=False):
@@ -25,7 +25,7 @@ class Progress(Message, bubble=False):
     cannot flood the UI; nothing is lost, because each carries the whole history.
     """
 
-    def __init__(self, run_id: int, progress: engine.Progress, overlay: Overlay,
+    def __init__(self, run_id: int, progress: records.Progress, overlay: Overlay,
                  curvature: tuple[np.ndarray, np.ndarray]) -> None:
         super().__init__()
         self.run_id = run_id

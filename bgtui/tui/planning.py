@@ -8,9 +8,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from bgtui.core.config import ConfigError, PlanConfig
-from bgtui.core.engine import Candidate, Planner
-from bgtui.core.problem import PlanError, Problem
+from bgtui.core.model.config import ConfigError, PlanConfig
+from bgtui.core.engine import Planner
+from bgtui.core.records import Candidate
+from bgtui.core.model.problem import PlanError, Problem
 from bgtui.tui import raster
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 

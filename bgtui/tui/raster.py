@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bgtui.core import bezier
-from bgtui.core.grid import Grid
+from bgtui.core.curves import bezier
+from bgtui.core.model.grid import Grid
 
 BRAILLE = 0x2800
 # Bit of the dot at (row within the character 0..3 from the top, column 0..1).

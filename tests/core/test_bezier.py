@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from bgtui.core import bezier
+from bgtui.core.curves import bezier
 
 coords = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
 ctrl_polys = st.integers(1, 9).flatmap(lambda n: arrays(float, (n + 1, 2), elements=coords))

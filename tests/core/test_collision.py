@@ -14,16 +14,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bgtui.core import collision
-from bgtui.core.bezier import Path, evaluate
-from bgtui.core.collision import (
+from bgtui.core.geometry import collision
+from bgtui.core.curves.bezier import Path, evaluate
+from bgtui.core.geometry.collision import (
     Certificate,
     ClearanceField,
     certify,
     point_clearance,
     sampled_hits,
 )
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 
 GRID = Grid.empty(4, 4).with_cells({(2, 2): True})
 SQUARE = (20.0, 30.0)

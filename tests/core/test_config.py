@@ -2,7 +2,7 @@
 
 import pytest
 
-from bgtui.core.config import ConfigError, PlanConfig
+from bgtui.core.model.config import ConfigError, PlanConfig
 
 
 def test_paper_mode_defaults_are_the_papers_settings():

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from bgtui.core import bezier
-from bgtui.core.curvature import bernstein_parts, certify_curvature
+from bgtui.core.curves import bezier
+from bgtui.core.curves.curvature import bernstein_parts, certify_curvature
 
 QUARTER = 4.0 / 3.0 * (math.sqrt(2.0) - 1.0)
 ARC10 = np.array([[10.0, 0.0], [10.0, 10 * QUARTER], [10 * QUARTER, 10.0], [0.0, 10.0]])

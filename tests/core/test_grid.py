@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bgtui.core.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError
 
 
 def test_paper_numbers_cell_0_and_255_centres():

@@ -5,7 +5,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from bgtui.core import operators
+from bgtui.core.algorithms import operators
 
 
 @given(st.integers(1, 16), st.data())

@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from bgtui.core import bezier
-from bgtui.core.config import PlanConfig
-from bgtui.core.engine import Candidate, Planner
-from bgtui.core.grid import Grid
-from bgtui.core.paper import PaperGA
-from bgtui.core.problem import Problem
+from bgtui.core.curves import bezier
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.engine import Planner
+from bgtui.core.records import Candidate
+from bgtui.core.model.grid import Grid
+from bgtui.core.algorithms.paper import PaperGA
+from bgtui.core.model.problem import Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
 
@@ -91,7 +92,7 @@ def test_the_result_is_certified_not_trusted():
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(240))
     r = Planner(prob, PlanConfig.for_algorithm("paper", population=4, generations=2,
                                                seed=0)).run_to_end()
-    from bgtui.core.collision import certify
+    from bgtui.core.geometry.collision import certify
     assert r.collision_free == certify(r.path, PAPER).feasible
     if r.sampled_hits > 0:
         assert not r.feasible

@@ -2,8 +2,8 @@
 
 import pytest
 
-from bgtui.core.grid import Grid
-from bgtui.core.problem import PlanError, Problem, reachable
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import PlanError, Problem, reachable
 
 WALLED = Grid.from_rows([
     "..@..",

@@ -1,4 +1,4 @@
-"""The exact shortest-path lower bound (bgtui.core.shortest)."""
+"""The exact shortest-path lower bound (bgtui.core.geometry.shortest)."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bgtui.core.grid import Grid
-from bgtui.core.shortest import ShortestPath, lower_bound, shortest_path
+from bgtui.core.model.grid import Grid
+from bgtui.core.geometry.shortest import ShortestPath, lower_bound, shortest_path
 
 MAPS = Path(__file__).resolve().parents[2] / "maps"
 

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from bgtui.core.collision import certify, point_clearance
-from bgtui.core.config import PlanConfig
-from bgtui.core.curvature import certify_curvature
+from bgtui.core.geometry.collision import certify, point_clearance
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.curves.curvature import certify_curvature
 from bgtui.core.engine import Planner
-from bgtui.core.grid import Grid
-from bgtui.core.problem import Problem
-from bgtui.core.smooth import LocalClearance
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import Problem
+from bgtui.core.algorithms.smooth import LocalClearance
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
 
@@ -46,7 +46,7 @@ def test_clearance_is_kept_from_every_square_and_the_boundary():
 def test_joins_are_c2():
     prob = Problem(PAPER, PAPER.cell(15), PAPER.cell(240))
     r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
-    from bgtui.core.bezier import derivative
+    from bgtui.core.curves.bezier import derivative
     one, zero = np.array([1.0]), np.array([0.0])
     for a, b in zip(r.path.segments, r.path.segments[1:]):
         assert np.allclose(derivative(a, one), derivative(b, zero), atol=1e-7)

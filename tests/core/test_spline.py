@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from bgtui.core import bezier, spline
+from bgtui.core.curves import bezier, spline
 
 polygons = st.integers(4, 12).flatmap(
     lambda n: arrays(float, (n, 2), elements=st.floats(-50, 50)))

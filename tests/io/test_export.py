@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from syrupy.extensions.single_file import SingleFileSnapshotExtension, WriteMode
 
-from bgtui.core import bezier
-from bgtui.core.collision import certify
-from bgtui.core.config import PlanConfig
+from bgtui.core.curves import bezier
+from bgtui.core.geometry.collision import certify
+from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
-from bgtui.core.grid import Grid
-from bgtui.core.problem import Problem
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import Problem
 from bgtui.io import export
 
 

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bgtui.core.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError
 from bgtui.io import atomic, maps
 from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
 from bgtui.io.maps import (

@@ -16,9 +16,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from bgtui.core.bezier import Path, composite_c2
-from bgtui.core.engine import HistoryRow
-from bgtui.core.grid import Grid
+from bgtui.core.curves.bezier import Path, composite_c2
+from bgtui.core.records import HistoryRow
+from bgtui.core.model.grid import Grid
 from bgtui.io import svg
 
 NS = {"s": svg.SVG_NS}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
 from bgtui.tui.editor import EditRefused, MapEditor
 

@@ -11,8 +11,8 @@ from textual import events
 from textual.notifications import Notify
 from textual.worker import WorkerState
 
-from bgtui.core.bezier import Path
-from bgtui.core.collision import certify
+from bgtui.core.curves.bezier import Path
+from bgtui.core.geometry.collision import certify
 from bgtui.io.maps import load_document
 from bgtui.tui.messages import Progress, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
@@ -206,7 +206,7 @@ class TestParams:
 
     async def test_empty_field_means_the_default(self, paper):
         """Untouched fields give the algorithm's defaults."""
-        from bgtui.core.config import DEFAULT_ALGORITHM, PlanConfig
+        from bgtui.core.model.config import DEFAULT_ALGORITHM, PlanConfig
 
         app = app_for(paper)
         async with app.run_test() as pilot:

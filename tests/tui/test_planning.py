@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from bgtui.core.config import PlanConfig
-from bgtui.core.problem import Problem
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.problem import Problem
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.planning import Ticket, drive
 from tui_helpers import paper_doc

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bgtui.core.bezier import Path
-from bgtui.core.grid import Grid
+from bgtui.core.curves.bezier import Path
+from bgtui.core.model.grid import Grid
 from bgtui.tui import raster
 
 

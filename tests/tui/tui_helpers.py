@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import MapDocument, load_document
 from bgtui.tui.app import BgtuiApp, make_app

@@ -12,12 +12,12 @@ import os
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING, Callable
 
-from bgtui.core.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError
 from bgtui.io.maps import MapDocument, load_document, save_document
 from bgtui.tui.screens.dialogs import NewMapDialog, PromptDialog, UnsavedDialog
 
 if TYPE_CHECKING:
-    from bgtui.core.result import PlanResult
+    from bgtui.core.model.result import PlanResult
 
 
 class FileActions:

@@ -20,8 +20,8 @@ from textual.screen import Screen
 from textual.widgets import Footer, Tab, Tabs
 from textual.worker import Worker, get_current_worker
 
-from bgtui.core.config import ConfigError, PlanConfig
-from bgtui.core.problem import PlanError, Problem
+from bgtui.core.model.config import ConfigError, PlanConfig
+from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.maps import MapDocument
 from bgtui.tui.editor import EditRefused, MapEditor
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
@@ -35,7 +35,7 @@ from bgtui.tui.widgets.result import ResultPanel
 from bgtui.tui.widgets.status import StatusLine, cursor_text
 
 if TYPE_CHECKING:
-    from bgtui.core.result import PlanResult
+    from bgtui.core.model.result import PlanResult
 
 PANES = ("plan", "result", "plots")
 WIDE = (120, 34)  # from this size on, settings, result and plots are all shown

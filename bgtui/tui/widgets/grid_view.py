@@ -23,7 +23,7 @@ from textual.message import Message
 from textual.scroll_view import ScrollView
 from textual.strip import Strip
 
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
 from bgtui.tui.raster import BRAILLE, Overlay
 

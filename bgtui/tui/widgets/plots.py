@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 from textual_plotext import PlotextPlot
 
-from bgtui.core.engine import HistoryRow
+from bgtui.core.records import HistoryRow
 
 BEST_COLOUR = (255, 82, 82)  # the paper draws the optimum in red
 CURVATURE_COLOUR = (255, 82, 82)

@@ -11,7 +11,7 @@ from rich.text import Text
 from textual.widgets import Static
 
 if TYPE_CHECKING:
-    from bgtui.core.result import PlanResult
+    from bgtui.core.model.result import PlanResult
 
 
 def _num(value: float, digits: int = 4) -> str:

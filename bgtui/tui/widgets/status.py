@@ -6,7 +6,7 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Static
 
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 
 
 def cursor_text(grid: Grid, cell: tuple[int, int]) -> str:

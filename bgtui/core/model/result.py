@@ -3,7 +3,7 @@
 Every figure here is computed on the exported curve itself, after the algorithm's last touches
 (the paper's Remark 3 removal of coincident control points, say): ``length`` by adaptive
 Gauss-Legendre quadrature, ``max_curvature`` by eq. (5) with local refinement, ``feasible``
-by the exact certifier in :mod:`bgtui.core.collision` -- never by the GA's sampled test.
+by the exact certifier in :mod:`bgtui.core.geometry.collision` -- never by the GA's sampled test.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bgtui.core import collision, shortest
-from bgtui.core.bezier import Path
-from bgtui.core.config import PlanConfig
-from bgtui.core.engine import Candidate, HistoryRow
-from bgtui.core.problem import Problem
+from bgtui.core.geometry import collision, shortest
+from bgtui.core.curves.bezier import Path
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.records import Candidate, HistoryRow
+from bgtui.core.model.problem import Problem
 
 
 def smoothness(xy: np.ndarray) -> float:

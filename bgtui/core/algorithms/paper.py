@@ -31,11 +31,12 @@ from typing import Iterator
 
 import numpy as np
 
-from bgtui.core import bezier, operators
-from bgtui.core.collision import sampled_hits
-from bgtui.core.config import PlanConfig
-from bgtui.core.engine import Candidate, Step
-from bgtui.core.problem import Problem
+from bgtui.core.curves import bezier
+from bgtui.core.algorithms import operators
+from bgtui.core.geometry.collision import sampled_hits
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.records import Candidate, Step
+from bgtui.core.model.problem import Problem
 
 
 def _polyline_params(count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:

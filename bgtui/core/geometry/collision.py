@@ -3,7 +3,7 @@ point clearances, and an exact certifier for a final path.
 
 Obstacle set
 ------------
-For a :class:`~bgtui.core.grid.Grid` of ``W x H`` cells of side ``cs`` the workspace is the
+For a :class:`~bgtui.core.model.grid.Grid` of ``W x H`` cells of side ``cs`` the workspace is the
 *open* rectangle ``(0, W cs) x (0, H cs)`` in the local frame. The obstacle set is::
 
     O = (union of the CLOSED occupied squares [c cs, (c+1) cs] x [r cs, (r+1) cs])
@@ -21,7 +21,7 @@ What is here
   cell of the padded square (eq. 8 cell lookup) or outside it. :class:`ClearanceField` is the
   same test against a precomputed sub-cell raster of the points within ``R`` of ``O``.
 * :func:`point_clearance` -- exact ``dist(p, O)`` for many points.
-* :func:`certify` -- decides feasibility of a :class:`~bgtui.core.bezier.Path` on the curve
+* :func:`certify` -- decides feasibility of a :class:`~bgtui.core.curves.bezier.Path` on the curve
   itself (not on samples) by branch and bound over de Casteljau subdivisions, and brackets the
   curve's clearance.
 """
@@ -33,8 +33,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .bezier import Path, split
-from .grid import Grid
+from bgtui.core.curves.bezier import Path, split
+from bgtui.core.model.grid import Grid
 
 # Subdivision limits of the certifier: parameter intervals never get shorter than 2^-MAX_DEPTH,
 # and a level holding more sub-curves than MAX_LEAVES is not refined further (the answer is then

@@ -6,9 +6,9 @@ the shortest length. This planner keeps the paper's idea -- a GA whose genes are
 points of a smooth curve -- and changes what the measurements said to change:
 
 * **Curve.** A clamped cubic B-spline, i.e. a composite of cubic Bezier pieces with C2 joins
-  (:mod:`bgtui.core.spline`), with control points at sub-cell resolution (real numbers).
+  (:mod:`bgtui.core.curves.spline`), with control points at sub-cell resolution (real numbers).
   Local control: moving one point bends four pieces, so the curve can hug a corner closely.
-* **Seeding.** The exact shortest path (visibility graph, :mod:`bgtui.core.shortest`) is
+* **Seeding.** The exact shortest path (visibility graph, :mod:`bgtui.core.geometry.shortest`) is
   known, so the initial control polygon follows it, with control points concentrated near
   its corners; the rest of the population are perturbed copies.
 * **Constraints, not a flat penalty.** Clearance (distance to occupied closed squares and the
@@ -31,10 +31,10 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from bgtui.core import bezier, spline
-from bgtui.core.config import PlanConfig
-from bgtui.core.engine import Candidate, Step
-from bgtui.core.problem import Problem
+from bgtui.core.curves import bezier, spline
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.records import Candidate, Step
+from bgtui.core.model.problem import Problem
 
 # -- exact local clearance ------------------------------------------------------------------
 
@@ -400,7 +400,7 @@ class SmoothGA:
     penalty_growth = 2.0  # the constraint weight's factor per generation
 
     def __init__(self, problem: Problem, config: PlanConfig) -> None:
-        from bgtui.core.shortest import shortest_path
+        from bgtui.core.geometry.shortest import shortest_path
 
         self.problem = problem
         self.config = config
@@ -496,8 +496,8 @@ class SmoothGA:
 
     def final_points(self, best: Candidate) -> np.ndarray:
         """Polish the best curve and certify it; widen the margin until the certifier agrees."""
-        from bgtui.core.collision import certify
-        from bgtui.core.curvature import certify_curvature
+        from bgtui.core.geometry.collision import certify
+        from bgtui.core.curves.curvature import certify_curvature
 
         q = best.points
         for margin in self.margins:

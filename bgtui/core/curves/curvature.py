@@ -21,7 +21,7 @@ from math import comb
 
 import numpy as np
 
-from bgtui.core.bezier import Path, curvature, split
+from bgtui.core.curves.bezier import Path, curvature, split
 
 
 @dataclass(frozen=True)

@@ -92,7 +92,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from bgtui.core.grid import Grid
+from bgtui.core.model.grid import Grid
 
 _EPS = 1e-9          # clearance tolerance in cell units (clearance > 0 only)
 _MIN_CLEARANCE = 1e-7  # smaller clearances (cell units) are computed as clearance 0

@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from bgtui.core import bezier
+from bgtui.core.curves import bezier
 
 _D1 = 3.0 * np.array([[-1.0, 1, 0, 0], [0, -1, 1, 0], [0, 0, -1, 1]])  # cubic -> hodograph
 _D2 = 6.0 * np.array([[1.0, -2, 1, 0], [0, 1, -2, 1]])  # cubic -> second derivative

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bgtui.core.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError
 
 
 class PlanError(ValueError):
