@@ -1,71 +1,17 @@
 """The app's behaviour, driven with Textual's Pilot: mouse and keys edit the map, a run posts its
-messages and can be cancelled, quitting asks about unsaved edits, export writes a certified file."""
+messages and can be cancelled, quitting asks about unsaved edits. (Opening, saving and exporting:
+test_files.py.)"""
 
 from __future__ import annotations
 
-import json
-from pathlib import Path as FsPath
-
-import numpy as np
-from textual import events
-from textual.notifications import Notify
 from textual.worker import WorkerState
 
-from bgtui.core.curves.bezier import Path
-from bgtui.core.geometry.collision import certify
 from bgtui.io.maps import load_document
 from bgtui.tui.messages import Progress, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
-from tui_helpers import app_for, cell_offset, paper_doc
-
-# the paper's GA: milliseconds a generation, so the tests exercise the UI, not the optimiser
-SMALL_RUN = {"algorithm": "paper", "population": 30, "generations": 8}
-ENDLESS_RUN = {"algorithm": "paper", "population": 40, "generations": 100000}
-
-
-async def settle(pilot, until, timeout: float = 10.0) -> None:
-    """Pause until ``until()`` holds (a thread worker's messages arrive asynchronously)."""
-    waited = 0.0
-    while not until():
-        assert waited < timeout, "timed out waiting for the app"
-        await pilot.pause(0.02)
-        waited += 0.02
-
-
-async def set_query(pilot, start=(0, 0), goal=(15, 15)) -> None:
-    """Put the start and the goal through the s and g actions (TestKeys presses the keys)."""
-    main = pilot.app.main
-    main.grid_view.move_cursor(*start)
-    main.action_set_start()
-    main.grid_view.move_cursor(*goal)
-    main.action_set_goal()
-    await pilot.pause()
-
-
-def configure(pilot, settings: dict) -> None:
-    for name, value in settings.items():
-        pilot.app.main.params.set_value(name, value)
-
-
-async def tap(pilot, key: str) -> None:
-    """Press a key through the driver, as a terminal would, without Pilot's wait for an idle
-    process (which a busy planning thread would stretch to a second)."""
-    pilot.app._driver.send_message(events.Key(key, key if len(key) == 1 else None))
-    await pilot.pause(0.05)
-
-
-async def start_endless_run(pilot, seen: list) -> None:
-    """Set a query, start a run too long to finish, and wait for its first Progress."""
-    configure(pilot, ENDLESS_RUN)
-    await set_query(pilot)
-    await tap(pilot, "r")
-    await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
-
-
-def notes(seen, severity: str | None = None) -> list[str]:
-    return [m.notification.message for m in seen if isinstance(m, Notify)
-            and (severity is None or m.notification.severity == severity)]
+from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
+                         set_query, settle, start_endless_run, tap)
 
 
 class TestMouse:
@@ -340,117 +286,3 @@ class TestQuit:
         async with app.run_test() as pilot:
             await pilot.press("space", "ctrl+q")
             assert isinstance(app.screen, UnsavedDialog)
-
-
-class TestFiles:
-    async def test_open_a_broken_map_keeps_the_current_one(self, paper, tmp_path):
-        """A map that fails to load is an error message; the edited map is untouched."""
-        bad = tmp_path / "bad.map"
-        bad.write_text("type octile\nheight x\n")
-        seen: list = []
-        app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
-            await pilot.press("space", "o", "d")  # edited: discard when asked
-            assert isinstance(app.screen, PromptDialog)
-            app.screen.query_one("#prompt-input").value = str(bad)
-            await pilot.press("enter")
-            await pilot.pause()
-            assert any("bad.map" in n for n in notes(seen, "error"))
-            assert app.main.editor.is_occupied((0, 0))  # nothing lost
-
-    async def test_open_asks_about_unsaved_edits(self, paper):
-        """o with unsaved edits asks first; cancel keeps everything."""
-        app = app_for(paper)
-        async with app.run_test() as pilot:
-            await pilot.press("space", "o")
-            assert isinstance(app.screen, UnsavedDialog)
-            await pilot.press("escape")
-            assert app.main.editor.dirty
-
-    async def test_save_json_keeps_start_and_goal(self, paper, tmp_path):
-        """w writes a bgtui JSON map; reopening it gives the same map and query."""
-        target = tmp_path / "edited.json"
-        app = app_for(paper)
-        async with app.run_test() as pilot:
-            await set_query(pilot)
-            await pilot.press("w")
-            app.screen.query_one("#prompt-input").value = str(target)
-            await pilot.press("enter")
-            await pilot.pause()
-            assert not app.main.editor.dirty
-        doc = load_document(target)
-        assert doc.start == (0, 0) and doc.goal == (15, 15)
-        assert doc.grid.occupied.tolist() == paper.grid.occupied.tolist()
-
-    async def test_failed_write_is_an_error_message(self, paper, tmp_path):
-        """Saving into a folder that does not exist says so and keeps the edits unsaved."""
-        seen: list = []
-        app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
-            await pilot.press("space", "w")
-            app.screen.query_one("#prompt-input").value = str(tmp_path / "no" / "such.json")
-            await pilot.press("enter")
-            await pilot.pause()
-            assert notes(seen, "error") and app.main.editor.dirty
-
-    async def test_new_map_of_a_chosen_size(self, paper):
-        """n asks for the size and replaces the map with an empty one."""
-        app = app_for(paper)
-        async with app.run_test() as pilot:
-            await pilot.press("n")
-            app.screen.query_one("#new-width").value = "40"
-            app.screen.query_one("#new-height").value = "20"
-            await pilot.press("enter")
-            await pilot.pause()
-            grid = app.main.editor.grid
-            assert (grid.width, grid.height) == (40, 20) and not grid.occupied.any()
-
-
-class TestExport:
-    async def test_export_writes_a_file_the_certifier_accepts(self, paper_copy):
-        """e writes <mapstem>.path.json beside the map; its `feasible` agrees with certify()."""
-        app = app_for(load_document(paper_copy), paper_copy)
-        async with app.run_test() as pilot:
-            configure(pilot, SMALL_RUN)
-            await set_query(pilot)
-            await pilot.press("r")
-            await app.workers.wait_for_complete()
-            await settle(pilot, lambda: app.main.result is not None)
-            await pilot.press("e")
-            prompt = app.screen.query_one("#prompt-input")
-            expected = str(FsPath(paper_copy).with_name("paper_fig2.path.json"))
-            assert prompt.value == expected
-            await pilot.press("enter")
-            await pilot.pause()
-        data = json.loads(FsPath(expected).read_text())
-        ox, oy = data["map"]["origin"]
-        segments = tuple(np.array(s) - [ox, oy] for s in data["segments"])
-        cert = certify(Path(segments), paper_doc().grid,
-                       clearance=data["planner"]["parameters"]["clearance"])
-        assert cert.feasible == data["collision_free"]
-        assert data["feasible"] == (cert.feasible and data["curvature_ok"])
-
-    async def test_export_svg_writes_three_pictures(self, paper_copy):
-        """v writes the map+path picture and the convergence and curvature charts beside it."""
-        app = app_for(load_document(paper_copy), paper_copy)
-        async with app.run_test() as pilot:
-            configure(pilot, SMALL_RUN)
-            await set_query(pilot)
-            await pilot.press("r")
-            await app.workers.wait_for_complete()
-            await settle(pilot, lambda: app.main.result is not None)
-            await pilot.press("v", "enter")
-            await pilot.pause()
-        folder = FsPath(paper_copy).parent
-        for name in ("paper_fig2.path.svg", "paper_fig2.convergence.svg",
-                     "paper_fig2.curvature.svg"):
-            assert (folder / name).read_text().lstrip().startswith("<")
-
-    async def test_export_before_a_run_says_so(self, paper):
-        """e with no result yet is a warning, not a prompt."""
-        seen: list = []
-        app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
-            await pilot.press("e")
-            assert not isinstance(app.screen, PromptDialog)
-            assert notes(seen, "warning")
