@@ -7,24 +7,95 @@ Plain Python (no Textual), so the rules are easy to test:
 * the document is *dirty* when it differs from the last one saved or opened, so undoing back
   to the saved map makes it clean again.
 
-Documents are immutable (:class:`~bgtui.io.maps.MapDocument`), so the undo stack simply holds
-earlier documents.
+Documents are immutable (:class:`~bgtui.io.maps.MapDocument`); the history keeps no copies of
+them, only what each edit changed (:class:`Change`): the cells it flipped and the start and goal
+before and after. An edit of k cells costs about 4k bytes of history (never more than one bit
+per map cell, the size of a packed mask), so a 5000x5000 map does not grow by a grid per edit.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterable
+
+import numpy as np
 
 from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
 
 Cell = tuple[int, int]
 
-UNDO_LIMIT = 200
+UNDO_LIMIT = 200  # steps
+UNDO_BYTES = 64 * 2**20  # history beyond this is forgotten, oldest first (the last step stays)
 
 
 class EditRefused(Exception):
     """An edit the rules forbid; the message is one line for the user."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Change:
+    """One undo step. ``cells`` says which cells flipped (free <-> occupied): either their flat
+    indices into ``occupied`` (row-major), or, when that would be larger, the flip mask packed
+    eight cells a byte (``packed``). Flipping is its own inverse, so the same cells undo and
+    redo it. ``start`` and ``goal`` are (before, after)."""
+
+    cells: np.ndarray
+    packed: bool
+    start: tuple[Cell | None, Cell | None]
+    goal: tuple[Cell | None, Cell | None]
+
+    @classmethod
+    def between(cls, old: MapDocument, new: MapDocument) -> "Change":
+        return cls.of_mask(old.grid.occupied != new.grid.occupied,
+                           (old.start, new.start), (old.goal, new.goal))
+
+    @classmethod
+    def of_mask(cls, mask: np.ndarray, start: tuple[Cell | None, Cell | None],
+                goal: tuple[Cell | None, Cell | None]) -> "Change":
+        """The change that flips the cells where ``mask`` is True."""
+        flat = mask.reshape(-1)
+        return cls.of_cells(np.flatnonzero(flat), flat.size, start, goal, mask=flat)
+
+    @classmethod
+    def of_cells(cls, index: np.ndarray, size: int, start: tuple[Cell | None, Cell | None],
+                 goal: tuple[Cell | None, Cell | None],
+                 mask: np.ndarray | None = None) -> "Change":
+        """The change that flips the cells of flat ``index`` (distinct) on a map of ``size``
+        cells, stored in whichever form is smaller."""
+        dtype = np.int32 if size < 2**31 else np.int64
+        if index.size * np.dtype(dtype).itemsize <= (size + 7) // 8:
+            cells, packed = index.astype(dtype), False
+        else:
+            if mask is None:
+                mask = np.zeros(size, dtype=bool)
+                mask[index] = True
+            cells, packed = np.packbits(mask), True
+        cells.flags.writeable = False
+        return cls(cells, packed, start, goal)
+
+    @property
+    def empty(self) -> bool:
+        flips = bool(self.cells.any()) if self.packed else self.cells.size > 0
+        return (not flips and self.start[0] == self.start[1]
+                and self.goal[0] == self.goal[1])
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.cells.nbytes)
+
+    def apply(self, doc: MapDocument, forward: bool = True) -> MapDocument:
+        """``doc`` with this change made (``forward``) or taken back."""
+        grid = doc.grid
+        if self.cells.size:
+            flat = grid.occupied.reshape(-1).copy()
+            if self.packed:
+                flat ^= np.unpackbits(self.cells, count=flat.size).astype(bool)
+            else:
+                flat[self.cells] = ~flat[self.cells]
+            grid = dataclasses.replace(grid, occupied=flat.reshape(grid.occupied.shape))
+        side = 1 if forward else 0
+        return MapDocument(grid, self.start[side], self.goal[side])
 
 
 class MapEditor:
@@ -32,8 +103,8 @@ class MapEditor:
         self.doc = doc
         self.path = path
         self._saved = doc
-        self._undo: list[MapDocument] = []
-        self._redo: list[MapDocument] = []
+        self._undo: list[Change] = []
+        self._redo: list[Change] = []
         self._stroke_base: MapDocument | None = None
 
     # -- state ---------------------------------------------------------------------------------
@@ -53,6 +124,11 @@ class MapEditor:
     def can_redo(self) -> bool:
         return bool(self._redo)
 
+    @property
+    def history_bytes(self) -> int:
+        """Memory the undo and redo steps hold (their cell arrays)."""
+        return sum(c.nbytes for c in self._undo) + sum(c.nbytes for c in self._redo)
+
     def replace(self, doc: MapDocument, path: str | None) -> None:
         """A different map (opened or new): forget the history, count it as saved."""
         self.doc = doc
@@ -67,28 +143,39 @@ class MapEditor:
         self._saved = self.doc
 
     # -- history -------------------------------------------------------------------------------
-    def _commit(self, new: MapDocument) -> bool:
-        if new == self.doc:
+    def _record(self, change: Change) -> None:
+        self._undo.append(change)
+        self._redo.clear()
+        del self._undo[:-UNDO_LIMIT]
+        total = sum(c.nbytes for c in self._undo)
+        while total > UNDO_BYTES and len(self._undo) > 1:
+            total -= self._undo.pop(0).nbytes
+
+    def _do(self, change: Change) -> bool:
+        """Make ``change``; outside a stroke it becomes an undo step. False if it is empty."""
+        if change.empty:
             return False
+        self.doc = change.apply(self.doc)
         if self._stroke_base is None:
-            self._undo.append(self.doc)
-            del self._undo[:-UNDO_LIMIT]
-            self._redo.clear()
-        self.doc = new
+            self._record(change)
         return True
 
     def undo(self) -> bool:
+        self.end_stroke()
         if not self._undo:
             return False
-        self._redo.append(self.doc)
-        self.doc = self._undo.pop()
+        change = self._undo.pop()
+        self.doc = change.apply(self.doc, forward=False)
+        self._redo.append(change)
         return True
 
     def redo(self) -> bool:
+        self.end_stroke()
         if not self._redo:
             return False
-        self._undo.append(self.doc)
-        self.doc = self._redo.pop()
+        change = self._redo.pop()
+        self.doc = change.apply(self.doc)
+        self._undo.append(change)
         return True
 
     def begin_stroke(self) -> None:
@@ -99,11 +186,12 @@ class MapEditor:
     def end_stroke(self) -> bool:
         """Close the stroke; True if it changed the map."""
         base, self._stroke_base = self._stroke_base, None
-        if base is None or base == self.doc:
+        if base is None:
             return False
-        self._undo.append(base)
-        del self._undo[:-UNDO_LIMIT]
-        self._redo.clear()
+        change = Change.between(base, self.doc)
+        if change.empty:
+            return False
+        self._record(change)
         return True
 
     @property
@@ -111,6 +199,13 @@ class MapEditor:
         return self._stroke_base is not None
 
     # -- edits ---------------------------------------------------------------------------------
+    def _flip(self, cells: Iterable[Cell]) -> Change:
+        """The change that flips ``cells`` (each listed once), keeping the start and goal."""
+        doc, grid = self.doc, self.grid
+        index = np.array([c + r * grid.width for c, r in cells], dtype=np.int64)
+        return Change.of_cells(index, grid.occupied.size, (doc.start, doc.start),
+                               (doc.goal, doc.goal))
+
     def is_occupied(self, cell: Cell) -> bool:
         col, row = cell
         return bool(self.grid.occupied[row, col])
@@ -122,7 +217,7 @@ class MapEditor:
         the reason (empty when nothing was refused).
         """
         grid = self.grid
-        changes: dict[Cell, bool] = {}
+        changes: dict[Cell, None] = {}
         refused = ""
         for cell in cells:
             if not grid.in_bounds(*cell):
@@ -133,9 +228,9 @@ class MapEditor:
                            f"move it before painting there")
                 continue
             if self.is_occupied(cell) != occupied:
-                changes[cell] = occupied
+                changes[cell] = None
         if changes:
-            self._commit(dataclasses.replace(self.doc, grid=grid.with_cells(changes)))
+            self._do(self._flip(changes))
         return list(changes), refused
 
     def toggle(self, cell: Cell) -> tuple[list[Cell], str]:
@@ -143,12 +238,9 @@ class MapEditor:
 
     def clear(self) -> bool:
         """Make every cell free (start and goal stay)."""
-        if not self.grid.occupied.any():
-            return False
-        g = self.grid
-        empty = Grid.empty(g.width, g.height, cell_size=g.cell_size, name=g.name)
-        empty = dataclasses.replace(empty, origin=g.origin)
-        return self._commit(dataclasses.replace(self.doc, grid=empty))
+        doc = self.doc
+        return self._do(Change.of_mask(doc.grid.occupied, (doc.start, doc.start),
+                                       (doc.goal, doc.goal)))
 
     def _set_end(self, which: str, cell: Cell) -> bool:
         grid = self.grid
@@ -160,10 +252,15 @@ class MapEditor:
         other = "goal" if which == "start" else "start"
         if getattr(self.doc, other) == cell:
             raise EditRefused(f"cell {n} is the {other}: start and goal must differ")
-        return self._commit(dataclasses.replace(self.doc, **{which: cell}))
+        doc = self.doc
+        ends = {"start": (doc.start, doc.start), "goal": (doc.goal, doc.goal)}
+        ends[which] = (ends[which][0], cell)
+        return self._do(Change.of_cells(np.zeros(0, dtype=np.int64), grid.occupied.size,
+                                        ends["start"], ends["goal"]))
 
     def set_start(self, cell: Cell) -> bool:
         return self._set_end("start", cell)
 
     def set_goal(self, cell: Cell) -> bool:
         return self._set_end("goal", cell)
+

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import tracemalloc
+
+import numpy as np
 import pytest
 
 from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
+from bgtui.tui import editor as editor_module
 from bgtui.tui.editor import EditRefused, MapEditor
 
 
@@ -46,6 +50,63 @@ class TestHistory:
         ed = editor()
         changed, _ = ed.paint([(0, 0)], False)
         assert changed == [] and not ed.can_undo and not ed.dirty
+
+
+    def test_undo_inside_a_stroke_ends_it_first(self):
+        """u while the mouse is still down undoes the stroke so far, and later moves of that
+        stroke paint nothing."""
+        ed = editor()
+        ed.begin_stroke()
+        ed.paint([(0, 0), (1, 0)], True)
+        assert ed.undo()
+        assert not ed.grid.occupied.any() and not ed.in_stroke
+        assert ed.redo() and ed.grid.occupied[0, :2].all()
+
+
+class TestHistoryMemory:
+    """Undo keeps what each edit changed, not a copy of the grid (issue 7)."""
+
+    def test_one_cell_edits_cost_bytes_not_grids(self):
+        """Forty undoable one-cell edits of a 1000x1000 map (1 MB a grid) together hold less
+        than 40 KB more than the first one did; a copy per edit would be 40 MB."""
+        ed = MapEditor(MapDocument(Grid.empty(1000, 1000)))
+        tracemalloc.start()
+        try:
+            ed.toggle((0, 0))
+            before = tracemalloc.get_traced_memory()[0]
+            for i in range(1, 41):
+                ed.toggle((i, i))
+            grown = tracemalloc.get_traced_memory()[0] - before
+        finally:
+            tracemalloc.stop()
+        assert len(ed._undo) == 41
+        assert grown < 40_000
+        assert ed.history_bytes == 41 * 4  # one int32 cell index a step
+
+    def test_a_large_edit_is_stored_packed_and_undone_exactly(self):
+        """Clearing a dense random map keeps one bit per cell (the packed mask, smaller than
+        the indices), and undo and redo give back exactly the maps before and after."""
+        rng = np.random.default_rng(3)
+        occupied = rng.random((300, 200)) < 0.5
+        occupied[0, 0] = False
+        ed = MapEditor(MapDocument(Grid(occupied), start=(0, 0)))
+        assert ed.clear()
+        assert ed.history_bytes == 300 * 200 // 8
+        assert ed.undo()
+        assert np.array_equal(ed.grid.occupied, occupied) and ed.doc.start == (0, 0)
+        assert not ed.dirty
+        assert ed.redo() and not ed.grid.occupied.any()
+
+    def test_history_beyond_its_byte_budget_forgets_the_oldest(self, monkeypatch):
+        """With a 100-byte budget, 40 one-cell edits (4 bytes each) keep the last 25."""
+        monkeypatch.setattr(editor_module, "UNDO_BYTES", 100)
+        ed = editor(10, 10)
+        for i in range(40):
+            ed.toggle((i % 10, i // 10))
+        assert len(ed._undo) == 25
+        while ed.undo():
+            pass
+        assert ed.grid.occupied.sum() == 15  # the first 15 edits could not be undone
 
 
 class TestDirty:
