@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from bgtui.core.model.grid import Grid, MapError
 from bgtui.io import atomic, maps
 from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
+from bgtui.io.ros import read_ros_yaml
 from bgtui.io.maps import (
     MapDocument,
     ScenQuery,
@@ -35,6 +36,7 @@ from bgtui.io.maps import (
 )
 
 MAPS_DIR = Path(__file__).resolve().parents[2] / "maps"
+SHARED_MOVINGAI = Path(__file__).resolve().parents[3] / "shared" / "maps" / "movingai"
 BUNDLED = ["paper_fig2", "empty16", "corridor", "maze", "cluttered64", "rect_24x40"]
 
 
@@ -55,6 +57,41 @@ def test_movingai_hand_checked_orientation_and_characters():
     assert g.occupied[2].tolist() == [True, False, False, False]   # "@..." is the top row
     assert not g.is_free(0, 2) and g.is_free(1, 2) and not g.is_free(0, 0)
     assert g.cell_size == 10.0 and g.origin == (0.0, 0.0)
+
+
+def test_movingai_citation_footer_is_accepted_without_a_warning():
+    notes: list[str] = []
+    text = movingai(["@...", "...."], tail="Map from Sturtevant, Benchmarks for Grid-Based "
+                                           "Pathfinding.\n@@@ not a row\n")
+    assert read_movingai(text, warnings=notes).to_rows() == ["@...", "...."]
+    assert notes == []
+
+
+def test_movingai_rows_beyond_the_header_height_are_a_warning(tmp_path):
+    notes: list[str] = []
+    text = "type octile\nheight 2\nwidth 3\nmap\n...\n.@.\n@@@\n\nfooter\n"
+    g = read_movingai(text, warnings=notes)
+    assert g.to_rows() == ["...", ".@."]  # the header decides, as before
+    assert notes == ["line 7: the header says height 2, but a map row follows; only the first "
+                     "2 rows are used"]
+    path = tmp_path / "short.map"
+    path.write_text("type octile\nheight 1\nwidth 2\nmap\n..\n.@\n@@\n")
+    doc = load_document(path)
+    assert doc.warnings == (f"{path}: line 6: the header says height 1, but 2 more map rows "
+                            f"follow; only the first row is used",)
+    assert doc == MapDocument(Grid.from_rows([".."], name="short"))  # warnings not compared
+
+
+def test_the_real_movingai_maps_are_there():
+    assert len(list(SHARED_MOVINGAI.glob("*.map"))) >= 5
+
+
+@pytest.mark.parametrize("path", sorted(SHARED_MOVINGAI.glob("*.map")), ids=lambda p: p.name)
+def test_real_movingai_maps_load_without_warnings(path):
+    doc = load_document(path)
+    assert doc.warnings == ()
+    height = int(path.read_text().split("\n")[1].split()[1])
+    assert doc.grid.height == height and doc.grid.occupied.any() and not doc.grid.occupied.all()
 
 
 def test_movingai_crlf_and_no_trailing_newline():
@@ -154,144 +191,6 @@ def test_load_scen_error_names_the_file(tmp_path):
     path.write_text("version 1\nnonsense\n")
     with pytest.raises(MapError, match=r"q\.scen: line 2: expected 9"):
         load_scen(path)
-
-
-# -- ROS map_server ---------------------------------------------------------------------------
-ROS_YAML = """\
-# saved by hand
-image: "{image}"   # a quoted path
-resolution: 0.05
-origin: [-10.0, -7.5, 0.0]
-negate: {negate}
-occupied_thresh: 0.65
-free_thresh: 0.196
-{extra}"""
-
-
-def write_yaml(path: Path, image: str, negate: int = 0, extra: str = "") -> Path:
-    path.write_text(ROS_YAML.format(image=image, negate=negate, extra=extra))
-    return path
-
-
-def test_ros_p2_occupied_free_unknown(tmp_path):
-    # maxval 100: p = (100 - v) / 100 -> v=0: 1.0 occupied, v=100: 0.0 free,
-    # v=50: 0.5 unknown, v=81: 0.19 free, v=80: 0.2 unknown, v=35: 0.65 unknown, v=34: 0.66 occ
-    (tmp_path / "tiny.pgm").write_text(
-        "P2\n# CREATOR: hand\n3 # width\n2\n# maxval next\n100\n"
-        "0 100 50\n# a comment among the pixels\n81 80 35\n")
-    g = load_ros(write_yaml(tmp_path / "tiny.yaml", "tiny.pgm"))
-    assert (g.width, g.height, g.name) == (3, 2, "tiny")
-    assert g.cell_size == 0.05 and g.origin == (-10.0, -7.5)
-    # the first image row is the TOP of the map
-    assert g.occupied[1].tolist() == [True, False, True]
-    assert g.occupied[0].tolist() == [False, True, True]
-
-
-def test_ros_p5_negate_and_mode(tmp_path):
-    data = b"P5\n# made by hand\n2 2\n255\n" + bytes([0, 255, 200, 10])
-    (tmp_path / "neg.pgm").write_bytes(data)
-    yaml = write_yaml(tmp_path / "neg.yml", "neg.pgm", negate=1, extra="mode: scale\n")
-    g = load_ros(yaml)
-    # negate: p = v / 255 -> 0 free, 255 occupied, 200 (0.78) occupied, 10 (0.04) free
-    assert g.occupied[1].tolist() == [False, True]
-    assert g.occupied[0].tolist() == [True, False]
-
-
-def test_ros_p5_sixteen_bit(tmp_path):
-    pixels = np.array([[0, 65535], [30000, 65000]], dtype=">u2")
-    (tmp_path / "deep.pgm").write_bytes(b"P5 2 2 65535\n" + pixels.tobytes())
-    g = load_ros(write_yaml(tmp_path / "deep.yaml", "deep.pgm"))
-    assert g.occupied[1].tolist() == [True, False]
-    assert g.occupied[0].tolist() == [True, False]
-
-
-def test_ros_image_falls_back_to_basename(tmp_path):
-    (tmp_path / "moved.pgm").write_bytes(b"P5 1 1 255\n\xfe")
-    g = load_ros(write_yaml(tmp_path / "moved.yaml", "/home/robot/maps/moved.pgm"))
-    assert g.to_rows() == ["."]
-    with pytest.raises(MapError, match=r"lost\.yaml: image 'lost\.pgm' not found"):
-        load_ros(write_yaml(tmp_path / "lost.yaml", "lost.pgm"))
-
-
-def test_ros_image_relative_to_the_yaml_directory(tmp_path):
-    (tmp_path / "img").mkdir()
-    (tmp_path / "img" / "a.pgm").write_bytes(b"P5 1 1 255\n\x00")
-    (tmp_path / "a.pgm").write_bytes(b"P5 1 1 255\n\xfe")  # not used: img/a.pgm exists
-    assert load_ros(write_yaml(tmp_path / "a.yaml", "img/a.pgm")).to_rows() == ["@"]
-
-
-@pytest.mark.parametrize("data, message", [
-    (b"P6\n1 1\n255\n\x00\x00\x00", "not a PGM image"),
-    (b"\x89PNG\r\n", "not a PGM image"),
-    (b"P5\n2 2\n255\n\x00\x00\x00", "truncated PGM: 3 bytes of pixel data, expected 4"),
-    (b"P5\n2 2\n65535\n\x00\x00\x00\x00\x00\x00\x00", "truncated PGM: 7 bytes"),
-    (b"P2\n2 2\n255\n1 2 3", "truncated PGM: 3 pixel values, expected 4"),
-    (b"P5\n2 x\n255\n", "bad PGM header: height is not a number"),
-    (b"P5\n2 2\n0\n\x00", "bad PGM header: maxval 0"),
-    (b"P5\n0 2\n255\n", "bad PGM header: image size 0x2"),
-    (b"P5\n2 2\n255", "bad PGM header: expected whitespace after maxval"),
-    (b"P2\n2 1\n9\n1 10\n", "bad PGM: pixel value 10 exceeds maxval 9"),
-    (b"P2\n2 1\n9\n1 -1\n", "bad PGM: pixel values must be whole numbers"),
-])
-def test_pgm_errors(data, message):
-    with pytest.raises(MapError) as err:
-        read_pgm(data)
-    assert str(err.value).startswith(message)
-
-
-def test_ros_bad_image_names_the_image(tmp_path):
-    (tmp_path / "cut.pgm").write_bytes(b"P5\n# truncated\n4 4\n255\n\xfe\xfe")
-    with pytest.raises(MapError, match=r"cut\.pgm: truncated PGM"):
-        load_ros(write_yaml(tmp_path / "cut.yaml", "cut.pgm"))
-
-
-@pytest.mark.parametrize("yaml, message", [
-    ("image: a.pgm\norigin: [0, 0, 0]\n", "missing 'resolution'"),
-    ("image: a.pgm\nresolution: -1\norigin: [0, 0, 0]\n", "resolution must be positive"),
-    ("image: a.pgm\nresolution: 1\norigin: 0\n", "origin must be a list"),
-    ("image: a.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 2\n", "negate must be 0 or 1"),
-    ("image: a.pgm\nresolution: 1\norigin: [0, 0, 0]\nmode: fancy\n", "mode must be one of"),
-    ("image: a.pgm\nresolution: 1\norigin: [0, 0, 0]\nfree_thresh: 1.5\n",
-     "free_thresh must be between 0 and 1"),
-    ("resolution: 1\norigin: [0, 0, 0]\n", "'image' must name the map's image file"),
-    ("image: a.pgm\nimage: b.pgm\n", "line 2: duplicate key 'image'"),
-    ("image: a.pgm\norigin: [0, 0\n", "line 2: origin: unclosed list"),
-    ("origin: ['a' 'b']\n", "line 1: origin: unclosed list, expected ',' or ']'"),
-    ("origin: [1, 2 # comment\n", "line 1: origin: unclosed list"),
-    ("image: 'a.pgm\n", "line 1: image: unclosed single-quoted string"),
-    ("image: a.pgm\n  nested: 1\n", "line 2: nested YAML is not supported"),
-    ("image: {file: a.pgm}\n", "line 1: image: nested YAML is not supported"),
-    ("just text\n", "line 1: expected 'key: value'"),
-    ("origin: [1, 2] extra\n", "line 1: origin: unexpected text 'extra'"),
-])
-def test_ros_yaml_errors(tmp_path, yaml, message):
-    (tmp_path / "a.pgm").write_bytes(b"P5 1 1 255\n\xfe")
-    path = tmp_path / "m.yaml"
-    path.write_text(yaml)
-    with pytest.raises(MapError) as err:
-        load_ros(path)
-    assert str(err.value).startswith(f"{path}: {message}")
-
-
-def test_flat_yaml_values():
-    parsed = maps._parse_flat_yaml(
-        "a: 'it''s # not a comment'  # comment\n"
-        "b: \"x\\ty\"\n"
-        "c: [1, -2.5e3, .5, 'q', plain text]\n"
-        "d:\n"
-        "e: true\n"
-        "f: ~\n"
-        "g: []\n"
-        "h: a#b # c\n")
-    assert parsed == {"a": "it's # not a comment", "b": "x\ty", "c": [1, -2500.0, 0.5, "q",
-                      "plain text"], "d": None, "e": True, "f": None, "g": [], "h": "a#b"}
-
-
-def test_write_ros_files(tmp_path):
-    g = Grid.from_rows([".@", ".."], cell_size=0.25)
-    write_ros(g, tmp_path / "pair.yaml")
-    assert (tmp_path / "pair.pgm").read_bytes() == b"P5\n2 2\n255\n" + bytes([254, 0, 254, 254])
-    assert load_ros(tmp_path / "pair.yaml") == g.with_name("pair")
 
 
 # -- bgtui JSON map ---------------------------------------------------------------------------
@@ -500,7 +399,7 @@ def accepts_or_maperror(reader, data):
 
 @given(st.text())
 def test_random_text_readers(text):
-    for reader in (read_movingai, read_scen, read_json_map, maps._parse_flat_yaml):
+    for reader in (read_movingai, read_scen, read_json_map, read_ros_yaml):
         accepts_or_maperror(reader, text)
 
 
@@ -602,3 +501,4 @@ def test_bundled_map_sizes():
 def test_four_connected_helper_detects_a_cut():
     assert not four_connected(Grid.from_rows([".@", "@."]), (0, 0), (1, 1))
     assert four_connected(Grid.from_rows(["..", ".@"]), (0, 0), (1, 1))
+

@@ -1,0 +1,143 @@
+"""Map images for ROS maps: PGM (read here, no dependency) and PNG (read with Pillow).
+
+Both become a :class:`Raster`: per pixel the sum of its colour channels and, when the image
+has one, its alpha, on a scale of ``0..maxval``; the first row is the TOP of the image. That is
+what map_server needs to grade a pixel (it averages the colour channels, and in trinary mode
+the alpha with them), so :mod:`bgtui.io.ros` decides occupancy from a Raster alone.
+
+PGM: binary (P5, 8-bit, or 16-bit big-endian when maxval > 255) or ASCII (P2), with ``#``
+comments allowed between header fields. PNG: any colour type and bit depth Pillow reads (grey,
+grey + alpha, palette, RGB, RGBA, 1 to 16 bits); Pillow is the optional extra ``bgtui[png]``,
+and without it a PNG image is a one-line error saying how to install it. An image of more than
+:data:`MAX_PIXELS` pixels is refused before it is decoded.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import re
+
+import numpy as np
+
+from bgtui.core.model.grid import MapError
+
+__all__ = ["MAX_PIXELS", "PNG_MAGIC", "Raster", "read_image", "read_pgm", "read_png"]
+
+MAX_PIXELS = 64 * 1024 * 1024
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+PNG_HINT = "pip install 'bgtui[png]'"
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Raster:
+    """Pixels of a map image (first row = top), channels summed; see the module docstring."""
+
+    colour: np.ndarray  # (H, W) unsigned integer sum of the colour channels
+    channels: int  # how many colour channels were summed: 1 for grey, 3 for RGB
+    alpha: np.ndarray | None  # (H, W) unsigned integer alpha (maxval = opaque), or None
+    maxval: int  # the value of a full channel: 255, 65535, or a PGM's own maxval
+
+
+def read_image(data: bytes) -> Raster:
+    """A PGM or PNG image, told apart by its first bytes."""
+    if data[:2] in (b"P5", b"P2"):
+        pixels, maxval = read_pgm(data)
+        return Raster(pixels, 1, None, maxval)
+    if data[:8] == PNG_MAGIC:
+        return read_png(data)
+    raise MapError("not a PGM or PNG image (expected 'P5', 'P2' or the PNG signature; "
+                   "bgtui reads PGM and PNG map images)")
+
+
+_PGM_SPACE = b" \t\r\n\v\f"
+
+
+def read_pgm(data: bytes) -> tuple[np.ndarray, int]:
+    """Pixels ``(height, width)`` (first row = top of the image) and maxval of a P5 or P2 PGM."""
+    magic = data[:2]
+    if magic not in (b"P5", b"P2"):
+        raise MapError("not a PGM image (expected 'P5' or 'P2')")
+    pos = 2
+    fields = []
+    for what in ("width", "height", "maxval"):
+        if pos < len(data) and data[pos] not in _PGM_SPACE + b"#":
+            raise MapError(f"bad PGM header before {what}")
+        while True:  # whitespace and comment lines between header fields
+            while pos < len(data) and data[pos] in _PGM_SPACE:
+                pos += 1
+            if data[pos: pos + 1] != b"#":
+                break
+            while pos < len(data) and data[pos] not in b"\r\n":
+                pos += 1
+        start = pos
+        while pos < len(data) and 0x30 <= data[pos] <= 0x39:
+            pos += 1
+        if pos == start or pos - start > 9:
+            raise MapError(f"bad PGM header: {what} is not a number")
+        fields.append(int(data[start:pos]))
+    width, height, maxval = fields
+    if width < 1 or height < 1:
+        raise MapError(f"bad PGM header: image size {width}x{height}")
+    if not 1 <= maxval <= 65535:
+        raise MapError(f"bad PGM header: maxval {maxval} is not in 1..65535")
+    if pos >= len(data) or data[pos] not in _PGM_SPACE:
+        raise MapError("bad PGM header: expected whitespace after maxval")
+    count = width * height
+    if magic == b"P5":
+        dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+        body = data[pos + 1:]
+        if len(body) < count * dtype.itemsize:
+            raise MapError(f"truncated PGM: {len(body)} bytes of pixel data, "
+                           f"expected {count * dtype.itemsize}")
+        pixels = np.frombuffer(body, dtype=dtype, count=count)
+    else:
+        body = re.sub(rb"#[^\r\n]*", b" ", data[pos:])
+        if re.search(rb"[^0-9 \t\r\n\v\f]|[0-9]{10,}", body):
+            raise MapError("bad PGM: pixel values must be whole numbers")
+        values = np.fromstring(body.decode("ascii"), dtype=np.int64, sep=" ")
+        if len(values) < count:
+            raise MapError(f"truncated PGM: {len(values)} pixel values, expected {count}")
+        pixels = values[:count]
+    if int(pixels.max()) > maxval:
+        raise MapError(f"bad PGM: pixel value {int(pixels.max())} exceeds maxval {maxval}")
+    return pixels.astype(np.uint16 if maxval > 255 else np.uint8).reshape(height, width), maxval
+
+
+def read_png(data: bytes) -> Raster:
+    """A PNG image read with Pillow (see the module docstring)."""
+    try:
+        from PIL import Image
+    except ImportError:
+        raise MapError(f"reading a PNG map image needs Pillow: {PNG_HINT}") from None
+    try:
+        with Image.open(io.BytesIO(data), formats=["PNG"]) as img:
+            width, height = img.size
+            if width * height > MAX_PIXELS:
+                raise MapError(f"PNG image of {width}x{height} pixels is over the limit of "
+                               f"{MAX_PIXELS} pixels")
+            return _raster(img)
+    except MapError:
+        raise
+    except Exception as exc:  # any failure of the decoder on untrusted bytes  # noqa: BLE001
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise MapError(f"not a readable PNG image: {reason}") from None
+
+
+def _raster(img) -> Raster:  # noqa: ANN001 - a PIL.Image.Image
+    mode = img.mode
+    if mode.startswith("I"):  # 16-bit grey ("I;16", "I;16B", "I")
+        grey = np.asarray(img).astype(np.int64).reshape(img.size[1], img.size[0])
+        if grey.size and (grey.min() < 0 or grey.max() > 65535):
+            raise MapError("not a readable PNG image: grey values outside 0..65535")
+        return Raster(grey.astype(np.uint16), 1, None, 65535)
+    has_alpha = "A" in mode or "transparency" in img.info
+    grey = mode in ("1", "L", "LA")
+    target = ("LA" if has_alpha else "L") if grey else ("RGBA" if has_alpha else "RGB")
+    pixels = np.asarray(img.convert(target))
+    if pixels.ndim == 2:
+        pixels = pixels[:, :, None]
+    channels = 1 if grey else 3
+    colour = pixels[:, :, :channels].sum(axis=2, dtype=np.uint16)
+    alpha = pixels[:, :, channels].copy() if has_alpha else None
+    return Raster(colour, channels, alpha, 255)

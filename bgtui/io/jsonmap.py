@@ -1,0 +1,113 @@
+"""bgtui's own JSON map (``.json``), the one format that also stores a planning query::
+
+    {"format": "bgtui.map/1", "name": str, "width": int, "height": int, "cell_size": float,
+     "origin": [x, y], "rows": [str, ...], "start": [col, row] | null, "goal": [col, row] | null}
+
+``rows`` are listed top row first, ``.`` free and ``@`` blocked. ``format``, ``width``,
+``height`` and ``rows`` are required; a missing ``name`` is empty (the file stem when loaded from
+a file), ``cell_size`` and ``origin`` default to the Grid defaults, ``start``/``goal`` to null.
+Unknown keys are errors, so a typo is not silently dropped. :func:`write_json_map` is
+deterministic (2-space indentation, fixed key order, one row per line, trailing newline, floats
+written with ``repr`` so they read back exactly).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+from bgtui.core.model.grid import Grid, MapError
+from bgtui.io.document import Cell, MapDocument, check_cell
+from bgtui.io.values import is_finite
+
+__all__ = ["JSON_FORMAT", "read_json_document", "read_json_map", "write_json_map"]
+
+JSON_FORMAT = "bgtui.map/1"
+_KEYS = ("format", "name", "width", "height", "cell_size", "origin", "rows", "start", "goal")
+_REQUIRED = ("format", "width", "height", "rows")
+
+
+def read_json_map(text: str, name: str = "") -> Grid:
+    """The grid of a bgtui JSON map; ``name`` is used when the file's own name is empty."""
+    return read_json_document(text, name).grid
+
+
+def read_json_document(text: str, name: str = "") -> MapDocument:
+    """A bgtui JSON map with its start and goal (see the module docstring)."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise MapError(f"line {exc.lineno}: not valid JSON: {exc.msg}") from None
+    except (ValueError, RecursionError):
+        raise MapError("not valid JSON") from None
+    if not isinstance(data, dict):
+        raise MapError("a bgtui map must be a JSON object")
+    unknown = sorted(set(data) - set(_KEYS))
+    if unknown:
+        raise MapError(f"unknown key {unknown[0]!r} in bgtui map")
+    for key in _REQUIRED:
+        if key not in data:
+            raise MapError(f"missing key {key!r}")
+    fmt = data["format"]
+    if not isinstance(fmt, str) or not fmt.startswith("bgtui.map/"):
+        raise MapError(f"not a bgtui map (format is {fmt!r}, expected {JSON_FORMAT!r})")
+    if fmt != JSON_FORMAT:
+        raise MapError(f"unsupported bgtui map version {fmt[len('bgtui.map/'):]!r} "
+                       f"(this bgtui reads {JSON_FORMAT!r})")
+    width, height = data["width"], data["height"]
+    for key, value in (("width", width), ("height", height)):
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise MapError(f"{key} must be a positive whole number, got {value!r}")
+    rows = data["rows"]
+    if not isinstance(rows, list) or not all(isinstance(r, str) for r in rows):
+        raise MapError("rows must be a list of strings")
+    if len(rows) != height:
+        raise MapError(f"rows has {len(rows)} rows, expected height {height}")
+    for i, row in enumerate(rows):
+        if len(row) != width:
+            raise MapError(f"row {i + 1} has {len(row)} cells, expected width {width}")
+        if not {".", "@"}.issuperset(row):
+            col = next(j for j, ch in enumerate(row) if ch not in ".@")
+            raise MapError(f"row {i + 1}, column {col + 1}: unknown map character {row[col]!r} "
+                           f"(free is '.', blocked is '@')")
+    file_name = data.get("name", "")
+    if not isinstance(file_name, str):
+        raise MapError(f"name must be a string, got {file_name!r}")
+    cell_size = data.get("cell_size", Grid.cell_size)
+    if not (is_finite(cell_size) and cell_size > 0):
+        raise MapError(f"cell_size must be a positive number, got {cell_size!r}")
+    origin = data.get("origin", list(Grid.origin))
+    if not (isinstance(origin, list) and len(origin) == 2
+            and all(is_finite(v) for v in origin)):
+        raise MapError(f"origin must be [x, y] with finite numbers, got {origin!r}")
+    grid = dataclasses.replace(Grid.from_rows(rows, cell_size=cell_size, name=file_name or name),
+                               origin=(origin[0], origin[1]))
+    ends = []
+    for key in ("start", "goal"):
+        value = data.get(key)
+        if value is not None and not (
+                isinstance(value, list) and len(value) == 2
+                and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+            raise MapError(f"{key} must be [col, row] or null, got {value!r}")
+        ends.append(None if value is None else (value[0], value[1]))
+    return MapDocument(grid, ends[0], ends[1])
+
+
+def write_json_map(grid: Grid, start: Cell | None = None, goal: Cell | None = None) -> str:
+    """The bgtui JSON text of ``grid`` and an optional query; deterministic, exact round trip."""
+    start = check_cell(grid, start, "start")
+    goal = check_cell(grid, goal, "goal")
+    rows = ",\n".join(f"    {json.dumps(r)}" for r in grid.to_rows(free=".", blocked="@"))
+    values = {
+        "format": json.dumps(JSON_FORMAT),
+        "name": json.dumps(grid.name),
+        "width": str(grid.width),
+        "height": str(grid.height),
+        "cell_size": json.dumps(grid.cell_size),
+        "origin": json.dumps(list(grid.origin)),
+        "rows": f"[\n{rows}\n  ]",
+        "start": json.dumps(None if start is None else list(start)),
+        "goal": json.dumps(None if goal is None else list(goal)),
+    }
+    body = ",\n".join(f"  {json.dumps(key)}: {values[key]}" for key in _KEYS)
+    return "{\n" + body + "\n}\n"

@@ -1,0 +1,23 @@
+"""Number syntax shared by the map readers: one definition of a whole number, a decimal number
+and a finite value, so every format accepts and refuses the same spellings."""
+
+from __future__ import annotations
+
+import math
+import re
+
+__all__ = ["FLOAT", "INT", "is_finite"]
+
+# ASCII digits only: Python's int() and float() also take "1_0" and other scripts' digits
+INT = re.compile(r"[-+]?[0-9]{1,18}")
+FLOAT = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+
+
+def is_finite(value: object) -> bool:
+    """True for an int or float (not a bool) that is a finite float."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False

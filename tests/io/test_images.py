@@ -1,0 +1,116 @@
+"""Map images (bgtui.io.images): PGM read by hand, PNG through Pillow, one Raster for both."""
+
+from __future__ import annotations
+
+import io
+import struct
+import sys
+import zlib
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from bgtui.core.model.grid import MapError
+from bgtui.io.images import MAX_PIXELS, read_image, read_pgm, read_png
+
+
+def png_bytes(img: Image.Image) -> bytes:
+    buf = io.BytesIO()
+    img.save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def png_header_only(width: int, height: int) -> bytes:
+    """A PNG (8-bit grey) of the given size whose pixel data is one empty chunk."""
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b""))
+            + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize("data, message", [
+    (b"P6\n1 1\n255\n\x00\x00\x00", "not a PGM image"),
+    (b"\x89PNG\r\n", "not a PGM image"),
+    (b"P5\n2 2\n255\n\x00\x00\x00", "truncated PGM: 3 bytes of pixel data, expected 4"),
+    (b"P5\n2 2\n65535\n\x00\x00\x00\x00\x00\x00\x00", "truncated PGM: 7 bytes"),
+    (b"P2\n2 2\n255\n1 2 3", "truncated PGM: 3 pixel values, expected 4"),
+    (b"P5\n2 x\n255\n", "bad PGM header: height is not a number"),
+    (b"P5\n2 2\n0\n\x00", "bad PGM header: maxval 0"),
+    (b"P5\n0 2\n255\n", "bad PGM header: image size 0x2"),
+    (b"P5\n2 2\n255", "bad PGM header: expected whitespace after maxval"),
+    (b"P2\n2 1\n9\n1 10\n", "bad PGM: pixel value 10 exceeds maxval 9"),
+    (b"P2\n2 1\n9\n1 -1\n", "bad PGM: pixel values must be whole numbers"),
+    (b"P2\n2 1\n9\n1 1234567890\n", "bad PGM: pixel values must be whole numbers"),
+])
+def test_pgm_errors(data, message):
+    with pytest.raises(MapError) as err:
+        read_pgm(data)
+    assert str(err.value).startswith(message)
+
+
+def test_p2_comments_among_pixels_and_values():
+    pixels, maxval = read_pgm(b"P2\n3 1 # w h\n100\n0 # first\n100\t50\n")
+    assert maxval == 100 and pixels.tolist() == [[0, 100, 50]]
+
+
+def test_an_image_that_is_neither_pgm_nor_png_is_named_as_such():
+    with pytest.raises(MapError, match="not a PGM or PNG image"):
+        read_image(b"GIF89a....")
+
+
+def test_png_grey_is_one_channel():
+    img = Image.fromarray(np.array([[0, 254], [128, 255]], dtype=np.uint8), mode="L")
+    r = read_image(png_bytes(img))
+    assert (r.channels, r.maxval, r.alpha) == (1, 255, None)
+    assert r.colour.tolist() == [[0, 254], [128, 255]]
+
+
+def test_png_rgb_sums_its_channels_and_rgba_keeps_alpha():
+    rgb = np.array([[[255, 255, 0], [10, 20, 30]]], dtype=np.uint8)
+    r = read_image(png_bytes(Image.fromarray(rgb, mode="RGB")))
+    assert r.channels == 3 and r.alpha is None and r.colour.tolist() == [[510, 60]]
+    rgba = np.array([[[255, 255, 255, 0], [1, 2, 3, 255]]], dtype=np.uint8)
+    r = read_image(png_bytes(Image.fromarray(rgba, mode="RGBA")))
+    assert r.colour.tolist() == [[765, 6]] and r.alpha.tolist() == [[0, 255]]
+
+
+def test_png_palette_and_bilevel_and_sixteen_bit():
+    pal = Image.new("P", (2, 1))
+    pal.putpalette([0, 0, 0, 200, 100, 0] + [0] * 762)
+    pal.putpixel((1, 0), 1)
+    r = read_image(png_bytes(pal))
+    assert r.channels == 3 and r.colour.tolist() == [[0, 300]]
+    bits = Image.new("1", (2, 1))
+    bits.putpixel((1, 0), 1)
+    assert read_image(png_bytes(bits)).colour.tolist() == [[0, 255]]
+    deep = Image.fromarray(np.array([[0, 65535, 30000]], dtype=np.uint16))
+    r = read_image(png_bytes(deep))
+    assert (r.channels, r.maxval) == (1, 65535) and r.colour.tolist() == [[0, 65535, 30000]]
+
+
+def test_png_errors_are_one_line():
+    with pytest.raises(MapError) as err:
+        read_png(b"\x89PNG\r\n\x1a\n" + b"garbage" * 10)
+    assert str(err.value).startswith("not a readable PNG image") and "\n" not in str(err.value)
+    truncated = png_bytes(Image.new("L", (64, 64), 255))[:60]
+    with pytest.raises(MapError, match="not a readable PNG image"):
+        read_png(truncated)
+
+
+def test_a_huge_png_is_refused_by_its_header_before_decoding():
+    side = int(MAX_PIXELS ** 0.5) + 1
+    with pytest.raises(MapError, match=f"{side}x{side} pixels is over the limit"):
+        read_png(png_header_only(side, side))
+
+
+def test_without_pillow_a_png_says_how_to_install_it(monkeypatch):
+    data = png_bytes(Image.new("L", (1, 1)))
+    monkeypatch.setitem(sys.modules, "PIL", None)
+    with pytest.raises(MapError) as err:
+        read_image(data)
+    assert str(err.value) == ("reading a PNG map image needs Pillow: "
+                              "pip install 'bgtui[png]'")
