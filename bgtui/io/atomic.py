@@ -2,8 +2,17 @@
 
 The data goes to a temporary file in the target's own directory (so the final rename stays on one
 file system), is flushed and fsync'ed, and then :func:`os.replace` moves it over the target in one
-step. If anything fails the temporary file is removed, any existing target is left untouched and
-the original exception (usually an :class:`OSError`) propagates; callers turn it into a message.
+step. If anything fails (or the process is interrupted: the clean-up runs for any exception,
+KeyboardInterrupt and the CLI's SIGTERM/SIGHUP exception included) the temporary file is
+removed, any existing target is left untouched and the original exception (usually an
+:class:`OSError`) propagates; callers turn it into a message.
+
+The rename must never replace something that is not a regular file:
+
+* a symbolic link is followed: the file it points to is replaced and the link stays;
+* a character device (``/dev/null``, a terminal) is written into directly, as ``>`` would;
+* any other existing non-regular target (a FIFO, a socket, a block device, a directory) is
+  refused with :class:`NotRegularFileError` before anything is written.
 
 The new file keeps the permission bits of the file it replaces, or gets ``0o644`` when there was
 none (a temporary file is created ``0o600``, which would be surprising for a saved map).
@@ -12,17 +21,50 @@ none (a temporary file is created ``0o600``, which would be surprising for a sav
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import stat
 import tempfile
 from pathlib import Path
 
+from bgtui.io.reading import file_kind
+
+__all__ = ["NotRegularFileError", "atomic_write_bytes", "atomic_write_text", "target_kind"]
+
 _NEW_FILE_MODE = 0o644
+
+
+class NotRegularFileError(OSError):
+    """The target exists and is neither a regular file nor a character device."""
+
+
+def target_kind(path: str | os.PathLike[str]) -> str:
+    """How a write to ``path`` would go: 'new', 'file', 'device' (written directly), or what
+    the existing non-regular target is ('a FIFO (named pipe)', 'a directory', ...)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "new"
+    except OSError:
+        return "new"  # an unreachable parent: the write itself reports it
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISCHR(mode):
+        return "device"
+    return file_kind(mode)
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Replace ``path`` with ``data`` atomically (see the module docstring)."""
-    target = Path(path)
+    kind = target_kind(path)
+    if kind == "device":
+        with open(path, "wb") as device:
+            device.write(data)
+        return
+    if kind not in ("new", "file"):
+        raise NotRegularFileError(errno.EINVAL, f"it is {kind}, not a regular file; "
+                                                f"refusing to replace it")
+    target = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
     try:
         mode = stat.S_IMODE(target.stat().st_mode)
     except FileNotFoundError:

@@ -502,3 +502,35 @@ def test_four_connected_helper_detects_a_cut():
     assert not four_connected(Grid.from_rows([".@", "@."]), (0, 0), (1, 1))
     assert four_connected(Grid.from_rows(["..", ".@"]), (0, 0), (1, 1))
 
+
+
+# -- atomic writes onto what is not a plain file ---------------------------------------------
+def test_atomic_write_follows_a_symlink_and_keeps_it(tmp_path):
+    real = tmp_path / "real.json"
+    real.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(real)
+    atomic_write_text(link, "new")
+    assert link.is_symlink() and real.read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "real.json"]
+
+
+def test_atomic_write_into_a_character_device_writes_into_it(tmp_path):
+    atomic_write_text("/dev/null", "discarded")
+    assert Path("/dev/null").is_char_device()  # not replaced by a regular file
+    assert atomic.target_kind("/dev/null") == "device"
+
+
+def test_atomic_write_refuses_a_fifo_and_a_directory(tmp_path):
+    fifo = tmp_path / "p.json"
+    os.mkfifo(fifo)
+    with pytest.raises(atomic.NotRegularFileError, match=r"it is a FIFO \(named pipe\), not a "
+                                                         r"regular file; refusing to replace"):
+        atomic_write_text(fifo, "x")
+    assert fifo.is_fifo()
+    folder = tmp_path / "d.json"
+    folder.mkdir()
+    with pytest.raises(MapError, match=r"d\.json: cannot write: it is a directory, not a "
+                                       r"regular file"):
+        save_document(MapDocument(Grid.empty(1, 1)), folder)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.json", "p.json"]
