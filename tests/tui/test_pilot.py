@@ -4,14 +4,18 @@ test_files.py.)"""
 
 from __future__ import annotations
 
+import json
+
 from textual.worker import WorkerState
 
 from bgtui.io.maps import load_document
+from bgtui.tui import planning
+from bgtui.tui.screens import main as main_screen
 from bgtui.tui.messages import Progress, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
-                         set_query, settle, start_endless_run, tap)
+                         set_query, settle, start_endless_run, status_text, tap)
 
 
 class TestMouse:
@@ -230,6 +234,27 @@ class TestRun:
             await pilot.pause(0.2)
             assert app.main.result is None
 
+    async def test_refused_edit_keeps_the_run(self, paper):
+        """space on the goal and a click on the start are refused with a warning; the map is
+        unchanged, so the run goes on (issue 7: they used to stop it)."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await start_endless_run(pilot, seen)
+            worker, doc = app.main._worker, app.main.editor.doc
+            app.main.grid_view.move_cursor(15, 15)  # the goal
+            await tap(pilot, "space")
+            await pilot.mouse_down("#grid", offset=cell_offset(app, 0, 0))  # the start
+            await pilot.mouse_up("#grid", offset=cell_offset(app, 0, 0))
+            warnings = notes(seen, "warning")
+            assert any("the goal is on cell 255" in n for n in warnings)
+            assert any("the start is on cell 0" in n for n in warnings)
+            assert app.main.editor.doc is doc  # nothing changed
+            assert app.main.running and not worker.is_cancelled
+            count = len(seen)
+            await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen[count:]))
+            assert status_text(app).startswith("gen ")
+
     async def test_new_run_replaces_the_running_one(self, paper):
         """r during a run cancels it (exclusive worker) and the new run's result is shown."""
         seen: list = []
@@ -243,6 +268,63 @@ class TestRun:
             assert first.is_cancelled
             assert not app.main.result.cancelled
             assert app.main.result.generations_run == 5
+
+
+class TestRunFailures:
+    """Whatever breaks inside the planning worker reaches the user (issue 7)."""
+
+    async def test_planner_failing_at_start_up_is_a_message(self, paper, monkeypatch):
+        """A planner that raises something unforeseen while it is built (a map with cell size
+        1e-12 did: ValueError from numpy) ends the run with the error shown; the status line
+        leaves "planning"."""
+
+        class Broken:
+            def __init__(self, problem, config):
+                raise ValueError("attempt to get argmax of an empty sequence")
+
+        monkeypatch.setattr(planning, "Planner", Broken)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: not app.main.running)
+            expected = "planning failed: ValueError: attempt to get argmax of an empty sequence"
+            assert expected in notes(seen, "error")
+            assert status_text(app) == "planning failed: see the Result tab"
+            assert expected in app.main.result_panel.plain
+            assert app.main.query_one("#side-tabs").active == "result"
+
+    async def test_a_worker_that_dies_is_a_message(self, paper, monkeypatch):
+        """Even an error outside the engine loop (here the worker body itself) is shown."""
+
+        def explode(*args, **kwargs):
+            raise RuntimeError("the worker broke")
+
+        monkeypatch.setattr(main_screen, "drive", explode)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: not app.main.running)
+            assert "planning failed: RuntimeError: the worker broke" in notes(seen, "error")
+            assert status_text(app) == "planning failed: see the Result tab"
+
+    async def test_a_tiny_cell_size_never_leaves_the_status_on_planning(self, tmp_path):
+        """The real engine on a map with cell size 1e-12: the run ends, as a result or as a
+        message, and the status line says which."""
+        path = tmp_path / "tiny.json"
+        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 4, "height": 2,
+                                    "cell_size": 1e-12, "rows": ["..@.", "...."],
+                                    "start": [0, 0], "goal": [3, 1]}))
+        seen: list = []
+        app = app_for(load_document(path), str(path))
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("r")
+            await settle(pilot, lambda: not app.main.running, timeout=30)
+            assert status_text(app).startswith(("done:", "planning failed: see the Result tab"))
+            assert app.main.result is not None or notes(seen, "error")
 
 
 class TestQuit:

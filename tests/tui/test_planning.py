@@ -5,6 +5,7 @@ from __future__ import annotations
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.problem import Problem
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
+from bgtui.tui import planning
 from bgtui.tui.planning import Ticket, drive
 from tui_helpers import paper_doc
 
@@ -44,6 +45,39 @@ class TestDrive:
         drive(problem(goal=(0, 10)), CONFIG, Ticket(3), posted.append, lambda: False)
         assert len(posted) == 1 and isinstance(posted[0], RunFailed)
         assert posted[0].run_id == 3 and "occupied" in posted[0].error
+
+
+    def test_any_error_building_the_planner_is_a_failure_message(self, monkeypatch):
+        """Not only PlanError and ConfigError: whatever the planner raises while it is built
+        is posted as RunFailed, named (a map with cell size 1e-12 raised ValueError)."""
+
+        class Broken:
+            def __init__(self, problem, config):
+                raise ValueError("attempt to get argmax of an empty sequence")
+
+        monkeypatch.setattr(planning, "Planner", Broken)
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(4), posted.append, lambda: False)
+        assert [type(m) for m in posted] == [RunFailed]
+        assert posted[0].run_id == 4
+        assert posted[0].error == ("planning failed: ValueError: "
+                                   "attempt to get argmax of an empty sequence")
+
+    def test_running_out_of_memory_mid_run_is_a_failure_message(self, monkeypatch):
+        """An error after some generations still ends the run with one RunFailed."""
+        real = planning.Planner
+
+        class Starved(real):
+            def run(self):
+                it = super().run()
+                yield next(it)
+                raise MemoryError
+
+        monkeypatch.setattr(planning, "Planner", Starved)
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(5), posted.append, lambda: False)
+        assert [type(m) for m in posted] == [Progress, RunFailed]
+        assert posted[-1].error == "planning failed: out of memory"
 
 
 class TestMessages:

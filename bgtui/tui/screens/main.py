@@ -18,14 +18,14 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import Footer, Tab, Tabs
-from textual.worker import Worker, get_current_worker
+from textual.worker import Worker, WorkerState, get_current_worker
 
 from bgtui.core.model.config import ConfigError, PlanConfig
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.maps import MapDocument
 from bgtui.tui.editor import EditRefused, MapEditor
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
-from bgtui.tui.planning import Ticket, drive
+from bgtui.tui.planning import Ticket, drive, failure_text
 from bgtui.tui.screens.files import FileActions
 from bgtui.tui.screens.help import HelpScreen
 from bgtui.tui.widgets.grid_view import GridView
@@ -73,6 +73,7 @@ class MainScreen(FileActions, Screen):
         self._cursor_blink = cursor_blink
         self._ticket: Ticket | None = None
         self._worker: Worker | None = None
+        self._launched = 0  # the run_id of the run self._worker is running
         self._runs = 0
         self._started = 0.0
         self._last_plot = 0.0
@@ -178,8 +179,11 @@ class MainScreen(FileActions, Screen):
         self._show_cursor()
 
     # -- editing --------------------------------------------------------------------------------
-    def _edited(self, refused: str = "") -> None:
-        """After any change to the map: supersede a run, repaint, mark the result stale."""
+    def _edited(self) -> None:
+        """After a real change to the map: supersede a run, repaint, mark the result stale.
+
+        A refused edit (painting on the start, say) changes nothing and never comes here: it
+        is only a warning, and a running plan goes on."""
         newly_stale = self.result is not None and not self._stale
         self._stale = self.result is not None
         if not self._supersede_run() and newly_stale:
@@ -187,12 +191,16 @@ class MainScreen(FileActions, Screen):
         self.grid_view.set_document(self.editor.doc)
         self._update_title()
         self._show_cursor()
-        if refused:
-            self.notify(refused, severity="warning")
+
+    def _refused(self, reason: str) -> None:
+        self.notify(reason, severity="warning")
 
     def action_toggle(self) -> None:
         changed, refused = self.editor.toggle(self.grid_view.cursor)
-        self._edited(refused)
+        if changed:
+            self._edited()
+        if refused:
+            self._refused(refused)
 
     def on_grid_view_stroke_started(self, message: GridView.StrokeStarted) -> None:
         self._stroke_value = not self.editor.is_occupied(message.cell)
@@ -210,12 +218,11 @@ class MainScreen(FileActions, Screen):
 
     def _paint(self, cells) -> None:
         changed, refused = self.editor.paint(cells, self._stroke_value)
+        if changed:
+            self._edited()
         if refused and not self._stroke_refused:
             self._stroke_refused = True  # say it once per stroke
-        else:
-            refused = ""
-        if changed or refused:
-            self._edited(refused)
+            self._refused(refused)
 
     def _set_end(self, which: str) -> None:
         try:
@@ -316,6 +323,7 @@ class MainScreen(FileActions, Screen):
 
     def _launch(self, problem: Problem, config: PlanConfig, ticket: Ticket) -> None:
         if self._ticket is ticket:  # not superseded meanwhile
+            self._launched = ticket.run_id
             self._worker = self._plan(problem, config, ticket)
 
     @work(thread=True, exclusive=True, group="plan", exit_on_error=False)
@@ -436,6 +444,16 @@ class MainScreen(FileActions, Screen):
             return
         self._ticket = None
         self._show_finished()
-        self.status.set_run("planning failed")
+        self.status.set_run("planning failed: see the Result tab")
         self.result_panel.show_hint(message.error)
+        self.show_pane("result")
         self.notify(message.error, severity="error", title="cannot plan")
+
+    def on_worker_state_changed(self, event: Worker.StateChanged) -> None:
+        """A worker that died of an error nothing caught still ends as a message."""
+        if event.state != WorkerState.ERROR:
+            return
+        worker, error = event.worker, event.worker.error
+        if worker is self._worker and self._ticket is not None \
+                and self._launched == self._ticket.run_id:
+            self.on_run_failed(RunFailed(self._ticket.run_id, failure_text(error)))
