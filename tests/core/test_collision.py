@@ -16,13 +16,8 @@ from hypothesis import strategies as st
 
 from bgtui.core.geometry import collision
 from bgtui.core.curves.bezier import Path, evaluate
-from bgtui.core.geometry.collision import (
-    Certificate,
-    ClearanceField,
-    certify,
-    point_clearance,
-    sampled_hits,
-)
+from bgtui.core.geometry.collision import Certificate, certify
+from bgtui.core.geometry.obstacles import point_clearance, sampled_hits
 from bgtui.core.model.grid import Grid
 
 GRID = Grid.empty(4, 4).with_cells({(2, 2): True})
@@ -387,54 +382,3 @@ def test_certify_feasible_curves_keep_sampled_clearance(seed: int, frac: float) 
     assert cert.min_clearance <= sampled + 1e-9
     if "undecided" not in cert.reason:
         assert cert.min_clearance >= sampled - 1e-3
-
-
-# ---------------------------------------------------------------------------------------------
-# ClearanceField
-# ---------------------------------------------------------------------------------------------
-def test_clearance_field_hand_checked() -> None:
-    field = ClearanceField(GRID, 2.0, resolution=2)           # 5-unit pixels
-    assert field.pixel == 5.0 and field.blocked.shape == (8, 8)
-    pts = np.array([[
-        [12.0, 22.0],   # pixel [10, 15] x [20, 25]: 5 from the square -> free
-        [17.0, 22.0],   # pixel [15, 20] x [20, 25]: touches the square -> blocked
-        [7.0, 7.0],     # pixel [5, 10]^2: 5 from the border -> free
-        [2.0, 12.0],    # pixel on the border -> blocked
-        [25.0, 25.0],   # inside the square -> blocked
-        [17.0, 17.0],   # pixel [15, 20]^2: corner touches the square -> blocked
-        [12.0, 12.0],   # pixel [10, 15]^2: hypot(5, 5) from the corner -> free
-        [-1.0, 12.0],   # outside -> counted
-    ]])
-    assert field.hits(pts).tolist() == [5]
-    loose = ClearanceField(GRID, 5.0, resolution=2)
-    assert loose.hits(pts).tolist() == [7]                    # 5 <= 5 now blocks two more
-    assert ClearanceField(GRID, 7.1, resolution=2).hits(pts).tolist() == [8]
-
-
-def test_clearance_field_padding_is_blocked() -> None:
-    grid = Grid.empty(3, 3)                                    # padded to 4 x 4
-    field = ClearanceField(grid, 0.0, resolution=1)
-    assert field.blocked.shape == (4, 4)
-    assert field.blocked[3, :].all() and field.blocked[:, 3].all()
-    # with clearance 0 only the middle cell does not touch the border
-    assert field.blocked[:3, :3].tolist() == [[True] * 3, [True, False, True], [True] * 3]
-    assert field.hits(np.array([[[15.0, 15.0], [35.0, 5.0], [5.0, 15.0]]])).tolist() == [2]
-
-
-def test_clearance_field_rejects_bad_arguments() -> None:
-    with pytest.raises(ValueError):
-        ClearanceField(GRID, -0.1)
-    with pytest.raises(ValueError):
-        ClearanceField(GRID, 1.0, resolution=0)
-
-
-@settings(max_examples=30, deadline=None)
-@given(st.integers(0, 10**6), st.sampled_from([0.0, 0.7, 3.0, 12.0]), st.integers(1, 4))
-def test_clearance_field_is_conservative(seed: int, clearance: float, resolution: int) -> None:
-    rng = np.random.default_rng(seed)
-    grid = Grid(rng.random((6, 5)) < 0.25, cell_size=10.0)
-    field = ClearanceField(grid, clearance, resolution)
-    xy = rng.random((2000, 2)) * 60.0 - 5.0
-    xy[:500] = np.round(xy[:500] / 2.5) * 2.5
-    hit = field.hits(xy[:, None, :]) > 0
-    assert hit[point_clearance(grid, xy) <= clearance].all()

@@ -198,7 +198,9 @@ def test_one_square_in_the_way_goes_round_its_corners():
     # seen diagonally the square only costs a detour round one corner
     sp = shortest_path(g, (5.0, 5.0), (45.0, 25.0))
     assert sp.length == pytest.approx(math.hypot(25.0, 5.0) + math.hypot(15.0, 15.0), rel=1e-15)
-    assert sp.points == ((5.0, 5.0), (30.0, 10.0), (45.0, 25.0))
+    # two optima of equal length, round either corner
+    assert sp.points in (((5.0, 5.0), (30.0, 10.0), (45.0, 25.0)),
+                         ((5.0, 5.0), (20.0, 20.0), (45.0, 25.0)))
 
 
 def test_wall_with_a_gap_goes_through_the_gap():

@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
-from bgtui.core.geometry.collision import certify, point_clearance
+from bgtui.core.geometry.collision import certify
+from bgtui.core.geometry.obstacles import point_clearance
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.curves.curvature import certify_curvature
 from bgtui.core.engine import Planner
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import Problem
-from bgtui.core.algorithms.smooth import LocalClearance
+from bgtui.core.geometry.obstacles import LocalDistance
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
 
@@ -67,11 +68,11 @@ def test_same_seed_same_result():
     assert np.array_equal(a.control_points, b.control_points) and a.history == b.history
 
 
-class TestLocalClearance:
+class TestLocalDistance:
     GRID = Grid.from_rows(["...", ".@.", "..."])
 
     def test_edge_corner_and_inside_distances(self):
-        lc = LocalClearance(self.GRID.occupied, 10.0, 1)
+        lc = LocalDistance(self.GRID.occupied, 10.0, 1)
         pts = np.array([[15.0, 5.0], [5.0, 5.0], [15.0, 15.0], [12.0, 15.0], [15.0, 25.5]])
         d, g = lc(pts)
         assert d[0] == pytest.approx(5.0)  # below the square: edge distance
@@ -85,7 +86,7 @@ class TestLocalClearance:
     def test_fast_and_general_paths_agree(self):
         rng = np.random.default_rng(0)
         occ = rng.random((12, 9)) < 0.3
-        fast = LocalClearance(occ, 10.0, 1)
+        fast = LocalDistance(occ, 10.0, 1)
         pts = rng.uniform(-3, 100, (4000, 2))
         d1, g1 = fast(pts)
         d2, g2 = fast._general(pts)

@@ -1,7 +1,8 @@
 """Cubic B-splines as composite Bezier paths: C2 joins, clamped ends, exact matrices."""
 
 import numpy as np
-from hypothesis import given, settings
+import pytest
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -31,17 +32,22 @@ def test_four_control_points_are_one_cubic_bezier():
     assert np.allclose(seg, q)
 
 
-@settings(max_examples=25)
-@given(polygons)
-def test_sample_matrices_evaluate_the_exported_pieces(q):
-    p, d, e = spline.sample_matrices(len(q), 5)
+@pytest.mark.parametrize("n", list(range(4, 41)))
+def test_closed_form_blocks_equal_knot_insertion(n):
+    dense = spline._knot_insertion(n)
+    local = spline.local_extraction(n)
+    assert local.shape == (n - 3, 4, 4)
+    for k in range(n - 3):
+        assert np.allclose(local[k], dense[k][:, k : k + 4], atol=1e-14)
+        outside = np.delete(dense[k], np.s_[k : k + 4], axis=1)
+        assert not outside.any()
+
+
+def test_ten_thousand_control_points_take_linear_time_and_memory():
+    q = np.column_stack([np.arange(10_000.0), np.zeros(10_000)])
     path = spline.to_path(q)
-    u = np.linspace(0.0, 1.0, 5, endpoint=False)
-    first = path.segments[0]
-    assert np.allclose((p @ q)[:5], bezier.evaluate(first, u), atol=1e-9)
-    assert np.allclose((d @ q)[:5], bezier.derivative(first, u, 1), atol=1e-8)
-    assert np.allclose((e @ q)[:5], bezier.derivative(first, u, 2), atol=1e-7)
-    assert np.allclose((p @ q)[-1], q[-1])
+    assert len(path.segments) == 9_997
+    assert np.array_equal(path.end, q[-1])
 
 
 def test_curve_stays_in_the_hull_of_each_four_consecutive_points():

@@ -33,7 +33,7 @@ import numpy as np
 
 from bgtui.core.curves import bezier
 from bgtui.core.algorithms import operators
-from bgtui.core.geometry.collision import sampled_hits
+from bgtui.core.geometry.obstacles import sampled_hits
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.records import Candidate, Step
 from bgtui.core.model.problem import Problem

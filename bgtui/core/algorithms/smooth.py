@@ -32,168 +32,10 @@ from typing import Callable, Iterator
 import numpy as np
 
 from bgtui.core.curves import bezier, spline
+from bgtui.core.geometry.obstacles import LocalDistance
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.records import Candidate, Step
 from bgtui.core.model.problem import Problem
-
-# -- exact local clearance ------------------------------------------------------------------
-
-
-class LocalClearance:
-    """Signed distance from points to the nearest occupied closed square within reach.
-
-    Cells outside the map count as occupied, so the boundary is an obstacle too. Only squares
-    within ``reach`` cells of a point's cell are examined, so distances above
-    ``reach * cell_size`` are reported as that cap; inside a square the value is minus the
-    depth to its nearest edge. The gradient is the unit vector away from the nearest obstacle
-    point (the outward edge normal inside a square).
-
-    With ``reach == 1`` (clearance plus margin within one cell) the eight neighbours of a
-    point's cell are all that matter, and the distance is the least of up to four edge
-    distances and four corner distances, picked with a precomputed 8-neighbour mask per cell:
-    exact, and several times faster than the general search used for larger reach.
-    """
-
-    # neighbour order: left, right, below, above, bottom-left, bottom-right, top-left, top-right
-    _NEIGHBOURS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1))
-
-    def __init__(self, occupied: np.ndarray, cell_size: float, reach: int) -> None:
-        h, w = occupied.shape
-        self.k = reach
-        self.cs = cell_size
-        pad = np.ones((h + 2 * reach + 2, w + 2 * reach + 2), dtype=bool)
-        pad[reach + 1 : reach + 1 + h, reach + 1 : reach + 1 + w] = occupied
-        self.pad = pad
-        self.shape = (h, w)
-        r = np.arange(-reach, reach + 1)
-        self.offsets = np.stack(np.meshgrid(r, r, indexing="ij"), axis=-1).reshape(-1, 2)
-        if reach == 1:
-            # per cell (including a ring outside the map): self-occupied flag and 8 neighbours
-            o = reach + 1
-            core = pad[o - 1 : o + h + 1, o - 1 : o + w + 1]  # rows -1..h, cols -1..w
-            big = np.ones((h + 4, w + 4), dtype=bool)
-            big[1:-1, 1:-1] = core
-            mask = np.stack([big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]
-                             for dc, dr in self._NEIGHBOURS], axis=-1)
-            # added to the candidate distances: 0 for an occupied neighbour, and one cell (the
-            # cap) for a free one, so a gather and an add replace a boolean scatter
-            self.free_add_t = np.ascontiguousarray(
-                np.where(mask, 0.0, cell_size).reshape(-1, 8).T)  # (8, cells)
-            self.self_occ_flat = core.ravel()
-
-    def __call__(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distances (S,) and unit gradients (S, 2) at every point."""
-        d, active, g = self.active(pts, np.inf)
-        full = np.zeros((len(pts), 2))
-        full[active] = g
-        return d, full
-
-    def active(self, pts: np.ndarray,
-               below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Distances (S,), the indices where the distance is below ``below`` (at most the cap),
-        and the gradients (A, 2) at just those points -- the only ones a hinge penalty sees."""
-        if self.k == 1:
-            return self._eight(pts, below)
-        d, g = self._general(pts)
-        act = np.flatnonzero(d < min(below, self.k * self.cs))
-        return d, act, g[act]
-
-    _EDGE_GRAD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    _CORNER_SIGN = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]])
-
-    def _eight(self, pts: np.ndarray,
-               below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # laid out (8, S): numpy reduces across 8 long rows far faster than along short ones
-        cs = self.cs
-        h, w = self.shape
-        col = np.floor(np.clip(pts[:, 0] / cs, -1.0, w + 0.999999)).astype(np.int64)
-        row = np.floor(np.clip(pts[:, 1] / cs, -1.0, h + 0.999999)).astype(np.int64)
-        cell = (row + 1) * (w + 2) + (col + 1)
-        lx = pts[:, 0] - col * cs
-        by = pts[:, 1] - row * cs
-        rx = cs - lx
-        ty = cs - by
-        lx2, rx2, by2, ty2 = lx * lx, rx * rx, by * by, ty * ty
-        cand = np.empty((8, len(pts)))
-        cand[0], cand[1], cand[2], cand[3] = lx, rx, by, ty
-        np.sqrt(lx2 + by2, out=cand[4])
-        np.sqrt(rx2 + by2, out=cand[5])
-        np.sqrt(lx2 + ty2, out=cand[6])
-        np.sqrt(rx2 + ty2, out=cand[7])
-        cand += np.take(self.free_add_t, cell, axis=1)
-        d = np.minimum(np.minimum.reduce(cand, axis=0), cs)
-        inside = np.take(self.self_occ_flat, cell)
-        if inside.any():
-            d[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
-        act = np.flatnonzero(d < min(below, cs))
-        g = np.empty((len(act), 2))
-        if len(act):
-            a_in = inside[act]
-            j = np.argmin(cand[:, act], axis=0)
-            edge = (j < 4) & ~a_in
-            g[edge] = self._EDGE_GRAD[j[edge]]
-            corner = (j >= 4) & ~a_in
-            if corner.any():
-                ai, jc = act[corner], j[corner] - 4
-                sx = self._CORNER_SIGN[jc, 0]
-                sy = self._CORNER_SIGN[jc, 1]
-                vx = np.where(sx > 0, lx[ai], rx[ai]) * sx
-                vy = np.where(sy > 0, by[ai], ty[ai]) * sy
-                n = np.maximum(np.hypot(vx, vy), 1e-300)
-                g[corner, 0], g[corner, 1] = vx / n, vy / n
-            if a_in.any():
-                ai = act[a_in]
-                depth = np.stack([lx[ai], rx[ai], by[ai], ty[ai]], axis=1)
-                g[a_in] = -self._EDGE_GRAD[np.argmin(depth, axis=1)]
-        return d, act, g
-
-    def _general(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        cs = self.cs
-        h, w = self.shape
-        col = np.clip(np.floor(pts[:, 0] / cs).astype(np.int64), -1, w)
-        row = np.clip(np.floor(pts[:, 1] / cs).astype(np.int64), -1, h)
-        cc = col[:, None] + self.offsets[None, :, 0]
-        rr = row[:, None] + self.offsets[None, :, 1]
-        off = self.k + 1
-        occ = self.pad[np.clip(rr + off, 0, self.pad.shape[0] - 1),
-                       np.clip(cc + off, 0, self.pad.shape[1] - 1)]
-        px, py = pts[:, 0:1], pts[:, 1:2]
-        x0, y0 = cc * cs, rr * cs
-        x1, y1 = x0 + cs, y0 + cs
-        dx = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
-        dy = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
-        outside = np.hypot(dx, dy)
-        inside_depth = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
-        signed = np.where(outside > 0, outside, -np.maximum(inside_depth, 0.0))
-        cap = self.k * cs
-        signed = np.where(occ, signed, np.inf)
-        j = np.argmin(signed, axis=1)
-        idx = np.arange(len(pts))
-        d = signed[idx, j]
-        gx = np.zeros(len(pts))
-        gy = np.zeros(len(pts))
-        o = outside[idx, j]
-        ex = np.where(px[:, 0] < x0[idx, j], -dx[idx, j], dx[idx, j])
-        ey = np.where(py[:, 0] < y0[idx, j], -dy[idx, j], dy[idx, j])
-        out = o > 0
-        gx[out] = ex[out] / o[out]
-        gy[out] = ey[out] / o[out]
-        ins = ~out & np.isfinite(d)
-        if ins.any():
-            pxi, pyi = px[ins, 0], py[ins, 0]
-            ji = j[ins]
-            ii = idx[ins]
-            cand = np.stack([pxi - x0[ii, ji], x1[ii, ji] - pxi, pyi - y0[ii, ji],
-                             y1[ii, ji] - pyi], axis=1)
-            side = np.argmin(cand, axis=1)
-            normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
-            gx[ins], gy[ins] = normals[side, 0], normals[side, 1]
-        d = np.minimum(d, cap)
-        capped = d >= cap
-        gx[capped] = 0.0
-        gy[capped] = 0.0
-        return d, np.stack([gx, gy], axis=1)
-
 
 # -- the penalised objective ------------------------------------------------------------------
 
@@ -207,7 +49,7 @@ class Objective:
     """
 
     n_ctrl: int
-    clear: LocalClearance
+    clear: LocalDistance
     threshold: float  # required distance: clearance + margin
     kmax: float | None
     per_piece: int
@@ -416,7 +258,7 @@ class SmoothGA:
             sp = shortest_path(grid, tuple(problem.start_xy), tuple(problem.goal_xy))
         self.waypoints = np.array(sp.points, dtype=float)
         reach = max(1, int(math.ceil((clearance + self.margins[-1]) / cs)))
-        self.clear = LocalClearance(grid.occupied, cs, reach)
+        self.clear = LocalDistance(grid.occupied, cs, reach)
         corner = 0.25 * cs if config.max_curvature is None else max(
             0.25 * cs, 0.6 / config.max_curvature)
         base = seed_polygon(self.waypoints, cs, corner)

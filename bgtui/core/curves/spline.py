@@ -4,10 +4,11 @@ A clamped cubic B-spline with control points ``Q_0 .. Q_(N-1)`` (N >= 4) and uni
 knots is exactly a composite of ``N - 3`` cubic Bezier pieces joined with C2 continuity (equal
 first and second derivatives at every join), starting at ``Q_0`` and ending at ``Q_(N-1)``.
 Bezier extraction (Boehm knot insertion to full multiplicity) gives each piece's four control
-points as a fixed linear map of ``Q``: ``piece_k = X[k] @ Q`` with ``X`` of shape (N-3, 4, N).
-Everything the optimiser evaluates -- points, first and second derivatives at sample
-parameters -- is therefore a constant matrix times ``Q``, and the curve it scores is exactly the
-curve that is exported and certified.
+points as a fixed linear map of the four control points it depends on, ``piece_k = L[k] @
+Q[k : k + 4]``; the blocks have a closed form (two special spans at each end, uniform ones in
+between), so building a path costs O(N). Everything the optimiser evaluates -- points, first
+and second derivatives at sample parameters -- is a constant matrix times ``Q``, and the curve it
+scores is exactly the curve that is exported and certified.
 """
 
 from __future__ import annotations
@@ -23,9 +24,12 @@ _D2 = 6.0 * np.array([[1.0, -2, 1, 0], [0, 1, -2, 1]])  # cubic -> second deriva
 SECOND_DIFF = _D2
 
 
-@lru_cache(maxsize=64)
-def extraction(n_ctrl: int) -> np.ndarray:
-    """Bezier extraction operator, shape ``(n_ctrl - 3, 4, n_ctrl)``; read-only, cached."""
+def _knot_insertion(n_ctrl: int) -> np.ndarray:
+    """Bezier extraction by Boehm knot insertion, shape ``(n_ctrl - 3, 4, n_ctrl)`` (dense).
+
+    The definition of the operator; :func:`local_extraction` uses it for the short splines whose
+    end spans overlap, and the tests check the closed form against it.
+    """
     if n_ctrl < 4:
         raise ValueError("a cubic B-spline needs at least four control points")
     p = 3
@@ -43,58 +47,45 @@ def extraction(n_ctrl: int) -> np.ndarray:
                 new[i] = (1.0 - a) * ctrl[i - 1] + a * ctrl[i]
             ctrl = new
             knots.insert(k + 1, u)
-    out = np.stack([ctrl[3 * k : 3 * k + 4] for k in range(pieces)])
-    out.flags.writeable = False
-    return out
+    return np.stack([ctrl[3 * k : 3 * k + 4] for k in range(pieces)])
+
+
+# The 4x4 blocks of a clamped uniform cubic B-spline with seven or more control points: piece k
+# of the spline is ``block @ Q[k : k + 4]``. The two spans at each end feel the clamped knots;
+# every other span has the uniform B-spline's Bezier points (1 4 1)/6, (2 1)/3, (1 2)/3, (1 4 1)/6.
+_UNIFORM = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 4, 1]]) / 6.0
+_FIRST = np.array([[12, 0, 0, 0], [0, 12, 0, 0], [0, 6, 6, 0], [0, 3, 7, 2]]) / 12.0
+_SECOND = np.array([[3, 7, 2, 0], [0, 8, 4, 0], [0, 4, 8, 0], [0, 2, 8, 2]]) / 12.0
+_LAST = _FIRST[::-1, ::-1]
+_SECOND_LAST = _SECOND[::-1, ::-1]
 
 
 @lru_cache(maxsize=64)
 def local_extraction(n_ctrl: int) -> np.ndarray:
-    """The nonzero 4x4 blocks of :func:`extraction`: ``piece_k = L[k] @ Q[k : k + 4]``.
+    """Per piece the 4x4 Bezier extraction block: ``piece_k = L[k] @ Q[k : k + 4]``, O(N).
 
-    B-spline locality: on the k-th knot span only the basis functions k .. k+3 are nonzero,
-    so each piece depends on four consecutive control points (cost O(N) instead of O(N^2)).
+    B-spline locality: on the k-th knot span only the basis functions k .. k+3 are nonzero, so
+    each piece depends on four consecutive control points. Read-only, shape ``(n_ctrl - 3, 4, 4)``.
     """
-    x = extraction(n_ctrl)
-    out = np.stack([x[k][:, k : k + 4] for k in range(len(x))])
+    if n_ctrl < 4:
+        raise ValueError("a cubic B-spline needs at least four control points")
+    if n_ctrl < 7:
+        dense = _knot_insertion(n_ctrl)
+        out = np.stack([dense[k][:, k : k + 4] for k in range(n_ctrl - 3)])
+    else:
+        out = np.broadcast_to(_UNIFORM, (n_ctrl - 3, 4, 4)).copy()
+        out[0], out[1], out[-2], out[-1] = _FIRST, _SECOND, _SECOND_LAST, _LAST
     out.flags.writeable = False
     return out
 
 
 def to_path(q: np.ndarray) -> bezier.Path:
-    """The composite Bezier path of control points ``q`` (N, 2)."""
-    x = extraction(len(q))
-    pieces = np.einsum("kin,nd->kid", x, q)
+    """The composite Bezier path of control points ``q`` (N, 2), in O(N)."""
+    q = np.asarray(q, dtype=float)
+    blocks = local_extraction(len(q))
+    idx = np.arange(len(blocks))[:, None] + np.arange(4)[None, :]
+    pieces = blocks @ q[idx]                       # (N - 3, 4, 2)
     # joins are shared exactly: take each piece's first point from its predecessor's last
-    for k in range(1, len(pieces)):
-        pieces[k, 0] = pieces[k - 1, 3]
+    pieces[1:, 0] = pieces[:-1, 3]
     pieces[0, 0], pieces[-1, 3] = q[0], q[-1]
     return bezier.Path(tuple(pieces))
-
-
-@lru_cache(maxsize=64)
-def sample_matrices(n_ctrl: int, per_piece: int,
-                    nodes: tuple[float, ...] | None = None) -> tuple[np.ndarray, ...]:
-    """Matrices (S, N) giving points, first and second derivatives at samples of every piece.
-
-    ``nodes`` are the per-piece parameters (default: ``per_piece`` equally spaced values in
-    [0, 1), the last piece also gets u = 1). Derivatives are with respect to each piece's own
-    parameter; curvature and arc length do not depend on the parametrisation.
-    """
-    x = extraction(n_ctrl)
-    pieces = len(x)
-    rows_p, rows_d, rows_e = [], [], []
-    for k in range(pieces):
-        if nodes is None:
-            u = np.linspace(0.0, 1.0, per_piece, endpoint=(k == pieces - 1))
-            if k == pieces - 1:
-                u = np.linspace(0.0, 1.0, per_piece + 1)
-        else:
-            u = np.asarray(nodes)
-        rows_p.append(bezier.bernstein(3, u) @ x[k])
-        rows_d.append(bezier.bernstein(2, u) @ _D1 @ x[k])
-        rows_e.append(bezier.bernstein(1, u) @ _D2 @ x[k])
-    mats = tuple(np.vstack(r) for r in (rows_p, rows_d, rows_e))
-    for m in mats:
-        m.flags.writeable = False
-    return mats

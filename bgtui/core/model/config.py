@@ -15,6 +15,7 @@ from typing import Any
 ALGORITHMS = ("paper", "bgtui")
 CURVES = ("bezier", "polyline")
 DEFAULT_ALGORITHM = "bgtui"
+SEED_MAX = 2**63 - 1  # numpy's generator takes any integer >= 0; exports keep it a JSON int64
 
 
 class ConfigError(ValueError):
@@ -78,11 +79,39 @@ class PlanConfig:
         need(self.curve in CURVES, "curve", "one of " + ", ".join(CURVES), self.curve)
         need(is_int(self.samples) and 2 <= self.samples <= 100_000, "samples",
              "an integer in 2..100000", self.samples)
-        need(is_int(self.seed) and 0 <= self.seed < 2**63, "seed", "an integer >= 0", self.seed)
+        need(is_int(self.seed) and 0 <= self.seed <= SEED_MAX, "seed",
+             f"an integer in 0..{SEED_MAX}", self.seed)
         need(self.max_curvature is None or (is_num(self.max_curvature) and self.max_curvature > 0),
              "max-curvature", "a number > 0", self.max_curvature)
         need(is_num(self.clearance) and self.clearance >= 0.0, "clearance", "a number >= 0",
              self.clearance)
+
+    def memory_estimate(self, width: int, height: int) -> int:
+        """Rough peak memory in bytes of one run with these settings on a width x height map.
+
+        Measured with tracemalloc on the paper's map and fitted with headroom, so that settings
+        no machine can run are refused before they start (not a tight bound):
+
+        * per-map tables (padded occupancy, clearance and collision look-ups): ~16 bytes per
+          cell of the padded ``2^n`` square;
+        * ``paper``: each generation evaluates the whole population at once, about five
+          float64 arrays of ``population x (samples + 64)`` (points, the 64 Gauss-Legendre
+          velocities, cell indices, hits);
+        * ``bgtui``: the constraint basis and its work arrays, about 14 float64 per piece and
+          sample (``16 + 3 * samples`` rows a piece, ``+ 2 * samples`` with a curvature limit),
+          plus the population's control polygons. With ``control_points`` 0 the pieces follow
+          the path, estimated as ``width + height``.
+        """
+        side = 1
+        while side < max(width, height):
+            side *= 2
+        tables = 16 * side * side
+        if self.algorithm == "paper":
+            rows = self.samples + 64
+            return tables + 40 * self.population * rows + 8 * rows * (self.control_points + 2)
+        pieces = self.control_points + 1 if self.control_points else width + height
+        rows = 16 + (5 if self.max_curvature is not None else 3) * self.samples
+        return tables + 112 * pieces * rows + 64 * self.population * (pieces + 3)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

@@ -178,14 +178,25 @@ class Grid:
         return int(gene % self._side), int(gene // self._side)
 
     def parse_cell(self, text: str, what: str = "cell") -> tuple[int, int]:
-        """A cell given by a user as ``N`` (a cell number) or ``col,row``; MapError if bad."""
+        """A cell given by a user as ``N`` (a cell number) or ``col,row``; MapError if bad.
+
+        Numbers are ASCII digits with an optional sign, at most 18 of them: Python's ``int``
+        also takes ``1_0`` and other scripts' digits (``٣``), which are not cell numbers.
+        """
+        def whole(part: str) -> int:
+            p = part.strip()
+            digits = p[1:] if p[:1] in ("+", "-") else p
+            if not (digits.isascii() and digits.isdigit() and len(digits) <= 18):
+                raise ValueError(part)
+            return int(p)
+
         s = text.strip()
         try:
             if "," in s:
                 a, b = s.split(",", 1)
-                col, row = int(a), int(b)
+                col, row = whole(a), whole(b)
             else:
-                col, row = self.cell(int(s))
+                col, row = self.cell(whole(s))
         except ValueError as exc:
             if isinstance(exc, MapError):
                 raise MapError(f"{what} {text!r}: {exc}") from None

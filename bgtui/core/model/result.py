@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bgtui.core.geometry import collision, shortest
+from bgtui.core.geometry import collision, obstacles, shortest
 from bgtui.core.curves.bezier import Path
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.records import Candidate, HistoryRow
@@ -95,7 +95,7 @@ def finalise(problem: Problem, config: PlanConfig, path: Path, points: np.ndarra
     curvature_ok = config.max_curvature is None or kmax <= config.max_curvature
     dense = path.sample(grid.cell_size / 8.0)
     xy = np.column_stack([dense["x"], dense["y"]])
-    clear = collision.point_clearance(grid, xy)
+    clear = obstacles.point_clearance(grid, xy)
     t2 = time.perf_counter()
     bound = shortest.lower_bound(grid, tuple(problem.start_xy), tuple(problem.goal_xy),
                                  clearance=config.clearance)

@@ -1,0 +1,152 @@
+"""A navigation mesh of axis-aligned rectangles over the free cells of a lattice.
+
+The lattice has vertical lines at ``xs[0] < xs[1] < ...`` and horizontal lines at ``ys[0] < ...``
+(cell units; for a plain grid ``xs = 0, 1, ..., W``); lattice cell ``(i, j)`` is the box
+``[xs[i], xs[i+1]] x [ys[j], ys[j+1]]``, free or blocked. Blocked cells are *closed*: their
+boundary is obstacle, so two free cells that meet only at a corner (a pinch) are not joined.
+
+The free cells are cut into rectangles: maximal horizontal runs of free cells in every row,
+with runs of identical extent in consecutive rows merged. Because every run is maximal, the left
+and right sides of every rectangle are obstacle; only top and bottom sides border other
+rectangles, each along the intersection of the two x-extents. So every edge a path can cross is
+horizontal, which is what :mod:`bgtui.core.geometry.polyanya` relies on.
+
+Per rectangle ``k`` the mesh keeps its lattice extent ``x0[k], x1[k], y0[k], y1[k]`` and its
+crossable edges, bottom and top, as lists of ``(i_from, i_to, neighbour)`` sorted by x. Per
+lattice vertex it keeps whether a path may turn there (``corner``: a blocked cell or the outside
+touches it) and whether it is a pinch (``pinch``: exactly two diagonally opposite cells blocked),
+where the free space on either side is not joined through the vertex.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class RectMesh:
+    xs: list[float]
+    ys: list[float]
+    x0: list[int]
+    x1: list[int]
+    y0: list[int]
+    y1: list[int]
+    bottom: list[list[tuple[int, int, int]]]
+    top: list[list[tuple[int, int, int]]]
+    corner: np.ndarray  # (len(ys), len(xs)) bool
+    pinch: np.ndarray  # (len(ys), len(xs)) bool
+    run_key: np.ndarray  # row * (columns + 2) + first column of every run, sorted
+    run_end: np.ndarray  # one past the last column of each run
+    run_rect: np.ndarray  # the rectangle each run belongs to
+
+    @property
+    def size(self) -> int:
+        return len(self.x0)
+
+    def rects_at(self, x: float, y: float) -> list[int]:
+        """The rectangles whose closed boxes hold the point (x, y); empty if it is not free.
+
+        A point on a lattice line belongs to the rectangles on both sides of it, and a point on
+        an obstacle boundary to the free side only.
+        """
+        xs, ys = self.xs, self.ys
+        if not (xs[0] <= x <= xs[-1] and ys[0] <= y <= ys[-1]):
+            return []
+        out: list[int] = []
+        for j in _around(ys, y):
+            for i in _around(xs, x):
+                k = self.rect_of_cell(i, j)
+                if k >= 0 and k not in out:
+                    out.append(k)
+        return out
+
+    def rect_of_cell(self, i: int, j: int) -> int:
+        """The rectangle holding lattice cell (i, j), or -1 (blocked or outside)."""
+        w, h = len(self.xs) - 1, len(self.ys) - 1
+        if not (0 <= i < w and 0 <= j < h):
+            return -1
+        n = int(np.searchsorted(self.run_key, j * (w + 2) + i, side="right")) - 1
+        if n < 0 or self.run_key[n] // (w + 2) != j or self.run_end[n] <= i:
+            return -1
+        return int(self.run_rect[n])
+
+
+def _around(lines: list[float], v: float) -> list[int]:
+    """Lattice intervals ``[lines[i], lines[i+1]]`` along one axis that hold v."""
+    i = bisect_right(lines, v) - 1
+    if 0 <= i < len(lines) and lines[i] == v:
+        return [i - 1, i]
+    return [i]
+
+
+def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
+               ys: np.ndarray | None = None) -> RectMesh:
+    """The rectangle mesh of ``free[j, i]`` (lattice cell i of row j), rows from the bottom.
+
+    ``xs`` and ``ys`` default to the integers ``0 .. W`` and ``0 .. H``. Cost O(cells) in numpy
+    plus O(rectangles) in Python.
+    """
+    free = np.asarray(free, dtype=bool)
+    h, w = free.shape
+    xs = np.arange(w + 1, dtype=float) if xs is None else np.asarray(xs, dtype=float)
+    ys = np.arange(h + 1, dtype=float) if ys is None else np.asarray(ys, dtype=float)
+    if xs.shape != (w + 1,) or ys.shape != (h + 1,):
+        raise ValueError("xs and ys need one more entry than the lattice has columns and rows")
+    # maximal runs of free cells per row, in row-major order
+    pad = np.zeros((h, w + 2), dtype=np.int8)
+    pad[:, 1:-1] = free
+    step = np.diff(pad, axis=1)
+    rr, starts = np.nonzero(step == 1)
+    _, ends = np.nonzero(step == -1)   # same row order, one end per start
+    # runs with the same extent in consecutive rows form one rectangle
+    order = np.lexsort((rr, ends, starts))
+    s_o, e_o, r_o = starts[order], ends[order], rr[order]
+    new = np.ones(len(order), dtype=bool)
+    new[1:] = (s_o[1:] != s_o[:-1]) | (e_o[1:] != e_o[:-1]) | (r_o[1:] != r_o[:-1] + 1)
+    group_sorted = np.cumsum(new) - 1
+    run_rect = np.empty(len(order), dtype=np.int64)
+    run_rect[order] = group_sorted
+    n_rect = int(group_sorted[-1]) + 1 if len(order) else 0
+    first = np.flatnonzero(new)
+    last = np.r_[first[1:] - 1, len(order) - 1] if len(order) else first
+    x0, x1 = s_o[first], e_o[first]
+    y0, y1 = r_o[first], r_o[last] + 1
+    # crossings: runs of row j-1 overlapping runs of row j, different rectangles
+    key_scale = w + 2
+    skey = rr * key_scale + starts
+    ekey = rr * key_scale + ends
+    row_above = rr                       # for each run q in row j, runs p of row j - 1 with
+    lo = np.searchsorted(ekey, (row_above - 1) * key_scale + starts, side="right")  # p.end > q.s
+    hi = np.searchsorted(skey, (row_above - 1) * key_scale + ends, side="left")     # p.s < q.end
+    count = np.maximum(hi - lo, 0)
+    q_idx = np.repeat(np.arange(len(rr)), count)
+    p_idx = np.repeat(lo, count) + (np.arange(count.sum()) - np.repeat(np.cumsum(count) - count,
+                                                                         count))
+    ra, rb = run_rect[q_idx], run_rect[p_idx]          # above, below
+    keep = ra != rb
+    q_idx, p_idx, ra, rb = q_idx[keep], p_idx[keep], ra[keep], rb[keep]
+    ia = np.maximum(starts[q_idx], starts[p_idx])
+    ib = np.minimum(ends[q_idx], ends[p_idx])
+    bottom: list[list[tuple[int, int, int]]] = [[] for _ in range(n_rect)]
+    top: list[list[tuple[int, int, int]]] = [[] for _ in range(n_rect)]
+    for a, b, up, down in zip(ia.tolist(), ib.tolist(), ra.tolist(), rb.tolist()):
+        bottom[up].append((a, b, down))
+        top[down].append((a, b, up))
+    for lst in bottom:
+        lst.sort()
+    for lst in top:
+        lst.sort()
+    # vertex flags from the four cells around each vertex (outside counts as blocked)
+    blocked = np.ones((h + 2, w + 2), dtype=bool)
+    blocked[1:-1, 1:-1] = ~free
+    ne, nw = blocked[1:, 1:], blocked[1:, :-1]
+    sw, se = blocked[:-1, :-1], blocked[:-1, 1:]
+    count_b = ne.astype(np.int8) + nw + sw + se
+    corner = count_b > 0
+    pinch = (count_b == 2) & (ne == sw)
+    return RectMesh(xs=xs.tolist(), ys=ys.tolist(), x0=x0.tolist(), x1=x1.tolist(),
+                    y0=y0.tolist(), y1=y1.tolist(), bottom=bottom, top=top, corner=corner,
+                    pinch=pinch, run_key=skey, run_end=ends, run_rect=run_rect)
