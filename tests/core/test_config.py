@@ -37,3 +37,26 @@ def test_json_round_trip_and_unknown_keys():
     assert PlanConfig.from_json(c.to_json()) == c
     with pytest.raises(ConfigError, match="unknown"):
         PlanConfig.from_json({**c.to_json(), "speed": 3})
+
+
+def test_seed_message_states_the_real_range():
+    from bgtui.core.model.config import SEED_MAX
+
+    assert PlanConfig.for_algorithm("paper", seed=SEED_MAX).seed == 2**63 - 1
+    with pytest.raises(ConfigError, match=r"--seed must be an integer in 0\.\.9223372036854775807"
+                                          r", got 9223372036854775808"):
+        PlanConfig.for_algorithm("paper", seed=2**63)
+
+
+def test_memory_estimate_grows_with_the_settings_and_flags_the_absurd():
+    paper = PlanConfig.for_algorithm("paper")
+    small = paper.memory_estimate(16, 16)
+    assert small < 16 * 2**20  # the paper's own settings need a few MB
+    bigger = PlanConfig.for_algorithm("paper", population=2000).memory_estimate(16, 16)
+    assert bigger > small
+    absurd = PlanConfig.for_algorithm("paper", population=100_000, samples=100_000)
+    assert absurd.memory_estimate(16, 16) > 300 * 2**30  # ~373 GiB: no machine runs this
+    smooth = PlanConfig.for_algorithm("bgtui")
+    assert smooth.memory_estimate(16, 16) < smooth.memory_estimate(1024, 1024)
+    limited = PlanConfig.for_algorithm("bgtui", max_curvature=0.1)
+    assert limited.memory_estimate(16, 16) > smooth.memory_estimate(16, 16)

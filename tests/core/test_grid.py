@@ -54,7 +54,10 @@ def test_grid_is_immutable_and_edits_make_copies():
 
 @pytest.mark.parametrize("text, message", [
     ("300", "outside"), ("-1", "outside"), ("a", "not a cell number"),
-    ("16,0", "outside"), ("1,x", "not a cell number")])
+    ("16,0", "outside"), ("1,x", "not a cell number"), ("1_0", "not a cell number"),
+    ("\u0663", "not a cell number"), ("1,\u0663", "not a cell number"), ("1,", "not a cell"),
+    ("a,b", "not a cell number"), ("", "not a cell number"), ("1,2,3", "not a cell number"),
+    ("9" * 19, "not a cell number"), ("9" * 18, "outside")])
 def test_parse_cell_rejects_bad_input_with_a_clear_message(text, message):
     with pytest.raises(MapError, match=message):
         Grid.empty(16, 16).parse_cell(text, "--start")

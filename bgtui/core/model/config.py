@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 ALGORITHMS = ("paper", "bgtui")
+CELL = "cell"  # max_curvature: one turning radius of one cell (1 / cell_size)
 CURVES = ("bezier", "polyline")
 DEFAULT_ALGORITHM = "bgtui"
 SEED_MAX = 2**63 - 1  # numpy's generator takes any integer >= 0; exports keep it a JSON int64
@@ -34,8 +35,8 @@ class PlanConfig:
     curve: str = "bezier"
     samples: int = 100
     seed: int = 0
-    max_curvature: float | None = None
-    clearance: float = 0.0
+    max_curvature: float | str | None = None  # 1 / minimum turning radius; "cell": 1 / cell_size
+    clearance: float = 0.0  # the robot's radius: distance kept from obstacles and the border
 
     @classmethod
     def for_algorithm(cls, algorithm: str = DEFAULT_ALGORITHM, **overrides: Any) -> "PlanConfig":
@@ -81,8 +82,10 @@ class PlanConfig:
              "an integer in 2..100000", self.samples)
         need(is_int(self.seed) and 0 <= self.seed <= SEED_MAX, "seed",
              f"an integer in 0..{SEED_MAX}", self.seed)
-        need(self.max_curvature is None or (is_num(self.max_curvature) and self.max_curvature > 0),
-             "max-curvature", "a number > 0", self.max_curvature)
+        need(self.max_curvature is None or self.max_curvature == CELL
+             or (is_num(self.max_curvature) and self.max_curvature > 0),
+             "max-curvature", "a number > 0, 'none' or 'cell' (one turn per cell)",
+             self.max_curvature)
         need(is_num(self.clearance) and self.clearance >= 0.0, "clearance", "a number >= 0",
              self.clearance)
 
@@ -100,18 +103,25 @@ class PlanConfig:
         * ``bgtui``: the constraint basis and its work arrays, about 14 float64 per piece and
           sample (``16 + 3 * samples`` rows a piece, ``+ 2 * samples`` with a curvature limit),
           plus the population's control polygons. With ``control_points`` 0 the pieces follow
-          the path, estimated as ``width + height``.
+          the path (dense at its corners), estimated as ``2 * (width + height)``.
         """
         side = 1
         while side < max(width, height):
             side *= 2
-        tables = 16 * side * side
+        tables = 4_000_000 + 16 * side * side  # numpy's own working set, and per-map tables
         if self.algorithm == "paper":
             rows = self.samples + 64
             return tables + 40 * self.population * rows + 8 * rows * (self.control_points + 2)
-        pieces = self.control_points + 1 if self.control_points else width + height
+        pieces = self.control_points + 1 if self.control_points else 2 * (width + height)
         rows = 16 + (5 if self.max_curvature is not None else 3) * self.samples
         return tables + 112 * pieces * rows + 64 * self.population * (pieces + 3)
+
+    def curvature_limit(self, cell_size: float) -> float | None:
+        """The curvature limit in map units: the setting, with ``"cell"`` read as 1 / cell_size
+        (a turning radius of one cell)."""
+        if self.max_curvature == CELL:
+            return 1.0 / cell_size
+        return None if self.max_curvature is None else float(self.max_curvature)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -133,6 +143,8 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {},
     # control_points 0: chosen from the shortest path (dense at its corners); samples are the
     # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
+    # max_curvature "cell": smooth by default -- a turning radius of one cell, the paper's
+    # Fig. 5 figure (curvature below 0.1 on its 10-unit cells)
     "bgtui": {"population": 4, "generations": 8, "crossover": 0.9, "mutation": 0.5,
-              "penalty": 100.0, "control_points": 0, "samples": 16},
+              "penalty": 100.0, "control_points": 0, "samples": 16, "max_curvature": CELL},
 }
