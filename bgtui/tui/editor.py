@@ -264,3 +264,28 @@ class MapEditor:
     def set_goal(self, cell: Cell) -> bool:
         return self._set_end("goal", cell)
 
+
+def placeable(doc: MapDocument) -> tuple[MapDocument, list[str]]:
+    """``doc`` with any start or goal the rules above forbid left off (one on an occupied cell,
+    a goal on the start's cell), and one line for the user about each one left off.
+
+    A map file can hold such a query (a wall drawn over the start in a text editor): the walls
+    are what the file says, so they stay and the query gives way, visibly."""
+    grid, notes, ends = doc.grid, [], {}
+    for which, key in (("start", "s"), ("goal", "g")):
+        cell = getattr(doc, which)
+        if cell is not None:
+            col, row = cell
+            where = f"the {which} (cell {grid.number(col, row)}, at {col},{row})"
+            if grid.occupied[row, col]:
+                notes.append(f"{where} is on an occupied cell, so it was left off: "
+                             f"{key} puts one on a free cell")
+                cell = None
+            elif which == "goal" and cell == ends.get("start"):
+                notes.append(f"{where} is the start's cell, so it was left off: "
+                             f"{key} puts one on another cell")
+                cell = None
+        ends[which] = cell
+    if not notes:
+        return doc, notes
+    return MapDocument(grid, ends["start"], ends["goal"]), notes

@@ -10,7 +10,7 @@ import pytest
 from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
 from bgtui.tui import editor as editor_module
-from bgtui.tui.editor import EditRefused, MapEditor
+from bgtui.tui.editor import EditRefused, MapEditor, placeable
 
 
 def editor(w: int = 4, h: int = 3) -> MapEditor:
@@ -158,3 +158,28 @@ class TestStartGoal:
         ed.paint([(1, 1), (2, 1)], True)
         assert ed.clear()
         assert not ed.grid.occupied.any() and ed.doc.start == (0, 0)
+
+
+class TestPlaceable:
+    """A document from a file whose query breaks the rules: the query gives way, the walls stay."""
+
+    def test_a_valid_document_is_kept_as_it_is(self):
+        doc = MapDocument(Grid.from_rows(["..@.", "...."]), start=(0, 0), goal=(3, 1))
+        assert placeable(doc) == (doc, [])
+
+    def test_start_and_goal_on_walls_are_left_off_with_a_note_each(self):
+        doc = MapDocument(Grid.from_rows(["@...", "...@"]), start=(0, 1), goal=(3, 0))
+        fixed, notes = placeable(doc)
+        assert fixed.start is None and fixed.goal is None and fixed.grid == doc.grid
+        assert notes == [
+            "the start (cell 4, at 0,1) is on an occupied cell, so it was left off: "
+            "s puts one on a free cell",
+            "the goal (cell 3, at 3,0) is on an occupied cell, so it was left off: "
+            "g puts one on a free cell"]
+
+    def test_a_goal_on_the_start_is_left_off(self):
+        doc = MapDocument(Grid.empty(3, 3), start=(1, 1), goal=(1, 1))
+        fixed, notes = placeable(doc)
+        assert fixed.start == (1, 1) and fixed.goal is None
+        assert notes == ["the goal (cell 4, at 1,1) is the start's cell, so it was left off: "
+                         "g puts one on another cell"]

@@ -1,19 +1,86 @@
 """Opening, saving and exporting in the app, driven with Textual's Pilot (screens/files.py):
-a map that fails to load is a message, saves and exports land where the user expects, and an
-export is certified."""
+a map that fails to load is a message, a map that loads slowly (or never) freezes nothing, a
+query the file puts on a wall is left off visibly, saves and exports land where the user expects
+(never into the bundled maps), and an export is certified."""
 
 from __future__ import annotations
 
 import json
+import os
+import threading
 from pathlib import Path as FsPath
 
 import numpy as np
+import pytest
 
 from bgtui.core.curves.bezier import Path
 from bgtui.core.geometry.collision import certify
 from bgtui.io.maps import load_document
+from bgtui.tui.screens import files
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
-from tui_helpers import SMALL_RUN, app_for, configure, notes, paper_doc, set_query, settle
+from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, paper_doc, set_query,
+                         settle, status_text)
+
+RESCUE_SECONDS = 10.0  # a read that froze the app is released after this, to fail, not hang
+
+
+async def open_path(pilot, path) -> None:
+    """o, then the path typed into the prompt and enter (the map has no unsaved edits)."""
+    await pilot.press("o")
+    assert isinstance(pilot.app.screen, PromptDialog)
+    pilot.app.screen.query_one("#prompt-input").value = str(path)
+    await pilot.press("enter")
+
+
+def release(fifo) -> bool:
+    """Open ``fifo`` for writing and close it at once: a reader blocked opening it then reads
+    end of file. False when nobody is reading it."""
+    try:
+        fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+    except OSError:  # ENXIO: no reader
+        return False
+    os.close(fd)
+    return True
+
+
+class Gate:
+    """Stands in for load_document: blocks until :meth:`release` (a slow disk, a FIFO that
+    nobody writes), then reads the file. Remembers the threads it was called in."""
+
+    def __init__(self) -> None:
+        self._open = threading.Event()
+        self.threads: list[threading.Thread] = []
+
+    def __call__(self, path):
+        self.threads.append(threading.current_thread())
+        self._open.wait(RESCUE_SECONDS)
+        return load_document(path)
+
+    def release(self) -> None:
+        self._open.set()
+
+
+@pytest.fixture
+def gate(monkeypatch):
+    gate = Gate()
+    monkeypatch.setattr(files, "load_document", gate)
+    yield gate
+    gate.release()
+
+
+def wall_json(tmp_path, start, goal, name: str = "walled.json") -> str:
+    """A 4x2 bgtui JSON map with one wall, at (2, 1), and the given start and goal."""
+    path = tmp_path / name
+    path.write_text(json.dumps({"format": "bgtui.map/1", "width": 4, "height": 2,
+                                "rows": ["..@.", "...."], "start": start, "goal": goal}))
+    return str(path)
+
+
+def cell_glyphs(app, col: int, row: int) -> str:
+    """The two characters the grid view draws for a cell (the map fits the view unscrolled)."""
+    view = app.main.grid_view
+    line = view.render_line(view._grid.height - 1 - row)
+    return line.text[2 * col:2 * col + 2]
 
 
 class TestFiles:
@@ -28,9 +95,27 @@ class TestFiles:
             assert isinstance(app.screen, PromptDialog)
             app.screen.query_one("#prompt-input").value = str(bad)
             await pilot.press("enter")
-            await pilot.pause()
+            await settle(pilot, lambda: notes(seen, "error"))
             assert any("bad.map" in n for n in notes(seen, "error"))
             assert app.main.editor.is_occupied((0, 0))  # nothing lost
+            assert status_text(app).startswith("not opened: ")
+
+    async def test_open_replaces_the_map(self, paper, tmp_path):
+        """A map that loads replaces the current one, with its query, and counts as saved."""
+        target = tmp_path / "other.json"
+        target.write_text(json.dumps({"format": "bgtui.map/1", "width": 3, "height": 2,
+                                      "rows": ["...", ".@."], "start": [0, 0],
+                                      "goal": [2, 1]}))
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await open_path(pilot, target)
+            await settle(pilot, lambda: app.main.editor.path == str(target))
+            editor = app.main.editor
+            assert (editor.grid.width, editor.grid.height) == (3, 2)
+            assert editor.doc.start == (0, 0) and editor.doc.goal == (2, 1)
+            assert not editor.dirty and f"opened {target}" in notes(seen)
+            assert app.main.grid_view.border_title == "other.json"
 
     async def test_open_asks_about_unsaved_edits(self, paper):
         """o with unsaved edits asks first; cancel keeps everything."""
@@ -128,3 +213,208 @@ class TestExport:
             await pilot.press("e")
             assert not isinstance(app.screen, PromptDialog)
             assert notes(seen, "warning")
+
+
+class TestOpenNeverFreezes:
+    """A map is read off the event loop: nothing the file does can freeze the app (issue 7)."""
+
+    async def test_keys_and_ctrl_q_work_while_a_read_blocks(self, paper, paper_copy, gate):
+        """While the file is being read the status says so, the cursor moves, and ctrl+q
+        quits at once; the read's thread is a daemon, so it cannot keep the app from exiting."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: gate.threads)
+            assert status_text(app) == f"opening {paper_copy} ... (escape stops waiting)"
+            await pilot.press("right", "up")
+            assert app.main.grid_view.cursor == (1, 1)
+            await pilot.press("ctrl+q")
+        assert not app.is_running and app.return_code == 0
+        assert gate.threads[0].daemon and gate.threads[0].is_alive()  # still blocked
+
+    async def test_escape_stops_waiting_and_the_late_map_is_dropped(self, paper, paper_copy,
+                                                                   gate):
+        """escape while a map loads gives up on it; when the read ends later, nothing changes."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            doc = app.main.editor.doc
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: gate.threads)
+            await pilot.press("escape")
+            assert status_text(app) == (f"stopped waiting for {paper_copy}; "
+                                        f"the map is unchanged")
+            gate.release()
+            gate.threads[0].join(5)
+            await pilot.pause(0.1)
+            assert app.main.editor.doc is doc and app.main.editor.path is None
+            assert not any(n.startswith("opened") for n in notes(seen))
+
+    async def test_edits_made_while_a_map_loads_are_asked_about(self, paper, paper_copy, gate):
+        """An edit made while the map loaded is not thrown away: the unsaved-edits question
+        comes again, and cancel keeps the edited map."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: gate.threads)
+            await pilot.press("space")  # edit (0, 0)
+            gate.release()
+            await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
+            await pilot.press("escape")
+            assert app.main.editor.is_occupied((0, 0)) and app.main.editor.dirty
+            assert app.main.editor.path is None
+
+    async def test_a_fifo_is_a_message(self, paper, tmp_path):
+        """A FIFO given as the map: an error naming it, the map unchanged, no freeze (a reader
+        left blocked on it is released when the test ends)."""
+        fifo = tmp_path / "pipe.map"
+        os.mkfifo(fifo)
+        rescue = threading.Timer(RESCUE_SECONDS, release, (fifo,))
+        rescue.daemon = True
+        rescue.start()
+        seen: list = []
+        try:
+            app = app_for(paper)
+            async with app.run_test(message_hook=seen.append) as pilot:
+                doc = app.main.editor.doc
+                await open_path(pilot, fifo)
+                await settle(pilot, lambda: notes(seen, "error"))
+                assert not rescue.finished.is_set()  # the app answered by itself
+                [error] = notes(seen, "error")
+                assert error.startswith(f"{fifo}: ")
+                assert status_text(app) == f"not opened: {error}"
+                assert app.main.editor.doc is doc
+        finally:
+            rescue.cancel()
+            release(fifo)
+
+    async def test_dev_zero_is_a_message(self, paper, tmp_path):
+        """A map that is /dev/zero (through a link named like a map) is refused with a
+        message; the app keeps running with its map."""
+        zero = tmp_path / "zero.map"
+        zero.symlink_to("/dev/zero")
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            doc = app.main.editor.doc
+            await open_path(pilot, zero)
+            await settle(pilot, lambda: notes(seen, "error"))
+            [error] = notes(seen, "error")
+            assert error.startswith(f"{zero}: ")
+            assert app.is_running and app.main.editor.doc is doc
+
+    async def test_a_reader_that_breaks_is_a_message(self, paper, paper_copy, monkeypatch):
+        """An error no reader foresaw (here MemoryError) is a message too, not a crash."""
+
+        def starve(path):
+            raise MemoryError
+
+        monkeypatch.setattr(files, "load_document", starve)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: notes(seen, "error"))
+            assert notes(seen, "error") == [f"{paper_copy}: cannot read it: out of memory"]
+            assert app.is_running
+
+
+    async def test_a_failure_showing_the_map_is_a_message(self, paper, paper_copy,
+                                                          monkeypatch):
+        """Even an error after the read, while the screen takes the new map, is a message."""
+        from bgtui.tui.screens.main import MainScreen
+
+        def broken(self, doc, path):
+            raise RuntimeError("no room for the overlay")
+
+        monkeypatch.setattr(MainScreen, "_replace_document", broken)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: notes(seen, "error"))
+            assert notes(seen, "error") == [
+                f"{paper_copy}: cannot open it: RuntimeError: no room for the overlay"]
+            assert app.is_running
+
+
+class TestQueryOnAWall:
+    """A bgtui JSON map whose start or goal sits on a wall (issue 7): the walls are what the
+    file says, so they stay and are drawn; the start or goal is left off, and the user is told
+    which and how to put it back."""
+
+    async def test_opened_start_on_a_wall_is_left_off_and_said(self, paper, tmp_path):
+        path = wall_json(tmp_path, start=[2, 1], goal=[3, 0])
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await open_path(pilot, path)
+            await settle(pilot, lambda: app.main.editor.path == path)
+            doc = app.main.editor.doc
+            assert doc.start is None and doc.goal == (3, 0)
+            assert doc.grid.occupied[1, 2]
+            assert notes(seen, "warning") == [
+                "the start (cell 6, at 2,1) is on an occupied cell, so it was left off: "
+                "s puts one on a free cell"]
+            assert cell_glyphs(app, 2, 1) == "██"  # the wall, not an S
+            assert not app.main.editor.dirty
+
+    async def test_map_given_at_start_up_with_its_goal_on_a_wall(self, tmp_path):
+        """The same for the map the app starts on (``bgtui walled.json``)."""
+        path = wall_json(tmp_path, start=[0, 0], goal=[2, 1])
+        seen: list = []
+        app = app_for(load_document(path), path)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.pause()
+            assert app.main.editor.doc.goal is None and app.main.editor.doc.start == (0, 0)
+            assert notes(seen, "warning") == [
+                "the goal (cell 6, at 2,1) is on an occupied cell, so it was left off: "
+                "g puts one on a free cell"]
+            assert cell_glyphs(app, 2, 1) == "██"
+            await pilot.press("r")
+            assert any("goal" in n for n in notes(seen, "error"))  # nothing to plan yet
+
+
+class TestBundledMap:
+    """With no map argument the app opens the bundled paper map; the user's saves and exports
+    go to the current folder, never into the package (issue 7)."""
+
+    async def test_save_defaults_to_the_current_folder(self, tmp_path, monkeypatch):
+        """w offers paper_fig2.json here, not the bundled file; saving leaves that untouched."""
+        monkeypatch.chdir(tmp_path)
+        bundled = FsPath(PAPER_MAP).read_bytes()
+        app = app_for(paper_doc(), PAPER_MAP)
+        async with app.run_test() as pilot:
+            await set_query(pilot)
+            await pilot.press("w")
+            assert app.screen.query_one("#prompt-input").value == "paper_fig2.json"
+            await pilot.press("enter")
+            await pilot.pause()
+            assert not app.main.editor.dirty
+        assert load_document(tmp_path / "paper_fig2.json").goal == (15, 15)
+        assert FsPath(PAPER_MAP).read_bytes() == bundled
+
+    async def test_exports_and_open_default_to_the_current_folder(self, tmp_path, monkeypatch):
+        """e and v offer names in the current folder, and o does not start in the package."""
+        monkeypatch.chdir(tmp_path)
+        app = app_for(paper_doc(), PAPER_MAP)
+        async with app.run_test() as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: app.main.result is not None)
+            offered = []
+            for key in ("e", "v", "o"):
+                await pilot.press(key)
+                if isinstance(app.screen, UnsavedDialog):  # the query set is an edit
+                    await pilot.press("d")
+                offered.append(app.screen.query_one("#prompt-input").value)
+                await pilot.press("escape")
+        assert offered == ["paper_fig2.path.json", "paper_fig2.path.svg", ""]
+
+    async def test_a_map_of_the_users_own_still_saves_in_place(self, paper_copy):
+        """The rule is for the bundled maps only: the user's own map is offered as itself."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("w")
+            assert app.screen.query_one("#prompt-input").value == paper_copy

@@ -8,6 +8,10 @@ Regenerate with ``pytest tests/tui --snapshot-update`` and look at the report be
 
 from __future__ import annotations
 
+import json
+
+from bgtui.io.maps import load_document
+from bgtui.tui import planning
 from tui_helpers import PAPER_MAP, app_for, large_doc, paper_doc
 
 WIDE = (140, 45)
@@ -128,6 +132,41 @@ class TestErrors:
 
         assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
                             run_before=bad_population)
+
+
+    def test_start_on_a_wall_is_left_off(self, snap_compare, tmp_path):
+        """A JSON map whose start sits on a wall: the wall is drawn (no S over it), the goal
+        is in place, and a warning says the start was left off and how to put it back."""
+        path = tmp_path / "walled.json"
+        rows = ["." * 12] * 9 + ["...@@@......"] + ["." * 12] * 2
+        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 12, "height": 12,
+                                    "rows": rows, "start": [4, 2], "goal": [10, 10]}))
+        app = app_for(load_document(path), str(path))
+        assert snap_compare(app, terminal_size=(80, 24))
+
+    def test_planner_failure_is_shown(self, snap_compare, monkeypatch):
+        """A planner that breaks at start-up: the status line leaves "planning", the Result
+        tab and a notification give the error."""
+
+        class Broken:
+            def __init__(self, problem, config):
+                raise ValueError("attempt to get argmax of an empty sequence")
+
+        monkeypatch.setattr(planning, "Planner", Broken)
+
+        async def run(pilot):
+            await pilot.pause()
+            await pilot.press("s")
+            pilot.app.main.grid_view.move_cursor(15, 15)
+            await pilot.press("g", "r")
+            for _ in range(200):
+                if not pilot.app.main.running and pilot.app.main.settled:
+                    break
+                await pilot.pause(0.05)
+            await pilot.pause()
+
+        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
+                            run_before=run)
 
 
 class TestLargeMap:

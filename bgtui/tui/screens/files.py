@@ -2,26 +2,93 @@
 
 A mixin of :class:`~bgtui.tui.screens.main.MainScreen`, kept apart so the screen's own module
 reads as layout, editing and planning. It relies on the screen's ``editor``, ``result``,
-``_stale``, ``_cursor_blink`` and ``_replace_document``. Every failure (a map that does not load,
-a file that cannot be written) is a notification; nothing the user made is lost.
+``status``, ``_stale``, ``_cursor_blink`` and ``_replace_document``. Every failure (a map that
+does not load, a file that cannot be written) is a notification; nothing the user made is lost.
+
+* A map is read off the event loop, in a daemon thread (:func:`in_daemon_thread`), so a file
+  that takes long, or forever (a FIFO nobody writes to), never freezes the screen: keys, ctrl+q
+  and escape (stop waiting) keep working. If the map was edited while it loaded, the unsaved
+  edits question is asked again before it is replaced.
+* A start or goal that a file puts on a wall is left off, with a warning
+  (:func:`~bgtui.tui.editor.placeable`); the walls stay as the file says.
+* The bundled maps (the map ``bgtui`` opens with no argument) are not the user's files: saves and
+  exports default to the current folder instead of theirs, so ``w`` never offers to overwrite
+  one and nothing is written into the installed package.
 """
 
 from __future__ import annotations
 
+import asyncio
 import os
+import threading
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, TypeVar
+
+from textual import work
 
 from bgtui.core.model.grid import Grid, MapError
+from bgtui.io.bundled import maps_dir
 from bgtui.io.maps import MapDocument, load_document, save_document
+from bgtui.tui.editor import placeable
+from bgtui.tui.planning import failure_text
 from bgtui.tui.screens.dialogs import NewMapDialog, PromptDialog, UnsavedDialog
 
 if TYPE_CHECKING:
+    from textual.worker import Worker
+
     from bgtui.core.model.result import PlanResult
+
+T = TypeVar("T")
+NOTE_SECONDS = 15  # a warning about the file just opened stays up this long
+
+
+def is_bundled(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is one of the maps that come with bgtui."""
+    try:
+        return FsPath(path).resolve().parent == maps_dir().resolve()
+    except (OSError, RuntimeError):
+        return False
+
+
+async def in_daemon_thread(fn: Callable[..., T], *args: object) -> T:
+    """``fn(*args)`` in a new daemon thread, awaited without blocking the event loop.
+
+    Not Textual's thread worker: that runs in asyncio's default executor, whose threads
+    ``asyncio.run`` joins when the app exits, and a read the kernel blocks (a FIFO with no
+    writer) cannot be interrupted, so the app could never quit. A daemon thread is abandoned at
+    exit instead. Cancelling the awaiting task stops the wait, not the thread; its late result
+    is dropped.
+    """
+    loop = asyncio.get_running_loop()
+    future: asyncio.Future[T] = loop.create_future()
+
+    def settle(ok: bool, value: object) -> None:
+        if not future.done():
+            if ok:
+                future.set_result(value)  # type: ignore[arg-type]
+            else:
+                future.set_exception(value)  # type: ignore[arg-type]
+
+    def run() -> None:
+        try:
+            value, ok = fn(*args), True
+        except BaseException as exc:  # handed to the awaiting task, which decides
+            value, ok = exc, False
+        try:
+            loop.call_soon_threadsafe(settle, ok, value)
+        except RuntimeError:  # the app (its event loop) has closed meanwhile
+            pass
+
+    threading.Thread(target=run, name=f"bgtui-{getattr(fn, '__name__', 'call')}",
+                     daemon=True).start()
+    return await future
 
 
 class FileActions:
     """Actions o, w, n, q, e and v (see the module docstring)."""
+
+    _open_worker: "Worker | None" = None
+    _opening = ""  # the path being opened, while _open_worker runs
 
     def _guard_unsaved(self, action: str, proceed: Callable[[], None]) -> None:
         """Run ``proceed`` now, or after asking when there are unsaved edits."""
@@ -38,16 +105,23 @@ class FileActions:
 
         self.app.push_screen(UnsavedDialog(name, action), chosen)
 
-    def _default_save_path(self) -> str:
+    def _own_file(self) -> FsPath | None:
+        """The map's file, if saves and exports may default to it or beside it: None for a new
+        map and for a bundled one (their defaults are in the current folder)."""
         path = self.editor.path
-        if path and FsPath(path).suffix.lower() in (".json", ".map"):
-            return path
+        return None if path is None or is_bundled(path) else FsPath(path)
+
+    def _default_save_path(self) -> str:
+        own = self._own_file()
+        if own is not None and own.suffix.lower() in (".json", ".map"):
+            return str(own)
         return str(self._beside_map(".json"))
 
     def _beside_map(self, suffix: str) -> FsPath:
-        """``<mapstem><suffix>`` in the map's folder (the working folder for a new map)."""
-        path = self.editor.path
-        folder = FsPath(path).parent if path else FsPath(".")
+        """``<mapstem><suffix>`` in the map's folder (the current folder for a new or a bundled
+        map)."""
+        path, own = self.editor.path, self._own_file()
+        folder = own.parent if own is not None else FsPath(".")
         stem = FsPath(path).stem if path else (self.editor.grid.name or "map")
         return folder / f"{stem}{suffix}"
 
@@ -85,17 +159,58 @@ class FileActions:
         self._guard_unsaved("open another map", self._ask_open)
 
     def _ask_open(self) -> None:
-        def open_(path: str) -> None:
-            try:
-                doc = load_document(path)
-            except MapError as exc:
-                self.notify(str(exc), severity="error", title="cannot open the map")
-                return
-            self._replace_document(doc, path)
-            self.notify(f"opened {path}")
+        own = self._own_file()
+        folder = str(own.parent) + os.sep if own is not None else ""
+        self._prompt("Open a map (.map, .json, .yaml)", folder, self.open_map)
 
-        folder = str(FsPath(self.editor.path).parent) + os.sep if self.editor.path else ""
-        self._prompt("Open a map (.map, .json, .yaml)", folder, open_)
+    def open_map(self, path: str) -> None:
+        """Read ``path`` off the event loop; the map is replaced once it has loaded."""
+        self._opening = path
+        self.status.set_run(f"opening {path} ... (escape stops waiting)")
+        self._open_worker = self._load(path, self.editor.doc)
+
+    @work(exclusive=True, group="open", exit_on_error=False)
+    async def _load(self, path: str, before: MapDocument) -> None:
+        try:
+            doc = await in_daemon_thread(load_document, path)
+        except MapError as exc:
+            self.open_failed(str(exc))
+            return
+        except Exception as exc:  # MemoryError, or anything else a reader did not foresee
+            self.open_failed(failure_text(exc, f"{path}: cannot read it"))
+            return
+        self._open_worker = None
+        if self.editor.doc is not before and self.editor.dirty:  # edited while it loaded
+            self._guard_unsaved(f"open {FsPath(path).name}", lambda: self._opened(doc, path))
+        else:
+            self._opened(doc, path)
+
+    def _opened(self, doc: MapDocument, path: str) -> None:
+        doc, notes = placeable(doc)
+        self._replace_document(doc, path)
+        self.notify(f"opened {path}")
+        self.say_left_off(notes, path)
+
+    def say_left_off(self, notes: list[str], path: str | None) -> None:
+        """Warn about a start or goal of the file that was left off (see placeable)."""
+        if notes:
+            name = FsPath(path).name if path else "the map"
+            self.notify("\n".join(notes), severity="warning", title=f"{name}: check the query",
+                        timeout=NOTE_SECONDS)
+
+    def open_failed(self, message: str) -> None:
+        self._open_worker = None
+        self.status.set_run(f"not opened: {message}")
+        self.notify(message, severity="error", title="cannot open the map")
+
+    def cancel_open(self) -> bool:
+        """Stop waiting for a map being opened; False if none is."""
+        worker, self._open_worker = self._open_worker, None
+        if worker is None or worker.is_finished:
+            return False
+        worker.cancel()
+        self.status.set_run(f"stopped waiting for {self._opening}; the map is unchanged")
+        return True
 
     def action_new(self) -> None:
         self._guard_unsaved("start a new map", self._ask_new)
@@ -106,6 +221,7 @@ class FileActions:
         def create(size: tuple[int, int] | None) -> None:
             if size is None:
                 return
+            self.cancel_open()  # the new map is the user's latest word
             self._replace_document(MapDocument(Grid.empty(*size, cell_size=g.cell_size)), None)
             self.notify(f"new {size[0]}x{size[1]} map")
 

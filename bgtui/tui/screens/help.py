@@ -21,7 +21,8 @@ KEYS: tuple[tuple[str, str], ...] = (
     ("n", "new empty map (asks the size)"),
     ("o / w", "open a map / save it (.json keeps start and goal; .map)"),
     ("r", "run the planner (a new run cancels the running one)"),
-    ("escape", "cancel the run (the best path so far is kept), or back to the map"),
+    ("escape", "cancel the run (the best path so far is kept), stop waiting for a map being "
+               "opened, or back to the map"),
     ("e", "export the result as bgtui.path/1 JSON"),
     ("v", "export SVGs: map + path + hull, convergence, curvature"),
     ("h", "show/hide the control points' convex hull"),

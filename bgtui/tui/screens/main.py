@@ -23,7 +23,7 @@ from textual.worker import Worker, WorkerState, get_current_worker
 from bgtui.core.model.config import ConfigError, PlanConfig
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.maps import MapDocument
-from bgtui.tui.editor import EditRefused, MapEditor
+from bgtui.tui.editor import EditRefused, MapEditor, placeable
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.planning import Ticket, drive, failure_text
 from bgtui.tui.screens.files import FileActions
@@ -68,6 +68,7 @@ class MainScreen(FileActions, Screen):
     def __init__(self, doc: MapDocument, path: str | None, *,
                  clock: Callable[[], float] = time.monotonic, cursor_blink: bool = True) -> None:
         super().__init__()
+        doc, self._left_off = placeable(doc)
         self.editor = MapEditor(doc, path)
         self._clock = clock
         self._cursor_blink = cursor_blink
@@ -109,6 +110,7 @@ class MainScreen(FileActions, Screen):
         self._update_title()
         self._show_cursor()
         self.status.set_run("ready: s start, g goal, r run, ? help")
+        self.say_left_off(self._left_off, self.editor.path)
 
     def on_resize(self, event) -> None:
         self._layout_for(event.size.width, event.size.height)
@@ -388,6 +390,8 @@ class MainScreen(FileActions, Screen):
         return self._ticket is None and self._pending_steps == 0
 
     def action_cancel(self) -> None:
+        if self.cancel_open():
+            return
         if self._ticket is None or self._worker is None:
             self.grid_view.focus()
             return
@@ -457,3 +461,5 @@ class MainScreen(FileActions, Screen):
         if worker is self._worker and self._ticket is not None \
                 and self._launched == self._ticket.run_id:
             self.on_run_failed(RunFailed(self._ticket.run_id, failure_text(error)))
+        elif worker.group == "open":
+            self.open_failed(failure_text(error, f"{self._opening}: cannot open it"))
