@@ -19,14 +19,15 @@ if TYPE_CHECKING:
 
 
 class Progress(Message, bubble=False):
-    """One generation: the engine's progress, and the curve already rasterised for the grid.
+    """One step: the engine's progress, and the curve already rasterised for the grid (None,
+    like ``curvature``, while the engine prepares and has no best curve yet).
 
     A newer Progress of the same run supersedes a queued one (``can_replace``), so a fast engine
     cannot flood the UI; nothing is lost, because each carries the whole history.
     """
 
-    def __init__(self, run_id: int, progress: records.Progress, overlay: Overlay,
-                 curvature: tuple[np.ndarray, np.ndarray]) -> None:
+    def __init__(self, run_id: int, progress: records.Progress, overlay: Overlay | None,
+                 curvature: tuple[np.ndarray, np.ndarray] | None) -> None:
         super().__init__()
         self.run_id = run_id
         self.progress = progress
@@ -50,9 +51,11 @@ class RunFinished(Message, bubble=False):
 
 
 class RunFailed(Message, bubble=False):
-    """The run could not start or broke; ``error`` is one line for the user."""
+    """The run could not start or broke, or was ``cancelled`` before it had any path to show;
+    ``error`` is one line for the user."""
 
-    def __init__(self, run_id: int, error: str) -> None:
+    def __init__(self, run_id: int, error: str, cancelled: bool = False) -> None:
         super().__init__()
         self.run_id = run_id
         self.error = error
+        self.cancelled = cancelled

@@ -54,15 +54,21 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
     last: Candidate | None = None
     overlay = curvature = None
     for progress in planner.run():
-        if progress.best is not last:  # rasterise only when the best curve changed
-            last = progress.best
-            overlay = raster.overlay(progress.path, progress.best.points, grid)
+        best = progress.best  # None while the engine prepares
+        if best is not None and best is not last:  # rasterise only when the best changed
+            last = best
+            overlay = raster.overlay(progress.path, best.points, grid)
             curvature = raster.curvature_profile(progress.path)
         post(Progress(ticket.run_id, progress, overlay, curvature))
         if is_cancelled():
             break
-    if is_cancelled() and not ticket.keep_partial:
-        return
+    if is_cancelled():
+        if not ticket.keep_partial:
+            return
+        if last is None:
+            post(RunFailed(ticket.run_id, "cancelled before any path was found",
+                           cancelled=True))
+            return
     result = planner.result()
     samples = result.samples()
     post(RunFinished(ticket.run_id, result,

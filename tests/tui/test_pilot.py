@@ -11,7 +11,7 @@ from textual.worker import WorkerState
 from bgtui.io.maps import load_document
 from bgtui.tui import planning
 from bgtui.tui.screens import main as main_screen
-from bgtui.tui.messages import Progress, RunFinished
+from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
@@ -310,6 +310,21 @@ class TestRunFailures:
             await settle(pilot, lambda: not app.main.running)
             assert "planning failed: RuntimeError: the worker broke" in notes(seen, "error")
             assert status_text(app) == "planning failed: see the Result tab"
+
+    async def test_a_run_cancelled_before_any_path_says_so(self, paper):
+        """A run that ends cancelled with nothing to show (drive posts that when escape comes
+        before the engine has a candidate) reads as a cancellation, not as an error."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await start_endless_run(pilot, seen)
+            run_id = app.main._ticket.run_id
+            app.main.post_message(RunFailed(run_id, "cancelled before any path was found",
+                                            cancelled=True))
+            await settle(pilot, lambda: not app.main.running)
+            assert status_text(app) == "cancelled before any path was found"
+            assert "cancelled before any path was found" in notes(seen, "information")
+            assert not notes(seen, "error") and app.main.result is None
 
     async def test_a_tiny_cell_size_never_leaves_the_status_on_planning(self, tmp_path):
         """The real engine on a map with cell size 1e-12: the run ends, as a result or as a

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.problem import Problem
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
@@ -78,6 +80,30 @@ class TestDrive:
         drive(problem(), CONFIG, Ticket(5), posted.append, lambda: False)
         assert [type(m) for m in posted] == [Progress, RunFailed]
         assert posted[-1].error == "planning failed: out of memory"
+
+
+    def test_cancelled_while_preparing_is_said_so(self, monkeypatch):
+        """Cancelled before the engine had any candidate (its progress has no best yet), the
+        run ends as a cancellation with nothing to show, not as a failure."""
+
+        class Preparing:
+            def __init__(self, problem, config):
+                pass
+
+            def run(self):
+                while True:
+                    yield SimpleNamespace(best=None, path=None)
+
+            def result(self):
+                raise AssertionError("there is no result to ask for")
+
+        monkeypatch.setattr(planning, "Planner", Preparing)
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(6), posted.append, lambda: bool(posted))
+        assert [type(m) for m in posted] == [Progress, RunFailed]
+        assert posted[0].overlay is None and posted[0].curvature is None
+        assert posted[1].cancelled
+        assert posted[1].error == "cancelled before any path was found"
 
 
 class TestMessages:

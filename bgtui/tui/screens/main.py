@@ -448,6 +448,10 @@ class MainScreen(FileActions, Screen):
             return
         self._ticket = None
         self._show_finished()
+        if message.cancelled:
+            self.status.set_run(message.error)
+            self.notify(message.error)
+            return
         self.status.set_run("planning failed: see the Result tab")
         self.result_panel.show_hint(message.error)
         self.show_pane("result")
