@@ -1,87 +1,265 @@
-"""The one engine loop that both ``bgtui --batch`` and the TUI's worker drive.
+"""The one engine loop that ``bgtui --batch``, the TUI's worker, ``reproduce`` and the
+benchmarks all drive.
 
->>> planner = Planner(problem, config)          # validates both, raises PlanError/ConfigError
->>> for progress in planner.run():              # one Progress per generation
-...     if cancelled: break
->>> result = planner.result()                   # certified; also valid after a break
+>>> planner = Planner(problem, config)      # validates both (cheap checks only)
+>>> for progress in planner.run():          # a Progress at every step of every phase
+...     if cancelled: break                 # stop pulling at any moment
+>>> result = planner.result()               # certified; also after a break (the best so far)
 
-``run`` is a plain generator: a driver may stop pulling at any time and still ask for the
-best result found so far. Every :class:`Progress` carries the whole history, so a consumer that
-drops intermediate messages (the TUI coalesces them) loses nothing it needs to plot.
+``run`` is a plain generator. Every phase of the work is a step of it, so every phase is timed
+(``planner.timings``), reported (``Progress.phase``) and can be stopped between two steps,
+none of which takes long:
+
+``reach``        can the robot get from start to goal at all (raises PlanError if not)
+``lower bound``  the shortest length any plan can have, for the query actually asked
+``seed`` ...     the algorithm's own preparation
+``GA``           one step per generation
+``polish``       the algorithm's last touches on its best candidate
+``certify``      the exact verdicts (:mod:`bgtui.core.verdict`)
+``measure``      length, curvature, clearance and samples of the final curve
+
+Internally everything is in cell units (:mod:`bgtui.core.context`); what comes out --
+``Progress`` and :class:`~bgtui.core.model.result.PlanResult` -- is in the map's units.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bgtui.core.records import Algorithm, Candidate, HistoryRow, HistoryView, Progress
-from bgtui.core.model.config import PlanConfig
-from bgtui.core.model.problem import Problem
+from bgtui.core import algorithms
+from bgtui.core.context import Context
+from bgtui.core.curves.bezier import Path
+from bgtui.core.geometry import reach, shortest
+from bgtui.core.geometry.workspace import Workspace
+from bgtui.core.model.config import CELL, PlanConfig
+from bgtui.core.model.problem import PlanError, Problem
+from bgtui.core.records import Algorithm, Candidate, HistoryRow, HistoryView, Phase, Progress, Step
+from bgtui.core.verdict import Verdict, judge
 
 if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
 
 
-def make_algorithm(problem: Problem, config: PlanConfig) -> Algorithm:
-    if config.algorithm == "paper":
-        from bgtui.core.algorithms.paper import PaperGA
-
-        return PaperGA(problem, config)
-    from bgtui.core.algorithms.smooth import SmoothGA
-
-    return SmoothGA(problem, config)
+class NoResult(RuntimeError):
+    """The run was stopped before any candidate path existed."""
 
 
 class Planner:
-    """One planning run: validated query and settings, the generation loop, the result."""
+    """One planning run: validated query and settings, the phases, the result."""
 
     def __init__(self, problem: Problem, config: PlanConfig) -> None:
         config.validate()
         problem.validate()
         self.problem = problem
         self.config = config
-        self.algorithm = make_algorithm(problem, config)
+        self._make = algorithms.lookup(config.algorithm)
+        self.cs = problem.grid.cell_size
         self.history: list[HistoryRow] = []
         self.best: Candidate | None = None
-        self.ga_seconds = 0.0
+        self.timings: dict[str, float] = {}
+        self.phase = "reach"
         self.finished = False
+        self._detail = ""
+        self._algorithm: Algorithm | None = None
+        self._ctx: Context | None = None
+        self._best_path: Path | None = None  # the best so far, map units, for drivers
+        self._best_shown: Candidate | None = None
+        self._result: "PlanResult | None" = None
+        self._verdict: tuple[np.ndarray, Verdict] | None = None
 
+    # -- what the query asks, in cells --------------------------------------------------------
+    def curvature_limit(self) -> tuple[float | None, str]:
+        """The curvature limit every result is held to (1/cell) and where it comes from.
+
+        The setting (``"cell"``: one turning radius of one cell); with a clearance R and no
+        limit set, 1/R: the shortest path with clearance bends on arcs of radius R, so a
+        sharper bend would be a defect of the optimiser, not something the query needs.
+        """
+        cfg = self.config
+        if cfg.max_curvature == CELL:
+            k, src = 1.0, "default: a turning radius of one cell"
+        elif cfg.max_curvature is None:
+            k, src = None, "none"
+        else:
+            k, src = float(cfg.max_curvature) * self.cs, "--max-curvature"
+        radius = cfg.clearance / self.cs
+        if radius > 0 and cfg.algorithm != "paper" and (k is None or 1.0 / radius < k):
+            k, src = 1.0 / radius, "1 / clearance: the radius of the shortest path's arcs"
+        return k, src
+
+    # -- the loop --------------------------------------------------------------------------
     def run(self) -> Iterator[Progress]:
-        rng = np.random.default_rng(self.config.seed)
-        steps = self.algorithm.steps(rng)
+        inner = self._pipeline()
         while True:
             t0 = time.perf_counter()
             try:
-                step = next(steps)
+                progress = next(inner)
             except StopIteration:
-                self.finished = True
+                self._charge(t0)
+                self._settle_timings()
                 return
-            self.ga_seconds += time.perf_counter() - t0
-            self.best = step.best
-            self.history.append(HistoryRow(step.generation, step.best.objective,
-                                           step.population_best, step.mean,
-                                           step.feasible_share))
-            yield Progress(step.generation, self.config.generations, step.best,
-                           self.algorithm.build_path(step.best.points),
-                           HistoryView(self.history, len(self.history)), self.ga_seconds)
+            except BaseException:
+                self._charge(t0)
+                raise
+            self._charge(t0)
+            yield progress
 
+    def _charge(self, t0: float) -> None:
+        self.timings[self.phase] = self.timings.get(self.phase, 0.0) + time.perf_counter() - t0
+
+    def _settle_timings(self) -> None:
+        """Seconds per phase and their total, into the result too."""
+        self.timings["total"] = math.fsum(v for k, v in self.timings.items() if k != "total")
+        if self._result is not None:
+            self._result.timings.clear()
+            self._result.timings.update(self.timings)
+
+    def _progress(self, detail: str = "") -> Progress:
+        self._detail = detail
+        gen = self.history[-1].generation if self.history else -1
+        return Progress(self.phase, detail, gen, self.config.generations, self._best_shown,
+                        self._best_path, HistoryView(self.history, len(self.history)),
+                        sum(v for k, v in self.timings.items() if k != "total"))
+
+    def _ticks(self, name: str, gen: Generator, what: str):
+        """Drive a geometry generator, one Progress per tick; return its value."""
+        while True:
+            try:
+                tick = next(gen)
+            except StopIteration as stop:
+                return stop.value
+            yield self._progress(f"{what} ({tick})" if isinstance(tick, int) and tick else what)
+
+    def _pipeline(self) -> Iterator[Progress]:
+        problem, cfg, cs = self.problem, self.config, self.cs
+        # reach: can a robot of this radius get there at all?
+        self.phase = "reach"
+        yield self._progress("checking start and goal")
+        ws = Workspace(problem.grid.occupied)
+        start, goal = problem.ends_in_cells()
+        radius = cfg.clearance / cs
+        for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):
+            yield self._progress(f"checking {step}")
+        # the lower bound for the query actually asked
+        self.phase = "lower bound"
+        yield self._progress("searching the shortest path")
+        bound = yield from self._ticks(
+            "lower bound", shortest.lower_bound_path(ws, start, goal, radius),
+            "searching the shortest path")
+        if bound is None:
+            raise PlanError(f"no route keeps a clearance of {cfg.clearance:g} between start "
+                            f"and goal")
+        kappa, self._limit_source = self.curvature_limit()
+        self._ctx = Context(problem, cfg, ws, start, goal, problem.start_heading,
+                            problem.goal_heading, radius, kappa, bound, self.verdict)
+        algorithm = self._make(self._ctx)
+        self._algorithm = algorithm
+        rng = np.random.default_rng(cfg.seed)
+        for item in algorithm.steps(rng):
+            if isinstance(item, Phase):
+                self.phase = item.name
+                yield self._progress(item.detail)
+                continue
+            self._record(item)
+            self.phase = "GA"
+            yield self._progress(f"generation {item.generation}/{cfg.generations}")
+        # the last touches, the verdicts, the measurements
+        self.phase = "polish"
+        yield self._progress("polishing the best path")
+        points = yield from self._phases(algorithm.finish(self.best))
+        self._result = yield from self._conclude(points, cancelled=False)
+        self.finished = True
+
+    def _phases(self, gen: Generator[Phase, None, np.ndarray]):
+        while True:
+            try:
+                item = next(gen)
+            except StopIteration as stop:
+                return stop.value
+            self.phase = item.name
+            yield self._progress(item.detail)
+
+    def _record(self, step: Step) -> None:
+        cs = self.cs
+        if step.best is not self.best:
+            b = step.best
+            self._best_path = _scaled(self._algorithm.build_path(b.points), cs)
+            self._best_shown = Candidate(b.objective * cs, b.length * cs, b.hits,
+                                         np.asarray(b.points) * cs, b.generation)
+        self.best = step.best
+        # Fig. 4's "best objective" is the best so far: it never rises, even when an algorithm
+        # re-weighs its objective from one generation to the next
+        best = step.best.objective * cs
+        if self.history:
+            best = min(best, self.history[-1].best)
+        self.history.append(HistoryRow(step.generation, best, step.population_best * cs,
+                                       step.mean * cs, step.feasible_share))
+
+    def verdict(self, points: np.ndarray) -> Verdict:
+        """The verdict on the curve of ``points`` (cells): decided once per set of points."""
+        if self._verdict is not None and self._verdict[0] is points:
+            return self._verdict[1]
+        ctx = self._ctx
+        path = self._algorithm.build_path(points)
+        v = judge(path, ctx.ws.obstacles, ctx.radius, ctx.kappa, unit=self.cs)
+        self._verdict = (points, v)
+        return v
+
+    def _conclude(self, points: np.ndarray, cancelled: bool):
+        from bgtui.core.model.result import measure
+
+        ctx = self._ctx
+        self.phase = "certify"
+        yield self._progress("certifying the path")
+        verdict = self.verdict(points)
+        self.phase = "measure"
+        yield self._progress("measuring the path")
+        path = self._algorithm.build_path(points)
+        return measure(self.problem, self.config, path, points, verdict, ctx.ws.obstacles,
+                       self._best_shown, tuple(self.history), ctx.bound.length, ctx.bound.kind,
+                       ctx.bound.exact, ctx.kappa, self._limit_source, dict(self.timings),
+                       cancelled)
+
+    def context(self) -> Context:
+        """The algorithm's context: runs the phases up to it (reach, lower bound) if needed.
+
+        For tools and tests that drive an algorithm by hand; a plan just calls :meth:`run`."""
+        if self._ctx is None:
+            for _ in self.run():
+                if self._ctx is not None:
+                    break
+        return self._ctx
+
+    # -- results -----------------------------------------------------------------------------
     def run_to_end(self) -> "PlanResult":
         for _ in self.run():
             pass
         return self.result()
 
     def result(self) -> "PlanResult":
-        """The certified result of the best candidate so far (after at least one generation)."""
-        if self.best is None:
-            raise RuntimeError("no generation has run yet")
-        from bgtui.core.model.result import finalise
+        """The certified result: of the finished run, or of the best candidate so far when the
+        run was stopped early (not polished; certified and measured here)."""
+        if self._result is not None:
+            return self._result
+        if self.best is None or self._algorithm is None:
+            raise NoResult("stopped before any path was found")
+        gen = self._conclude(self.best.points, cancelled=True)
+        t0 = time.perf_counter()
+        while True:
+            try:
+                next(gen)
+            except StopIteration as stop:
+                self._result = stop.value
+                break
+        self._charge(t0)
+        self._settle_timings()
+        return self._result
 
-        points = self.algorithm.final_points(self.best)
-        path = self.algorithm.build_path(points)
-        return finalise(self.problem, self.config, path, points, self.best,
-                        tuple(self.history), self.ga_seconds, cancelled=not self.finished)
 
+def _scaled(path: Path, factor: float) -> Path:
+    return Path(tuple(seg * factor for seg in path.segments))

@@ -7,7 +7,7 @@ and the ``Algorithm`` protocol every planner implements.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -80,19 +80,40 @@ class HistoryView(Sequence[HistoryRow]):
     __hash__ = None  # type: ignore[assignment]
 
 
+@dataclass(frozen=True)
+class Phase:
+    """An algorithm's report that it is in a phase other than a generation (e.g. "seed")."""
+
+    name: str
+    detail: str = ""
+
+
 @dataclass(frozen=True, eq=False)
 class Progress:
-    """One generation as a driver sees it."""
+    """What a driver sees at each step of a plan: the phase, and once the GA runs, its best.
 
-    generation: int
+    Lengths, objectives and the path are in the map's units. ``best`` and ``path`` are None
+    until the first generation has been evaluated (phases "reach", "lower bound", "seed").
+    """
+
+    phase: str  # reach, lower bound, seed, GA, polish, certify, measure
+    detail: str  # one line for a status bar
+    generation: int  # the latest generation evaluated, -1 before the first
     generations: int  # total planned, for progress bars
-    best: Candidate
-    path: Path  # the best-so-far curve
+    best: Candidate | None
+    path: Path | None  # the best-so-far curve
     history: HistoryView  # every generation so far
     elapsed: float  # seconds of engine time so far
 
 
 class Algorithm(Protocol):
-    def steps(self, rng: np.random.Generator) -> Iterator[Step]: ...
-    def final_points(self, best: Candidate) -> np.ndarray: ...
+    """A planner the engine drives. Everything it sees and returns is in cell units.
+
+    ``steps`` yields a :class:`Phase` for each preparatory phase and a :class:`Step` per
+    generation; ``finish`` is a generator (yielding Phases) whose return value is the final
+    control points of the best candidate; ``build_path`` turns control points into the curve.
+    """
+
+    def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]: ...
+    def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]: ...
     def build_path(self, points: np.ndarray) -> Path: ...

@@ -5,19 +5,28 @@ plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up.
 
 ``format``      "bgtui.path/1"
 ``map``         {name, width, height, cell_size, origin}
-``start/goal``  {cell, col, row, x, y}; ``cell`` = col + row * width (eq. 8 generalised)
+``start/goal``  {cell, col, row, x, y[, heading]}; ``cell`` = col + row * width (eq. 8
+                generalised); ``x, y`` the point itself; ``heading`` radians, if one was asked
 ``segments``    the Bezier pieces, each a list of [x, y] control points (degree = len - 1)
 ``control_points``  the points the algorithm chose (the paper's Fig. 3 circles)
 ``samples``     [{s, x, y, heading, curvature}] about a quarter cell apart in arc length;
                 heading in radians, curvature signed (eq. 5), left turns positive
 ``length``, ``max_curvature``  of the exported curve (adaptive quadrature; refined maximum)
-``feasible``    the exact certifier's verdict, and the curvature limit if one was set
-``collision_free``, ``curvature_ok``, ``certificate``  the parts of that verdict
-``lower_bound``, ``gap``  exact shortest free-space length and ``length / lower_bound - 1``
+``feasible``    the exact certifiers' verdict: collision-free with the clearance, and within
+                ``curvature_limit`` (1/unit; null: none) if one applies
+``collision_free``, ``curvature_ok``, ``certificate``  the parts of that verdict, and its
+                one-line reason
+``curvature_limit_source``  where the limit comes from (the option, the one-cell default, or
+                1 / clearance: the radius of the shortest path's arcs)
+``lower_bound``, ``gap``  the shortest length any plan can have, for this query (with the
+                clearance), and ``length / lower_bound - 1``
+``lower_bound_kind``, ``lower_bound_exact``  how the bound was computed: exact, or a
+                relaxation that gives the robot a little more room (still a true bound)
 ``metrics``     OMPL-style: length, smoothness, max_curvature, min/mean clearance, ...
 ``planner``     {algorithm, parameters, seed, generation_found, generations_run, cancelled,
                  history: [{generation, best, population_best, mean, feasible_share}],
-                 timings: {ga, certify, measure, lower_bound} in seconds}
+                 timings: seconds per phase (reach, lower bound, seed, GA, polish, certify,
+                 measure) and their total}
 
 Non-finite numbers (an unreachable bound, the curvature at a cusp) are written as ``null``.
 """
@@ -46,11 +55,17 @@ def _xy(grid_origin: tuple[float, float], pts: np.ndarray) -> list[list[float]]:
     return [[float(x) + ox, float(y) + oy] for x, y in np.asarray(pts, dtype=float)]
 
 
-def _endpoint(result: PlanResult, cell: tuple[int, int]) -> dict[str, Any]:
-    g = result.problem.grid
-    x, y = g.center(*cell)
-    return {"cell": g.number(*cell), "col": cell[0], "row": cell[1],
-            "x": x + g.origin[0], "y": y + g.origin[1]}
+def _endpoint(result: PlanResult, which: str) -> dict[str, Any]:
+    prob = result.problem
+    g = prob.grid
+    cell = prob.start if which == "start" else prob.goal
+    x, y = prob.start_xy if which == "start" else prob.goal_xy
+    heading = prob.start_heading if which == "start" else prob.goal_heading
+    out = {"cell": g.number(*cell), "col": cell[0], "row": cell[1],
+           "x": float(x) + g.origin[0], "y": float(y) + g.origin[1]}
+    if heading is not None:
+        out["heading"] = float(heading)
+    return out
 
 
 def to_document(result: PlanResult) -> dict[str, Any]:
@@ -62,8 +77,8 @@ def to_document(result: PlanResult) -> dict[str, Any]:
         "format": FORMAT,
         "map": {"name": g.name, "width": g.width, "height": g.height,
                 "cell_size": g.cell_size, "origin": [ox, oy]},
-        "start": _endpoint(result, result.problem.start),
-        "goal": _endpoint(result, result.problem.goal),
+        "start": _endpoint(result, "start"),
+        "goal": _endpoint(result, "goal"),
         "segments": [_xy(g.origin, seg) for seg in result.path.segments],
         "control_points": _xy(g.origin, result.control_points),
         "samples": [
@@ -78,7 +93,11 @@ def to_document(result: PlanResult) -> dict[str, Any]:
         "collision_free": result.collision_free,
         "curvature_ok": result.curvature_ok,
         "certificate": result.certificate,
+        "curvature_limit": _num(result.curvature_limit) if result.curvature_limit else None,
+        "curvature_limit_source": result.curvature_limit_source,
         "lower_bound": _num(result.lower_bound),
+        "lower_bound_kind": result.lower_bound_kind,
+        "lower_bound_exact": result.lower_bound_exact,
         "gap": _num(result.gap),
         "metrics": metrics(result),
         "planner": {
@@ -109,7 +128,7 @@ def metrics(result: PlanResult) -> dict[str, Any]:
         "gap": _num(result.gap),
         "generations": result.generation_found,
         "seed": result.config.seed,
-        "time": result.timings.get("ga", 0.0),
+        "time": result.timings.get("total", 0.0),
     }
 
 

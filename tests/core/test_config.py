@@ -58,5 +58,6 @@ def test_memory_estimate_grows_with_the_settings_and_flags_the_absurd():
     assert absurd.memory_estimate(16, 16) > 300 * 2**30  # ~373 GiB: no machine runs this
     smooth = PlanConfig.for_algorithm("bgtui")
     assert smooth.memory_estimate(16, 16) < smooth.memory_estimate(1024, 1024)
-    limited = PlanConfig.for_algorithm("bgtui", max_curvature=0.1)
-    assert limited.memory_estimate(16, 16) > smooth.memory_estimate(16, 16)
+    unlimited = PlanConfig.for_algorithm("bgtui", max_curvature="none")
+    assert unlimited.max_curvature is None
+    assert smooth.memory_estimate(16, 16) > unlimited.memory_estimate(16, 16)

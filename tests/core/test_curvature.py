@@ -34,9 +34,29 @@ def test_quarter_circle_of_radius_10_against_limits_either_side_of_its_peak():
     assert not bad.ok and bad.bound > peak * 0.999
 
 
-def test_straight_pieces_have_zero_curvature():
-    path = bezier.Path.polyline(np.array([[0.0, 0.0], [5.0, 0.0], [5.0, 5.0]]))
-    assert certify_curvature(path, 1e-9).ok
+def test_straight_pieces_have_zero_curvature_and_a_polyline_corner_unbounded():
+    straight = bezier.Path.polyline(np.array([[0.0, 0.0], [5.0, 0.0], [9.0, 0.0]]))
+    assert certify_curvature(straight, 1e-9).ok
+    corner = bezier.Path.polyline(np.array([[0.0, 0.0], [5.0, 0.0], [5.0, 5.0]]))
+    cert = certify_curvature(corner, 1e6)
+    assert not cert.ok and cert.bound == math.inf and "90 degrees" in cert.reason
+
+
+def test_many_pieces_are_certified_together_and_the_worst_is_named():
+    # 60 G1-joined S-shaped cubics; piece 37 has shorter handles, so it bends harder
+    d = np.array([1.0 / 3.0, 0.2])
+    pieces = []
+    for k in range(60):
+        p0, p3 = np.array([k, 0.0]), np.array([k + 1.0, 0.0])
+        lam = 0.5 if k == 37 else 1.0
+        pieces.append(np.array([p0, p0 + lam * d, p3 - lam * d, p3]))
+    path = bezier.Path(tuple(pieces))
+    t = np.linspace(0, 1, 20001)
+    peaks = [float(np.abs(bezier.curvature(q, t)).max()) for q in pieces]
+    assert max(peaks) == peaks[37] > 1.2 * peaks[0]
+    cert = certify_curvature(path, peaks[0] * 1.001)
+    assert not cert.ok and "segment 37" in cert.reason
+    assert certify_curvature(path, peaks[37] * 1.001).ok
 
 
 def test_a_cusp_is_never_certified():

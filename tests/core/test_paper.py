@@ -42,15 +42,21 @@ def test_history_has_one_row_per_generation_and_best_never_worsens():
     assert r.generation_found == 0 or best[r.generation_found - 1] > best[-1]
 
 
+def paper_ga(prob, cfg):
+    """The paper's GA on the planner's context (cell units), driven by hand."""
+    return PaperGA(Planner(prob, cfg).context())
+
+
 def test_objective_is_length_plus_penalty_per_infeasible_sample():
     grid = Grid.from_rows(["....", ".@@.", "....", "...."])
     prob = Problem(grid, (0, 0), (3, 3))
-    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", control_points=1, samples=11))
+    ga = paper_ga(prob, PlanConfig.for_algorithm("paper", control_points=1, samples=11))
     # the control point at the centre of the occupied cell (1, 2): a quadratic through it
     ctrl = ga.control_polygons(np.array([[grid.gene_of(1, 2)]]))
+    assert ctrl[0].tolist() == [[0.5, 0.5], [1.5, 2.5], [3.5, 3.5]]      # cell units
     length, hits = ga.evaluate(ctrl)
     pts = bezier.evaluate(ctrl[0], np.linspace(0, 1, 11))
-    cells = np.floor(pts / 10).astype(int)
+    cells = np.floor(pts).astype(int)
     expected = sum(bool(grid.occupied[r, c]) for c, r in cells)
     assert hits[0] == expected > 0
     assert length[0] == pytest.approx(bezier.arc_length(ctrl[0]), rel=1e-9)
@@ -58,7 +64,7 @@ def test_objective_is_length_plus_penalty_per_infeasible_sample():
 
 def test_polyline_mode_scores_the_straight_pieces_through_the_same_points():
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
-    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", curve="polyline"))
+    ga = paper_ga(prob, PlanConfig.for_algorithm("paper", curve="polyline"))
     ctrl = ga.control_polygons(np.array([[17, 34, 51, 68, 85, 102, 119, 136]]))
     length, _ = ga.evaluate(ctrl)
     assert length[0] == pytest.approx(np.linalg.norm(np.diff(ctrl[0], axis=0), axis=1).sum())
@@ -68,21 +74,27 @@ def test_polyline_mode_scores_the_straight_pieces_through_the_same_points():
 
 def test_remark_3_drops_coincident_control_points():
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
-    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", control_points=4))
-    pts = np.array([[5.0, 5.0], [55.0, 55.0], [55.0, 55.0], [155.0, 5.0], [75.0, 35.0],
-                    [155.0, 5.0]])
+    ga = paper_ga(prob, PlanConfig.for_algorithm("paper", control_points=4))
+    pts = np.array([[0.5, 0.5], [5.5, 5.5], [5.5, 5.5], [15.5, 0.5], [7.5, 3.5], [15.5, 0.5]])
     cand = Candidate(0.0, 0.0, 0, pts, 0)
-    assert ga.final_points(cand).tolist() == [[5.0, 5.0], [55.0, 55.0], [75.0, 35.0],
-                                              [155.0, 5.0]]
+    gen = ga.finish(cand)
+    phases = []
+    while True:
+        try:
+            phases.append(next(gen))
+        except StopIteration as stop:
+            final = stop.value
+            break
+    assert phases and final.tolist() == [[0.5, 0.5], [5.5, 5.5], [7.5, 3.5], [15.5, 0.5]]
 
 
 def test_padding_genes_decode_to_occupied_cells_of_a_non_square_map():
     grid = Grid.empty(5, 3)  # padded to 8x8
     prob = Problem(grid, (0, 0), (4, 2))
-    ga = PaperGA(prob, PlanConfig.for_algorithm("paper", control_points=1, samples=3))
+    ga = paper_ga(prob, PlanConfig.for_algorithm("paper", control_points=1, samples=3))
     # gene 63 is cell (7, 7) of the padded square: outside the map, so occupied
     ctrl = ga.control_polygons(np.array([[63]]))
-    assert tuple(ctrl[0, 1]) == (75.0, 75.0)
+    assert tuple(ctrl[0, 1]) == (7.5, 7.5)
     _, hits = ga.evaluate(ctrl)
     assert hits[0] >= 1
 
@@ -100,7 +112,8 @@ def test_the_result_is_certified_not_trusted():
 
 def test_each_progress_sees_exactly_the_generations_so_far():
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
-    seen = [(p.generation, p.history) for p in Planner(prob, small(seed=1)).run()]
+    seen = [(p.generation, p.history) for p in Planner(prob, small(seed=1)).run()
+            if p.phase == "GA"]
     for gen, hist in seen:
         assert len(hist) == gen + 1 and hist[-1].generation == gen
         assert [h.generation for h in hist] == list(range(gen + 1))

@@ -1,29 +1,17 @@
-"""Queries are checked before any GA runs: bounds, occupancy, distinctness, connectivity."""
+"""Queries get the cheap checks at once: bounds, occupancy, distinctness, points in their cells."""
+
+import math
 
 import pytest
 
 from bgtui.core.model.grid import Grid
-from bgtui.core.model.problem import PlanError, Problem, reachable
+from bgtui.core.model.problem import PlanError, Problem
 
 WALLED = Grid.from_rows([
     "..@..",
     "..@..",
     "..@..",
 ])
-PINCH = Grid.from_rows([
-    ".@",
-    "@.",
-])
-
-
-def test_a_full_wall_makes_the_goal_unreachable():
-    with pytest.raises(PlanError, match="unreachable"):
-        Problem(WALLED, (0, 0), (4, 0)).validate()
-
-
-def test_a_diagonal_pinch_does_not_connect_closed_squares():
-    # the two free cells touch only at a corner that belongs to both occupied squares
-    assert not reachable(PINCH, (0, 1), (1, 0))
 
 
 def test_occupied_start_goal_and_same_cell_are_refused():
@@ -33,6 +21,27 @@ def test_occupied_start_goal_and_same_cell_are_refused():
         Problem(WALLED, (0, 0), (2, 1)).validate()
     with pytest.raises(PlanError, match="same cell"):
         Problem(WALLED, (0, 0), (0, 0)).validate()
+
+
+def test_outside_the_map_is_refused():
+    with pytest.raises(PlanError, match="outside the 5x3 map"):
+        Problem(WALLED, (5, 0), (0, 0)).validate()
+
+
+def test_a_point_must_lie_in_its_cell_and_be_finite():
+    Problem(WALLED, (0, 0), (4, 2), start_point=(1.0, 9.0)).validate()
+    with pytest.raises(PlanError, match=r"start point \(12, 5\) is not in cell \(0,0\)"):
+        Problem(WALLED, (0, 0), (4, 2), start_point=(12.0, 5.0)).validate()
+    with pytest.raises(PlanError, match="finite"):
+        Problem(WALLED, (0, 0), (4, 2), goal_point=(math.nan, 5.0)).validate()
+    with pytest.raises(PlanError, match="heading"):
+        Problem(WALLED, (0, 0), (4, 2), start_heading=math.inf).validate()
+
+
+def test_points_default_to_cell_centres_and_convert_to_cells():
+    p = Problem(WALLED, (0, 0), (4, 2), goal_point=(47.5, 22.5))
+    assert p.start_xy.tolist() == [5.0, 5.0]
+    assert p.ends_in_cells() == ((0.5, 0.5), (4.75, 2.25))
 
 
 def test_parse_names_the_argument():

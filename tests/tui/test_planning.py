@@ -19,20 +19,35 @@ def problem(goal=(15, 15)) -> Problem:
 
 
 class TestDrive:
-    def test_one_progress_per_generation_then_the_result(self):
-        """Generation 0 and each of the 5 that follow post a Progress, then RunFinished."""
+    def test_one_progress_per_step_then_the_result(self):
+        """Every phase posts Progress, generation 0 and each of the 5 that follow one each,
+        then RunFinished."""
         posted: list = []
         drive(problem(), CONFIG, Ticket(1), posted.append, lambda: False)
-        assert [type(m) for m in posted] == [Progress] * 6 + [RunFinished]
-        assert [m.progress.generation for m in posted[:-1]] == list(range(6))
+        assert all(type(m) is Progress for m in posted[:-1]) and type(posted[-1]) is RunFinished
+        phases = [m.progress.phase for m in posted[:-1]]
+        assert list(dict.fromkeys(phases)) == ["reach", "lower bound", "GA", "polish",
+                                               "certify", "measure"]
+        gens = [m.progress.generation for m in posted[:-1] if m.progress.phase == "GA"]
+        assert gens == list(range(6))
+        assert all(m.progress.best is None for m in posted[:-1] if m.progress.generation < 0)
         assert not posted[-1].result.cancelled
 
     def test_cancel_keeps_the_partial_result(self):
         """Cancelled after the first generation, the best so far is certified and marked."""
         posted: list = []
+        drive(problem(), CONFIG, Ticket(1), posted.append,
+              lambda: any(m.progress.phase == "GA" for m in posted))
+        assert [m.progress.phase for m in posted[:-1]][-1] == "GA"
+        assert type(posted[-1]) is RunFinished and posted[-1].result.cancelled
+        assert posted[-1].result.generations_run == 0
+
+    def test_cancel_before_any_path_says_so(self):
+        """Cancelled while the engine still prepares: no result, a message that says why."""
+        posted: list = []
         drive(problem(), CONFIG, Ticket(1), posted.append, lambda: bool(posted))
-        assert [type(m) for m in posted] == [Progress, RunFinished]
-        assert posted[-1].result.cancelled
+        assert [type(m) for m in posted] == [Progress, RunFailed]
+        assert "before any path" in posted[-1].error
 
     def test_superseded_run_posts_no_result(self):
         """A run cancelled because it was superseded does not certify anything."""

@@ -27,16 +27,16 @@ Readings of the paper this module had to choose (also listed in the README):
 
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Generator, Iterator
 
 import numpy as np
 
-from bgtui.core.curves import bezier
 from bgtui.core.algorithms import operators
+from bgtui.core.context import Context
+from bgtui.core.curves import bezier
 from bgtui.core.geometry.obstacles import sampled_hits
-from bgtui.core.model.config import PlanConfig
-from bgtui.core.records import Candidate, Step
-from bgtui.core.model.problem import Problem
+from bgtui.core.model.grid import Grid
+from bgtui.core.records import Candidate, Phase, Step
 
 
 def _polyline_params(count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -48,15 +48,19 @@ def _polyline_params(count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:
 class PaperGA:
     """Drives the paper's GA one generation at a time; see the module docstring."""
 
-    def __init__(self, problem: Problem, config: PlanConfig) -> None:
-        self.problem = problem
+    def __init__(self, ctx: Context) -> None:
+        config = ctx.config
         self.config = config
-        self.grid = problem.grid
+        # cell units: genes decode to cell centres (c + 1/2, r + 1/2); the penalty per sampled
+        # point is the paper's (map units) over the cell size, so the objective is the paper's
+        # divided by the cell size and roulette draws exactly as it would in map units
+        self.grid = Grid(ctx.ws.occ, cell_size=1.0)
+        self.penalty = config.penalty / ctx.problem.grid.cell_size
         self.bits = self.grid.bits
         self.k = config.control_points
         self.occ = self.grid.padded()
-        self.start = problem.start_xy
-        self.goal = problem.goal_xy
+        self.start = np.array(ctx.start)
+        self.goal = np.array(ctx.goal)
         t = np.linspace(0.0, 1.0, config.samples)
         nodes, self._gl_w = bezier.gauss_nodes()
         # sample points and Gauss-Legendre velocities from one GEMM: (S + 64, K + 2)
@@ -86,11 +90,11 @@ class PaperGA:
             a, b = ctrl[:, seg], ctrl[:, seg + 1]
             samples = a + (b - a) * frac[None, :, None]
             length = np.linalg.norm(np.diff(ctrl, axis=1), axis=2).sum(axis=1)
-        hits = sampled_hits(samples, self.occ, self.grid.cell_size)
+        hits = sampled_hits(samples, self.occ, 1.0)
         return length, hits
 
     # -- the loop ---------------------------------------------------------------------------
-    def steps(self, rng: np.random.Generator) -> Iterator[Step]:
+    def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
         cfg = self.config
         pop = rng.integers(0, 2, size=(cfg.population, self.k * self.bits), dtype=np.uint8)
         best: Candidate | None = None
@@ -98,7 +102,7 @@ class PaperGA:
         while True:
             ctrl = self.control_polygons(operators.decode(pop, self.k, self.bits))
             length, hits = self.evaluate(ctrl)
-            objective = length + cfg.penalty * hits
+            objective = length + self.penalty * hits
             i = int(np.argmin(objective))
             if best is None or objective[i] < best.objective:
                 best = Candidate(objective=float(objective[i]), length=float(length[i]),
@@ -114,8 +118,9 @@ class PaperGA:
             pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
             gen += 1
 
-    def final_points(self, best: Candidate) -> np.ndarray:
+    def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
         """Remark 3: drop interior control points coinciding with an earlier point or the goal."""
+        yield Phase("polish", "Remark 3: removing coincident control points")
         pts = best.points
         keep = [pts[0]]
         seen = {tuple(pts[0]), tuple(pts[-1])}

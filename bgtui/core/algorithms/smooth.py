@@ -8,300 +8,191 @@ points of a smooth curve -- and changes what the measurements said to change:
 * **Curve.** A clamped cubic B-spline, i.e. a composite of cubic Bezier pieces with C2 joins
   (:mod:`bgtui.core.curves.spline`), with control points at sub-cell resolution (real numbers).
   Local control: moving one point bends four pieces, so the curve can hug a corner closely.
-* **Seeding.** The exact shortest path (visibility graph, :mod:`bgtui.core.geometry.shortest`) is
-  known, so the initial control polygon follows it, with control points concentrated near
-  its corners; the rest of the population are perturbed copies.
-* **Constraints, not a flat penalty.** Clearance (distance to occupied closed squares and the
-  boundary, computed exactly near each sample) and curvature are hinge constraints
-  ``max(0, g)^2`` weighted by a penalty that grows each generation; selection is
-  feasibility-first (Deb's rules): feasible beats infeasible, then shorter beats longer.
+* **Seeding** (:mod:`bgtui.core.algorithms.seeding`). The shortest path is known (the engine's
+  lower bound; with a clearance also the path around obstacles grown by the square around the
+  robot's disk, which keeps the clearance). With a turning radius the initial polygon follows
+  legs and arcs of that radius round the path's corners, so the GA starts within the limits, in
+  the right corridor and without loops; the rest of the population are perturbed copies.
+* **Constraints, not a flat penalty** (:mod:`bgtui.core.algorithms.objective`). Clearance and
+  curvature are hinge constraints ``max(0, g)^2`` weighted by a penalty that grows each
+  generation; selection is feasibility-first (Deb's rules): feasible beats infeasible, then
+  shorter beats longer.
 * **Local refinement.** Every generation each child takes a few L-BFGS steps on the penalised
   length with the analytic gradient (Lamarckian: the improved genes are kept), and the elite
   keeps the best individual (elitism never worsens the best).
-* **Certification loop.** The best curve is certified exactly (collision and curvature). If
-  the exact certifier rejects it -- a constraint can be violated between samples -- the margin
-  is doubled and the curve re-polished, a few times, before anything is reported.
+* **Certification loop.** The best curve is judged exactly (the engine's verdict: collision,
+  clearance and curvature). If it is rejected -- a constraint can be violated between samples
+  -- the margins grow and the curve is re-polished, a few times, before anything is reported.
+* **Headings.** A start (goal) heading pins the second (second-last) control point to the ray
+  along it, so the curve leaves (arrives) exactly along it; only the distance along the ray is
+  free.
+
+Everything is in cell units (:mod:`bgtui.core.context`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Callable, Iterator
+from collections.abc import Generator, Iterator
 
 import numpy as np
 
+from bgtui.core.algorithms import seeding
+from bgtui.core.algorithms.objective import Objective, lbfgs
+from bgtui.core.context import Context
 from bgtui.core.curves import bezier, spline
-from bgtui.core.geometry.obstacles import LocalDistance
-from bgtui.core.model.config import PlanConfig
-from bgtui.core.records import Candidate, Step
-from bgtui.core.model.problem import Problem
+from bgtui.core.geometry import shortest
+from bgtui.core.records import Candidate, Phase, Step
 
-# -- the penalised objective ------------------------------------------------------------------
-
-
-@dataclass
-class Objective:
-    """Length plus ``weight * (clearance + curvature violations)`` of a B-spline, with gradient.
-
-    Length is 16-point Gauss-Legendre per piece (exact to rounding for the cubic pieces'
-    smooth speed, away from cusps). Constraints are checked at ``per_piece`` samples a piece.
-    """
-
-    n_ctrl: int
-    clear: LocalDistance
-    threshold: float  # required distance: clearance + margin
-    kmax: float | None
-    per_piece: int
-
-    def __post_init__(self) -> None:
-        gl_x, gl_w = np.polynomial.legendre.leggauss(16)
-        u_len = (gl_x + 1.0) / 2.0
-        u_con = np.linspace(0.0, 1.0, self.per_piece)
-        d1 = bezier.derivative_basis(3, u_len)
-        blocks = [d1, bezier.bernstein(3, u_con)]
-        if self.kmax is not None:
-            blocks += [bezier.derivative_basis(3, u_con),
-                       bezier.bernstein(1, u_con) @ spline.SECOND_DIFF]
-        basis = np.vstack(blocks)  # (S, 4): one piece's samples from its Bezier points
-        pieces = self.n_ctrl - 3
-        # per piece, samples from the four B-spline control points it depends on
-        self.w = basis[None] @ spline.local_extraction(self.n_ctrl)  # (K, S, 4)
-        self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
-        self.idx = np.arange(pieces)[:, None] + np.arange(4)[None, :]
-        self.wl = np.tile(gl_w / 2.0, pieces)
-        self.nl, self.nc = 16, self.per_piece
-
-    def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        y = self.w @ q[self.idx]  # (K, S, 2)
-        nl, nc = self.nl, self.nc
-        flat = lambda a: a.reshape(-1, 2)  # noqa: E731
-        return (y, flat(y[:, :nl]), flat(y[:, nl : nl + nc]),
-                flat(y[:, nl + nc : nl + 2 * nc]), flat(y[:, nl + 2 * nc :]))
-
-    def length(self, q: np.ndarray) -> float:
-        _, v, _, _, _ = self._parts(q)
-        return float(np.hypot(v[:, 0], v[:, 1]) @ self.wl)
-
-    def violation(self, q: np.ndarray) -> tuple[float, float, int]:
-        """(sum of squared clearance shortfalls, sum of squared curvature excesses, number of
-        samples violating either)."""
-        _, _, pts, p1, p2 = self._parts(q)
-        d, _, _ = self.clear.active(pts, self.threshold)
-        short = np.maximum(self.threshold - d, 0.0)
-        bad = short > 0
-        k = 0.0
-        if self.kmax is not None:
-            excess = np.maximum(np.abs(_kappa(p1, p2)[0]) - self.kmax, 0.0)
-            k = float(excess @ excess)
-            bad |= excess > 0
-        return float(short @ short), k, int(bad.sum())
-
-    def value_grad(self, q: np.ndarray, weight: float,
-                   kweight: float) -> tuple[float, np.ndarray]:
-        y, v, pts, p1, p2 = self._parts(q)
-        pieces, nl, nc = len(y), self.nl, self.nc
-        gy = np.zeros_like(y)
-        sp = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
-        f = float(sp @ self.wl)
-        gy[:, :nl] = (v * (self.wl / sp)[:, None]).reshape(pieces, nl, 2)
-        d, act, dg = self.clear.active(pts, self.threshold)
-        if len(act):
-            short = self.threshold - d[act]
-            f += weight * float(short @ short)
-            gc = np.zeros((pieces * nc, 2))
-            gc[act] = (-2.0 * weight * short)[:, None] * dg
-            gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
-        if self.kmax is not None:
-            kap, cross, s2 = _kappa(p1, p2)
-            ex = np.maximum(np.abs(kap) - self.kmax, 0.0)
-            hot = np.flatnonzero(ex)
-            if len(hot):
-                e, c, s, a1, a2 = ex[hot], cross[hot], s2[hot], p1[hot], p2[hot]
-                f += kweight * float(e @ e)
-                coef = (2.0 * kweight * e * np.sign(kap[hot]))[:, None]
-                s15 = s[:, None] ** 1.5
-                g1 = np.zeros((pieces * nc, 2))
-                g2 = np.zeros((pieces * nc, 2))
-                g1[hot] = coef * (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
-                                  - 3.0 * (c / s**2.5)[:, None] * a1)
-                g2[hot] = coef * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
-                gy[:, nl + nc : nl + 2 * nc] = g1.reshape(pieces, nc, 2)
-                gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
-        gw = self.wt @ gy  # (K, 4, 2)
-        g = np.zeros((self.n_ctrl, 2))
-        for j in range(4):
-            g[j : j + pieces] += gw[:, j]
-        return f, g
+#: clearance margins (cells) tried in turn until the verdict accepts the polished curve
+MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4)
+#: the curvature limit's share used by the objective at each of those tries
+K_SHARE = (0.98, 0.96, 0.93, 0.9, 0.85)
+#: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
+SEED_SLACK = 1.1
 
 
-def _kappa(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Signed curvature (eq. 5), the cross product and the squared speed at samples."""
-    cross = p1[:, 0] * p2[:, 1] - p1[:, 1] * p2[:, 0]
-    s2 = np.maximum(p1[:, 0] ** 2 + p1[:, 1] ** 2, 1e-300)
-    return cross / s2**1.5, cross, s2
+class Layout:
+    """Free variables of a control polygon: all but the end points, with a heading pinning the
+    second (second-last) point to the ray from the start (goal) along it (log distance free)."""
 
+    def __init__(self, q: np.ndarray, start_heading: float | None,
+                 goal_heading: float | None) -> None:
+        self.n = len(q)
+        self.q0, self.qn = q[0].copy(), q[-1].copy()
+        self.h0 = None if start_heading is None else np.array(
+            [math.cos(start_heading), math.sin(start_heading)])
+        self.h1 = None if goal_heading is None else np.array(
+            [math.cos(goal_heading), math.sin(goal_heading)])
+        self.lo = 2 if self.h0 is not None else 1
+        self.hi = self.n - 2 if self.h1 is not None else self.n - 1
 
-def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
-          iters: int, memory: int = 8) -> tuple[np.ndarray, float]:
-    """Minimise ``fun`` (value, gradient) from ``x`` by L-BFGS with Armijo backtracking."""
-    f, g = fun(x)
-    s_hist: list[np.ndarray] = []
-    y_hist: list[np.ndarray] = []
-    for _ in range(iters):
-        # two-loop recursion
-        qv = g.copy()
-        alphas = []
-        for s, y in zip(reversed(s_hist), reversed(y_hist)):
-            rho = 1.0 / float(np.vdot(y, s))
-            a = rho * float(np.vdot(s, qv))
-            alphas.append((rho, a))
-            qv -= a * y
-        if s_hist:
-            gamma = float(np.vdot(s_hist[-1], y_hist[-1]) / np.vdot(y_hist[-1], y_hist[-1]))
-            qv *= gamma
-        else:
-            qv *= 1.0 / max(float(np.abs(g).max()), 1e-12)
-        for (rho, a), s, y in zip(reversed(alphas), s_hist, y_hist):
-            b = rho * float(np.vdot(y, qv))
-            qv += (a - b) * s
-        direction = -qv
-        slope = float(np.vdot(g, direction))
-        if slope >= 0:
-            direction, slope = -g, -float(np.vdot(g, g))
-            s_hist.clear()
-            y_hist.clear()
-        step = 1.0
-        for _ in range(30):
-            xn = x + step * direction
-            fn, gn = fun(xn)
-            if fn <= f + 1e-4 * step * slope:
-                break
-            step *= 0.5
-        else:
-            return x, f
-        s, y = xn - x, gn - g
-        if float(np.vdot(s, y)) > 1e-12:
-            s_hist.append(s)
-            y_hist.append(y)
-            if len(s_hist) > memory:
-                s_hist.pop(0)
-                y_hist.pop(0)
-        if f - fn < 1e-12 * max(1.0, abs(f)):
-            x, f, g = xn, fn, gn
-            break
-        x, f, g = xn, fn, gn
-    return x, f
+    def pack(self, q: np.ndarray) -> np.ndarray:
+        parts = [q[self.lo:self.hi].ravel()]
+        if self.h0 is not None:
+            parts.append([math.log(max(float((q[1] - self.q0) @ self.h0), 1e-6))])
+        if self.h1 is not None:
+            parts.append([math.log(max(float((self.qn - q[-2]) @ self.h1), 1e-6))])
+        return np.concatenate(parts)
 
+    def unpack(self, x: np.ndarray) -> np.ndarray:
+        q = np.empty((self.n, 2))
+        q[0], q[-1] = self.q0, self.qn
+        m = 2 * (self.hi - self.lo)
+        q[self.lo:self.hi] = x[:m].reshape(-1, 2)
+        k = m
+        if self.h0 is not None:
+            q[1] = self.q0 + math.exp(x[k]) * self.h0
+            k += 1
+        if self.h1 is not None:
+            q[-2] = self.qn - math.exp(x[k]) * self.h1
+        return q
 
-# -- initial control polygon ------------------------------------------------------------------
+    def grad(self, q: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """Gradient with respect to the packed variables from the gradient over all points."""
+        parts = [g[self.lo:self.hi].ravel()]
+        if self.h0 is not None:
+            parts.append([float(g[1] @ self.h0) * float((q[1] - self.q0) @ self.h0)])
+        if self.h1 is not None:
+            parts.append([-float(g[-2] @ self.h1) * float((self.qn - q[-2]) @ self.h1)])
+        return np.concatenate(parts)
 
-
-def seed_polygon(waypoints: np.ndarray, spacing: float, corner: float) -> np.ndarray:
-    """Control points along a polyline: every ``spacing`` on straight runs, and at ``corner``
-    and ``2 * corner`` either side of each interior vertex, where the curve must bend tightly.
-    """
-    pts = [waypoints[0]]
-    m = len(waypoints) - 1
-    for i in range(m):
-        a, b = waypoints[i], waypoints[i + 1]
-        seg = b - a
-        ln = float(np.hypot(*seg))
-        if ln == 0:
-            continue
-        u = seg / ln
-        lo = min(2 * corner, ln / 3) if i > 0 else 0.0
-        hi = ln - (min(2 * corner, ln / 3) if i < m - 1 else 0.0)
-        stops = []
-        if i > 0:
-            stops += [min(corner, ln / 6), lo]
-        n_mid = max(int(math.ceil((hi - lo) / spacing)) - 1, 0)
-        stops += list(np.linspace(lo, hi, n_mid + 2)[1:-1])
-        if i < m - 1:
-            stops += [hi, ln - min(corner, ln / 6)]
-        for s in stops:
-            pts.append(a + s * u)
-        if i < m - 1:
-            pts.append(b)
-    pts.append(waypoints[-1])
-    out = np.array(pts)
-    keep = np.r_[True, np.hypot(*np.diff(out, axis=0).T) > 1e-9]
-    out = out[keep]
-    while len(out) < 4:  # a cubic B-spline needs four points: add midpoints
-        i = int(np.argmax(np.hypot(*np.diff(out, axis=0).T)))
-        out = np.insert(out, i + 1, 0.5 * (out[i] + out[i + 1]), axis=0)
-    return out
-
-
-# -- the planner ----------------------------------------------------------------------------
+    def pin(self, q: np.ndarray) -> np.ndarray:
+        """q with its pinned points put back on their rays (after crossover or mutation)."""
+        return self.unpack(self.pack(q))
 
 
 class SmoothGA:
-    """The default algorithm; see the module docstring. Yields one Step per generation."""
+    """The default algorithm; see the module docstring."""
 
     penalty_growth = 2.0  # the constraint weight's factor per generation
 
-    def __init__(self, problem: Problem, config: PlanConfig) -> None:
-        from bgtui.core.geometry.shortest import shortest_path
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self.config = ctx.config
+        self.kmax = ctx.kappa
+        self.reach = max(1, int(math.ceil(ctx.radius + MARGINS[-1])))
+        self.clear = ctx.ws.obstacles.local(self.reach)
 
-        self.problem = problem
-        self.config = config
-        grid = problem.grid
-        cs = grid.cell_size
-        self.cs = cs
-        # margins tried in turn until the exact certifier accepts the polished curve
-        self.margins = tuple(f * cs for f in (0.02, 0.05, 0.1, 0.2, 0.4))
-        clearance = config.clearance
-        sp = shortest_path(grid, tuple(problem.start_xy), tuple(problem.goal_xy),
-                           clearance=clearance)
-        if sp is None:  # clearance makes it impossible; fall back to the plain optimum
-            sp = shortest_path(grid, tuple(problem.start_xy), tuple(problem.goal_xy))
-        self.waypoints = np.array(sp.points, dtype=float)
-        reach = max(1, int(math.ceil((clearance + self.margins[-1]) / cs)))
-        self.clear = LocalDistance(grid.occupied, cs, reach)
-        corner = 0.25 * cs if config.max_curvature is None else max(
-            0.25 * cs, 0.6 / config.max_curvature)
-        base = seed_polygon(self.waypoints, cs, corner)
-        if config.control_points:
-            base = _resample(base, config.control_points + 2)
-        self.base = base
-        self.n = len(base)
+    # -- seeds ---------------------------------------------------------------------------------
+    def _waypoint_paths(self) -> Generator[Phase, None, list[np.ndarray]]:
+        ctx = self.ctx
+        paths = [np.array(ctx.bound.points, dtype=float)]
+        if ctx.radius > 0:
+            yield Phase("seed", "the shortest path that keeps the clearance")
+            search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, ctx.radius)
+            while True:
+                try:
+                    next(search)
+                except StopIteration as stop:
+                    cons = stop.value
+                    break
+                yield Phase("seed", "the shortest path that keeps the clearance")
+            if cons is not None:
+                paths.insert(0, np.array(cons.points, dtype=float))
+        return paths
 
-    def objective(self, margin: float) -> Objective:
-        return Objective(self.n, self.clear, self.config.clearance + margin,
-                         None if self.config.max_curvature is None
-                         else self.config.max_curvature * 0.98, self.config.samples)
+    def _polygon(self, waypoints: np.ndarray) -> np.ndarray:
+        ctx, cfg = self.ctx, self.config
+        headings = (ctx.start_heading, ctx.goal_heading)
+        if self.kmax is None and headings == (None, None):
+            base = seeding.corner_polygon(waypoints, 1.0, 0.25)
+        else:
+            rho = SEED_SLACK / self.kmax if self.kmax is not None else 1.0
+            base = seeding.polygon_along(seeding.turning_path(waypoints, rho, *headings))
+        if cfg.control_points:
+            base = seeding.resample(base, cfg.control_points + 2)
+        return base
 
-    def _polish(self, obj: Objective, q: np.ndarray, weight: float, iters: int) -> np.ndarray:
-        inner = q[1:-1].copy()
-        ends = (q[0], q[-1])
+    # -- objective -----------------------------------------------------------------------------
+    def objective(self, n: int, margin: float, share: float) -> Objective:
+        return Objective(n, self.clear, self.ctx.radius + margin,
+                         None if self.kmax is None else self.kmax * share, self.config.samples)
+
+    def _polish(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
+                iters: int) -> np.ndarray:
+        # curvature excess is measured relative to the limit, so its weight is scaled
+        kweight = weight / max(obj.kmax or 1.0, 1e-9) ** 2
 
         def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
-            full = np.vstack([ends[0], x.reshape(-1, 2), ends[1]])
-            # curvature excess is measured relative to the limit, so its weight is scaled
-            f, g = obj.value_grad(full, weight, weight / max(obj.kmax or 1.0, 1e-9) ** 2)
-            return f, g[1:-1].ravel()
+            full = layout.unpack(x)
+            f, g = obj.value_grad(full, weight, kweight)
+            return f, layout.grad(full, g)
 
-        x, _ = lbfgs(fun, inner.ravel(), iters)
-        return np.vstack([ends[0], x.reshape(-1, 2), ends[1]])
+        x, _ = lbfgs(fun, layout.pack(q), iters)
+        return layout.unpack(x)
 
-    def _score(self, obj: Objective, q: np.ndarray) -> tuple[float, float, int]:
+    @staticmethod
+    def _score(obj: Objective, q: np.ndarray) -> tuple[float, float, int]:
         """(summed squared violations, length, number of violating samples)."""
         c, k, count = obj.violation(q)
         return c + k, obj.length(q), count
 
-    def steps(self, rng: np.random.Generator) -> Iterator[Step]:
-        cfg = self.config
-        obj = self.objective(self.margins[0])
+    # -- the GA --------------------------------------------------------------------------------
+    def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
+        cfg, ctx = self.config, self.ctx
+        yield Phase("seed", "laying the initial control points")
+        waypoints = yield from self._waypoint_paths()
+        bases = [self._polygon(w) for w in waypoints]
+        if len(bases) > 1 and len(bases[0]) == len(bases[1]) and np.allclose(bases[0], bases[1]):
+            bases = bases[:1]
+        headings = (ctx.start_heading, ctx.goal_heading)
+        layouts = {len(b): Layout(b, *headings) for b in bases}
+        objectives = {n: self.objective(n, MARGINS[0], K_SHARE[0]) for n in layouts}
         weight = cfg.penalty
-        pop = [self.base]
-        sigma = 0.15 * self.cs
+        sigma = 0.15
+        pop: list[np.ndarray] = []
         while len(pop) < cfg.population:
-            noise = rng.normal(0.0, sigma, self.base.shape)
+            base = bases[len(pop) % len(bases)]
+            if len(pop) < len(bases):
+                pop.append(base.copy())
+                continue
+            noise = rng.normal(0.0, sigma, base.shape)
             noise[0] = noise[-1] = 0.0
-            pop.append(self.base + noise)
-        pop = [self._polish(obj, q, weight, 15) for q in pop]
-        scores = [self._score(obj, q) for q in pop]
+            pop.append(layouts[len(base)].pin(base + noise))
+        yield Phase("seed", "first polish of the population")
+        pop = [self._polish(objectives[len(q)], layouts[len(q)], q, weight, 15) for q in pop]
+        scores = [self._score(objectives[len(q)], q) for q in pop]
         best: Candidate | None = None
         best_key: tuple[int, float, float] | None = None
         for gen in range(cfg.generations + 1):
@@ -311,16 +202,18 @@ class SmoothGA:
                 for _ in range(cfg.population):
                     a, b = _tournament(scores, rng), _tournament(scores, rng)
                     child = pop[a].copy()
-                    if rng.random() < cfg.crossover:
+                    if rng.random() < cfg.crossover and len(pop[b]) == len(child):
                         w = rng.random(len(child))[:, None]
                         child = w * pop[a] + (1 - w) * pop[b]
+                    n = len(child)
                     if rng.random() < cfg.mutation:
-                        i = rng.integers(1, self.n - 1)
-                        lo, hi = max(i - 2, 1), min(i + 3, self.n - 1)
+                        i = rng.integers(1, n - 1)
+                        lo, hi = max(i - 2, 1), min(i + 3, n - 1)
                         child[lo:hi] += rng.normal(0.0, sigma, (hi - lo, 2))
-                    children.append(self._polish(obj, child, weight, 6))
+                    child = layouts[n].pin(child)
+                    children.append(self._polish(objectives[n], layouts[n], child, weight, 6))
                 merged = pop + children
-                merged_scores = scores + [self._score(obj, q) for q in children]
+                merged_scores = scores + [self._score(objectives[len(q)], q) for q in children]
                 order = sorted(range(len(merged)), key=lambda i: _rank_key(merged_scores[i]))
                 pop = [merged[i] for i in order[: cfg.population]]
                 scores = [merged_scores[i] for i in order[: cfg.population]]
@@ -336,20 +229,18 @@ class SmoothGA:
             yield Step(generation=gen, best=best, population_best=float(objective.min()),
                        mean=float(objective.mean()), feasible_share=float(np.mean(viol == 0)))
 
-    def final_points(self, best: Candidate) -> np.ndarray:
-        """Polish the best curve and certify it; widen the margin until the certifier agrees."""
-        from bgtui.core.geometry.collision import certify
-        from bgtui.core.curves.curvature import certify_curvature
+    def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
+        """Polish the best curve and have it judged; widen the margins until the verdict holds.
 
+        Returns the first accepted curve, or else the one judged last."""
+        ctx = self.ctx
         q = best.points
-        for margin in self.margins:
-            obj = self.objective(margin)
-            q = self._polish(obj, q, 1e6, 60)
-            path = spline.to_path(q)
-            ok = certify(path, self.problem.grid, clearance=self.config.clearance).feasible
-            if ok and self.config.max_curvature is not None:
-                ok = certify_curvature(path, self.config.max_curvature).ok
-            if ok:
+        layout = Layout(q, ctx.start_heading, ctx.goal_heading)
+        for margin, share in zip(MARGINS, K_SHARE):
+            yield Phase("polish", f"polishing with a margin of {margin:g} cell")
+            q = self._polish(self.objective(len(q), margin, share), layout, q, 1e6, 60)
+            yield Phase("polish", "judging the polished path")
+            if ctx.judge(q).feasible:
                 return q
         return q
 
@@ -366,10 +257,3 @@ def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:
 def _tournament(scores: list[tuple[float, float, int]], rng: np.random.Generator) -> int:
     i, j = rng.integers(0, len(scores), 2)
     return int(i if _rank_key(scores[i]) <= _rank_key(scores[j]) else j)
-
-
-def _resample(poly: np.ndarray, count: int) -> np.ndarray:
-    seg = np.hypot(*np.diff(poly, axis=0).T)
-    cum = np.r_[0.0, np.cumsum(seg)]
-    s = np.linspace(0.0, cum[-1], max(count, 4))
-    return np.column_stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])])

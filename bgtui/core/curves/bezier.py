@@ -13,6 +13,7 @@ axes (a whole GA population, say) are carried through. Parameters ``t`` are 1-D 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -298,10 +299,12 @@ class Path:
         return np.concatenate(pts, axis=0)
 
     def segment_lengths(self) -> list[float]:
-        return [arc_length(s) for s in self.segments]
+        from bgtui.core.curves import batch
+
+        return batch.lengths(self.segments).tolist()
 
     def length(self) -> float:
-        return float(sum(self.segment_lengths()))
+        return float(math.fsum(self.segment_lengths()))
 
     def reversed(self) -> "Path":
         return Path(tuple(s[::-1] for s in reversed(self.segments)))
@@ -311,38 +314,33 @@ class Path:
 
         Returns arrays ``s`` (arc length from the start), ``x``, ``y``, ``heading`` (radians,
         atan2 of the tangent) and ``curvature`` (eq. 5; 0 on straight degree-1 pieces). Each
-        segment's end point is included once.
+        segment's end point is included once. See :func:`bgtui.core.curves.batch.sample`.
         """
-        out = {k: [] for k in ("s", "x", "y", "heading", "curvature")}
-        offset = 0.0
-        for k, seg in enumerate(self.segments):
-            seg_len = arc_length(seg)
-            count = max(min_per_segment, int(np.ceil(seg_len / spacing)) + 1)
-            t = arc_param_samples(seg, count)
-            if k > 0:
-                t = t[1:]
-            pts = evaluate(seg, t)
-            d1 = derivative(seg, t, 1)
-            if seg.shape[0] == 2:
-                kap = np.zeros(len(t))
-            else:
-                kap = curvature(seg, t)
-            out["s"].append(offset + cumulative_length(seg, np.concatenate([[0.0], t]))[1:])
-            out["x"].append(pts[:, 0])
-            out["y"].append(pts[:, 1])
-            out["heading"].append(np.arctan2(d1[:, 1], d1[:, 0]))
-            out["curvature"].append(kap)
-            offset += seg_len
-        return {k: np.concatenate(v) for k, v in out.items()}
+        from bgtui.core.curves import batch
+
+        return batch.sample(self.segments, spacing, min_per_segment)
+
+    def first_corner(self) -> tuple[int, float] | None:
+        """(segment, degrees) of the first join where the tangent direction jumps, if any: a
+        corner, where the curvature is unbounded (a polyline's joins, say)."""
+        for k, (a, b) in enumerate(zip(self.segments, self.segments[1:])):
+            out = next((a[-1] - p for p in a[-2::-1] if np.any(a[-1] != p)), None)
+            into = next((p - b[0] for p in b[1:] if np.any(p != b[0])), None)
+            if out is None or into is None:
+                continue
+            cos = float(out @ into) / (float(np.hypot(*out)) * float(np.hypot(*into)))
+            if cos < 1.0 - 1e-12:
+                return k, float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+        return None
 
     def max_abs_curvature(self) -> float:
-        """max |kappa| over the whole path (see :func:`max_abs_curvature`)."""
-        best = 0.0
-        for seg in self.segments:
-            if seg.shape[0] == 2:
-                continue
-            best = max(best, max_abs_curvature(seg))
-        return best
+        """max |kappa| over the whole path; ``inf`` at a cusp or a corner between pieces."""
+        from bgtui.core.curves import batch
+
+        if self.first_corner() is not None:
+            return float("inf")
+        k = batch.max_abs_curvature(self.segments)
+        return float(k.max()) if len(k) else 0.0
 
 
 def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> float:

@@ -17,11 +17,12 @@ floating-point rounding of the coefficients, for which a relative slack of 1e-9 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from math import comb
 
 import numpy as np
 
-from bgtui.core.curves.bezier import Path, curvature, split
+from bgtui.core.curves.bezier import Path, curvature
 
 
 @dataclass(frozen=True)
@@ -50,34 +51,96 @@ def bernstein_parts(ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return cross, s2
 
 
-def certify_curvature(path: Path, limit: float, max_depth: int = 30) -> CurvatureCertificate:
+@lru_cache(maxsize=16)
+def _product_tensor(m: int, n: int) -> np.ndarray:
+    """T with ``(f g)_k = sum_ij T[k, i, j] f_i g_j`` for Bernstein degrees m and n."""
+    t = np.zeros((m + n + 1, m + 1, n + 1))
+    for i in range(m + 1):
+        for j in range(n + 1):
+            t[i + j, i, j] = comb(m, i) * comb(n, j) / comb(m + n, i + j)
+    return t
+
+
+def _parts_batch(ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`bernstein_parts` for K curves of one degree at once: (K, 2n-2), (K, 2n-1)."""
+    n = ctrl.shape[1] - 1
+    h = n * np.diff(ctrl, axis=1)
+    e = (n - 1) * np.diff(h, axis=1)
+    th, tt = _product_tensor(n - 1, n - 2), _product_tensor(n - 1, n - 1)
+    cross = (np.einsum("kij,pi,pj->pk", th, h[..., 0], e[..., 1])
+             - np.einsum("kij,pi,pj->pk", th, h[..., 1], e[..., 0]))
+    s2 = (np.einsum("kij,pi,pj->pk", tt, h[..., 0], h[..., 0])
+          + np.einsum("kij,pi,pj->pk", tt, h[..., 1], h[..., 1]))
+    return cross, s2
+
+
+def _halves(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """de Casteljau at 1/2 on rows of Bernstein coefficients."""
+    left, right = [coef[:, 0]], [coef[:, -1]]
+    cur = coef
+    while cur.shape[1] > 1:
+        cur = 0.5 * (cur[:, :-1] + cur[:, 1:])
+        left.append(cur[:, 0])
+        right.append(cur[:, -1])
+    return np.stack(left, axis=1), np.stack(right[::-1], axis=1)
+
+
+def certify_curvature(path: Path, limit: float, max_depth: int = 30,
+                      unit: float = 1.0) -> CurvatureCertificate:
+    """Prove ``|kappa| <= limit`` on the whole path, or find where it fails.
+
+    All pieces of one degree are bounded together; only the undecided intervals are halved.
+    A join where the tangent direction changes (a polyline corner) has unbounded curvature.
+    Curvatures in the reasons and ``bound`` are divided by ``unit`` (map units for a path in
+    cells).
+    """
+    corner = path.first_corner()
+    if corner is not None:
+        k, angle = corner
+        return CurvatureCertificate(False, float("inf"),
+                                    f"the path turns {angle:.3g} degrees on the spot at the end "
+                                    f"of segment {k}: unbounded curvature")
     worst = 0.0
     slack = 1.0 + 1e-9
+    by_degree: dict[int, list[int]] = {}
     for k, seg in enumerate(path.segments):
-        if len(seg) < 3:
-            continue
-        cross, s2 = bernstein_parts(seg)
-        stack = [(cross[:, None], s2[:, None], 0.0, 1.0, 0)]
-        while stack:
-            c, s, a, b, depth = stack.pop()
-            smin = float(s.min())
-            if smin > 0:
-                bound = float(np.abs(c).max()) / smin**1.5
-                if bound <= limit * slack:
-                    worst = max(worst, bound)
-                    continue
-            mid = 0.5 * (a + b)
-            kmid = abs(float(curvature(seg, np.array([mid]))[0]))
-            if kmid > limit * slack:
-                return CurvatureCertificate(False, kmid,
-                                            f"segment {k} curvature {kmid:.6g} exceeds "
-                                            f"{limit:.6g} at t={mid:.6f}")
-            if depth >= max_depth:
+        if len(seg) >= 3:
+            by_degree.setdefault(len(seg), []).append(k)
+    for _, ks in sorted(by_degree.items()):
+        ctrl = np.stack([path.segments[k] for k in ks])
+        c, s = _parts_batch(ctrl)
+        seg = np.array(ks)
+        lo = np.zeros(len(ks))
+        hi = np.ones(len(ks))
+        for depth in range(max_depth + 1):
+            smin = s.min(axis=1)
+            cmax = np.abs(c).max(axis=1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                bound = np.where(smin > 0, cmax / np.maximum(smin, 1e-300) ** 1.5, np.inf)
+            done = bound <= limit * slack
+            if done.any():
+                worst = max(worst, float(bound[done].max()))
+            open_ = np.flatnonzero(~done)
+            if not open_.size:
+                break
+            c, s, seg, lo, hi = c[open_], s[open_], seg[open_], lo[open_], hi[open_]
+            mid = 0.5 * (lo + hi)
+            kmid = np.array([abs(float(curvature(path.segments[k], np.array([t]))[0]))
+                             for k, t in zip(seg.tolist(), mid.tolist())])
+            bad = np.flatnonzero(kmid > limit * slack)
+            if bad.size:
+                i = int(bad[np.argmax(kmid[bad])])
+                return CurvatureCertificate(False, float(kmid[i]) / unit,
+                                            f"segment {int(seg[i])} curvature "
+                                            f"{kmid[i] / unit:.6g} exceeds {limit / unit:.6g} "
+                                            f"at t={mid[i]:.6f}")
+            if depth == max_depth:
                 return CurvatureCertificate(False, float("inf"),
-                                            f"segment {k}: curvature bound undecided near "
-                                            f"t={mid:.6f}: treated as exceeding")
-            cl, cr = split(c)
-            sl, sr = split(s)
-            stack.append((cl, sl, a, mid, depth + 1))
-            stack.append((cr, sr, mid, b, depth + 1))
-    return CurvatureCertificate(True, worst, f"|curvature| <= {worst:.6g} proven")
+                                            f"segment {int(seg[0])}: curvature bound undecided "
+                                            f"near t={mid[0]:.6f}: treated as exceeding")
+            cl, cr = _halves(c)
+            sl, sr = _halves(s)
+            c, s = np.concatenate([cl, cr]), np.concatenate([sl, sr])
+            seg = np.concatenate([seg, seg])
+            lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+    return CurvatureCertificate(True, worst / unit, f"|curvature| <= {worst / unit:.6g} proven")

@@ -99,9 +99,11 @@ def _fmt(v: float) -> str:
 
 
 def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, row: int,
-              clearance: float, eps: float) -> str:
-    """The one-line reason for a witness ``p`` of segment ``seg`` at clearance ``dist``."""
-    where = f"near ({_fmt(p[0])}, {_fmt(p[1])})"
+              clearance: float, eps: float, unit: float) -> str:
+    """The one-line reason for a witness ``p`` of segment ``seg`` at clearance ``dist``; lengths
+    and coordinates are written times ``unit`` (the map's units when the geometry is in cells)."""
+    where = f"near ({_fmt(p[0] * unit)}, {_fmt(p[1] * unit)})"
+    clearance, dist = clearance * unit, dist * unit
     if col < 0:
         b = float(geo.boundary(p))
         if b < -eps:
@@ -120,7 +122,8 @@ def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, ro
             f"(distance {_fmt(dist)}) {where}")
 
 
-def certify(path: Path, grid: Grid, clearance: float = 0.0) -> Certificate:
+def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
+            unit: float = 1.0) -> Certificate:
     """Decide exactly whether ``dist(path, O) > clearance``, on the curve itself.
 
     Let ``R = clearance`` and ``eps = 1e-9 * max(W cs, H cs, max |control coordinate|)``; ``eps``
@@ -165,7 +168,7 @@ def certify(path: Path, grid: Grid, clearance: float = 0.0) -> Certificate:
     for k, seg in enumerate(path.segments):
         if not np.all(np.isfinite(seg)):
             return Certificate(False, f"segment {k} has a non-finite control point", None, 0.0)
-    geo = of_grid(grid)
+    geo = grid if isinstance(grid, Obstacles) else of_grid(grid)
     scale = max(geo.extent[0], geo.extent[1],
                 max(float(np.abs(s).max()) for s in path.segments))
     eps = 1e-9 * scale
@@ -232,10 +235,11 @@ def certify(path: Path, grid: Grid, clearance: float = 0.0) -> Certificate:
     if U > R + eps and abandoned is not None:
         _, p, k = abandoned
         return Certificate(False, f"segment {k} undecided within subdivision limit near "
-                           f"({_fmt(p[0])}, {_fmt(p[1])}): treated as infeasible",
+                           f"({_fmt(p[0] * unit)}, {_fmt(p[1] * unit)}): treated as infeasible",
                            (float(p[0]), float(p[1])), min_clear)
     if U > R + eps:
         return Certificate(True, "clear", None, min_clear)
     dist, col, row = geo.distance(wit[None])
-    reason = _describe(geo, wit_seg, wit, float(dist[0]), int(col[0]), int(row[0]), R, eps)
+    reason = _describe(geo, wit_seg, wit, float(dist[0]), int(col[0]), int(row[0]), R, eps,
+                       unit)
     return Certificate(False, reason, (float(wit[0]), float(wit[1])), min_clear)

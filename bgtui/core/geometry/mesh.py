@@ -21,6 +21,7 @@ where the free space on either side is not joined through the vertex.
 from __future__ import annotations
 
 from bisect import bisect_right
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,3 +151,27 @@ def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
     return RectMesh(xs=xs.tolist(), ys=ys.tolist(), x0=x0.tolist(), x1=x1.tolist(),
                     y0=y0.tolist(), y1=y1.tolist(), bottom=bottom, top=top, corner=corner,
                     pinch=pinch, run_key=skey, run_end=ends, run_rect=run_rect)
+
+
+def components(mesh: RectMesh) -> list[int]:
+    """A connected-component label per rectangle (rectangles joined across shared edges).
+
+    The one flood fill of the code base: free cells that share an edge are joined, cells meeting
+    only at a corner are not (closed squares), so this is the connectivity of the free space.
+    """
+    label = [-1] * mesh.size
+    current = 0
+    for seed in range(mesh.size):
+        if label[seed] >= 0:
+            continue
+        label[seed] = current
+        todo = deque([seed])
+        while todo:
+            k = todo.popleft()
+            for edges in (mesh.bottom[k], mesh.top[k]):
+                for _, _, nb in edges:
+                    if label[nb] < 0:
+                        label[nb] = current
+                        todo.append(nb)
+        current += 1
+    return label

@@ -8,12 +8,10 @@ Everything here is in cell units: cell ``(c, r)`` is the square ``[c, c + 1] x [
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 from bgtui.core.geometry import inflate
-from bgtui.core.geometry.mesh import RectMesh, build_mesh
+from bgtui.core.geometry.mesh import RectMesh, build_mesh, components
 from bgtui.core.geometry.obstacles import Obstacles
 
 
@@ -35,15 +33,20 @@ class Workspace:
             self._mesh = build_mesh(~self.occ)
         return self._mesh
 
-    def grown(self, how: str, radius: float) -> tuple[inflate.Lattice, RectMesh]:
+    def grown(self, how: str, radius: float, keep: bool = True
+              ) -> tuple[inflate.Lattice, RectMesh]:
         """The lattice and mesh of the obstacles grown by ``radius`` cells, ``how`` being
-        ``"relaxed"`` (inside the robot's disk: bounds) or ``"conservative"`` (around it)."""
+        ``"relaxed"`` (inside the robot's disk: bounds) or ``"conservative"`` (around it).
+        Kept for the rest of the plan unless ``keep`` is False."""
         key = (how, float(radius))
-        if key not in self._grown:
-            make = inflate.relaxed if how == "relaxed" else inflate.conservative
-            lat = make(self.occ, radius)
-            self._grown[key] = (lat, build_mesh(lat.free, lat.xs, lat.ys))
-        return self._grown[key]
+        if key in self._grown:
+            return self._grown[key]
+        make = inflate.relaxed if how == "relaxed" else inflate.conservative
+        lat = make(self.occ, radius)
+        out = (lat, build_mesh(lat.free, lat.xs, lat.ys))
+        if keep:
+            self._grown[key] = out
+        return out
 
     def corner_count(self) -> int:
         if self._corners is None:
@@ -61,23 +64,12 @@ class Workspace:
         return bool({labels[k] for k in ra} & {labels[k] for k in rb})
 
     def components(self, mesh: RectMesh) -> list[int]:
-        """A component label per rectangle (rectangles joined across shared edges)."""
+        """A component label per rectangle; remembered for the meshes this workspace keeps."""
+        owned = mesh is self._mesh or any(m is mesh for _, m in self._grown.values())
         key = id(mesh)
-        if key not in self._labels:
-            label = [-1] * mesh.size
-            current = 0
-            for seed in range(mesh.size):
-                if label[seed] >= 0:
-                    continue
-                label[seed] = current
-                todo = deque([seed])
-                while todo:
-                    k = todo.popleft()
-                    for edges in (mesh.bottom[k], mesh.top[k]):
-                        for _, _, nb in edges:
-                            if label[nb] < 0:
-                                label[nb] = current
-                                todo.append(nb)
-                current += 1
+        if owned and key in self._labels:
+            return self._labels[key]
+        label = components(mesh)
+        if owned:
             self._labels[key] = label
-        return self._labels[key]
+        return label

@@ -40,12 +40,15 @@ class PlanConfig:
 
     @classmethod
     def for_algorithm(cls, algorithm: str = DEFAULT_ALGORITHM, **overrides: Any) -> "PlanConfig":
-        """Defaults of ``algorithm`` with ``overrides`` (None values are ignored) applied."""
+        """Defaults of ``algorithm`` with ``overrides`` applied. None values are ignored (not
+        given); ``max_curvature="none"`` lifts the default curvature limit."""
         if algorithm not in ALGORITHMS:
             raise ConfigError(f"--algorithm must be one of {', '.join(ALGORITHMS)}, "
                               f"got {algorithm!r}")
         base = cls(algorithm=algorithm, **_ALGORITHM_DEFAULTS.get(algorithm, {}))
         given = {k: v for k, v in overrides.items() if v is not None}
+        if given.get("max_curvature") == "none":                # --max-curvature none
+            given["max_curvature"] = None
         cfg = replace(base, **given)
         cfg.validate()
         return cfg

@@ -1,8 +1,14 @@
-"""A planning query: a map, a start cell and a goal cell, checked before any GA runs."""
+"""A planning query: a map, a start and a goal (cells, or points in them), optional headings.
+
+``validate`` does the cheap checks a user expects at once (inside the map, not occupied, start
+and goal distinct, finite numbers). Whether the goal can be reached -- at all, or by a robot of
+some radius -- is decided by the engine's first phase (:mod:`bgtui.core.geometry.reach`), on
+the mesh it builds anyway, where it is timed, reported and can be cancelled.
+"""
 
 from __future__ import annotations
 
-from collections import deque
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,59 +20,63 @@ class PlanError(ValueError):
     """A query that cannot be planned (bad start or goal, unreachable goal); one-line message."""
 
 
-def reachable(grid: Grid, start: tuple[int, int], goal: tuple[int, int]) -> bool:
-    """Whether goal's cell is reachable from start's through free cells.
-
-    Occupied cells are closed squares, so two free cells connect exactly when they share an edge
-    (the open edge is free; a shared corner alone belongs to the two other, closing cells when
-    either is occupied). A 4-neighbour flood fill therefore decides reachability in the
-    continuous free space, not just on the grid.
-    """
-    if start == goal:
-        return True
-    free = ~grid.occupied
-    seen = np.zeros_like(free)
-    seen[start[1], start[0]] = True
-    todo = deque([start])
-    w, h = grid.width, grid.height
-    while todo:
-        c, r = todo.popleft()
-        for nc, nr in ((c + 1, r), (c - 1, r), (c, r + 1), (c, r - 1)):
-            if 0 <= nc < w and 0 <= nr < h and free[nr, nc] and not seen[nr, nc]:
-                if (nc, nr) == goal:
-                    return True
-                seen[nr, nc] = True
-                todo.append((nc, nr))
-    return False
+Point = tuple[float, float]
 
 
 @dataclass(frozen=True)
 class Problem:
+    """``start``/``goal`` are (col, row) cells. ``start_point``/``goal_point``, when given, are
+    local-frame points (map units, cell 0's corner at the origin) inside those cells; otherwise
+    the cell centres (eq. 7) are used. Headings are radians in the map frame (x right, y up)."""
+
     grid: Grid
     start: tuple[int, int]
     goal: tuple[int, int]
+    start_point: Point | None = None
+    goal_point: Point | None = None
+    start_heading: float | None = None
+    goal_heading: float | None = None
 
     def validate(self) -> None:
-        """Raise PlanError unless start and goal are distinct free cells joined by free space."""
+        """Raise PlanError unless start and goal are distinct free points of the map."""
         g = self.grid
-        for what, (c, r) in (("start", self.start), ("goal", self.goal)):
+        for what, (c, r), point in (("start", self.start, self.start_point),
+                                    ("goal", self.goal, self.goal_point)):
             if not g.in_bounds(c, r):
                 raise PlanError(f"{what} ({c},{r}) is outside the {g.width}x{g.height} map")
             if g.occupied[r, c]:
                 raise PlanError(f"{what} cell {g.number(c, r)} ({c},{r}) is occupied")
-        if self.start == self.goal:
-            raise PlanError("start and goal are the same cell")
-        if not reachable(g, self.start, self.goal):
-            raise PlanError(f"goal cell {g.number(*self.goal)} is unreachable from start cell "
-                            f"{g.number(*self.start)}: no free connection between them")
+            if point is not None:
+                x, y = point
+                if not (math.isfinite(x) and math.isfinite(y)):
+                    raise PlanError(f"{what} point must be finite")
+                if g.cell_at(x, y) != (c, r):
+                    raise PlanError(f"{what} point ({x:g}, {y:g}) is not in cell ({c},{r})")
+        for what, h in (("start", self.start_heading), ("goal", self.goal_heading)):
+            if h is not None and not math.isfinite(h):
+                raise PlanError(f"{what} heading must be a finite angle")
+        if np.array_equal(self.start_xy, self.goal_xy):
+            raise PlanError("start and goal are the same cell" if self.start_point is None
+                            and self.goal_point is None else "start and goal are the same point")
 
     @property
     def start_xy(self) -> np.ndarray:
+        """The start point in local map units."""
+        if self.start_point is not None:
+            return np.array(self.start_point, dtype=float)
         return np.array(self.grid.center(*self.start))
 
     @property
     def goal_xy(self) -> np.ndarray:
+        if self.goal_point is not None:
+            return np.array(self.goal_point, dtype=float)
         return np.array(self.grid.center(*self.goal))
+
+    def ends_in_cells(self) -> tuple[Point, Point]:
+        """Start and goal in cell units (cell (c, r) is [c, c + 1] x [r, r + 1])."""
+        cs = self.grid.cell_size
+        s, t = self.start_xy / cs, self.goal_xy / cs
+        return (float(s[0]), float(s[1])), (float(t[0]), float(t[1]))
 
     @classmethod
     def parse(cls, grid: Grid, start: str, goal: str) -> "Problem":

@@ -1,24 +1,26 @@
-"""A finished (or cancelled) plan: the curve, what it really measures, and the certifier's word.
+"""A finished (or cancelled) plan: the curve, what it really measures, and the certifiers' word.
 
 Every figure here is computed on the exported curve itself, after the algorithm's last touches
 (the paper's Remark 3 removal of coincident control points, say): ``length`` by adaptive
-Gauss-Legendre quadrature, ``max_curvature`` by eq. (5) with local refinement, ``feasible``
-by the exact certifier in :mod:`bgtui.core.geometry.collision` -- never by the GA's sampled test.
+Gauss-Legendre quadrature, ``max_curvature`` by eq. (5) with local refinement, ``feasible`` by
+the exact certifiers (:mod:`bgtui.core.verdict`) -- never by the GA's sampled test. All values
+are in the map's units (lengths, clearances; curvature in 1/unit); the engine measured them in
+cell units and scaled them once (:func:`measure`).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from bgtui.core.geometry import collision, obstacles, shortest
 from bgtui.core.curves.bezier import Path
+from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.model.config import PlanConfig
-from bgtui.core.records import Candidate, HistoryRow
 from bgtui.core.model.problem import Problem
+from bgtui.core.records import Candidate, HistoryRow
+from bgtui.core.verdict import Verdict
 
 
 def smoothness(xy: np.ndarray) -> float:
@@ -43,13 +45,15 @@ def smoothness(xy: np.ndarray) -> float:
 class PlanResult:
     problem: Problem
     config: PlanConfig
-    path: Path
+    path: Path  # local frame, map units
     control_points: np.ndarray  # the points the algorithm chose, start and goal included
     length: float
     max_curvature: float
     collision_free: bool  # certified, with the configured clearance
-    curvature_ok: bool  # max |kappa| within --max-curvature (True when no limit is set)
-    certificate: str  # the certifier's one-line reason
+    curvature_ok: bool  # certified within curvature_limit (True when no limit applies)
+    certificate: str  # one line: what failed first, or what was proven
+    curvature_limit: float | None  # the limit the path was held to (1/unit), None: none
+    curvature_limit_source: str  # where that limit comes from
     min_clearance: float
     mean_clearance: float
     smoothness: float
@@ -57,9 +61,12 @@ class PlanResult:
     sampled_hits: int  # the GA's count of infeasible sampled points of that chromosome
     generation_found: int  # Table I's "minimal generation"
     history: tuple[HistoryRow, ...]
-    lower_bound: float  # exact shortest free-space length (inf if none)
-    timings: dict[str, float]
+    lower_bound: float  # shortest length any plan can have (inf if none)
+    lower_bound_kind: str  # how it was computed
+    lower_bound_exact: bool  # the true shortest length, not a relaxation
+    timings: dict[str, float]  # seconds per phase, and "total"
     cancelled: bool
+    sample_arrays: dict[str, np.ndarray]  # s, x, y, heading, curvature, a quarter cell apart
 
     @property
     def feasible(self) -> bool:
@@ -81,34 +88,37 @@ class PlanResult:
 
     def samples(self) -> dict[str, np.ndarray]:
         """Samples along the path about a quarter cell apart: s, x, y, heading, curvature."""
-        return self.path.sample(self.problem.grid.cell_size / 4.0)
+        return self.sample_arrays
 
 
-def finalise(problem: Problem, config: PlanConfig, path: Path, points: np.ndarray,
-             best: Candidate, history: tuple[HistoryRow, ...], ga_seconds: float,
-             cancelled: bool) -> PlanResult:
-    t0 = time.perf_counter()
-    grid = problem.grid
-    cert = collision.certify(path, grid, clearance=config.clearance)
-    t1 = time.perf_counter()
-    kmax = path.max_abs_curvature()
-    curvature_ok = config.max_curvature is None or kmax <= config.max_curvature
-    dense = path.sample(grid.cell_size / 8.0)
+def _scale_path(path: Path, factor: float) -> Path:
+    return Path(tuple(seg * factor for seg in path.segments))
+
+
+def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells: np.ndarray,
+            verdict: Verdict, obstacles: Obstacles, best: Candidate,
+            history: tuple[HistoryRow, ...], bound: float, bound_kind: str, bound_exact: bool,
+            limit_cells: float | None, limit_source: str, timings: dict[str, float],
+            cancelled: bool) -> PlanResult:
+    """Measure the path (cell units) and build the result in map units."""
+    cs = problem.grid.cell_size
+    dense = path_cells.sample(1.0 / 8.0)
     xy = np.column_stack([dense["x"], dense["y"]])
-    clear = obstacles.point_clearance(grid, xy)
-    t2 = time.perf_counter()
-    bound = shortest.lower_bound(grid, tuple(problem.start_xy), tuple(problem.goal_xy),
-                                 clearance=config.clearance)
-    t3 = time.perf_counter()
+    clear = obstacles.distance(xy)[0]
+    samples = path_cells.sample(1.0 / 4.0)
+    scaled = {"s": samples["s"] * cs, "x": samples["x"] * cs, "y": samples["y"] * cs,
+              "heading": samples["heading"], "curvature": samples["curvature"] / cs}
+    kmax = path_cells.max_abs_curvature()
     return PlanResult(
-        problem=problem, config=config, path=path, control_points=np.asarray(points),
-        length=path.length(), max_curvature=kmax, collision_free=cert.feasible,
-        curvature_ok=curvature_ok, certificate=cert.reason,
-        min_clearance=min(cert.min_clearance, float(clear.min())),
-        mean_clearance=float(clear.mean()), smoothness=smoothness(xy),
+        problem=problem, config=config, path=_scale_path(path_cells, cs),
+        control_points=np.asarray(points_cells) * cs, length=path_cells.length() * cs,
+        max_curvature=kmax / cs, collision_free=verdict.collision_free,
+        curvature_ok=verdict.curvature_ok, certificate=verdict.reason,
+        curvature_limit=None if limit_cells is None else limit_cells / cs,
+        curvature_limit_source=limit_source,
+        min_clearance=min(verdict.collision.min_clearance, float(clear.min())) * cs,
+        mean_clearance=float(clear.mean()) * cs, smoothness=smoothness(xy * cs),
         objective=best.objective, sampled_hits=best.hits, generation_found=best.generation,
-        history=history, lower_bound=float(bound),
-        timings={"ga": ga_seconds, "certify": t1 - t0, "measure": t2 - t1,
-                 "lower_bound": t3 - t2},
-        cancelled=cancelled,
-    )
+        history=history, lower_bound=bound * cs, lower_bound_kind=bound_kind,
+        lower_bound_exact=bound_exact, timings=timings, cancelled=cancelled,
+        sample_arrays=scaled)

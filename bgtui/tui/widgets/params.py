@@ -60,7 +60,9 @@ def parse(field: Field, text: str) -> Any:
             raise ConfigError(f"{field.option} must be an integer, got {text!r}") from None
     if field.kind in ("float", "float?"):
         if field.kind == "float?" and text.lower() in ("none", "-", "off"):
-            return None
+            return "none"                  # lifts the limit (empty keeps the default)
+        if field.kind == "float?" and text.lower() == "cell":
+            return "cell"
         try:
             value = float(text)
         except ValueError:

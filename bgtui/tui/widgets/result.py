@@ -44,10 +44,10 @@ class ResultPanel(Static):
         verdict = (Text("FEASIBLE", style="bold #43a047") if result.feasible
                    else Text("NOT FEASIBLE", style="bold #ff5252"))
         gap = f"  gap {result.gap * 100:.2f}%" if math.isfinite(result.gap) else ""
-        limit = cfg.max_curvature
+        limit = result.curvature_limit
         kline = _num(result.max_curvature)
         if limit is not None:
-            kline += f"  (limit {limit:g}: {'ok' if result.curvature_ok else 'EXCEEDED'})"
+            kline += f"  (limit {limit:.4g}: {'ok' if result.curvature_ok else 'EXCEEDED'})"
         rows = [
             ("verdict", verdict),
             ("certifier", Text(result.certificate)),

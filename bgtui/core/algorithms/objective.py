@@ -1,0 +1,175 @@
+"""The default planner's objective: length plus hinge penalties on clearance and curvature.
+
+For control points ``Q`` of a clamped cubic B-spline (cell units) the objective is
+
+    length(Q) + w * sum_i max(0, T - d(p_i))^2 + w_k * sum_j max(0, |kappa_j| - K)^2
+
+with ``d`` the signed distance to the obstacles (:class:`~bgtui.core.geometry.obstacles.
+LocalDistance`) at constraint samples ``p_i``, ``T`` the clearance plus a margin and ``K`` the
+curvature limit. Every term is a constant matrix times ``Q`` (per piece, from its four control
+points), so value and gradient are exact and cheap; :func:`lbfgs` minimises it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from bgtui.core.curves import bezier, spline
+from bgtui.core.geometry.obstacles import LocalDistance
+
+
+@dataclass
+class Objective:
+    """Length plus ``weight * (clearance + curvature violations)`` of a B-spline, with gradient.
+
+    Length is 16-point Gauss-Legendre per piece (exact to rounding for the cubic pieces'
+    smooth speed, away from cusps). Constraints are checked at ``per_piece`` samples a piece.
+    """
+
+    n_ctrl: int
+    clear: LocalDistance
+    threshold: float  # required distance: clearance + margin
+    kmax: float | None
+    per_piece: int
+
+    def __post_init__(self) -> None:
+        gl_x, gl_w = np.polynomial.legendre.leggauss(16)
+        u_len = (gl_x + 1.0) / 2.0
+        u_con = np.linspace(0.0, 1.0, self.per_piece)
+        d1 = bezier.derivative_basis(3, u_len)
+        blocks = [d1, bezier.bernstein(3, u_con)]
+        if self.kmax is not None:
+            blocks += [bezier.derivative_basis(3, u_con),
+                       bezier.bernstein(1, u_con) @ spline.SECOND_DIFF]
+        basis = np.vstack(blocks)  # (S, 4): one piece's samples from its Bezier points
+        pieces = self.n_ctrl - 3
+        # per piece, samples from the four B-spline control points it depends on
+        self.w = basis[None] @ spline.local_extraction(self.n_ctrl)  # (K, S, 4)
+        self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
+        self.idx = np.arange(pieces)[:, None] + np.arange(4)[None, :]
+        self.wl = np.tile(gl_w / 2.0, pieces)
+        self.nl, self.nc = 16, self.per_piece
+
+    def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        y = self.w @ q[self.idx]  # (K, S, 2)
+        nl, nc = self.nl, self.nc
+        flat = lambda a: a.reshape(-1, 2)  # noqa: E731
+        return (y, flat(y[:, :nl]), flat(y[:, nl : nl + nc]),
+                flat(y[:, nl + nc : nl + 2 * nc]), flat(y[:, nl + 2 * nc :]))
+
+    def length(self, q: np.ndarray) -> float:
+        _, v, _, _, _ = self._parts(q)
+        return float(np.hypot(v[:, 0], v[:, 1]) @ self.wl)
+
+    def violation(self, q: np.ndarray) -> tuple[float, float, int]:
+        """(sum of squared clearance shortfalls, sum of squared curvature excesses, number of
+        samples violating either)."""
+        _, _, pts, p1, p2 = self._parts(q)
+        d, _, _ = self.clear.active(pts, self.threshold)
+        short = np.maximum(self.threshold - d, 0.0)
+        bad = short > 0
+        k = 0.0
+        if self.kmax is not None:
+            excess = np.maximum(np.abs(_kappa(p1, p2)[0]) - self.kmax, 0.0)
+            k = float(excess @ excess)
+            bad |= excess > 0
+        return float(short @ short), k, int(bad.sum())
+
+    def value_grad(self, q: np.ndarray, weight: float,
+                   kweight: float) -> tuple[float, np.ndarray]:
+        y, v, pts, p1, p2 = self._parts(q)
+        pieces, nl, nc = len(y), self.nl, self.nc
+        gy = np.zeros_like(y)
+        sp = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
+        f = float(sp @ self.wl)
+        gy[:, :nl] = (v * (self.wl / sp)[:, None]).reshape(pieces, nl, 2)
+        d, act, dg = self.clear.active(pts, self.threshold)
+        if len(act):
+            short = self.threshold - d[act]
+            f += weight * float(short @ short)
+            gc = np.zeros((pieces * nc, 2))
+            gc[act] = (-2.0 * weight * short)[:, None] * dg
+            gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
+        if self.kmax is not None:
+            kap, cross, s2 = _kappa(p1, p2)
+            ex = np.maximum(np.abs(kap) - self.kmax, 0.0)
+            hot = np.flatnonzero(ex)
+            if len(hot):
+                e, c, s, a1, a2 = ex[hot], cross[hot], s2[hot], p1[hot], p2[hot]
+                f += kweight * float(e @ e)
+                coef = (2.0 * kweight * e * np.sign(kap[hot]))[:, None]
+                s15 = s[:, None] ** 1.5
+                g1 = np.zeros((pieces * nc, 2))
+                g2 = np.zeros((pieces * nc, 2))
+                g1[hot] = coef * (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
+                                  - 3.0 * (c / s**2.5)[:, None] * a1)
+                g2[hot] = coef * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
+                gy[:, nl + nc : nl + 2 * nc] = g1.reshape(pieces, nc, 2)
+                gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
+        gw = self.wt @ gy  # (K, 4, 2)
+        g = np.zeros((self.n_ctrl, 2))
+        for j in range(4):
+            g[j : j + pieces] += gw[:, j]
+        return f, g
+
+
+def _kappa(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signed curvature (eq. 5), the cross product and the squared speed at samples."""
+    cross = p1[:, 0] * p2[:, 1] - p1[:, 1] * p2[:, 0]
+    s2 = np.maximum(p1[:, 0] ** 2 + p1[:, 1] ** 2, 1e-300)
+    return cross / s2**1.5, cross, s2
+
+
+def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
+          iters: int, memory: int = 8) -> tuple[np.ndarray, float]:
+    """Minimise ``fun`` (value, gradient) from ``x`` by L-BFGS with Armijo backtracking."""
+    f, g = fun(x)
+    s_hist: list[np.ndarray] = []
+    y_hist: list[np.ndarray] = []
+    for _ in range(iters):
+        # two-loop recursion
+        qv = g.copy()
+        alphas = []
+        for s, y in zip(reversed(s_hist), reversed(y_hist)):
+            rho = 1.0 / float(np.vdot(y, s))
+            a = rho * float(np.vdot(s, qv))
+            alphas.append((rho, a))
+            qv -= a * y
+        if s_hist:
+            gamma = float(np.vdot(s_hist[-1], y_hist[-1]) / np.vdot(y_hist[-1], y_hist[-1]))
+            qv *= gamma
+        else:
+            qv *= 1.0 / max(float(np.abs(g).max()), 1e-12)
+        for (rho, a), s, y in zip(reversed(alphas), s_hist, y_hist):
+            b = rho * float(np.vdot(y, qv))
+            qv += (a - b) * s
+        direction = -qv
+        slope = float(np.vdot(g, direction))
+        if slope >= 0:
+            direction, slope = -g, -float(np.vdot(g, g))
+            s_hist.clear()
+            y_hist.clear()
+        step = 1.0
+        for _ in range(30):
+            xn = x + step * direction
+            fn, gn = fun(xn)
+            if fn <= f + 1e-4 * step * slope:
+                break
+            step *= 0.5
+        else:
+            return x, f
+        s, y = xn - x, gn - g
+        if float(np.vdot(s, y)) > 1e-12:
+            s_hist.append(s)
+            y_hist.append(y)
+            if len(s_hist) > memory:
+                s_hist.pop(0)
+                y_hist.pop(0)
+        if f - fn < 1e-12 * max(1.0, abs(f)):
+            x, f, g = xn, fn, gn
+            break
+        x, f, g = xn, fn, gn
+    return x, f

@@ -1,0 +1,253 @@
+"""Path measurements batched over all pieces of one degree: length, samples, max |curvature|.
+
+A default plan on a big map is a composite of thousands of cubic pieces; measuring them one at a
+time in Python took seconds. Here every piece of one degree is one array ``(K, n + 1, 2)`` and
+each step is one vectorised evaluation over all of them. The methods of
+:class:`~bgtui.core.curves.bezier.Path` call these.
+
+* :func:`lengths` -- adaptive 16-point Gauss-Legendre per piece, cut at the speed's local minima
+  (the same rule as :func:`bezier.arc_length`: bisect until an interval and its halves agree to
+  ``rtol`` times the control polygon's length, intervals wider than 1/8 always split);
+* :func:`sample` -- points about ``spacing`` apart in arc length with exact arc length, heading
+  and signed curvature;
+* :func:`max_abs_curvature` -- a grid, then zooming in on each piece's peak; ``inf`` at a cusp or
+  where two pieces meet at an angle.
+"""
+
+from __future__ import annotations
+
+from math import comb
+
+import numpy as np
+
+from bgtui.core.curves import bezier
+
+
+def groups(segments: tuple[np.ndarray, ...]) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """``{points per piece: (indices, stacked control points)}``."""
+    by: dict[int, list[int]] = {}
+    for k, seg in enumerate(segments):
+        by.setdefault(len(seg), []).append(k)
+    return {m: (np.array(ks), np.stack([segments[k] for k in ks])) for m, ks in by.items()}
+
+
+def _eval(basis_deg: int, ctrl: np.ndarray, cid: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points of curves ``ctrl[cid]`` (degree ``basis_deg``) at parameters t, shape (J, 2).
+
+    Low degrees by Horner's rule on power-basis coefficients (far cheaper than powers of t and
+    stable on [0, 1] for these degrees), higher ones in the Bernstein basis.
+    """
+    if basis_deg <= 4:
+        coef = _power(ctrl)[cid]                           # (J, deg + 1, 2), lowest first
+        out = coef[:, basis_deg].copy()
+        tt = t[:, None]
+        for i in range(basis_deg - 1, -1, -1):
+            out *= tt
+            out += coef[:, i]
+        return out
+    b = bezier.bernstein(basis_deg, t)                     # (J, deg + 1)
+    return np.einsum("ji,jid->jd", b, ctrl[cid])
+
+
+def _power(ctrl: np.ndarray) -> np.ndarray:
+    """Power-basis coefficients (K, n + 1, 2), lowest degree first, of Bezier curves (K, n+1, 2)."""
+    n = ctrl.shape[1] - 1
+    m = np.zeros((n + 1, n + 1))
+    for i in range(n + 1):
+        for j in range(i, n + 1):
+            m[j, i] = comb(n, j) * comb(j, i) * (-1) ** (j - i)
+    return np.einsum("ji,kid->kjd", m, ctrl)
+
+
+def _kinks_cubic(ctrl: np.ndarray) -> list[np.ndarray]:
+    """Per cubic, the parameters in (0, 1) where the squared speed has a critical point."""
+    h = 3.0 * np.diff(ctrl, axis=1)                        # hodograph, quadratic Bezier
+    a = h[:, 0] - 2 * h[:, 1] + h[:, 2]                    # P'(t) = a t^2 + b t + c
+    b = 2 * (h[:, 1] - h[:, 0])
+    c = h[:, 0]
+    # d/dt |P'|^2 / 2 = (a.a) 2t^3 + 3 (a.b) t^2 + (b.b + 2 a.c) t + b.c
+    coef = np.stack([2 * np.einsum("kd,kd->k", a, a), 3 * np.einsum("kd,kd->k", a, b),
+                     np.einsum("kd,kd->k", b, b) + 2 * np.einsum("kd,kd->k", a, c),
+                     np.einsum("kd,kd->k", b, c)], axis=1)
+    scale = np.abs(coef).max(axis=1)
+    lead = np.abs(coef[:, 0]) > 1e-9 * np.where(scale > 0, scale, 1.0)
+    roots = np.full((len(ctrl), 3), np.nan, dtype=complex)
+    if lead.any():                       # true cubics: companion-matrix eigenvalues, batched
+        c = coef[lead] / coef[lead, :1]
+        comp = np.zeros((len(c), 3, 3))
+        comp[:, 0, :] = -c[:, 1:]
+        comp[:, 1, 0] = comp[:, 2, 1] = 1.0
+        roots[lead] = np.linalg.eigvals(comp)
+    for k in np.flatnonzero(~lead & (scale > 0)):       # lower degree: the few left, one by one
+        cf = coef[k]
+        nz = np.flatnonzero(np.abs(cf) > 1e-13 * scale[k])
+        cf = cf[nz[0]:]
+        if len(cf) >= 2:
+            r = np.roots(cf)
+            roots[k, : len(r)] = r
+    ok = (np.abs(roots.imag) < 1e-7) & (roots.real > 0) & (roots.real < 1)
+    return [np.sort(roots[k].real[ok[k]]) for k in range(len(ctrl))]
+
+
+def _gl(hodo: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """16-point Gauss-Legendre integrals of the speed of curves ``cid`` over [lo, hi]."""
+    x, w = bezier._GL_X, bezier._GL_W
+    t = (lo[:, None] + (hi - lo)[:, None] * x[None, :]).ravel()
+    v = _eval(hodo.shape[1] - 1, hodo, np.repeat(cid, len(x)), t)
+    sp = np.hypot(v[:, 0], v[:, 1]).reshape(len(lo), len(x))
+    return (sp @ w) * (hi - lo)
+
+
+def lengths(segments: tuple[np.ndarray, ...], rtol: float = 1e-10) -> np.ndarray:
+    """Arc length of every piece, shape (len(segments),)."""
+    out = np.zeros(len(segments))
+    for m, (idx, ctrl) in groups(segments).items():
+        if m == 2:
+            d = ctrl[:, 1] - ctrl[:, 0]
+            out[idx] = np.hypot(d[:, 0], d[:, 1])
+            continue
+        if m == 1:
+            continue
+        hodo = (m - 1) * np.diff(ctrl, axis=1)
+        kinks = (_kinks_cubic(ctrl) if m == 4
+                 else [np.array(bezier._speed_kinks(c)) for c in ctrl])
+        cid_l, lo_l, hi_l = [], [], []
+        for k, kk in enumerate(kinks):
+            cuts = np.concatenate([[0.0], kk, [1.0]])
+            cid_l.append(np.full(len(cuts) - 1, k))
+            lo_l.append(cuts[:-1])
+            hi_l.append(cuts[1:])
+        cid, lo, hi = np.concatenate(cid_l), np.concatenate(lo_l), np.concatenate(hi_l)
+        chord = np.abs(np.diff(ctrl, axis=1)).sum(axis=(1, 2))
+        tol = np.maximum(rtol * np.where(chord > 0, chord, 1.0), 1e-13)
+        whole = _gl(hodo, cid, lo, hi)
+        total = np.zeros(len(ctrl))
+        for _ in range(41):
+            mid = 0.5 * (lo + hi)
+            halves = _gl(hodo, np.concatenate([cid, cid]), np.concatenate([lo, mid]),
+                         np.concatenate([mid, hi]))
+            left, right = halves[: len(lo)], halves[len(lo):]
+            both = left + right
+            done = (hi - lo <= 0.125) & (np.abs(both - whole) <= tol[cid] * (hi - lo))
+            np.add.at(total, cid[done], both[done])
+            todo = ~done
+            if not todo.any():
+                break
+            cid, lo, mid, hi = cid[todo], lo[todo], mid[todo], hi[todo]
+            left, right = left[todo], right[todo]
+            cid = np.concatenate([cid, cid])
+            lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+            whole = np.concatenate([left, right])
+        else:
+            np.add.at(total, cid, whole)
+        out[idx] = total
+    return out
+
+
+def sample(segments: tuple[np.ndarray, ...], spacing: float,
+           min_per_segment: int = 8) -> dict[str, np.ndarray]:
+    """Samples along the path about ``spacing`` apart: s, x, y, heading, curvature.
+
+    Each piece gets ``max(min_per_segment, ceil(length / spacing) + 1)`` parameters nearly
+    equally spaced in arc length (inverting a dense trapezoid estimate), the first one of every
+    piece after the first dropped (it is the previous piece's last). ``s`` is exact arc length
+    (Gauss-Legendre between consecutive samples); curvature is 0 on straight pieces.
+    """
+    seg_len = lengths(segments)
+    offsets = np.concatenate([[0.0], np.cumsum(seg_len)])
+    counts = np.maximum(min_per_segment, np.ceil(seg_len / spacing).astype(np.int64) + 1)
+    per_piece: list[dict[str, np.ndarray] | None] = [None] * len(segments)
+    for m, (idx, ctrl) in groups(segments).items():
+        cnt = counts[idx]
+        dense_n = int(max(64, 8 * int(cnt.max())))
+        grid = np.linspace(0.0, 1.0, dense_n)
+        if m >= 2:
+            hodo = (m - 1) * np.diff(ctrl, axis=1)
+            v = np.einsum("ji,kid->kjd", bezier.bernstein(m - 2, grid), hodo)
+            sp = np.hypot(v[..., 0], v[..., 1])
+        else:
+            sp = np.zeros((len(idx), dense_n))
+        cum = np.concatenate([np.zeros((len(idx), 1)),
+                              np.cumsum(0.5 * (sp[:, 1:] + sp[:, :-1]) * np.diff(grid), axis=1)],
+                             axis=1)
+        for j, k in enumerate(idx.tolist()):
+            n = int(cnt[j])
+            if cum[j, -1] > 0:
+                t = np.interp(np.linspace(0.0, cum[j, -1], n), cum[j], grid)
+                t[0], t[-1] = 0.0, 1.0
+            else:
+                t = np.linspace(0.0, 1.0, n)
+            per_piece[k] = {"t": t}
+        # evaluate all of this group's samples at once
+        cid = np.concatenate([np.full(int(c), j) for j, c in enumerate(cnt)])
+        t_all = np.concatenate([per_piece[k]["t"] for k in idx.tolist()])
+        pts = _eval(m - 1, ctrl, cid, t_all)
+        if m >= 2:
+            d1 = _eval(m - 2, (m - 1) * np.diff(ctrl, axis=1), cid, t_all)
+        else:
+            d1 = np.zeros_like(pts)
+        if m >= 3:
+            h2 = (m - 1) * (m - 2) * np.diff(ctrl, n=2, axis=1)
+            d2 = _eval(m - 3, h2, cid, t_all)
+            cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+            s2 = d1[:, 0] ** 2 + d1[:, 1] ** 2
+            with np.errstate(divide="ignore", invalid="ignore"):
+                kap = np.where(s2 > 0, cross / s2**1.5, np.inf)
+        else:
+            kap = np.zeros(len(t_all))
+        # exact arc length between consecutive samples of a piece
+        first = np.r_[True, cid[1:] != cid[:-1]]
+        lo_t = np.where(first, t_all, np.r_[0.0, t_all[:-1]])
+        if m >= 2:
+            steps = _gl((m - 1) * np.diff(ctrl, axis=1), cid, lo_t, t_all)
+        else:
+            steps = np.zeros(len(t_all))
+        steps[first] = 0.0
+        bounds = np.r_[0, np.cumsum(cnt)]
+        for j, k in enumerate(idx.tolist()):
+            a, b = bounds[j], bounds[j + 1]
+            per_piece[k].update(x=pts[a:b, 0], y=pts[a:b, 1],
+                                heading=np.arctan2(d1[a:b, 1], d1[a:b, 0]), curvature=kap[a:b],
+                                s=offsets[k] + np.cumsum(steps[a:b]))
+    out: dict[str, list[np.ndarray]] = {key: [] for key in ("s", "x", "y", "heading", "curvature")}
+    for k, piece in enumerate(per_piece):
+        cut = slice(1, None) if k > 0 else slice(None)
+        for key in out:
+            out[key].append(piece[key][cut])
+    return {key: np.concatenate(v) for key, v in out.items()}
+
+
+def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
+                      rounds: int = 6) -> np.ndarray:
+    """max |kappa| of every piece (0 for straight pieces, inf at a cusp on the grid)."""
+    out = np.zeros(len(segments))
+    t = np.linspace(0.0, 1.0, grid)
+    for m, (idx, ctrl) in groups(segments).items():
+        if m < 3:
+            continue
+        k = np.abs(bezier.curvature(ctrl, t))              # (K, grid)
+        finite = np.isfinite(k).all(axis=1)
+        i = np.argmax(np.where(np.isfinite(k), k, -1.0), axis=1)
+        best = k[np.arange(len(idx)), i]
+        t0 = t[i]
+        h = np.full(len(idx), 1.0 / (grid - 1))
+        for _ in range(rounds):
+            tt = np.clip(t0[:, None] + h[:, None] * np.linspace(-1.0, 1.0, 33)[None, :], 0, 1)
+            b2 = bezier.bernstein(m - 2, tt.ravel()).reshape(len(idx), 33, m - 1)
+            b3 = bezier.bernstein(m - 3, tt.ravel()).reshape(len(idx), 33, m - 2)
+            h1 = (m - 1) * np.diff(ctrl, axis=1)
+            h2 = (m - 2) * np.diff(h1, axis=1)
+            d1 = np.einsum("kji,kid->kjd", b2, h1)
+            d2 = np.einsum("kji,kid->kjd", b3, h2)
+            cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+            s2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
+            with np.errstate(divide="ignore", invalid="ignore"):
+                kk = np.abs(np.where(s2 > 0, cross / s2**1.5, np.inf))
+            j = np.argmax(kk, axis=1)
+            val = kk[np.arange(len(idx)), j]
+            better = val > best
+            best = np.where(better, val, best)
+            t0 = np.where(better, tt[np.arange(len(idx)), j], t0)
+            h = h / 16.0
+        out[idx] = np.where(finite, best, np.inf)
+    return out

@@ -1,0 +1,115 @@
+"""Can a robot of radius R get from start to goal at all? Decided before any GA runs.
+
+In cell units. The answers are proofs, in the order a user needs them:
+
+* the start or goal is not farther than ``R`` from an obstacle or the border (exact distance);
+* start and goal lie in different pieces of the free space (the rectangle mesh's components:
+  closed squares, so a pinch does not join them);
+* with ``R > 0``: they lie in different pieces of the free space left by obstacles grown by a
+  staircase *inside* the robot's disk -- more room than the robot has, so no route exists.
+
+Each failure raises :class:`~bgtui.core.model.problem.PlanError` with one line that says what
+is too narrow and where, in the map's units (``unit`` per cell).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+
+import numpy as np
+
+from bgtui.core.geometry.workspace import Workspace
+from bgtui.core.model.problem import PlanError
+
+Point = tuple[float, float]
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.4g}"
+
+
+def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float = 1.0,
+          origin: Point = (0.0, 0.0)) -> Generator[str, None, None]:
+    """Raise PlanError if no path with clearance ``radius`` can join start and goal.
+
+    A generator yielding a short description before each step that may take a while.
+    """
+    def where(p: Point) -> str:
+        return f"({_fmt(p[0] * unit + origin[0])}, {_fmt(p[1] * unit + origin[1])})"
+
+    ends = np.array([start, goal], dtype=float)
+    dist, col, row = ws.obstacles.distance(ends)
+    for what, p, d, c, r in zip(("start", "goal"), (start, goal), dist, col, row):
+        if d <= radius:
+            near = "the map border" if c < 0 else f"occupied cell ({c},{r})"
+            if radius == 0:
+                raise PlanError(f"the {what} {where(p)} touches {near}")
+            raise PlanError(f"the {what} {where(p)} is {_fmt(d * unit)} from {near}; a robot "
+                            f"of radius {_fmt(radius * unit)} does not fit there")
+    yield "free space"
+    if not ws.connected(ws.mesh(), start, goal):
+        raise PlanError(f"the goal {where(goal)} is unreachable from the start {where(start)}: "
+                        f"no free connection between them")
+    if radius <= 0:
+        return
+    yield "room for the robot"
+    lattice, mesh = ws.grown("relaxed", radius)
+    if ws.connected(mesh, start, goal):
+        return
+    raise PlanError(_too_narrow(ws, start, goal, radius, where, unit))
+
+
+def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
+                unit: float) -> str:
+    """The message for a route that exists but is too narrow: how wide it gets, and where.
+
+    The widest route is bracketed by bisection on the radius with the same relaxed test (five
+    more lattices); its narrowest place is where the piece
+    of free space around the start, at a radius just too big, comes closest to the goal's.
+    """
+    lo, hi = 0.0, radius
+    for _ in range(5):
+        mid = 0.5 * (lo + hi)
+        _, mesh = ws.grown("relaxed", mid, keep=False)
+        if ws.connected(mesh, start, goal):
+            lo = mid
+        else:
+            hi = mid
+    _, mesh = ws.grown("relaxed", hi, keep=False)
+    labels = ws.components(mesh)
+    a = {labels[k] for k in mesh.rects_at(*start)}
+    b = {labels[k] for k in mesh.rects_at(*goal)}
+    spot = _closest_approach(mesh, labels, a, b)
+    at = f" near {where(spot)}" if spot is not None else ""
+    return (f"no route for a robot of radius {_fmt(radius * unit)}: the widest passage between "
+            f"the start {where(start)} and the goal {where(goal)} leaves room for a radius of "
+            f"about {_fmt(lo * unit)} at most{at}")
+
+
+def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]) -> Point | None:
+    """The midpoint of the closest pair of rectangles, one from components a and one from b."""
+    def boxes(which: set[int]) -> np.ndarray:
+        ks = [k for k in range(mesh.size) if labels[k] in which]
+        xs, ys = mesh.xs, mesh.ys
+        return np.array([[xs[mesh.x0[k]], ys[mesh.y0[k]], xs[mesh.x1[k]], ys[mesh.y1[k]]]
+                         for k in ks], dtype=float).reshape(-1, 4)
+    ba, bb = boxes(a), boxes(b)
+    if not len(ba) or not len(bb):
+        return None
+    best, spot = np.inf, None
+    for chunk in range(0, len(ba), 2048):
+        p = ba[chunk:chunk + 2048, None, :]
+        q = bb[None, :, :]
+        gx = np.maximum(np.maximum(q[..., 0] - p[..., 2], p[..., 0] - q[..., 2]), 0.0)
+        gy = np.maximum(np.maximum(q[..., 1] - p[..., 3], p[..., 1] - q[..., 3]), 0.0)
+        d = np.hypot(gx, gy)
+        i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+        if d[i, j] < best:
+            best = float(d[i, j])
+            pa, pb = ba[chunk + i], bb[j]
+            # nearest points of the two boxes, then their midpoint
+            ca = np.clip([(pb[0] + pb[2]) / 2, (pb[1] + pb[3]) / 2], pa[:2], pa[2:])
+            cb = np.clip(ca, pb[:2], pb[2:])
+            ca = np.clip(cb, pa[:2], pa[2:])
+            spot = (float((ca[0] + cb[0]) / 2), float((ca[1] + cb[1]) / 2))
+    return spot
