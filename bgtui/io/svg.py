@@ -310,17 +310,20 @@ def nice_ticks(lo: float, hi: float, count: int = 6, integer: bool = False
     """Axis ``(start, end, step, ticks)`` covering ``[lo, hi]`` with a 1, 2 or 5 x 10^k step
     giving about ``count`` intervals; ``start`` and ``end`` are multiples of ``step``.
 
-    An empty range (``lo == hi``) is widened by 10 % of the value (or 1 around 0) so that nothing
-    divides by zero; ``integer`` keeps the step at least 1 (generations).
+    An empty range (``lo == hi``, or one too narrow for floats to tell its ticks apart, such as
+    the constant objective of a straight path: 29.999999999999996 .. 30.0) is widened by 10 % of
+    the value (or 1 around 0) so that nothing divides by zero; ``integer`` keeps the step at
+    least 1 (generations).
     """
     lo, hi = float(lo), float(hi)
     if not (math.isfinite(lo) and math.isfinite(hi)):
         lo, hi = 0.0, 1.0
     if hi < lo:
         lo, hi = hi, lo
-    if hi == lo:
-        pad = abs(lo) * 0.1 or 1.0
-        lo, hi = lo - pad, hi + pad
+    if hi - lo <= 1e-9 * max(abs(lo), abs(hi)):
+        mid = (lo + hi) / 2
+        pad = abs(mid) * 0.1 or 1.0
+        lo, hi = mid - pad, mid + pad
     raw = (hi - lo) / max(count, 1)
     e = math.floor(math.log10(raw))
     m = next(m for m in (1, 2, 5, 10) if m * 10.0**e >= raw * (1 - 1e-9))
@@ -573,8 +576,8 @@ def curvature_svg(result: Any) -> str:
     kap = np.asarray(smp["curvature"], dtype=float)
     ok = np.isfinite(s) & np.isfinite(kap)
     guides: list[Guide] = []
-    limit = getattr(getattr(result, "config", None), "max_curvature", None)
-    if limit is not None and math.isfinite(float(limit)):
+    limit = _curvature_limit(result)
+    if limit is not None and math.isfinite(limit):
         guides += [Guide(float(limit), f"limit \u00b1{_figure(limit)}", color=ORANGE),
                    Guide(-float(limit), "", color=ORANGE)]
     cusp_s = s[np.isfinite(s) & ~np.isfinite(kap)]
@@ -599,6 +602,17 @@ def curvature_svg(result: Any) -> str:
     return line_chart([Series(s, kap, "", BLUE, 1.8)], title="Path curvature",
                       x_label="arc length s", y_label="curvature", guides=guides,
                       markers=markers, y_include=(0.0,))
+
+
+def _curvature_limit(result: Any) -> float | None:
+    """The run's curvature limit in map units, whether set as a number or as "cell"."""
+    if getattr(result, "curvature_limit", None) is not None:
+        return float(result.curvature_limit)          # the limit the engine held it to
+    config = getattr(result, "config", None)
+    if hasattr(config, "curvature_limit"):
+        return config.curvature_limit(result.problem.grid.cell_size)
+    limit = getattr(config, "max_curvature", None)
+    return None if limit is None else float(limit)
 
 
 def _svg_open(width: float, height: float) -> str:

@@ -335,3 +335,11 @@ def test_svg_module_imports_no_ui_or_plotting_library():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_nice_ticks_of_a_range_narrower_than_float_rounding_do_not_divide_by_zero():
+    # a straight path's objective: constant up to the last bit (found by the CLI fuzz test)
+    start, end, step, ticks = svg.nice_ticks(29.999999999999996, 30.0, count=5)
+    assert start < 29.999999999999996 and end > 30.0 and len(ticks) >= 2 and step > 0
+    chart = svg.line_chart([svg.Series([0, 1, 2], [29.999999999999996, 30.0, 30.0])])
+    assert chart.startswith("<svg")
