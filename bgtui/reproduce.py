@@ -22,6 +22,7 @@ from typing import Any, Sequence
 
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
+from bgtui.exits import CliError, Exit, OneLineParser
 from bgtui.core.model.problem import Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
@@ -72,8 +73,17 @@ def _summary(results) -> dict[str, Any]:
         "gap_median": statistics.median(r.gap for r in feas) if feas else None,
         "gap_max": max(r.gap for r in feas) if feas else None,
         "max_curvature_max": max(r.max_curvature for r in feas) if feas else None,
-        "time_median": statistics.median(r.timings["ga"] for r in results),
+        "time_median": statistics.median(r.timings.get("GA", 0.0) for r in results),
     }
+
+
+def _number(kind: type, option: str):
+    def conv(text: str):
+        try:
+            return kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} must be a number, got {text!r}")
+    return conv
 
 
 def _f(v: float | None, fmt: str = "{:.2f}") -> str:
@@ -114,15 +124,23 @@ def render(rows: list[dict[str, Any]], seeds: int, kmax: float) -> None:
     Console(highlight=False).print(t)
 
 
+SEEDS_MAX = 1000
+
+
 def main(argv: Sequence[str]) -> int:
-    ap = argparse.ArgumentParser(prog="bgtui reproduce", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", type=int, default=10, help="seeds per cell (default 10)")
-    ap.add_argument("--max-curvature", type=float, default=0.1, dest="kmax")
+    """``bgtui reproduce``; bad arguments raise a one-line CliError (exit 2)."""
+    ap = OneLineParser(prog="bgtui reproduce", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=_number(int, "--seeds"), default=10,
+                    help=f"seeds per cell, 1..{SEEDS_MAX} (default 10)")
+    ap.add_argument("--max-curvature", type=_number(float, "--max-curvature"), default=0.1,
+                    dest="kmax", help="the curvature limit of the last column (default 0.1)")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = ap.parse_args(list(argv))
-    if args.seeds < 1 or not (math.isfinite(args.kmax) and args.kmax > 0):
-        print("bgtui: error: --seeds must be >= 1 and --max-curvature > 0", file=sys.stderr)
-        return 2
+    if not 1 <= args.seeds <= SEEDS_MAX:
+        raise CliError(Exit.USAGE, f"--seeds must be an integer in 1..{SEEDS_MAX}, "
+                                   f"got {args.seeds}")
+    if not (math.isfinite(args.kmax) and args.kmax > 0):
+        raise CliError(Exit.USAGE, f"--max-curvature must be a number > 0, got {args.kmax!r}")
 
     def progress(msg: str) -> None:
         print(f"\r{msg:60s}", end="", file=sys.stderr, flush=True)

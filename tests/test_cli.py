@@ -144,3 +144,65 @@ def test_batch_as_a_real_process_imports_no_textual(tmp_path):
     assert "UI: []" in p.stderr
     assert json.loads(p.stdout)["out"] == str(out)
     assert json.loads(Path(out).read_text())["format"] == "bgtui.path/1"
+
+
+# -- issue 7: the command line as a careless user meets it ------------------------------------
+def bgtui(*argv, **kwargs):
+    kwargs.setdefault("stdin", subprocess.DEVNULL)
+    return subprocess.run([sys.executable, "-m", "bgtui", *argv], capture_output=True,
+                          text=True, timeout=60, **kwargs)
+
+
+@pytest.mark.parametrize("option", [["--start", "0"], ["--goal", "15"], ["--out", "x.json"],
+                                    ["--scen", "q.scen"], ["--svg", "x.svg"], ["--runs", "2"],
+                                    ["--strict"], ["--quiet"], ["--seed", "1"],
+                                    ["--algorithm", "paper"], ["--max-curvature", "0.1"]])
+def test_batch_options_without_batch_are_an_error(tmp_path, capsys, option):
+    code, out, err = run(capsys, PAPER, *option)
+    assert code == Exit.USAGE and out == ""
+    assert err == (f"bgtui: error: {option[0]} is a --batch option; add --batch to plan "
+                   f"headless (see bgtui --help)\n")
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_without_batch_and_without_a_terminal_nothing_starts(tmp_path):
+    p = bgtui(PAPER, "--start", "0", "--goal", "15", "--out", str(tmp_path / "x.json"))
+    assert p.returncode == Exit.USAGE and p.stdout == ""
+    assert "--start is a --batch option" in p.stderr
+    p = bgtui(PAPER)  # stdin and stdout are not terminals: the app must not draw into a pipe
+    assert p.returncode == Exit.USAGE and p.stdout == ""
+    assert p.stderr == ("bgtui: error: the app needs a terminal on stdin and stdout; for a "
+                        "script or a pipe use bgtui --batch\n")
+
+
+def test_help_documents_exit_codes_and_signals():
+    p = bgtui("--help")
+    text = " ".join(p.stdout.split())
+    assert p.returncode == 0
+    for words in ("5 cannot write output", "SIGHUP and SIGTERM remove any half-written file and "
+                  "exit 128 + the signal (130, 129, 143)", "exits 141 quietly",
+                  "random seed, 0..9223372036854775807"):
+        assert words in text
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--seeds", "x"], "--seeds must be a number, got 'x' (see bgtui reproduce --help)"),
+    (["--seeds", "0"], "--seeds must be an integer in 1..1000, got 0"),
+    (["--seeds", "1000000"], "--seeds must be an integer in 1..1000, got 1000000"),
+    (["--max-curvature", "-1"], "--max-curvature must be a number > 0, got -1.0"),
+    (["--bogus"], "unrecognized arguments: --bogus"),
+])
+def test_reproduce_errors_are_one_line(capsys, argv, words):
+    code, out, err = run(capsys, "reproduce", *argv)
+    assert code == Exit.USAGE and out == ""
+    assert len(err.splitlines()) == 1 and err.startswith("bgtui: error: ") and words in err
+
+
+def test_numbers_are_ascii_digits(tmp_path, capsys):
+    for option, value in (("--population", "1_0"), ("--generations", "\u0663"),
+                          ("--crossover", "0_5"), ("--mutation", "nan"), ("--penalty", "inf")):
+        code, _, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15", option,
+                           value, "--out", str(tmp_path / "p.json"))
+        assert code == Exit.USAGE
+        assert err.startswith(f"bgtui: error: {option} must be a")
+        assert f"got {value!r}" in err and len(err.splitlines()) == 1

@@ -31,7 +31,7 @@ from bgtui.io.document import MapDocument
 from bgtui.io.images import read_pgm
 from bgtui.io.jsonmap import JSON_FORMAT, read_json_document, read_json_map, write_json_map
 from bgtui.io.movingai import ScenQuery, read_movingai, read_scen, write_movingai
-from bgtui.io.reading import os_reason, read_text
+from bgtui.io.reading import os_reason, read_text, refuse_non_regular
 from bgtui.io.ros import load_ros, load_ros_document, write_ros
 
 __all__ = [
@@ -79,6 +79,7 @@ def load_document(path: PathLike) -> MapDocument:
     if ext == ".json":
         doc = _in_file(path, read_json_document, read_text(path), stem)
         return dataclasses.replace(doc, sources=(str(path),))
+    refuse_non_regular(path)
     raise MapError(f"{path}: unknown map format {ext or '(no extension)'!r} "
                    f"(bgtui reads .map, .yaml, .yml and .json)")
 

@@ -20,7 +20,8 @@ import stat
 
 from bgtui.core.model.grid import MapError
 
-__all__ = ["MAX_FILE_BYTES", "file_kind", "os_reason", "read_bytes", "read_text"]
+__all__ = ["MAX_FILE_BYTES", "file_kind", "os_reason", "read_bytes", "read_text",
+           "refuse_non_regular"]
 
 MAX_FILE_BYTES = 64 * 1024 * 1024
 
@@ -83,6 +84,16 @@ def read_bytes(path: str | os.PathLike[str], limit: int = MAX_FILE_BYTES) -> byt
         raise MapError(f"{path}: cannot read: {os_reason(exc)}") from None
     finally:
         os.close(fd)
+
+
+def refuse_non_regular(path: str | os.PathLike[str]) -> None:
+    """The MapError :func:`read_bytes` would give for an existing non-regular ``path``, if any
+    (so that a device with a name bgtui does not know is reported as a device)."""
+    kind = _kind(path)
+    if kind == "a directory":
+        raise MapError(f"{path}: cannot read: it is a directory")
+    if kind not in (None, "a regular file"):
+        raise MapError(f"{path}: cannot read: it is {kind}, not a regular file")
 
 
 def read_text(path: str | os.PathLike[str], limit: int = MAX_FILE_BYTES) -> str:

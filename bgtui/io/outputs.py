@@ -1,0 +1,218 @@
+"""Where a batch run's files go, checked before any planning so that a failure writes nothing.
+
+:func:`lay_out` names every file a run will write: one export per plan and, with ``--svg``, the
+plan picture and its two plots (``X.svg``, ``X.convergence.svg``, ``X.curvature.svg``). An
+output is a folder when there are several plans, when its argument ends with ``/``, or when it
+is an existing folder; exports in a folder are named ``<map>_<start>-<goal>_s<seed>.json`` and
+a query that the scenario repeats gets ``_2``, ``_3``, ... so every run's export survives. The
+map's name is made safe as a file name first (a JSON map's ``name`` could hold ``../``).
+
+:func:`check` then refuses, with one line naming the file (an :class:`OutputError`):
+
+* an output that is one of the inputs (the map, its image, the scenario), or that another
+  output would also write, compared by resolved path and by same-file identity (device and
+  inode), never by spelling;
+* an output that exists and is neither a regular file nor a character device (a FIFO would
+  block, a directory cannot be replaced); a character device such as ``/dev/null`` is written
+  into directly (see :mod:`bgtui.io.atomic`) and may be named more than once;
+* an output whose folder is missing, not a folder, or not writable.
+
+:func:`create_folders` makes the output folders, the only thing written before planning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+from bgtui.io.atomic import target_kind
+
+__all__ = ["Layout", "Output", "OutputError", "PlanFiles", "check", "create_folders",
+           "export_names", "lay_out", "safe_stem", "svg_files", "wants_folder"]
+
+PLOT_SUFFIXES = (".convergence.svg", ".curvature.svg")
+
+
+class OutputError(Exception):
+    """An output that cannot or must not be written; the message is one line."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Output:
+    path: Path
+    role: str  # how a message names it: "--out", "--svg", "the export", ...
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanFiles:
+    """The files of one plan: its export and, with --svg, its three pictures."""
+
+    export: Output
+    svgs: tuple[Output, ...] = ()
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    plans: list[PlanFiles]
+    folders: list[tuple[Path, str]]  # (folder, option) to create before anything is written
+
+    def outputs(self) -> list[Output]:
+        return [o for plan in self.plans for o in (plan.export, *plan.svgs)]
+
+
+def wants_folder(text: str) -> bool:
+    """Whether an output argument names a folder: a trailing separator or an existing folder."""
+    seps = tuple(s for s in (os.sep, os.altsep) if s)
+    return text.endswith(seps) or os.path.isdir(text)
+
+
+def safe_stem(name: str) -> str:
+    """``name`` as a file-name stem: separators, control and shell-hostile characters become
+    ``_``, no leading dot, at most 100 characters; ``map`` if nothing is left."""
+    stem = re.sub(r"[^\w.+-]", "_", name).lstrip(".")[:100]
+    return stem or "map"
+
+
+def export_names(stem: str, keys: Sequence[tuple[int, int, int]]) -> list[str]:
+    """File names for plans keyed (start cell, goal cell, seed), in order; repeats get _2, _3."""
+    seen: dict[tuple[int, int, int], int] = {}
+    names = []
+    for key in keys:
+        seen[key] = seen.get(key, 0) + 1
+        start, goal, seed = key
+        repeat = f"_{seen[key]}" if seen[key] > 1 else ""
+        names.append(f"{stem}_{start}-{goal}_s{seed}{repeat}.json")
+    return names
+
+
+def svg_files(svg: Path) -> tuple[Path, Path, Path]:
+    """The plan picture and its convergence and curvature plots; a device takes all three."""
+    if target_kind(svg) == "device":
+        return svg, svg, svg
+    base = svg.with_suffix("") if svg.suffix.lower() == ".svg" else svg
+    return (svg,) + tuple(base.with_name(base.name + s) for s in PLOT_SUFFIXES)  # type: ignore
+
+
+def lay_out(out: str, svg: str | None, stem: str,
+            keys: Sequence[tuple[int, int, int]]) -> Layout:
+    """Every file of a run of ``keys`` plans (see the module docstring)."""
+    many = len(keys) > 1
+    folders: list[tuple[Path, str]] = []
+    out_folder = many or wants_folder(out)
+    svg_folder = svg is not None and (many or wants_folder(svg))
+    if out_folder:
+        folders.append((Path(out), "--out"))
+        exports = [Output(Path(out) / name, "the export") for name in export_names(stem, keys)]
+    else:
+        exports = [Output(Path(out), "--out")]
+    if svg_folder:
+        folders.append((Path(svg), "--svg"))  # type: ignore[arg-type]
+    plans = []
+    for export in exports:
+        pictures: tuple[Output, ...] = ()
+        if svg is not None:
+            first = Path(svg) / (export.path.stem + ".svg") if svg_folder else Path(svg)
+            role = "the SVG" if svg_folder else "--svg"
+            plan_svg, conv, curv = svg_files(first)
+            pictures = (Output(plan_svg, role), Output(conv, f"{role}'s convergence plot"),
+                        Output(curv, f"{role}'s curvature plot"))
+        plans.append(PlanFiles(export, pictures))
+    return Layout(plans, folders)
+
+
+def check(layout: Layout, inputs: Sequence[tuple[str, str]]) -> None:
+    """Refuse a layout that would lose data or fail part-way; ``inputs`` are (path, role)."""
+    input_keys: dict[object, tuple[str, str]] = {}
+    for path, role in inputs:
+        for key in _identity(Path(path)):
+            input_keys.setdefault(key, (path, role))
+    written: dict[object, Output] = {}
+    for output in layout.outputs():
+        kind = target_kind(output.path)
+        for key in _identity(output.path):
+            if key in input_keys:
+                path, role = input_keys[key]
+                raise OutputError(f"{output.path}: {output.role} would overwrite {role} "
+                                  f"({path}); choose another output name")
+            if kind == "device":
+                continue
+            other = written.setdefault(key, output)
+            if other is not output:
+                raise OutputError(f"{output.path}: {output.role} and {other.role} would both "
+                                  f"write this file; give them different names")
+    for folder, option in layout.folders:
+        _check_folder(folder, option)
+    in_folders = {folder for folder, _ in layout.folders}
+    for output in layout.outputs():
+        _check_file(output, checked_parent=output.path.parent in in_folders)
+
+
+def create_folders(layout: Layout) -> None:
+    """Make the output folders (after :func:`check`); OutputError if one cannot be made."""
+    for folder, option in layout.folders:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"{folder}: cannot create the {option} folder: "
+                              f"{exc.strerror or exc}") from None
+
+
+def _identity(path: Path) -> list[object]:
+    """Keys that are equal for two names of one file: the resolved path, and for an existing
+    file its (device, inode)."""
+    keys: list[object] = [os.path.normcase(os.path.realpath(path))]
+    try:
+        info = os.stat(path)
+        keys.append((info.st_dev, info.st_ino))
+    except OSError:
+        pass
+    return keys
+
+
+def _check_folder(folder: Path, option: str) -> None:
+    if folder.exists():
+        if not folder.is_dir():
+            raise OutputError(f"{folder}: {option} must be a folder here (several plans, or a "
+                              f"name ending in '/'), but it is {_kind(folder)}")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise OutputError(f"{folder}: cannot write into the {option} folder: "
+                              f"permission denied")
+        return
+    ancestor = folder.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"{folder}: cannot create the {option} folder: {ancestor} is "
+                          f"{_kind(ancestor)}")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise OutputError(f"{folder}: cannot create the {option} folder: permission denied "
+                          f"in {ancestor}")
+
+
+def _check_file(output: Output, checked_parent: bool) -> None:
+    kind = target_kind(output.path)
+    if kind == "a directory":
+        raise OutputError(f"{output.path}: {output.role} is a folder; give a file name")
+    if kind not in ("new", "file", "device"):
+        raise OutputError(f"{output.path}: {output.role} is {kind}, not a regular file; bgtui "
+                          f"writes regular files and character devices such as /dev/null only")
+    if checked_parent or kind == "device":
+        return
+    parent = output.path.parent
+    if not parent.exists():
+        raise OutputError(f"{output.path}: cannot write {output.role}: no such folder "
+                          f"{parent}")
+    if not parent.is_dir():
+        raise OutputError(f"{output.path}: cannot write {output.role}: {parent} is "
+                          f"{_kind(parent)}")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"{output.path}: cannot write {output.role}: permission denied in "
+                          f"{parent}")
+
+
+def _kind(path: Path) -> str:
+    kind = target_kind(path)
+    return {"file": "a file", "device": "a character device", "new": "missing"}.get(kind, kind)

@@ -1,0 +1,113 @@
+"""Output layout and checks (bgtui.io.outputs): nothing lost, nothing half-done."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from bgtui.io.outputs import (
+    OutputError,
+    check,
+    create_folders,
+    export_names,
+    lay_out,
+    safe_stem,
+    svg_files,
+    wants_folder,
+)
+
+
+def paths(layout) -> list[str]:
+    return [str(o.path) for o in layout.outputs()]
+
+
+def test_one_plan_writes_the_named_file_and_its_three_pictures(tmp_path):
+    layout = lay_out(str(tmp_path / "p.json"), str(tmp_path / "pic.svg"), "m", [(0, 15, 1)])
+    assert paths(layout) == [str(tmp_path / n) for n in
+                             ("p.json", "pic.svg", "pic.convergence.svg", "pic.curvature.svg")]
+    assert layout.folders == []
+
+
+def test_several_plans_or_a_trailing_slash_mean_a_folder(tmp_path):
+    many = lay_out(str(tmp_path / "runs"), None, "m", [(0, 15, 0), (0, 15, 1)])
+    assert paths(many) == [str(tmp_path / "runs" / "m_0-15_s0.json"),
+                           str(tmp_path / "runs" / "m_0-15_s1.json")]
+    slash = lay_out(str(tmp_path / "new") + "/", str(tmp_path / "pics") + "/", "m", [(3, 4, 7)])
+    assert paths(slash)[:2] == [str(tmp_path / "new" / "m_3-4_s7.json"),
+                                str(tmp_path / "pics" / "m_3-4_s7.svg")]
+    assert [f for f, _ in slash.folders] == [tmp_path / "new", tmp_path / "pics"]
+    assert wants_folder(str(tmp_path)) and not wants_folder(str(tmp_path / "x"))
+
+
+def test_repeated_queries_get_distinct_names():
+    assert export_names("m", [(0, 15, 0), (0, 15, 0), (1, 2, 0), (0, 15, 0)]) == [
+        "m_0-15_s0.json", "m_0-15_s0_2.json", "m_1-2_s0.json", "m_0-15_s0_3.json"]
+
+
+def test_a_map_name_cannot_leave_the_output_folder():
+    assert safe_stem("../../etc/passwd") == "_.._etc_passwd"
+    assert safe_stem("a b\x00c\\d") == "a_b_c_d"
+    assert safe_stem("...") == "map" and safe_stem("") == "map"
+    assert safe_stem("карта-1.2") == "карта-1.2"
+
+
+def test_an_output_that_is_an_input_is_refused_by_identity_not_spelling(tmp_path):
+    m = tmp_path / "m.map"
+    m.write_text("x")
+    (tmp_path / "sub").mkdir()
+    spelled = str(tmp_path / "sub" / ".." / "m.map")
+    with pytest.raises(OutputError, match=r"--out would overwrite the map file"):
+        check(lay_out(spelled, None, "m", [(0, 1, 0)]), [(str(m), "the map file")])
+    os.link(m, tmp_path / "hard.map")
+    (tmp_path / "soft.map").symlink_to(m)
+    for other in ("hard.map", "soft.map"):
+        with pytest.raises(OutputError, match=r"would overwrite the map file"):
+            check(lay_out(str(tmp_path / other), None, "m", [(0, 1, 0)]),
+                  [(str(m), "the map file")])
+    with pytest.raises(OutputError, match=r"--svg's curvature plot would overwrite the scen"):
+        check(lay_out(str(tmp_path / "p.json"), str(tmp_path / "a.svg"), "m", [(0, 1, 0)]),
+              [(str(tmp_path / "a.curvature.svg"), "the scenario file")])
+
+
+def test_two_outputs_on_one_file_are_refused(tmp_path):
+    with pytest.raises(OutputError) as err:
+        check(lay_out(str(tmp_path / "p.json"), str(tmp_path / "p.json"), "m", [(0, 1, 0)]), [])
+    assert str(err.value) == (f"{tmp_path / 'p.json'}: --svg and --out would both write this "
+                              f"file; give them different names")
+    with pytest.raises(OutputError, match="--svg's convergence plot and --out"):
+        check(lay_out(str(tmp_path / "x.convergence.svg"), str(tmp_path / "x.svg"), "m",
+                      [(0, 1, 0)]), [])
+
+
+def test_a_device_is_an_acceptable_output_even_twice():
+    layout = lay_out("/dev/null", "/dev/null", "m", [(0, 1, 0)])
+    assert svg_files(Path("/dev/null")) == (Path("/dev/null"),) * 3
+    check(layout, [])
+
+
+def test_fifos_and_folders_and_missing_folders_are_refused_up_front(tmp_path):
+    os.mkfifo(tmp_path / "fifo.json")
+    with pytest.raises(OutputError, match=r"fifo\.json: --out is a FIFO \(named pipe\), not a "
+                                          r"regular file"):
+        check(lay_out(str(tmp_path / "fifo.json"), None, "m", [(0, 1, 0)]), [])
+    with pytest.raises(OutputError, match=r"x\.svg: cannot write --svg: no such folder"):
+        check(lay_out(str(tmp_path / "p.json"), str(tmp_path / "nope" / "x.svg"), "m",
+                      [(0, 1, 0)]), [])
+    (tmp_path / "file").write_text("")
+    with pytest.raises(OutputError, match=r"--out must be a folder here .* but it is a file"):
+        check(lay_out(str(tmp_path / "file"), None, "m", [(0, 1, 0), (0, 1, 1)]), [])
+    with pytest.raises(OutputError, match=r"cannot create the --out folder: .*file is a file"):
+        check(lay_out(str(tmp_path / "file" / "runs"), None, "m", [(0, 1, 0), (0, 1, 1)]), [])
+    (tmp_path / "runs" / "m_0-1_s0.json").mkdir(parents=True)
+    with pytest.raises(OutputError, match=r"m_0-1_s0\.json: the export is a folder"):
+        check(lay_out(str(tmp_path / "runs"), None, "m", [(0, 1, 0), (0, 1, 1)]), [])
+
+
+def test_folders_are_created_only_when_asked(tmp_path):
+    layout = lay_out(str(tmp_path / "a" / "b") + "/", None, "m", [(0, 1, 0)])
+    check(layout, [])
+    assert not (tmp_path / "a").exists()
+    create_folders(layout)
+    assert (tmp_path / "a" / "b").is_dir()

@@ -1,0 +1,405 @@
+"""bgtui --batch under careless and hostile input (issue 7): nothing lost, nothing hangs, no
+traceback. In-process through main(argv) where that is enough; as a real process where the
+case is about the process (signals, pipes, FIFOs, terminals)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bgtui.cli import Exit, main
+from bgtui.io.bundled import path_of
+
+PAPER = str(path_of("paper_fig2.map"))
+EMPTY = str(path_of("empty16.map"))
+FAST = ["--algorithm", "paper", "--population", "20", "--generations", "5"]
+QUERY = ["--start", "0", "--goal", "15"]
+TIMEOUT = 60
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def bgtui(*argv, timeout=TIMEOUT, **kwargs):
+    """bgtui as a real process; never waits longer than ``timeout``."""
+    kwargs.setdefault("stdin", subprocess.DEVNULL)
+    kwargs.setdefault("capture_output", True)
+    return subprocess.run([sys.executable, "-m", "bgtui", *map(str, argv)], text=True,
+                          timeout=timeout, **kwargs)
+
+
+def one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def copy_map(tmp_path: Path, name: str = "m.map") -> Path:
+    target = tmp_path / name
+    target.write_bytes(Path(PAPER).read_bytes())
+    return target
+
+
+def leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.rglob("*.tmp"))
+
+
+# -- data loss --------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["m.map", "m.json"])
+def test_out_equal_to_the_map_is_refused_and_the_map_kept(tmp_path, capsys, name):
+    if name.endswith(".json"):
+        from bgtui.io.maps import load_document, save_document
+
+        save_document(load_document(PAPER), tmp_path / name)
+    else:
+        copy_map(tmp_path, name)
+    before = (tmp_path / name).read_bytes()
+    code, out, err = run(capsys, "--batch", tmp_path / name, *QUERY, *FAST,
+                         "--out", tmp_path / "." / name)
+    assert code == Exit.OUTPUT and out == ""
+    assert "would overwrite the map file" in one_line(err)
+    assert (tmp_path / name).read_bytes() == before
+
+
+def test_out_equal_to_the_scenario_or_to_the_svg_is_refused(tmp_path, capsys):
+    scen = tmp_path / "q.scen"
+    scen.write_text("version 1\n0\tm\t16\t16\t0\t15\t15\t15\t1\n")
+    code, _, err = run(capsys, "--batch", PAPER, "--scen", scen, *FAST, "--out", scen)
+    assert code == Exit.OUTPUT and "would overwrite the scenario file" in one_line(err)
+    assert scen.read_text().startswith("version 1")
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json",
+                       "--svg", tmp_path / "p.json")
+    assert code == Exit.OUTPUT and "--svg and --out would both write" in one_line(err)
+    assert list(tmp_path.iterdir()) == [scen]
+
+
+def test_a_hard_link_to_the_map_is_the_map(tmp_path, capsys):
+    m = copy_map(tmp_path)
+    os.link(m, tmp_path / "alias.map")
+    code, _, err = run(capsys, "--batch", m, *QUERY, *FAST, "--out", tmp_path / "alias.map")
+    assert code == Exit.OUTPUT and "would overwrite the map file" in one_line(err)
+    assert m.read_bytes() == Path(PAPER).read_bytes()
+
+
+def null_device(tmp_path: Path) -> Path:
+    """A character device to write into: a /dev/null of our own where we may make one (so a
+    wrong rename could only replace the copy), else /dev/null itself."""
+    try:
+        own = tmp_path / "null"
+        os.mknod(own, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+        return own
+    except (PermissionError, AttributeError, OSError):
+        return Path("/dev/null")
+
+
+def test_out_onto_a_character_device_writes_into_it(tmp_path, capsys):
+    device = null_device(tmp_path)
+    code, out, _ = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", device,
+                       "--svg", device, "--quiet")
+    assert code == Exit.OK and json.loads(out)["out"] == str(device)
+    assert device.is_char_device()
+    assert leftovers(tmp_path) == [] and sorted(os.listdir(tmp_path)) in ([], ["null"])
+
+
+def test_out_onto_a_fifo_is_refused_without_blocking(tmp_path):
+    os.mkfifo(tmp_path / "p.json")
+    p = bgtui("--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json")
+    assert p.returncode == Exit.OUTPUT and p.stdout == ""
+    assert one_line(p.stderr) == (f"bgtui: error: {tmp_path / 'p.json'}: --out is a FIFO (named "
+                                  f"pipe), not a regular file; bgtui writes regular files and "
+                                  f"character devices such as /dev/null only")
+    assert (tmp_path / "p.json").is_fifo()
+
+
+def test_a_repeated_query_keeps_both_exports(tmp_path, capsys):
+    scen = tmp_path / "twice.scen"
+    scen.write_text("version 1\n" + "0\tm\t16\t16\t0\t15\t15\t15\t1\n" * 2)
+    code, out, _ = run(capsys, "--batch", PAPER, "--scen", scen, *FAST, "--out",
+                       tmp_path / "o", "--quiet")
+    assert code == Exit.OK
+    outs = [json.loads(line)["out"] for line in out.splitlines()]
+    assert [Path(o).name for o in outs] == ["paper_fig2_0-15_s0.json",
+                                            "paper_fig2_0-15_s0_2.json"]
+    for o in outs:
+        assert json.loads(Path(o).read_text())["format"] == "bgtui.path/1"
+
+
+def test_a_trailing_slash_means_a_folder(tmp_path, capsys):
+    code, out, _ = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out",
+                       f"{tmp_path / 'newdir'}/", "--quiet")
+    assert code == Exit.OK
+    assert (tmp_path / "newdir").is_dir()
+    assert json.loads(out)["out"] == str(tmp_path / "newdir" / "paper_fig2_0-15_s0.json")
+    assert [p.name for p in (tmp_path / "newdir").iterdir()] == ["paper_fig2_0-15_s0.json"]
+
+
+def test_an_unwritable_svg_is_found_before_planning_and_nothing_is_written(tmp_path, capsys):
+    t0 = time.perf_counter()
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, "--algorithm", "paper",
+                         "--generations", "100000", "--out", tmp_path / "p.json",
+                         "--svg", tmp_path / "missing" / "p.svg")
+    assert code == Exit.OUTPUT and out == ""
+    assert one_line(err) == (f"bgtui: error: {tmp_path / 'missing' / 'p.svg'}: cannot write "
+                             f"--svg: no such folder {tmp_path / 'missing'}")
+    assert list(tmp_path.iterdir()) == []
+    assert time.perf_counter() - t0 < 5  # 100000 generations would take minutes
+
+
+def test_a_map_name_with_path_separators_stays_in_the_output_folder(tmp_path, capsys):
+    from bgtui.io.maps import load_document, save_document
+    import dataclasses
+
+    doc = load_document(PAPER)
+    evil = dataclasses.replace(doc, grid=doc.grid.with_name("../../escaped"))
+    save_document(evil, tmp_path / "evil.json")
+    code, out, _ = run(capsys, "--batch", tmp_path / "evil.json", *QUERY, *FAST, "--runs", "2",
+                       "--out", tmp_path / "o", "--quiet")
+    assert code == Exit.OK
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [
+        "_.._escaped_0-15_s0.json", "_.._escaped_0-15_s1.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["evil.json", "o"]
+
+
+def long_run(tmp_path: Path) -> subprocess.Popen:
+    """A batch that plans for minutes, started as its own process."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "bgtui", "--batch", PAPER, *QUERY, "--algorithm", "paper",
+         "--generations", "1000000", "--population", "200", "--runs", "3",
+         "--out", str(tmp_path / "runs")],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, Exit.TERMINATED),
+                                          (signal.SIGHUP, Exit.HANGUP),
+                                          (signal.SIGINT, Exit.INTERRUPTED)])
+def test_sigterm_and_sighup_end_a_run_like_ctrl_c(tmp_path, signum, code):
+    p = long_run(tmp_path)
+    deadline = time.monotonic() + TIMEOUT
+    while not (tmp_path / "runs").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)  # the folder is made once every check has passed: planning has begun
+    time.sleep(0.3)
+    p.send_signal(signum)
+    out, err = p.communicate(timeout=TIMEOUT)
+    assert p.returncode == code == 128 + signum
+    name = signal.Signals(signum).name
+    expected = "bgtui: interrupted" if signum == signal.SIGINT else f"bgtui: interrupted by {name}"
+    assert one_line(err) == expected and out == ""
+    assert list((tmp_path / "runs").iterdir()) == []
+
+
+def test_a_signal_during_the_export_write_removes_the_temp_file(tmp_path, capsys, monkeypatch):
+    from bgtui.io import atomic
+
+    real_fsync = os.fsync
+
+    def fsync_then_sigterm(fd):
+        real_fsync(fd)
+        if os.path.basename(os.readlink(f"/proc/self/fd/{fd}")).endswith(".tmp"):
+            os.kill(os.getpid(), signal.SIGTERM)  # arrives while the temp file exists
+
+    monkeypatch.setattr(atomic.os, "fsync", fsync_then_sigterm)
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out",
+                         tmp_path / "p.json")
+    assert code == Exit.TERMINATED
+    assert err.strip().splitlines()[-1] == "bgtui: interrupted by SIGTERM" and out == ""
+    assert list(tmp_path.iterdir()) == []
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # handlers are put back
+
+
+# -- hangs and unbounded work -----------------------------------------------------------------
+@pytest.mark.parametrize("make, what", [
+    (lambda d: os.mkfifo(d / "m.map") or d / "m.map", "it is a FIFO (named pipe)"),
+    (lambda d: (d / "m.map").symlink_to("/dev/zero") or d / "m.map",
+     "it is a character device"),
+    (lambda d: Path("/dev/zero"), "it is a character device"),
+    (lambda d: (d / "m.map").mkdir() or d / "m.map", "it is a directory"),
+])
+def test_a_map_that_is_not_a_regular_file_is_refused_without_hanging(tmp_path, make, what):
+    path = make(tmp_path)
+    p = bgtui("--batch", path, *QUERY, *FAST, "--out", tmp_path / "p.json", timeout=20)
+    assert p.returncode == Exit.INPUT
+    assert one_line(p.stderr).startswith(f"bgtui: error: {path}: cannot read: {what}")
+
+
+def test_a_fifo_scenario_is_refused_without_hanging(tmp_path):
+    os.mkfifo(tmp_path / "q.scen")
+    p = bgtui("--batch", PAPER, "--scen", tmp_path / "q.scen", *FAST, "--out", tmp_path / "o",
+              timeout=20)
+    assert p.returncode == Exit.INPUT and "it is a FIFO" in one_line(p.stderr)
+
+
+def test_a_map_over_the_size_limit_is_refused_by_its_size(tmp_path, capsys):
+    big = tmp_path / "big.map"
+    with open(big, "wb") as f:
+        f.truncate(64 * 1024 * 1024 + 1)
+    code, _, err = run(capsys, "--batch", big, *QUERY, "--out", tmp_path / "p.json")
+    assert code == Exit.INPUT
+    assert one_line(err).endswith("the file has 67,108,865 bytes, over the 64 MiB limit for "
+                                  "input files")
+
+
+def test_settings_that_need_absurd_memory_are_refused_up_front(capsys, tmp_path):
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, "--algorithm", "paper",
+                         "--population", "100000", "--samples", "100000",
+                         "--out", tmp_path / "p.json")
+    assert code == Exit.USAGE and out == ""
+    line = one_line(err)
+    assert line.startswith("bgtui: error: these settings need about 373 GiB of memory")
+    assert "more than this machine's" in line and line.endswith("lower --population or --samples")
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--runs", "100000000",
+                       "--out", tmp_path / "r")
+    assert code == Exit.USAGE
+    assert one_line(err) == ("bgtui: error: --runs must be an integer in 1..100000 (each run "
+                             "writes its own export), got 100000000")
+    assert list(tmp_path.iterdir()) == []
+
+
+# -- tracebacks and wrong answers -------------------------------------------------------------
+def test_a_closed_stdout_stops_quietly_with_every_export_complete(tmp_path):
+    p = subprocess.Popen([sys.executable, "-m", "bgtui", "--batch", PAPER, *QUERY, *FAST,
+                          "--runs", "4", "--out", str(tmp_path / "runs"), "--quiet"],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.close()  # the reader goes away before the first line, as `| head -0` would
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=TIMEOUT) == Exit.BROKEN_PIPE
+    assert err == ""
+    exports = sorted((tmp_path / "runs").iterdir())
+    assert 1 <= len(exports) < 4 and leftovers(tmp_path) == []
+    for e in exports:
+        assert json.loads(e.read_text())["format"] == "bgtui.path/1"
+
+
+def test_a_full_stdout_is_an_output_error(tmp_path):
+    with open("/dev/full", "w") as full:
+        p = bgtui("--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json", "--quiet",
+                  stdout=full, stderr=subprocess.PIPE, capture_output=False)
+    assert p.returncode == Exit.OUTPUT
+    assert one_line(p.stderr) == ("bgtui: error: stdout: cannot write the JSON lines: No space "
+                                  "left on device")
+
+
+@pytest.mark.parametrize("how", ["at exec (>&-)", "after start"])
+def test_a_closed_stdout_is_found_before_planning(tmp_path, how):
+    argv = ["--batch", PAPER, *QUERY, *FAST, "--out", str(tmp_path / "p.json")]
+    if how == "after start":
+        p = subprocess.run([sys.executable, "-c", "import os, sys; os.close(1); "
+                            "from bgtui.cli import main; sys.exit(main(sys.argv[1:]))", *argv],
+                           stdin=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                           timeout=TIMEOUT)
+    else:
+        p = subprocess.run([sys.executable, "-m", "bgtui", *argv], preexec_fn=lambda: os.close(1),
+                           stdin=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                           timeout=TIMEOUT)
+    assert p.returncode == Exit.OUTPUT
+    assert one_line(p.stderr) == ("bgtui: error: stdout is closed; --batch writes a JSON line "
+                                  "there for each plan")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("cell, code, words", [
+    ("a,b", Exit.USAGE, "--start must be a cell number or col,row (ASCII digits), got 'a,b'"),
+    ("1,", Exit.USAGE, "--start must be a cell number or col,row (ASCII digits), got '1,'"),
+    ("1_0", Exit.USAGE, "got '1_0'"),
+    ("\u0663", Exit.USAGE, "got '\u0663'"),
+    ("1,2,3", Exit.USAGE, "got '1,2,3'"),
+    ("300", Exit.QUERY, "--start '300': cell 300 is outside the 16x16 map"),
+    ("16,0", Exit.QUERY, "--start '16,0' is outside the 16x16 map"),
+    ("7", Exit.QUERY, "start cell 7 (7,0) is occupied"),
+])
+def test_a_malformed_cell_is_a_bad_argument_and_a_missing_one_an_impossible_query(
+        tmp_path, capsys, cell, code, words):
+    got, out, err = run(capsys, "--batch", PAPER, "--start", cell, "--goal", "15", *FAST,
+                        "--out", tmp_path / "p.json")
+    assert got == code and out == "" and words in one_line(err)
+
+
+def test_seed_states_its_real_range(tmp_path, capsys):
+    for seed in ("-1", "9223372036854775808"):
+        code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--seed", seed,
+                           "--out", tmp_path / "p.json")
+        assert code == Exit.USAGE
+        assert one_line(err) == (f"bgtui: error: --seed must be an integer in "
+                                 f"0..9223372036854775807, got {seed}")
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--seed", "9223372036854775807",
+                       "--runs", "2", "--out", tmp_path / "r")
+    assert code == Exit.USAGE and "needs seeds up to 9223372036854775808" in one_line(err)
+
+
+def test_strict_quiet_still_says_why(tmp_path, capsys):
+    code, out, err = run(capsys, "--batch", EMPTY, "--start", "0", "--goal", "255", *FAST,
+                         "--max-curvature", "0.000001", "--strict", "--quiet",
+                         "--out", tmp_path / "p.json")
+    assert code == Exit.INFEASIBLE and json.loads(out)["feasible"] is False
+    assert re.fullmatch(r"bgtui: --strict: 1 of 1 plans not certified feasible; first "
+                        r"0 -> 255 seed 0: max \|curvature\| [0-9.]+ is over the limit 1e-06",
+                        one_line(err))
+
+
+def test_a_curvature_failure_never_reads_clear(tmp_path, capsys):
+    code, _, err = run(capsys, "--batch", EMPTY, "--start", "0", "--goal", "255", *FAST,
+                       "--max-curvature", "0.000001", "--out", tmp_path / "p.json")
+    assert code == Exit.OK
+    line = one_line(err)
+    assert re.search(r"NOT feasible \(max \|curvature\| [0-9.]+ is over the limit 1e-06\);",
+                     line)
+    assert "clear" not in line
+
+
+def test_summary_prints_labels_and_file_names_literally(tmp_path, capsys):
+    folder = tmp_path / "[red]x"
+    folder.mkdir()
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", folder / "[b]p.json")
+    assert code == Exit.OK
+    line = one_line(err)
+    assert line.startswith("0 -> 15 [paper, seed 0]: feasible (clear); length ")
+    assert line.endswith(f"-> {folder / '[b]p.json'}")
+
+
+def test_a_movingai_header_that_counts_too_few_rows_is_a_warning(tmp_path, capsys):
+    short = tmp_path / "short.map"
+    short.write_text("type octile\nheight 2\nwidth 3\nmap\n...\n...\n.@.\n")
+    code, out, err = run(capsys, "--batch", short, "--start", "0", "--goal", "2", *FAST,
+                         "--out", tmp_path / "p.json", "--quiet")
+    assert code == Exit.OK and json.loads(out)["goal"] == 2
+    assert one_line(err) == (f"bgtui: warning: {short}: line 7: the header says height 2, but "
+                             f"a map row follows; only the first 2 rows are used")
+
+
+def test_a_folder_as_a_ros_image_is_not_not_found(tmp_path, capsys):
+    (tmp_path / "img.pgm").mkdir()
+    (tmp_path / "m.yaml").write_text("image: img.pgm\nresolution: 1\norigin: [0, 0, 0]\n")
+    code, _, err = run(capsys, "--batch", tmp_path / "m.yaml", *QUERY,
+                       "--out", tmp_path / "p.json")
+    assert code == Exit.INPUT
+    assert one_line(err) == f"bgtui: error: {tmp_path / 'img.pgm'}: cannot read: it is a directory"
+
+
+def test_an_internal_error_is_one_line_with_the_traceback_on_request(tmp_path, capsys,
+                                                                     monkeypatch):
+    from bgtui.core import engine
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(engine.Planner, "run_to_end", broken)
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--out", tmp_path / "p.json")
+    assert code == Exit.FAILURE
+    assert one_line(err) == ("bgtui: internal error: ZeroDivisionError: a bug (please report "
+                             "it; BGTUI_DEBUG=1 shows the traceback)")
+    monkeypatch.setenv("BGTUI_DEBUG", "1")
+    with pytest.raises(ZeroDivisionError):
+        main(["--batch", PAPER, *QUERY, "--out", str(tmp_path / "p.json")])
