@@ -95,7 +95,7 @@ class Change:
                 flat[self.cells] = ~flat[self.cells]
             grid = dataclasses.replace(grid, occupied=flat.reshape(grid.occupied.shape))
         side = 1 if forward else 0
-        return MapDocument(grid, self.start[side], self.goal[side])
+        return dataclasses.replace(doc, grid=grid, start=self.start[side], goal=self.goal[side])
 
 
 class MapEditor:
@@ -288,4 +288,4 @@ def placeable(doc: MapDocument) -> tuple[MapDocument, list[str]]:
         ends[which] = cell
     if not notes:
         return doc, notes
-    return MapDocument(grid, ends["start"], ends["goal"]), notes
+    return dataclasses.replace(doc, start=ends["start"], goal=ends["goal"]), notes

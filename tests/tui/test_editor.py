@@ -52,6 +52,17 @@ class TestHistory:
         assert changed == [] and not ed.can_undo and not ed.dirty
 
 
+    def test_edits_keep_what_the_file_said_about_itself(self):
+        """An edited document still names the files it came from (a save must not overwrite
+        them unknowingly) and what the reader noted."""
+        doc = MapDocument(Grid.empty(4, 3), warnings=("x.map: a note",), sources=("x.map",))
+        ed = MapEditor(doc, "x.map")
+        ed.toggle((1, 1))
+        ed.set_start((0, 0))
+        assert ed.doc.sources == ("x.map",) and ed.doc.warnings == ("x.map: a note",)
+        ed.undo()
+        assert ed.doc.sources == ("x.map",)
+
     def test_undo_inside_a_stroke_ends_it_first(self):
         """u while the mouse is still down undoes the stroke so far, and later moves of that
         stroke paint nothing."""

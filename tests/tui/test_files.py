@@ -375,6 +375,22 @@ class TestQueryOnAWall:
             assert any("goal" in n for n in notes(seen, "error"))  # nothing to plan yet
 
 
+    async def test_what_the_reader_noted_is_shown(self, paper, tmp_path):
+        """A MovingAI header that counts fewer rows than the file has: the map opens with the
+        rows the header counts, and the reader's warning is shown, not dropped."""
+        path = tmp_path / "short.map"
+        path.write_text("type octile\nheight 1\nwidth 2\nmap\n..\n.@\n")
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await open_path(pilot, path)
+            await settle(pilot, lambda: app.main.editor.path == str(path))
+            assert app.main.editor.grid.height == 1
+            assert notes(seen, "warning") == [
+                f"{path}: line 6: the header says height 1, but a map row follows; "
+                f"only the first row is used"]
+
+
 class TestBundledMap:
     """With no map argument the app opens the bundled paper map; the user's saves and exports
     go to the current folder, never into the package (issue 7)."""

@@ -9,8 +9,10 @@ does not load, a file that cannot be written) is a notification; nothing the use
   that takes long, or forever (a FIFO nobody writes to), never freezes the screen: keys, ctrl+q
   and escape (stop waiting) keep working. If the map was edited while it loaded, the unsaved
   edits question is asked again before it is replaced.
-* A start or goal that a file puts on a wall is left off, with a warning
-  (:func:`~bgtui.tui.editor.placeable`); the walls stay as the file says.
+* What the reader noted about the file (``MapDocument.warnings``: a MovingAI header that counts
+  fewer rows than the file has, say) is shown as a warning, and so is a start or goal that the
+  file puts on a wall, which is left off (:func:`~bgtui.tui.editor.placeable`); the walls stay
+  as the file says.
 * The bundled maps (the map ``bgtui`` opens with no argument) are not the user's files: saves and
   exports default to the current folder instead of theirs, so ``w`` never offers to overwrite
   one and nothing is written into the installed package.
@@ -39,7 +41,14 @@ if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
 
 T = TypeVar("T")
-NOTE_SECONDS = 15  # a warning about the file just opened stays up this long
+NOTE_SECONDS = 15  # warnings about the file just opened stay up this long
+
+
+def as_opened(doc: MapDocument) -> tuple[MapDocument, list[str]]:
+    """The document as the editor takes it from a file, and the notes the user should read:
+    the reader's warnings, then any start or goal left off (see placeable)."""
+    doc, left_off = placeable(doc)
+    return doc, [*doc.warnings, *left_off]
 
 
 def is_bundled(path: str | os.PathLike[str]) -> bool:
@@ -186,16 +195,16 @@ class FileActions:
             self._opened(doc, path)
 
     def _opened(self, doc: MapDocument, path: str) -> None:
-        doc, notes = placeable(doc)
+        doc, notes = as_opened(doc)
         self._replace_document(doc, path)
         self.notify(f"opened {path}")
-        self.say_left_off(notes, path)
+        self.say_notes(notes, path)
 
-    def say_left_off(self, notes: list[str], path: str | None) -> None:
-        """Warn about a start or goal of the file that was left off (see placeable)."""
+    def say_notes(self, notes: list[str], path: str | None) -> None:
+        """Warn about what opening the map's file noted (see as_opened)."""
         if notes:
             name = FsPath(path).name if path else "the map"
-            self.notify("\n".join(notes), severity="warning", title=f"{name}: check the query",
+            self.notify("\n".join(notes), severity="warning", title=f"{name}: check the map",
                         timeout=NOTE_SECONDS)
 
     def open_failed(self, message: str) -> None:

@@ -23,10 +23,10 @@ from textual.worker import Worker, WorkerState, get_current_worker
 from bgtui.core.model.config import ConfigError, PlanConfig
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.maps import MapDocument
-from bgtui.tui.editor import EditRefused, MapEditor, placeable
+from bgtui.tui.editor import EditRefused, MapEditor
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.planning import Ticket, drive, failure_text
-from bgtui.tui.screens.files import FileActions
+from bgtui.tui.screens.files import FileActions, as_opened
 from bgtui.tui.screens.help import HelpScreen
 from bgtui.tui.widgets.grid_view import GridView
 from bgtui.tui.widgets.params import ParamsPanel
@@ -68,7 +68,7 @@ class MainScreen(FileActions, Screen):
     def __init__(self, doc: MapDocument, path: str | None, *,
                  clock: Callable[[], float] = time.monotonic, cursor_blink: bool = True) -> None:
         super().__init__()
-        doc, self._left_off = placeable(doc)
+        doc, self._load_notes = as_opened(doc)
         self.editor = MapEditor(doc, path)
         self._clock = clock
         self._cursor_blink = cursor_blink
@@ -110,7 +110,7 @@ class MainScreen(FileActions, Screen):
         self._update_title()
         self._show_cursor()
         self.status.set_run("ready: s start, g goal, r run, ? help")
-        self.say_left_off(self._left_off, self.editor.path)
+        self.say_notes(self._load_notes, self.editor.path)
 
     def on_resize(self, event) -> None:
         self._layout_for(event.size.width, event.size.height)
