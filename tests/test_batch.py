@@ -403,3 +403,27 @@ def test_an_internal_error_is_one_line_with_the_traceback_on_request(tmp_path, c
     monkeypatch.setenv("BGTUI_DEBUG", "1")
     with pytest.raises(ZeroDivisionError):
         main(["--batch", PAPER, *QUERY, "--out", str(tmp_path / "p.json")])
+
+
+def test_the_ros_image_is_an_input_too(tmp_path, capsys):
+    from bgtui.io.maps import load_document
+    from bgtui.io.ros import write_ros
+
+    write_ros(load_document(PAPER).grid, tmp_path / "m.yaml")
+    before = (tmp_path / "m.pgm").read_bytes()
+    code, _, err = run(capsys, "--batch", tmp_path / "m.yaml", *QUERY, *FAST,
+                       "--out", tmp_path / "m.pgm")
+    assert code == Exit.OUTPUT
+    assert one_line(err) == (f"bgtui: error: {tmp_path / 'm.pgm'}: --out would overwrite the "
+                             f"map's image ({tmp_path / 'm.pgm'}); choose another output name")
+    assert (tmp_path / "m.pgm").read_bytes() == before
+
+
+def test_a_movingai_batch_imports_neither_pyyaml_nor_pillow(tmp_path):
+    code = ("import sys; from bgtui.cli import main; rc = main(sys.argv[1:]);"
+            "print(sorted(m for m in ('yaml', 'PIL') if m in sys.modules), file=sys.stderr);"
+            "raise SystemExit(rc)")
+    p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, *QUERY, *FAST, "--quiet",
+                        "--out", str(tmp_path / "p.json")], capture_output=True, text=True,
+                       timeout=TIMEOUT)
+    assert p.returncode == 0 and p.stderr.strip() == "[]"
