@@ -12,7 +12,6 @@ points), so value and gradient are exact and cheap; :func:`lbfgs` minimises it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -21,37 +20,48 @@ from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry.obstacles import LocalDistance
 
 
-@dataclass
 class Objective:
     """Length plus ``weight * (clearance + curvature violations)`` of a B-spline, with gradient.
 
-    Length is 16-point Gauss-Legendre per piece (exact to rounding for the cubic pieces'
-    smooth speed, away from cusps). Constraints are checked at ``per_piece`` samples a piece.
+    Only the pieces listed in ``pieces`` are evaluated (default: all), so a polish that moves a
+    few control points pays for the pieces they bend, not for the whole path; the rest of the
+    length is a constant. ``threshold`` (required distance: clearance plus margin) and ``kmax``
+    may be per piece. Length is 16-point Gauss-Legendre per piece (exact to rounding for the
+    cubic pieces' smooth speed, away from cusps); constraints hold at ``per_piece`` samples.
     """
 
-    n_ctrl: int
-    clear: LocalDistance
-    threshold: float  # required distance: clearance + margin
-    kmax: float | None
-    per_piece: int
-
-    def __post_init__(self) -> None:
+    def __init__(self, n_ctrl: int, clear: LocalDistance, threshold: float | np.ndarray,
+                 kmax: float | np.ndarray | None, per_piece: int,
+                 pieces: np.ndarray | None = None) -> None:
+        self.n_ctrl = n_ctrl
+        self.clear = clear
+        total = n_ctrl - 3
+        self.pieces = np.arange(total) if pieces is None else np.asarray(pieces, dtype=np.int64)
+        k = len(self.pieces)
+        self.per_piece = per_piece
+        self.threshold = np.broadcast_to(np.asarray(threshold, dtype=float), (total,))[
+            self.pieces].repeat(per_piece)
+        if kmax is None:
+            self.kmax = None
+            self.kvec = None
+        else:
+            kv = np.broadcast_to(np.asarray(kmax, dtype=float), (total,))[self.pieces]
+            self.kmax = float(kv.min())
+            self.kvec = kv.repeat(per_piece)
         gl_x, gl_w = np.polynomial.legendre.leggauss(16)
         u_len = (gl_x + 1.0) / 2.0
-        u_con = np.linspace(0.0, 1.0, self.per_piece)
-        d1 = bezier.derivative_basis(3, u_len)
-        blocks = [d1, bezier.bernstein(3, u_con)]
-        if self.kmax is not None:
+        u_con = np.linspace(0.0, 1.0, per_piece)
+        blocks = [bezier.derivative_basis(3, u_len), bezier.bernstein(3, u_con)]
+        if kmax is not None:
             blocks += [bezier.derivative_basis(3, u_con),
                        bezier.bernstein(1, u_con) @ spline.SECOND_DIFF]
         basis = np.vstack(blocks)  # (S, 4): one piece's samples from its Bezier points
-        pieces = self.n_ctrl - 3
         # per piece, samples from the four B-spline control points it depends on
-        self.w = basis[None] @ spline.local_extraction(self.n_ctrl)  # (K, S, 4)
+        self.w = basis[None] @ spline.local_extraction(n_ctrl)[self.pieces]  # (K, S, 4)
         self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
-        self.idx = np.arange(pieces)[:, None] + np.arange(4)[None, :]
-        self.wl = np.tile(gl_w / 2.0, pieces)
-        self.nl, self.nc = 16, self.per_piece
+        self.idx = self.pieces[:, None] + np.arange(4)[None, :]
+        self.wl = np.tile(gl_w / 2.0, k)
+        self.nl, self.nc = 16, per_piece
 
     def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         y = self.w @ q[self.idx]  # (K, S, 2)
@@ -61,6 +71,7 @@ class Objective:
                 flat(y[:, nl + nc : nl + 2 * nc]), flat(y[:, nl + 2 * nc :]))
 
     def length(self, q: np.ndarray) -> float:
+        """Length of the evaluated pieces."""
         _, v, _, _, _ = self._parts(q)
         return float(np.hypot(v[:, 0], v[:, 1]) @ self.wl)
 
@@ -72,8 +83,8 @@ class Objective:
         short = np.maximum(self.threshold - d, 0.0)
         bad = short > 0
         k = 0.0
-        if self.kmax is not None:
-            excess = np.maximum(np.abs(_kappa(p1, p2)[0]) - self.kmax, 0.0)
+        if self.kvec is not None:
+            excess = np.maximum(np.abs(_kappa(p1, p2)[0]) - self.kvec, 0.0)
             k = float(excess @ excess)
             bad |= excess > 0
         return float(short @ short), k, int(bad.sum())
@@ -88,14 +99,14 @@ class Objective:
         gy[:, :nl] = (v * (self.wl / sp)[:, None]).reshape(pieces, nl, 2)
         d, act, dg = self.clear.active(pts, self.threshold)
         if len(act):
-            short = self.threshold - d[act]
+            short = self.threshold[act] - d[act]
             f += weight * float(short @ short)
             gc = np.zeros((pieces * nc, 2))
             gc[act] = (-2.0 * weight * short)[:, None] * dg
             gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
-        if self.kmax is not None:
+        if self.kvec is not None:
             kap, cross, s2 = _kappa(p1, p2)
-            ex = np.maximum(np.abs(kap) - self.kmax, 0.0)
+            ex = np.maximum(np.abs(kap) - self.kvec, 0.0)
             hot = np.flatnonzero(ex)
             if len(hot):
                 e, c, s, a1, a2 = ex[hot], cross[hot], s2[hot], p1[hot], p2[hot]
@@ -111,8 +122,8 @@ class Objective:
                 gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
         gw = self.wt @ gy  # (K, 4, 2)
         g = np.zeros((self.n_ctrl, 2))
-        for j in range(4):
-            g[j : j + pieces] += gw[:, j]
+        for j in range(4):                 # pieces are distinct, so each column's rows are too
+            g[self.idx[:, j]] += gw[:, j]
         return f, g
 
 

@@ -59,8 +59,16 @@ def corner_polygon(waypoints: np.ndarray, spacing: float = 1.0, corner: float = 
     return _at_least_four(_dedupe(np.array(pts)))
 
 
-def _dedupe(pts: np.ndarray) -> np.ndarray:
-    keep = np.r_[True, np.hypot(*np.diff(pts, axis=0).T) > 1e-9]
+def _dedupe(pts: np.ndarray, gap: float = 1e-9) -> np.ndarray:
+    """Drop points closer than ``gap`` to the last one kept (never the first or the last)."""
+    keep = [0]
+    for i in range(1, len(pts) - 1):
+        if float(np.hypot(*(pts[i] - pts[keep[-1]]))) > gap:
+            keep.append(i)
+    if len(pts) > 1:
+        if len(keep) > 1 and float(np.hypot(*(pts[-1] - pts[keep[-1]]))) <= gap:
+            keep.pop()
+        keep.append(len(pts) - 1)
     return pts[keep]
 
 
@@ -271,12 +279,16 @@ def polygon_along(pieces: list[tuple], leg_step: float = _LEG_STEP,
             _, c, a, b, sigma = p
             swept = _arc_angle(c, a, b, sigma)
             r = float(np.hypot(*(a - c)))
-            n = max(int(math.ceil(swept / arc_step)), 2)
+            n = int(math.ceil(swept / arc_step - 1e-9))
+            if n < 2 and swept * r < 0.5 * leg_step:    # a slight bend: one point will do
+                pts.append(b)
+                continue
+            n = max(n, 2)
             t0 = math.atan2(a[1] - c[1], a[0] - c[0])
             for j in range(1, n + 1):
                 ang = t0 + sigma * swept * j / n
                 pts.append(c + r * np.array([math.cos(ang), math.sin(ang)]))
-    return _at_least_four(_dedupe(np.array(pts)))
+    return _at_least_four(_dedupe(np.array(pts), 0.05 * leg_step))
 
 
 def _ramp(length: float, g0: float, g1: float, g: float) -> list[float]:

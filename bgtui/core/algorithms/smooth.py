@@ -44,31 +44,44 @@ from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import shortest
 from bgtui.core.records import Candidate, Phase, Step
 
-#: clearance margins (cells) tried in turn until the verdict accepts the polished curve
-MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4)
-#: the curvature limit's share used by the objective at each of those tries
-K_SHARE = (0.98, 0.96, 0.93, 0.9, 0.85)
+#: clearance margins (cells), widened in turn while the verdict finds a collision
+MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
+#: shares of the curvature limit the objective aims at, lowered in turn while the verdict finds
+#: the curvature too high (constraints hold at samples; the curve between them may bend more)
+K_SHARE = (0.99, 0.97, 0.94, 0.9, 0.85, 0.8)
+#: L-BFGS iterations of the final polish
+POLISH_ITERS = 150
 #: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
 SEED_SLACK = 1.1
+#: the seed keeps at least this clearance (cells), so its legs do not graze corners
+SEED_CLEARANCE = 0.05
 
 
 class Layout:
-    """Free variables of a control polygon: all but the end points, with a heading pinning the
-    second (second-last) point to the ray from the start (goal) along it (log distance free)."""
+    """Free variables of a control polygon: the points marked free (never the end points), with
+    a heading pinning the second (second-last) point to the ray from the start (goal) along it
+    (its log distance along the ray is the variable). Points not free keep their place in
+    ``base``."""
 
-    def __init__(self, q: np.ndarray, start_heading: float | None,
-                 goal_heading: float | None) -> None:
-        self.n = len(q)
-        self.q0, self.qn = q[0].copy(), q[-1].copy()
+    def __init__(self, base: np.ndarray, start_heading: float | None,
+                 goal_heading: float | None, free: np.ndarray | None = None) -> None:
+        self.n = len(base)
+        self.base = base.copy()
+        self.q0, self.qn = base[0].copy(), base[-1].copy()
         self.h0 = None if start_heading is None else np.array(
             [math.cos(start_heading), math.sin(start_heading)])
         self.h1 = None if goal_heading is None else np.array(
             [math.cos(goal_heading), math.sin(goal_heading)])
-        self.lo = 2 if self.h0 is not None else 1
-        self.hi = self.n - 2 if self.h1 is not None else self.n - 1
+        mask = np.ones(self.n, dtype=bool) if free is None else np.asarray(free, dtype=bool).copy()
+        mask[0] = mask[-1] = False
+        if self.h0 is not None:
+            mask[1] = False
+        if self.h1 is not None:
+            mask[-2] = False
+        self.free = np.flatnonzero(mask)
 
     def pack(self, q: np.ndarray) -> np.ndarray:
-        parts = [q[self.lo:self.hi].ravel()]
+        parts = [q[self.free].ravel()]
         if self.h0 is not None:
             parts.append([math.log(max(float((q[1] - self.q0) @ self.h0), 1e-6))])
         if self.h1 is not None:
@@ -76,10 +89,9 @@ class Layout:
         return np.concatenate(parts)
 
     def unpack(self, x: np.ndarray) -> np.ndarray:
-        q = np.empty((self.n, 2))
-        q[0], q[-1] = self.q0, self.qn
-        m = 2 * (self.hi - self.lo)
-        q[self.lo:self.hi] = x[:m].reshape(-1, 2)
+        q = self.base.copy()
+        m = 2 * len(self.free)
+        q[self.free] = x[:m].reshape(-1, 2)
         k = m
         if self.h0 is not None:
             q[1] = self.q0 + math.exp(x[k]) * self.h0
@@ -90,16 +102,88 @@ class Layout:
 
     def grad(self, q: np.ndarray, g: np.ndarray) -> np.ndarray:
         """Gradient with respect to the packed variables from the gradient over all points."""
-        parts = [g[self.lo:self.hi].ravel()]
+        parts = [g[self.free].ravel()]
         if self.h0 is not None:
             parts.append([float(g[1] @ self.h0) * float((q[1] - self.q0) @ self.h0)])
         if self.h1 is not None:
             parts.append([-float(g[-2] @ self.h1) * float((self.qn - q[-2]) @ self.h1)])
         return np.concatenate(parts)
 
-    def pin(self, q: np.ndarray) -> np.ndarray:
-        """q with its pinned points put back on their rays (after crossover or mutation)."""
-        return self.unpack(self.pack(q))
+    def rebase(self, q: np.ndarray) -> "Layout":
+        """The same free set over another polygon (its fixed points become the base)."""
+        out = Layout.__new__(Layout)
+        out.__dict__.update(self.__dict__)
+        out.base = q.copy()
+        return out
+
+
+def pieces_moved_by(free: np.ndarray, n: int) -> np.ndarray:
+    """The pieces (k depends on points k .. k+3) that a move of the free points bends."""
+    touched = np.zeros(n - 3, dtype=bool)
+    for j in range(4):
+        idx = free - j
+        touched[idx[(idx >= 0) & (idx < n - 3)]] = True
+    return np.flatnonzero(touched)
+
+
+def near(indices: np.ndarray, n: int, span: int) -> np.ndarray:
+    """A mask of the points within ``span`` of any of ``indices``."""
+    mask = np.zeros(n, dtype=bool)
+    for i in np.asarray(indices, dtype=np.int64).tolist():
+        mask[max(i - span, 0):min(i + span + 1, n)] = True
+    return mask
+
+
+#: control points either side of a bend (or a violation) that the optimiser may move
+SPAN = 4
+#: below this share of free points a polish evaluates only the pieces they bend
+LOCAL_SHARE = 0.6
+
+
+class Family:
+    """Individuals grown from one seed polygon: same length, same free points (those near its
+    bends -- straight legs between them are already where the optimum has them), and one
+    objective over just the pieces those points bend. ``fixed_length`` is the rest."""
+
+    def __init__(self, ga: "SmoothGA", base: np.ndarray) -> None:
+        ctx = ga.ctx
+        n = len(base)
+        self.n = n
+        d = np.diff(base, axis=0)
+        ang = np.abs(np.arctan2(d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0],
+                                np.einsum("ij,ij->i", d[:-1], d[1:])))
+        bends = np.flatnonzero(ang > 1e-3) + 1
+        full = ga.objective(n, MARGINS[0], K_SHARE[1])
+        bad = self._bad_pieces(full, base)
+        free = near(np.concatenate([bends, bad, bad + 3, [1, n - 2]]), n, SPAN)
+        if free.mean() > LOCAL_SHARE:
+            free[:] = True
+        self.layout = Layout(base, ctx.start_heading, ctx.goal_heading, free)
+        self.pieces = pieces_moved_by(self.layout.free, n) if not free.all() else None
+        self.obj = ga.objective(n, MARGINS[0], K_SHARE[1], self.pieces)
+        if self.pieces is None:
+            self.fixed_length = 0.0
+        else:
+            rest = np.setdiff1d(np.arange(n - 3), self.pieces)
+            self.fixed_length = (ga.objective(n, MARGINS[0], K_SHARE[1], rest).length(base)
+                                 if len(rest) else 0.0)
+
+    @staticmethod
+    def _bad_pieces(obj: Objective, q: np.ndarray) -> np.ndarray:
+        """Pieces with a violated constraint sample."""
+        _, _, pts, p1, p2 = obj._parts(q)
+        d, _, _ = obj.clear.active(pts, obj.threshold)
+        bad = d < obj.threshold
+        if obj.kvec is not None:
+            from bgtui.core.algorithms.objective import _kappa
+
+            bad |= np.abs(_kappa(p1, p2)[0]) > obj.kvec
+        return np.unique(np.flatnonzero(bad) // obj.nc)
+
+    def score(self, q: np.ndarray) -> tuple[float, float, int]:
+        """(summed squared violations, length, number of violating samples)."""
+        c, k, count = self.obj.violation(q)
+        return c + k, self.obj.length(q) + self.fixed_length, count
 
 
 class SmoothGA:
@@ -113,23 +197,32 @@ class SmoothGA:
         self.kmax = ctx.kappa
         self.reach = max(1, int(math.ceil(ctx.radius + MARGINS[-1])))
         self.clear = ctx.ws.obstacles.local(self.reach)
+        self.families: list[Family] = []
+        self._best_family = 0
 
     # -- seeds ---------------------------------------------------------------------------------
     def _waypoint_paths(self) -> Generator[Phase, None, list[np.ndarray]]:
+        """Polylines to seed from: the shortest path round obstacles grown by the square
+        around the robot's disk (or a hair's breadth, without a radius) keeps the clearance
+        everywhere; when that growth closes a route the disk leaves open (squares are fatter),
+        the lower bound's own path seeds a second family."""
         ctx = self.ctx
-        paths = [np.array(ctx.bound.points, dtype=float)]
-        if ctx.radius > 0:
+        radius = max(ctx.radius, SEED_CLEARANCE)
+        yield Phase("seed", "the shortest path that keeps the clearance")
+        search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, radius)
+        while True:
+            try:
+                next(search)
+            except StopIteration as stop:
+                cons = stop.value
+                break
             yield Phase("seed", "the shortest path that keeps the clearance")
-            search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, ctx.radius)
-            while True:
-                try:
-                    next(search)
-                except StopIteration as stop:
-                    cons = stop.value
-                    break
-                yield Phase("seed", "the shortest path that keeps the clearance")
-            if cons is not None:
-                paths.insert(0, np.array(cons.points, dtype=float))
+        bound = ctx.bound
+        paths = []
+        if cons is not None:
+            paths.append(np.array(cons.points, dtype=float))
+        if cons is None or cons.length > 1.01 * bound.length + 2 * radius:
+            paths.append(np.array(bound.points, dtype=float))
         return paths
 
     def _polygon(self, waypoints: np.ndarray) -> np.ndarray:
@@ -145,14 +238,17 @@ class SmoothGA:
         return base
 
     # -- objective -----------------------------------------------------------------------------
-    def objective(self, n: int, margin: float, share: float) -> Objective:
-        return Objective(n, self.clear, self.ctx.radius + margin,
-                         None if self.kmax is None else self.kmax * share, self.config.samples)
+    def objective(self, n: int, margin: float | np.ndarray, share: float | np.ndarray,
+                  pieces: np.ndarray | None = None) -> Objective:
+        return Objective(n, self.clear, self.ctx.radius + np.asarray(margin),
+                         None if self.kmax is None else self.kmax * np.asarray(share),
+                         self.config.samples, pieces)
 
     def _polish(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
                 iters: int) -> np.ndarray:
         # curvature excess is measured relative to the limit, so its weight is scaled
         kweight = weight / max(obj.kmax or 1.0, 1e-9) ** 2
+        layout = layout.rebase(q)
 
         def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
             full = layout.unpack(x)
@@ -162,37 +258,34 @@ class SmoothGA:
         x, _ = lbfgs(fun, layout.pack(q), iters)
         return layout.unpack(x)
 
-    @staticmethod
-    def _score(obj: Objective, q: np.ndarray) -> tuple[float, float, int]:
-        """(summed squared violations, length, number of violating samples)."""
-        c, k, count = obj.violation(q)
-        return c + k, obj.length(q), count
-
     # -- the GA --------------------------------------------------------------------------------
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
-        cfg, ctx = self.config, self.ctx
+        cfg = self.config
         yield Phase("seed", "laying the initial control points")
         waypoints = yield from self._waypoint_paths()
-        bases = [self._polygon(w) for w in waypoints]
-        if len(bases) > 1 and len(bases[0]) == len(bases[1]) and np.allclose(bases[0], bases[1]):
-            bases = bases[:1]
-        headings = (ctx.start_heading, ctx.goal_heading)
-        layouts = {len(b): Layout(b, *headings) for b in bases}
-        objectives = {n: self.objective(n, MARGINS[0], K_SHARE[0]) for n in layouts}
+        bases: list[np.ndarray] = []
+        for w in waypoints:
+            b = self._polygon(w)
+            if not any(len(b) == len(o) and np.allclose(b, o) for o in bases):
+                bases.append(b)
+        self.families = [Family(self, b) for b in bases]
+        fams = self.families
         weight = cfg.penalty
         sigma = 0.15
-        pop: list[np.ndarray] = []
+        pop: list[tuple[int, np.ndarray]] = []          # (family, control points)
         while len(pop) < cfg.population:
-            base = bases[len(pop) % len(bases)]
-            if len(pop) < len(bases):
-                pop.append(base.copy())
+            f = len(pop) % len(fams)
+            base = fams[f].layout.base
+            if len(pop) < len(fams):
+                pop.append((f, base.copy()))
                 continue
-            noise = rng.normal(0.0, sigma, base.shape)
-            noise[0] = noise[-1] = 0.0
-            pop.append(layouts[len(base)].pin(base + noise))
+            free = fams[f].layout.free
+            noisy = base.copy()
+            noisy[free] += rng.normal(0.0, sigma, (len(free), 2))
+            pop.append((f, noisy))
         yield Phase("seed", "first polish of the population")
-        pop = [self._polish(objectives[len(q)], layouts[len(q)], q, weight, 15) for q in pop]
-        scores = [self._score(objectives[len(q)], q) for q in pop]
+        pop = [(f, self._polish(fams[f].obj, fams[f].layout, q, weight, 15)) for f, q in pop]
+        scores = [fams[f].score(q) for f, q in pop]
         best: Candidate | None = None
         best_key: tuple[int, float, float] | None = None
         for gen in range(cfg.generations + 1):
@@ -201,19 +294,18 @@ class SmoothGA:
                 children = []
                 for _ in range(cfg.population):
                     a, b = _tournament(scores, rng), _tournament(scores, rng)
-                    child = pop[a].copy()
-                    if rng.random() < cfg.crossover and len(pop[b]) == len(child):
+                    f, child = pop[a][0], pop[a][1].copy()
+                    if rng.random() < cfg.crossover and pop[b][0] == f:
                         w = rng.random(len(child))[:, None]
-                        child = w * pop[a] + (1 - w) * pop[b]
-                    n = len(child)
-                    if rng.random() < cfg.mutation:
-                        i = rng.integers(1, n - 1)
-                        lo, hi = max(i - 2, 1), min(i + 3, n - 1)
+                        child = w * pop[a][1] + (1 - w) * pop[b][1]
+                    fam = fams[f]
+                    if rng.random() < cfg.mutation and len(fam.layout.free):
+                        i = int(fam.layout.free[rng.integers(len(fam.layout.free))])
+                        lo, hi = max(i - 2, 1), min(i + 3, fam.n - 1)
                         child[lo:hi] += rng.normal(0.0, sigma, (hi - lo, 2))
-                    child = layouts[n].pin(child)
-                    children.append(self._polish(objectives[n], layouts[n], child, weight, 6))
+                    children.append((f, self._polish(fam.obj, fam.layout, child, weight, 6)))
                 merged = pop + children
-                merged_scores = scores + [self._score(objectives[len(q)], q) for q in children]
+                merged_scores = scores + [fams[f].score(q) for f, q in children]
                 order = sorted(range(len(merged)), key=lambda i: _rank_key(merged_scores[i]))
                 pop = [merged[i] for i in order[: cfg.population]]
                 scores = [merged_scores[i] for i in order[: cfg.population]]
@@ -224,25 +316,71 @@ class SmoothGA:
             i = int(min(range(len(pop)), key=lambda j: _rank_key(scores[j])))
             if best_key is None or _rank_key(scores[i]) < best_key:
                 best_key = _rank_key(scores[i])
+                self._best_family = pop[i][0]
                 best = Candidate(objective=float(objective[i]), length=float(lengths[i]),
-                                 hits=scores[i][2], points=pop[i].copy(), generation=gen)
+                                 hits=scores[i][2], points=pop[i][1].copy(), generation=gen)
             yield Step(generation=gen, best=best, population_best=float(objective.min()),
                        mean=float(objective.mean()), feasible_share=float(np.mean(viol == 0)))
 
     def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
-        """Polish the best curve and have it judged; widen the margins until the verdict holds.
+        """Polish the best curve and have it judged. Where the verdict (or a dense check) finds
+        a collision the clearance margin of those pieces grows, where it finds the curvature too
+        high they aim lower, and only the points near them are polished again.
 
         Returns the first accepted curve, or else the one judged last."""
         ctx = self.ctx
         q = best.points
-        layout = Layout(q, ctx.start_heading, ctx.goal_heading)
-        for margin, share in zip(MARGINS, K_SHARE):
-            yield Phase("polish", f"polishing with a margin of {margin:g} cell")
-            q = self._polish(self.objective(len(q), margin, share), layout, q, 1e6, 60)
+        n = len(q)
+        fam = self.families[self._best_family] if self.families else None
+        if fam is not None and fam.n != n:
+            fam = None
+        layout = fam.layout if fam is not None else Layout(q, ctx.start_heading,
+                                                           ctx.goal_heading)
+        pieces = fam.pieces if fam is not None else None
+        m_level = np.zeros(n - 3, dtype=np.int64)
+        k_level = np.zeros(n - 3, dtype=np.int64)
+        for _ in range(2 * len(MARGINS)):
+            yield Phase("polish", f"polishing {n - 3 if pieces is None else len(pieces)} pieces")
+            obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
+                                 pieces)
+            q = self._polish(obj, layout, q, 1e6, POLISH_ITERS)
             yield Phase("polish", "judging the polished path")
-            if ctx.judge(q).feasible:
+            verdict = ctx.judge(q)
+            if verdict.feasible:
                 return q
+            bad_c, bad_k = self._dense_violations(q)
+            if not verdict.collision_free and verdict.collision.segment is not None:
+                bad_c = np.union1d(bad_c, [verdict.collision.segment])
+            if not verdict.curvature_ok and verdict.curvature.segment is not None:
+                bad_k = np.union1d(bad_k, [verdict.curvature.segment])
+            bad = np.union1d(bad_c, bad_k).astype(np.int64)
+            if not len(bad):
+                break
+            for which, level, cap in ((bad_c, m_level, len(MARGINS)),
+                                      (bad_k, k_level, len(K_SHARE))):
+                if len(which):
+                    grow = near(np.asarray(which, dtype=np.int64), n - 3, 2)
+                    level[grow] = np.minimum(level[grow] + 1, cap - 1)
+            free = near(np.concatenate([bad, bad + 3]), n, SPAN)
+            layout = Layout(q, ctx.start_heading, ctx.goal_heading, free)
+            pieces = pieces_moved_by(layout.free, n)
         return q
+
+    def _dense_violations(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pieces where 24 samples each find the clearance or the curvature violated."""
+        ctx = self.ctx
+        blocks = spline.local_extraction(len(q))
+        idx = np.arange(len(blocks))[:, None] + np.arange(4)[None, :]
+        ctrl = blocks @ q[idx]                                      # (K, 4, 2)
+        t = np.linspace(0.0, 1.0, 24)
+        pts = bezier.evaluate(ctrl, t).reshape(-1, 2)
+        d = ctx.ws.obstacles.distance(pts, cap=ctx.radius + 1.0)[0]
+        bad_c = np.unique(np.flatnonzero(d <= ctx.radius + 1e-9) // len(t))
+        bad_k = np.empty(0, dtype=np.int64)
+        if self.kmax is not None:
+            k = np.abs(bezier.curvature(ctrl, t))
+            bad_k = np.unique(np.flatnonzero((k > self.kmax).ravel()) // len(t))
+        return bad_c, bad_k
 
     def build_path(self, points: np.ndarray) -> bezier.Path:
         return spline.to_path(points)

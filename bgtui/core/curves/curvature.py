@@ -22,7 +22,7 @@ from math import comb
 
 import numpy as np
 
-from bgtui.core.curves.bezier import Path, curvature
+from bgtui.core.curves.bezier import Path
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,7 @@ class CurvatureCertificate:
     ok: bool  # proven |kappa| <= limit on the whole path
     bound: float  # the largest proven upper bound (or the violating value) found
     reason: str
+    segment: int | None = None  # where it fails
 
 
 def _product(f: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -85,6 +86,21 @@ def _halves(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(left, axis=1), np.stack(right[::-1], axis=1)
 
 
+def _curvature_at(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Signed curvature of curves ``ctrl`` (K, n + 1, 2) each at its own parameter ``t[k]``."""
+    n = ctrl.shape[1] - 1
+    h1 = n * np.diff(ctrl, axis=1)
+    h2 = (n - 1) * np.diff(h1, axis=1)
+    b1 = np.stack([comb(n - 1, i) * t**i * (1 - t) ** (n - 1 - i) for i in range(n)], axis=1)
+    b2 = np.stack([comb(n - 2, i) * t**i * (1 - t) ** (n - 2 - i) for i in range(n - 1)], axis=1)
+    d1 = np.einsum("ki,kid->kd", b1, h1)
+    d2 = np.einsum("ki,kid->kd", b2, h2)
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    s2 = d1[:, 0] ** 2 + d1[:, 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s2 > 0, cross / s2**1.5, np.inf)
+
+
 def certify_curvature(path: Path, limit: float, max_depth: int = 30,
                       unit: float = 1.0) -> CurvatureCertificate:
     """Prove ``|kappa| <= limit`` on the whole path, or find where it fails.
@@ -99,7 +115,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         k, angle = corner
         return CurvatureCertificate(False, float("inf"),
                                     f"the path turns {angle:.3g} degrees on the spot at the end "
-                                    f"of segment {k}: unbounded curvature")
+                                    f"of segment {k}: unbounded curvature", k)
     worst = 0.0
     slack = 1.0 + 1e-9
     by_degree: dict[int, list[int]] = {}
@@ -110,6 +126,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         ctrl = np.stack([path.segments[k] for k in ks])
         c, s = _parts_batch(ctrl)
         seg = np.array(ks)
+        pos = np.arange(len(ks))                  # row of each open interval's piece in ctrl
         lo = np.zeros(len(ks))
         hi = np.ones(len(ks))
         for depth in range(max_depth + 1):
@@ -124,23 +141,25 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
             if not open_.size:
                 break
             c, s, seg, lo, hi = c[open_], s[open_], seg[open_], lo[open_], hi[open_]
+            pos = pos[open_]
             mid = 0.5 * (lo + hi)
-            kmid = np.array([abs(float(curvature(path.segments[k], np.array([t]))[0]))
-                             for k, t in zip(seg.tolist(), mid.tolist())])
+            kmid = np.abs(_curvature_at(ctrl[pos], mid))
             bad = np.flatnonzero(kmid > limit * slack)
             if bad.size:
                 i = int(bad[np.argmax(kmid[bad])])
                 return CurvatureCertificate(False, float(kmid[i]) / unit,
                                             f"segment {int(seg[i])} curvature "
                                             f"{kmid[i] / unit:.6g} exceeds {limit / unit:.6g} "
-                                            f"at t={mid[i]:.6f}")
+                                            f"at t={mid[i]:.6f}", int(seg[i]))
             if depth == max_depth:
                 return CurvatureCertificate(False, float("inf"),
                                             f"segment {int(seg[0])}: curvature bound undecided "
-                                            f"near t={mid[0]:.6f}: treated as exceeding")
+                                            f"near t={mid[0]:.6f}: treated as exceeding",
+                                            int(seg[0]))
             cl, cr = _halves(c)
             sl, sr = _halves(s)
             c, s = np.concatenate([cl, cr]), np.concatenate([sl, sr])
             seg = np.concatenate([seg, seg])
+            pos = np.concatenate([pos, pos])
             lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
     return CurvatureCertificate(True, worst / unit, f"|curvature| <= {worst / unit:.6g} proven")

@@ -64,6 +64,7 @@ class Certificate:
     reason: str
     witness: tuple[float, float] | None
     min_clearance: float
+    segment: int | None = None  # the segment the witness lies on
 
 
 @lru_cache(maxsize=64)
@@ -167,7 +168,7 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
         raise ValueError(f"clearance must be a finite number >= 0, got {clearance!r}")
     for k, seg in enumerate(path.segments):
         if not np.all(np.isfinite(seg)):
-            return Certificate(False, f"segment {k} has a non-finite control point", None, 0.0)
+            return Certificate(False, f"segment {k} has a non-finite control point", None, 0.0, k)
     geo = grid if isinstance(grid, Obstacles) else of_grid(grid)
     scale = max(geo.extent[0], geo.extent[1],
                 max(float(np.abs(s).max()) for s in path.segments))
@@ -236,10 +237,10 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
         _, p, k = abandoned
         return Certificate(False, f"segment {k} undecided within subdivision limit near "
                            f"({_fmt(p[0] * unit)}, {_fmt(p[1] * unit)}): treated as infeasible",
-                           (float(p[0]), float(p[1])), min_clear)
+                           (float(p[0]), float(p[1])), min_clear, k)
     if U > R + eps:
         return Certificate(True, "clear", None, min_clear)
     dist, col, row = geo.distance(wit[None])
     reason = _describe(geo, wit_seg, wit, float(dist[0]), int(col[0]), int(row[0]), R, eps,
                        unit)
-    return Certificate(False, reason, (float(wit[0]), float(wit[1])), min_clear)
+    return Certificate(False, reason, (float(wit[0]), float(wit[1])), min_clear, wit_seg)

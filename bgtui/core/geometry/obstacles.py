@@ -391,7 +391,7 @@ class LocalDistance:
         if self.k == 1:
             return self._eight(pts, below)
         d, g = self._general(pts)
-        act = np.flatnonzero(d < min(below, self.k * self.cs))
+        act = np.flatnonzero(d < np.minimum(below, self.k * self.cs))
         return d, act, g[act]
 
     _EDGE_GRAD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
@@ -421,7 +421,7 @@ class LocalDistance:
         inside = np.take(self.self_occ_flat, cell)
         if inside.any():
             d[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
-        act = np.flatnonzero(d < min(below, cs))
+        act = np.flatnonzero(d < np.minimum(below, cs))
         g = np.empty((len(act), 2))
         if len(act):
             a_in = inside[act]

@@ -365,7 +365,7 @@ class MainScreen(FileActions, Screen):
         self.grid_view.set_overlay(done.overlay)
         self.result_panel.show_result(result, stale=self._stale)
         self._frames(lambda: convergence.show_history(result.history),
-                     lambda: curvature.show_profile(*done.curvature, result.config.max_curvature,
+                     lambda: curvature.show_profile(*done.curvature, result.curvature_limit,
                                                     result.max_curvature))
 
     def _frames(self, *steps: Callable[[], None]) -> None:
@@ -410,9 +410,14 @@ class MainScreen(FileActions, Screen):
             return
         p = message.progress
         best = p.best
+        if best is None or message.curvature is None:  # the engine is still preparing
+            self.status.set_run(f"{p.phase}: {p.detail}...  {self._elapsed()}")
+            return
         self.grid_view.set_overlay(message.overlay)
+        where = (f"gen {p.generation}/{p.generations}" if p.phase == "GA"
+                 else f"{p.phase}: {p.detail}")
         self.status.set_run(
-            f"gen {p.generation}/{p.generations}  best {best.length:.2f}  "
+            f"{where}  best {best.length:.2f}  "
             f"{'feasible' if best.hits == 0 else f'{best.hits} hits'}  {self._elapsed()}")
         now = time.monotonic()
         if now - self._last_plot >= PLOT_INTERVAL / 2:
