@@ -19,6 +19,10 @@ import numpy as np
 from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry.obstacles import LocalDistance
 
+#: Gauss-Legendre nodes per piece for the length: the pieces are short and smooth, and the
+#: reported length is computed adaptively on the final curve anyway
+GL_NODES = 8
+
 
 class Objective:
     """Length plus ``weight * (clearance + curvature violations)`` of a B-spline, with gradient.
@@ -26,8 +30,8 @@ class Objective:
     Only the pieces listed in ``pieces`` are evaluated (default: all), so a polish that moves a
     few control points pays for the pieces they bend, not for the whole path; the rest of the
     length is a constant. ``threshold`` (required distance: clearance plus margin) and ``kmax``
-    may be per piece. Length is 16-point Gauss-Legendre per piece (exact to rounding for the
-    cubic pieces' smooth speed, away from cusps); constraints hold at ``per_piece`` samples.
+    may be per piece. Length is 8-point Gauss-Legendre per piece (to ~1e-9 for the short, smooth
+    cubic pieces, away from cusps); constraints hold at ``per_piece`` samples.
     """
 
     def __init__(self, n_ctrl: int, clear: LocalDistance, threshold: float | np.ndarray,
@@ -48,7 +52,7 @@ class Objective:
             kv = np.broadcast_to(np.asarray(kmax, dtype=float), (total,))[self.pieces]
             self.kmax = float(kv.min())
             self.kvec = kv.repeat(per_piece)
-        gl_x, gl_w = np.polynomial.legendre.leggauss(16)
+        gl_x, gl_w = np.polynomial.legendre.leggauss(GL_NODES)
         u_len = (gl_x + 1.0) / 2.0
         u_con = np.linspace(0.0, 1.0, per_piece)
         blocks = [bezier.derivative_basis(3, u_len), bezier.bernstein(3, u_con)]
@@ -61,7 +65,7 @@ class Objective:
         self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
         self.idx = self.pieces[:, None] + np.arange(4)[None, :]
         self.wl = np.tile(gl_w / 2.0, k)
-        self.nl, self.nc = 16, per_piece
+        self.nl, self.nc = GL_NODES, per_piece
 
     def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         y = self.w @ q[self.idx]  # (K, S, 2)

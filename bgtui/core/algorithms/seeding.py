@@ -121,21 +121,17 @@ def _arc_angle(c: Point, a: Point, b: Point, sigma: int) -> float:
     return (sigma * (t1 - t0)) % (2 * math.pi)
 
 
-class _Circle:
-    """A circle the path runs round: centre, direction (+1 counter-clockwise), radius, the most
-    it may sweep, and the points where the path must get on (start) or off (goal), if pinned."""
-
-    def __init__(self, centre: Point, sigma: int, radius: float, max_sweep: float,
-                 pin_in: Point | None = None, pin_out: Point | None = None) -> None:
-        self.c, self.sigma, self.r, self.max_sweep = centre, sigma, radius, max_sweep
-        self.pin_in, self.pin_out = pin_in, pin_out
-
-
 def turning_path(waypoints: np.ndarray, rho: float, start_heading: float | None = None,
-                 goal_heading: float | None = None) -> list[tuple]:
-    """Legs and arcs through the corners of ``waypoints`` with turning radius ``rho``.
+                 goal_heading: float | None = None, grown: float = 0.0,
+                 keep: float = 0.0) -> list[tuple]:
+    """Legs and arcs round the corners of ``waypoints`` with turning radius ``rho``.
 
-    Returns the pieces in order: ``("line", a, b)`` and ``("arc", centre, a, b, sigma)``.
+    ``waypoints`` is a shortest path round obstacles grown by squares of half-side ``grown``,
+    so each corner it turns at is a grown square's corner and the obstacle's own corner lies
+    ``grown`` further in, diagonally. Each arc keeps ``keep`` from that obstacle corner: its
+    circle's centre is ``rho - keep`` from the corner along the inner bisector (at worst the
+    circle of radius ``keep`` about the corner itself). Returns the pieces in order:
+    ``("line", a, b)`` and ``("arc", centre, a, b, sigma)``.
     """
     w = np.asarray(waypoints, dtype=float)
     corners = []                                          # (waypoint index, sigma, turn)
@@ -145,8 +141,8 @@ def turning_path(waypoints: np.ndarray, rho: float, start_heading: float | None 
         if turn > 1e-6:
             cross = u_in[0] * u_out[1] - u_in[1] * u_out[0]
             corners.append((i, 1 if cross > 0 else -1, turn))
-    elems = _elements(w, corners, rho, start_heading, goal_heading)
-    for _ in range(8 * len(elems) + 8):
+    elems = _elements(w, corners, rho, start_heading, goal_heading, grown, keep)
+    for _ in range(64):
         pieces, failed = _assemble(w[0], w[-1], elems)
         if pieces is not None:
             return pieces
@@ -162,21 +158,24 @@ class _Circle:
 
     def __init__(self, anchor: Point, toward: Point, sigma: int, radius: float,
                  max_sweep: float, pin_in: Point | None = None,
-                 pin_out: Point | None = None) -> None:
-        self.anchor, self.toward = anchor, toward          # centre = anchor + r * toward
-        self.sigma, self.r, self.max_sweep = sigma, radius, max_sweep
+                 pin_out: Point | None = None, keep: float = 0.0) -> None:
+        # centre = anchor + (r - keep) * toward: the circle passes keep beyond the anchor
+        self.anchor, self.toward, self.keep = anchor, toward, keep
+        self.sigma, self.r, self.max_sweep = sigma, max(radius, keep), max_sweep
         self.pin_in, self.pin_out = pin_in, pin_out
 
     @property
     def c(self) -> Point:
-        return self.anchor + self.r * self.toward
+        return self.anchor + (self.r - self.keep) * self.toward
 
     def shrink(self) -> None:
-        self.r = self.r * 0.5 if self.r > 1e-3 else 0.0
+        spare = self.r - self.keep
+        self.r = self.keep + (spare * 0.5 if spare > 1e-3 else 0.0)
 
 
 def _elements(w: np.ndarray, corners: list[tuple[int, int, float]], r: float,
-              start_heading: float | None, goal_heading: float | None) -> list[_Circle]:
+              start_heading: float | None, goal_heading: float | None, grown: float,
+              keep: float) -> list[_Circle]:
     start, goal = w[0], w[-1]
     elems: list[_Circle] = []
     if start_heading is not None:
@@ -186,7 +185,8 @@ def _elements(w: np.ndarray, corners: list[tuple[int, int, float]], r: float,
         elems.append(_Circle(start, -sig * _rn(h), sig, r, 1.5 * math.pi, pin_in=start))
     for i, sigma, turn in corners:
         n_in = _unit(_unit(w[i + 1] - w[i]) - _unit(w[i] - w[i - 1]))
-        elems.append(_Circle(w[i], n_in, sigma, r, turn + math.pi / 2))
+        corner = w[i] + grown * np.sign(n_in)             # the obstacle's own corner
+        elems.append(_Circle(corner, n_in, sigma, r, turn + math.pi / 2, keep=keep))
     if goal_heading is not None:
         h = np.array([math.cos(goal_heading), math.sin(goal_heading)])
         behind = _unit(goal - (w[corners[-1][0]] if corners else start))
@@ -197,61 +197,51 @@ def _elements(w: np.ndarray, corners: list[tuple[int, int, float]], r: float,
 
 def _assemble(start: Point, goal: Point, elems: list[_Circle]
               ) -> tuple[list[tuple] | None, list[int]]:
-    """Join start, the circles and goal by tangents: (pieces, []) or (None, the circles whose
-    joint could not be made or that would be swept round more than their turn needs)."""
-    pieces: list[tuple] = []
-    at: Point = start                     # where the path is now
-    on: int | None = None                 # the circle it is on, if any
-    for k, e in enumerate(elems):
-        if e.r <= 0:                      # a sharp corner: pass through it
-            if on is not None:
-                leave = _leave_for(elems[on], e.anchor)
-                if leave is None or not _arc(pieces, elems[on], at, leave):
-                    return None, [on]
-                at, on = leave, None
-            pieces.append(("line", at, e.anchor))
-            at = e.anchor
-            continue
-        if on is None:
-            if e.pin_in is not None:
-                enter = e.pin_in
-            else:
-                enter = _point_to_circle(at, e.c, e.r, e.sigma)
-                if enter is None:
-                    return None, [k]
-                pieces.append(("line", at, enter))
+    """Join start, the circles and goal by tangents: (pieces, []) or (None, every circle whose
+    joint could not be made or that would be swept round more than its turn needs).
+
+    Each joint depends only on its two neighbours, so all of them are tried in one pass and
+    every failure is reported at once (shrinking them all costs a few passes, not one per
+    failure)."""
+    nodes: list[Point | _Circle] = [start, *(e if e.r > 0 else e.anchor for e in elems), goal]
+    joints: list[tuple[Point, Point] | None] = []    # (leave the node before, enter the next)
+    for a, b in zip(nodes, nodes[1:]):
+        if isinstance(a, _Circle) and isinstance(b, _Circle):
+            joints.append(_circle_to_circle(a.c, a.sigma, a.r, b.c, b.sigma, b.r))
+        elif isinstance(b, _Circle):
+            enter = b.pin_in if b.pin_in is not None else _point_to_circle(a, b.c, b.r, b.sigma)
+            joints.append(None if enter is None else (a, enter))
+        elif isinstance(a, _Circle):
+            leave = a.pin_out if a.pin_out is not None else _leave_for(a, b)
+            joints.append(None if leave is None else (leave, b))
         else:
-            prev = elems[on]
-            pair = _circle_to_circle(prev.c, prev.sigma, prev.r, e.c, e.sigma, e.r)
-            if pair is None:
-                return None, [on, k]
-            leave, enter = pair
-            if not _arc(pieces, prev, at, leave):
-                return None, [on, k]
+            joints.append((a, b))
+    failed: set[int] = set()
+    for j, joint in enumerate(joints):
+        if joint is None:
+            failed.update(k - 1 for k in (j, j + 1) if 1 <= k <= len(elems)
+                          and isinstance(nodes[k], _Circle))
+    for k in range(1, len(nodes) - 1):
+        node = nodes[k]
+        if isinstance(node, _Circle) and joints[k - 1] is not None and joints[k] is not None:
+            if _arc_angle(node.c, joints[k - 1][1], joints[k][0], node.sigma) > (
+                    node.max_sweep + 1e-9):
+                failed.add(k - 1)
+    if failed:
+        return None, sorted(failed)
+    pieces: list[tuple] = []
+    for k, joint in enumerate(joints):
+        leave, enter = joint
+        if k > 0 and isinstance(nodes[k], _Circle):
+            pieces.append(("arc", nodes[k].c, joints[k - 1][1], leave, nodes[k].sigma))
+        if float(np.hypot(*(enter - leave))) > 1e-12:
             pieces.append(("line", leave, enter))
-        at, on = enter, k
-    if on is not None:
-        prev = elems[on]
-        leave = prev.pin_out if prev.pin_out is not None else _leave_for(prev, goal)
-        if leave is None or not _arc(pieces, prev, at, leave):
-            return None, [on]
-        at = leave
-    if float(np.hypot(*(goal - at))) > 1e-12:
-        pieces.append(("line", at, goal))
     return pieces, []
 
 
 def _leave_for(circle: _Circle, p: Point) -> Point | None:
     """Where to leave the circle for a straight line to p."""
     return _point_to_circle(p, circle.c, circle.r, -circle.sigma)
-
-
-def _arc(pieces: list[tuple], circle: _Circle, a: Point, b: Point) -> bool:
-    """Append the arc from a to b round the circle; False if it sweeps more than allowed."""
-    if _arc_angle(circle.c, a, b, circle.sigma) > circle.max_sweep + 1e-9:
-        return False
-    pieces.append(("arc", circle.c, a, b, circle.sigma))
-    return True
 
 
 def polygon_along(pieces: list[tuple], leg_step: float = _LEG_STEP,

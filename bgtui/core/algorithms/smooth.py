@@ -38,7 +38,7 @@ from collections.abc import Generator, Iterator
 import numpy as np
 
 from bgtui.core.algorithms import seeding
-from bgtui.core.algorithms.objective import Objective, lbfgs
+from bgtui.core.algorithms.objective import Objective, _kappa, lbfgs
 from bgtui.core.context import Context
 from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import shortest
@@ -155,6 +155,8 @@ class Family:
         bends = np.flatnonzero(ang > 1e-3) + 1
         full = ga.objective(n, MARGINS[0], K_SHARE[1])
         bad = self._bad_pieces(full, base)
+        self.bends_too_hard = full.kvec is not None and bool(
+            (np.abs(_kappa(*full._parts(base)[3:])[0]) > full.kvec).any())
         free = near(np.concatenate([bends, bad, bad + 3, [1, n - 2]]), n, SPAN)
         if free.mean() > LOCAL_SHARE:
             free[:] = True
@@ -175,8 +177,6 @@ class Family:
         d, _, _ = obj.clear.active(pts, obj.threshold)
         bad = d < obj.threshold
         if obj.kvec is not None:
-            from bgtui.core.algorithms.objective import _kappa
-
             bad |= np.abs(_kappa(p1, p2)[0]) > obj.kvec
         return np.unique(np.flatnonzero(bad) // obj.nc)
 
@@ -201,48 +201,66 @@ class SmoothGA:
         self._best_family = 0
 
     # -- seeds ---------------------------------------------------------------------------------
-    def _waypoint_paths(self) -> Generator[Phase, None, list[np.ndarray]]:
-        """Polylines to seed from: the shortest path round obstacles grown by the square
-        around the robot's disk (or a hair's breadth, without a radius) keeps the clearance
-        everywhere; when that growth closes a route the disk leaves open (squares are fatter),
-        the lower bound's own path seeds a second family."""
+    def _families(self) -> Generator[Phase, None, list["Family"]]:
+        """The seed families, each grown from the shortest path round obstacles grown by the
+        square around the robot's disk (so it keeps the clearance everywhere):
+
+        * at the robot's radius plus the GA's first margin (at least a hair's breadth): hugs
+          every corner, best where the turns have room;
+        * if that seed has to bend harder than the turning radius somewhere (corners too close
+          for circles of that radius), also at a wider clearance (+0.3 cell, else +0.15): it
+          keeps off the walls in narrow corridors, where turns that wide only fit near the
+          middle;
+        * the lower bound's own path when the square growth closes a route that the disk
+          leaves open (squares are fatter) or makes it much longer.
+        """
         ctx = self.ctx
-        radius = max(ctx.radius, SEED_CLEARANCE)
-        yield Phase("seed", "the shortest path that keeps the clearance")
+        radius = max(ctx.radius + 2 * MARGINS[0], SEED_CLEARANCE)
+        tight = yield from self._conservative(radius)
+        fams: list[Family] = []
+        if tight is not None:
+            fams.append(Family(self, self._polygon(np.array(tight.points), radius)))
+        if self.kmax is not None and (not fams or fams[0].bends_too_hard):
+            for r in (ctx.radius + 0.3, ctx.radius + 0.15):
+                wide = yield from self._conservative(r)
+                if wide is not None:
+                    fams.append(Family(self, self._polygon(np.array(wide.points), r)))
+                    break
+        bound = ctx.bound
+        if tight is None or tight.length > 1.01 * bound.length + 2 * radius:
+            fams.append(Family(self, self._polygon(np.array(bound.points, dtype=float))))
+        return fams
+
+    def _conservative(self, radius: float) -> Generator[Phase, None, shortest.ShortestPath | None]:
+        ctx = self.ctx
         search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, radius)
         while True:
+            yield Phase("seed", f"the shortest path keeping {radius:.3g} cell")
             try:
                 next(search)
             except StopIteration as stop:
-                cons = stop.value
-                break
-            yield Phase("seed", "the shortest path that keeps the clearance")
-        bound = ctx.bound
-        paths = []
-        if cons is not None:
-            paths.append(np.array(cons.points, dtype=float))
-        if cons is None or cons.length > 1.01 * bound.length + 2 * radius:
-            paths.append(np.array(bound.points, dtype=float))
-        return paths
+                return stop.value
 
-    def _polygon(self, waypoints: np.ndarray) -> np.ndarray:
+    def _polygon(self, waypoints: np.ndarray, grown: float = 0.0) -> np.ndarray:
         ctx, cfg = self.ctx, self.config
         headings = (ctx.start_heading, ctx.goal_heading)
         if self.kmax is None and headings == (None, None):
             base = seeding.corner_polygon(waypoints, 1.0, 0.25)
         else:
             rho = SEED_SLACK / self.kmax if self.kmax is not None else 1.0
-            base = seeding.polygon_along(seeding.turning_path(waypoints, rho, *headings))
+            keep = ctx.radius + 2 * MARGINS[0] if grown > 0 else 0.0
+            base = seeding.polygon_along(seeding.turning_path(waypoints, rho, *headings,
+                                                              grown=grown, keep=keep))
         if cfg.control_points:
             base = seeding.resample(base, cfg.control_points + 2)
         return base
 
     # -- objective -----------------------------------------------------------------------------
     def objective(self, n: int, margin: float | np.ndarray, share: float | np.ndarray,
-                  pieces: np.ndarray | None = None) -> Objective:
+                  pieces: np.ndarray | None = None, per_piece: int | None = None) -> Objective:
         return Objective(n, self.clear, self.ctx.radius + np.asarray(margin),
                          None if self.kmax is None else self.kmax * np.asarray(share),
-                         self.config.samples, pieces)
+                         per_piece or self.config.samples, pieces)
 
     def _polish(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
                 iters: int) -> np.ndarray:
@@ -262,13 +280,7 @@ class SmoothGA:
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
         cfg = self.config
         yield Phase("seed", "laying the initial control points")
-        waypoints = yield from self._waypoint_paths()
-        bases: list[np.ndarray] = []
-        for w in waypoints:
-            b = self._polygon(w)
-            if not any(len(b) == len(o) and np.allclose(b, o) for o in bases):
-                bases.append(b)
-        self.families = [Family(self, b) for b in bases]
+        self.families = yield from self._families()
         fams = self.families
         weight = cfg.penalty
         sigma = 0.15
@@ -341,8 +353,9 @@ class SmoothGA:
         k_level = np.zeros(n - 3, dtype=np.int64)
         for _ in range(2 * len(MARGINS)):
             yield Phase("polish", f"polishing {n - 3 if pieces is None else len(pieces)} pieces")
+            # twice the GA's constraint samples: the verdict looks between them too
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
-                                 pieces)
+                                 pieces, 2 * self.config.samples)
             q = self._polish(obj, layout, q, 1e6, POLISH_ITERS)
             yield Phase("polish", "judging the polished path")
             verdict = ctx.judge(q)

@@ -149,5 +149,5 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     # max_curvature "cell": smooth by default -- a turning radius of one cell, the paper's
     # Fig. 5 figure (curvature below 0.1 on its 10-unit cells)
     "bgtui": {"population": 4, "generations": 8, "crossover": 0.9, "mutation": 0.5,
-              "penalty": 100.0, "control_points": 0, "samples": 16, "max_curvature": CELL},
+              "penalty": 100.0, "control_points": 0, "samples": 8, "max_curvature": CELL},
 }
