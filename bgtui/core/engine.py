@@ -218,12 +218,17 @@ class Planner:
         yield self._progress("certifying the path")
         verdict = self.verdict(points)
         self.phase = "measure"
-        yield self._progress("measuring the path")
         path = self._algorithm.build_path(points)
-        return measure(self.problem, self.config, path, points, verdict, ctx.ws.obstacles,
-                       self._best_shown, tuple(self.history), ctx.bound.length, ctx.bound.kind,
-                       ctx.bound.exact, ctx.kappa, self._limit_source, dict(self.timings),
-                       cancelled)
+        steps = measure(self.problem, self.config, path, points, verdict, ctx.ws.obstacles,
+                        self._best_shown, tuple(self.history), ctx.bound.length,
+                        ctx.bound.kind, ctx.bound.exact, ctx.kappa, self._limit_source,
+                        dict(self.timings), cancelled)
+        while True:
+            try:
+                what = next(steps)
+            except StopIteration as stop:
+                return stop.value
+            yield self._progress(f"measuring the {what}")
 
     def context(self) -> Context:
         """The algorithm's context: runs the phases up to it (reach, lower bound) if needed.

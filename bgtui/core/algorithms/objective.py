@@ -12,6 +12,8 @@ points), so value and gradient are exact and cheap; :func:`lbfgs` minimises it.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Generator
 from typing import Callable
 
 import numpy as np
@@ -141,10 +143,28 @@ def _kappa(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
 def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
           iters: int, memory: int = 8) -> tuple[np.ndarray, float]:
     """Minimise ``fun`` (value, gradient) from ``x`` by L-BFGS with Armijo backtracking."""
+    gen = lbfgs_steps(fun, x, iters, memory)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def lbfgs_steps(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
+                iters: int, memory: int = 8,
+                tick: float = 0.05) -> Generator[int, None, tuple[np.ndarray, float]]:
+    """:func:`lbfgs` as a generator: it yields the iteration number whenever ``tick`` seconds
+    have passed since the last yield, so a long polish can be reported and stopped; the
+    result is its return value."""
+    last = time.perf_counter()
     f, g = fun(x)
     s_hist: list[np.ndarray] = []
     y_hist: list[np.ndarray] = []
-    for _ in range(iters):
+    for it in range(iters):
+        if time.perf_counter() - last >= tick:
+            yield it
+            last = time.perf_counter()
         # two-loop recursion
         qv = g.copy()
         alphas = []
@@ -174,6 +194,9 @@ def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
             if fn <= f + 1e-4 * step * slope:
                 break
             step *= 0.5
+            if time.perf_counter() - last >= tick:       # a long backtrack: report it too
+                yield it
+                last = time.perf_counter()
         else:
             return x, f
         s, y = xn - x, gn - g

@@ -38,7 +38,7 @@ from collections.abc import Generator, Iterator
 import numpy as np
 
 from bgtui.core.algorithms import seeding
-from bgtui.core.algorithms.objective import Objective, _kappa, lbfgs
+from bgtui.core.algorithms.objective import Objective, _kappa, lbfgs_steps
 from bgtui.core.context import Context
 from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import shortest
@@ -263,7 +263,9 @@ class SmoothGA:
                          per_piece or self.config.samples, pieces)
 
     def _polish(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
-                iters: int) -> np.ndarray:
+                iters: int, phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
+        """L-BFGS on the free points; yields ``Phase(phase, detail)`` every few hundredths of
+        a second so the driver can report it and stop it."""
         # curvature excess is measured relative to the limit, so its weight is scaled
         kweight = weight / max(obj.kmax or 1.0, 1e-9) ** 2
         layout = layout.rebase(q)
@@ -273,8 +275,13 @@ class SmoothGA:
             f, g = obj.value_grad(full, weight, kweight)
             return f, layout.grad(full, g)
 
-        x, _ = lbfgs(fun, layout.pack(q), iters)
-        return layout.unpack(x)
+        search = lbfgs_steps(fun, layout.pack(q), iters)
+        while True:
+            try:
+                next(search)
+            except StopIteration as stop:
+                return layout.unpack(stop.value[0])
+            yield Phase(phase, detail)
 
     # -- the GA --------------------------------------------------------------------------------
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
@@ -296,7 +303,12 @@ class SmoothGA:
             noisy[free] += rng.normal(0.0, sigma, (len(free), 2))
             pop.append((f, noisy))
         yield Phase("seed", "first polish of the population")
-        pop = [(f, self._polish(fams[f].obj, fams[f].layout, q, weight, 15)) for f, q in pop]
+        polished = []
+        for f, q in pop:
+            q = yield from self._polish(fams[f].obj, fams[f].layout, q, weight, 15, "seed",
+                                        "first polish of the population")
+            polished.append((f, q))
+        pop = polished
         scores = [fams[f].score(q) for f, q in pop]
         best: Candidate | None = None
         best_key: tuple[int, float, float] | None = None
@@ -315,7 +327,11 @@ class SmoothGA:
                         i = int(fam.layout.free[rng.integers(len(fam.layout.free))])
                         lo, hi = max(i - 2, 1), min(i + 3, fam.n - 1)
                         child[lo:hi] += rng.normal(0.0, sigma, (hi - lo, 2))
-                    children.append((f, self._polish(fam.obj, fam.layout, child, weight, 6)))
+                    child = yield from self._polish(fam.obj, fam.layout, child, weight, 6, "GA",
+                                                    f"generation {gen}: child "
+                                                    f"{len(children) + 1}")
+                    children.append((f, child))
+                    yield Phase("GA", f"generation {gen}: child {len(children)}")
                 merged = pop + children
                 merged_scores = scores + [fams[f].score(q) for f, q in children]
                 order = sorted(range(len(merged)), key=lambda i: _rank_key(merged_scores[i]))
@@ -356,7 +372,8 @@ class SmoothGA:
             # twice the GA's constraint samples: the verdict looks between them too
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
                                  pieces, 2 * self.config.samples)
-            q = self._polish(obj, layout, q, 1e6, POLISH_ITERS)
+            q = yield from self._polish(obj, layout, q, 1e6, POLISH_ITERS, "polish",
+                                        "polishing the best path")
             yield Phase("polish", "judging the polished path")
             verdict = ctx.judge(q)
             if verdict.feasible:

@@ -369,12 +369,12 @@ class LocalDistance:
             core = pad[o - 1 : o + h + 1, o - 1 : o + w + 1]  # rows -1..h, cols -1..w
             big = np.ones((h + 4, w + 4), dtype=bool)
             big[1:-1, 1:-1] = core
-            mask = np.stack([big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]
-                             for dc, dr in self._NEIGHBOURS], axis=-1)
-            # added to the candidate distances: 0 for an occupied neighbour, and one cell (the
-            # cap) for a free one, so a gather and an add replace a boolean scatter
-            self.free_add_t = np.ascontiguousarray(
-                np.where(mask, 0.0, cell_size).reshape(-1, 8).T)  # (8, cells)
+            # one byte per cell: bit j set when neighbour j is free (a cell's 8 flags in 1 byte
+            # keep the table small on big maps; the float offsets are made per query)
+            bits = np.zeros((h + 2, w + 2), dtype=np.uint8)
+            for j, (dc, dr) in enumerate(self._NEIGHBOURS):
+                bits |= (~big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]).astype(np.uint8) << j
+            self.free_bits = bits.ravel()
             self.self_occ_flat = core.ravel()
 
     def __call__(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -394,6 +394,7 @@ class LocalDistance:
         act = np.flatnonzero(d < np.minimum(below, self.k * self.cs))
         return d, act, g[act]
 
+    _SHIFTS = np.arange(8, dtype=np.uint8)[:, None]
     _EDGE_GRAD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     _CORNER_SIGN = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]])
 
@@ -416,7 +417,9 @@ class LocalDistance:
         np.sqrt(rx2 + by2, out=cand[5])
         np.sqrt(lx2 + ty2, out=cand[6])
         np.sqrt(rx2 + ty2, out=cand[7])
-        cand += np.take(self.free_add_t, cell, axis=1)
+        # 0 for an occupied neighbour, one cell (the cap) for a free one
+        free = np.take(self.free_bits, cell)
+        cand += ((free[None, :] >> self._SHIFTS) & 1) * cs
         d = np.minimum(np.minimum.reduce(cand, axis=0), cs)
         inside = np.take(self.self_occ_flat, cell)
         if inside.any():

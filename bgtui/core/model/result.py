@@ -11,6 +11,7 @@ cell units and scaled them once (:func:`measure`).
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,19 +100,25 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
             verdict: Verdict, obstacles: Obstacles, best: Candidate,
             history: tuple[HistoryRow, ...], bound: float, bound_kind: str, bound_exact: bool,
             limit_cells: float | None, limit_source: str, timings: dict[str, float],
-            cancelled: bool) -> PlanResult:
-    """Measure the path (cell units) and build the result in map units."""
+            cancelled: bool) -> Generator[str, None, PlanResult]:
+    """Measure the path (cell units) and build the result in map units.
+
+    A generator: it yields the name of each measurement before making it (a long path takes a
+    while), and returns the result."""
     cs = problem.grid.cell_size
-    dense = path_cells.sample(1.0 / 8.0)
-    xy = np.column_stack([dense["x"], dense["y"]])
-    clear = obstacles.distance(xy)[0]
+    yield "samples for the export"
     samples = path_cells.sample(1.0 / 4.0)
+    xy = np.column_stack([samples["x"], samples["y"]])
+    yield "clearance along the path"
+    clear = obstacles.distance(xy)[0]
     scaled = {"s": samples["s"] * cs, "x": samples["x"] * cs, "y": samples["y"] * cs,
               "heading": samples["heading"], "curvature": samples["curvature"] / cs}
+    yield "length and the largest curvature"
     kmax = path_cells.max_abs_curvature()
+    length = path_cells.length() * cs
     return PlanResult(
         problem=problem, config=config, path=_scale_path(path_cells, cs),
-        control_points=np.asarray(points_cells) * cs, length=path_cells.length() * cs,
+        control_points=np.asarray(points_cells) * cs, length=length,
         max_curvature=kmax / cs, collision_free=verdict.collision_free,
         curvature_ok=verdict.curvature_ok, certificate=verdict.reason,
         curvature_limit=None if limit_cells is None else limit_cells / cs,
