@@ -98,6 +98,9 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise CliError(Exit.USAGE, "give either --scen or --start/--goal, not both")
     if not args.scen and not (args.start and args.goal):
         raise CliError(Exit.USAGE, "--batch needs --start and --goal (or --scen FILE)")
+    if args.scen and (args.start_heading is not None or args.goal_heading is not None):
+        raise CliError(Exit.USAGE, "--start-heading and --goal-heading go with --start and "
+                                   "--goal, not with --scen")
 
 
 def _seeds(args: argparse.Namespace) -> range:
@@ -114,14 +117,31 @@ def _config(args: argparse.Namespace, seed: int):
     from bgtui.core.model.config import DEFAULT_ALGORITHM, ConfigError, PlanConfig
 
     algorithm = DEFAULT_ALGORITHM if args.algorithm is None else args.algorithm
+    kmax, clearance = args.max_curvature, args.clearance
+    if args.turn_radius is not None:
+        if kmax is not None:
+            raise CliError(Exit.USAGE, "give --max-curvature or --min-turn-radius, not both")
+        if args.turn_radius <= 0:
+            raise CliError(Exit.USAGE, f"--min-turn-radius must be a number > 0, got "
+                                       f"{args.turn_radius!r}")
+        kmax = 1.0 / args.turn_radius
+    if args.robot_radius is not None:
+        if clearance is not None:
+            raise CliError(Exit.USAGE, "give --clearance or --robot-radius, not both")
+        clearance = args.robot_radius
     try:
         return PlanConfig.for_algorithm(
             algorithm, seed=seed, population=args.population,
             generations=args.generations, crossover=args.crossover, mutation=args.mutation,
             penalty=args.penalty, control_points=args.control_points, samples=args.samples,
-            curve=args.curve, max_curvature=args.max_curvature, clearance=args.clearance)
+            curve=args.curve, max_curvature=kmax, clearance=clearance)
     except ConfigError as exc:
-        raise CliError(Exit.USAGE, str(exc))
+        message = str(exc)
+        if args.robot_radius is not None:
+            message = message.replace("--clearance", "--robot-radius")
+        if args.turn_radius is not None and "--max-curvature" in message:
+            message = (f"--min-turn-radius must be a number > 0, got {args.turn_radius!r}")
+        raise CliError(Exit.USAGE, message)
 
 
 def _load_map(path: str):
@@ -160,7 +180,9 @@ def _problems(args: argparse.Namespace, doc) -> tuple[list, list[tuple[str, str]
                                    f"{grid.width}x{grid.height}")
                 problems.append(Problem(grid, q.start, q.goal))
         else:
-            problems = [Problem.parse(grid, args.start, args.goal)]
+            heads = [None if h is None else math.radians(h)
+                     for h in (args.start_heading, args.goal_heading)]
+            problems = [Problem.parse(grid, args.start, args.goal, *heads)]
     except MapError as exc:
         raise CliError(Exit.INPUT, str(exc))
     except PlanError as exc:

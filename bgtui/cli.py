@@ -54,8 +54,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", action="store_true", help="plan headless and export JSON")
     q = p.add_argument_group("query (with --batch)")
     q.add_argument("--start", type=_cell("--start"),
-                   help="start cell: a cell number (col + row*width) or col,row")
-    q.add_argument("--goal", type=_cell("--goal"), help="goal cell: a cell number or col,row")
+                   help="start: a cell number (col + row*width), col,row, or @x,y -- a point "
+                   "in the map frame (the map's units and origin; metres on a ROS map)")
+    q.add_argument("--goal", type=_cell("--goal"), help="goal: a cell number, col,row or @x,y")
+    q.add_argument("--start-heading", type=_float("--start-heading"), dest="start_heading",
+                   metavar="DEG", help="the robot's heading at the start, degrees "
+                   "counter-clockwise from the map's x axis: the path leaves along it")
+    q.add_argument("--goal-heading", type=_float("--goal-heading"), dest="goal_heading",
+                   metavar="DEG", help="the heading to arrive with at the goal, degrees")
     q.add_argument("--scen", help="MovingAI .scen file: plan every query in it")
     q.add_argument("--out", help="export file; a folder when there are several plans or when "
                    "it ends with /")
@@ -81,10 +87,17 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--control-points", type=_int("--control-points"), dest="control_points")
     g.add_argument("--samples", type=_int("--samples"), help="sampled points per curve")
     g.add_argument("--curve", choices=("bezier", "polyline"), default=None)
-    g.add_argument("--max-curvature", type=_float("--max-curvature"), dest="max_curvature",
-                   help="robot's curvature limit (1 / minimum turning radius)")
-    g.add_argument("--clearance", type=_float("--clearance"),
-                   help="keep at least this distance from obstacles and the boundary")
+    g.add_argument("--max-curvature", type=_curvature, dest="max_curvature", metavar="K",
+                   help="the robot's curvature limit, 1/map unit (1 / its minimum turning "
+                   "radius); 'none' lifts it. Default for bgtui: a turning radius of one "
+                   "cell (1 / cell size), for paper: none")
+    g.add_argument("--min-turn-radius", type=_float("--min-turn-radius"), dest="turn_radius",
+                   metavar="R", help="the same limit given as the minimum turning radius")
+    g.add_argument("--clearance", type=_float("--clearance"), metavar="R",
+                   help="the robot's radius: keep more than this distance from obstacles and "
+                   "the map border (map units)")
+    g.add_argument("--robot-radius", type=_float("--robot-radius"), dest="robot_radius",
+                   metavar="R", help="the same as --clearance")
     p.set_defaults(_batch_only=[a for group in (q, g) for a in group._group_actions])
     return p
 
@@ -114,15 +127,28 @@ def _float(option: str):
 def _cell(option: str):
     """The form of a cell argument, checked before any map is read: a malformed one is a bad
     argument (exit 2); one the map does not have is an impossible query (4)."""
-    from bgtui.io.values import INT
+    from bgtui.io.values import FLOAT, INT
 
     def conv(text: str) -> str:
+        if text.strip().startswith("@"):
+            parts = text.strip()[1:].split(",")
+            if len(parts) != 2 or not all(FLOAT.fullmatch(v.strip()) for v in parts):
+                raise argparse.ArgumentTypeError(
+                    f"{option} @x,y must be two numbers, got {text!r}")
+            return text
         parts = text.split(",")
         if len(parts) > 2 or not all(INT.fullmatch(part.strip()) for part in parts):
             raise argparse.ArgumentTypeError(
-                f"{option} must be a cell number or col,row (ASCII digits), got {text!r}")
+                f"{option} must be a cell number, col,row (ASCII digits) or @x,y, got {text!r}")
         return text
     return conv
+
+
+def _curvature(text: str) -> float | str:
+    """--max-curvature: a number, or 'none' (no limit)."""
+    if text.strip().lower() == "none":
+        return "none"
+    return _float("--max-curvature")(text)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

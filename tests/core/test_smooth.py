@@ -90,5 +90,10 @@ class TestLocalDistance:
         pts = rng.uniform(-3, 100, (4000, 2))
         d1, g1 = fast(pts)
         d2, g2 = fast._general(pts)
-        near = d2 < 10.0
+        near = (d2 > 0) & (d2 < 10.0)          # free points within reach: one exact answer
+        assert near.sum() > 1000
         assert np.allclose(d1[near], d2[near]) and np.allclose(g1[near], g2[near])
+        # inside a square or outside the map both say so; the general path measures the
+        # depth to the free space itself (the fast one stops at the padding cell's edge)
+        assert np.array_equal(d1 <= 0, d2 <= 0)
+        assert np.all(d2[d2 < 0] <= d1[d2 < 0] + 1e-12)

@@ -50,7 +50,7 @@ MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
 #: the curvature too high (constraints hold at samples; the curve between them may bend more)
 K_SHARE = (0.99, 0.97, 0.94, 0.9, 0.85, 0.8)
 #: L-BFGS iterations of the final polish
-POLISH_ITERS = 150
+POLISH_ITERS = 100
 #: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
 SEED_SLACK = 1.1
 #: the seed keeps at least this clearance (cells), so its legs do not graze corners
@@ -94,10 +94,10 @@ class Layout:
         q[self.free] = x[:m].reshape(-1, 2)
         k = m
         if self.h0 is not None:
-            q[1] = self.q0 + math.exp(x[k]) * self.h0
+            q[1] = self.q0 + _handle(x[k]) * self.h0
             k += 1
         if self.h1 is not None:
-            q[-2] = self.qn - math.exp(x[k]) * self.h1
+            q[-2] = self.qn - _handle(x[k]) * self.h1
         return q
 
     def grad(self, q: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -115,6 +115,15 @@ class Layout:
         out.__dict__.update(self.__dict__)
         out.base = q.copy()
         return out
+
+
+_LOG_HANDLE = (math.log(1e-4), math.log(100.0))
+
+
+def _handle(x: float) -> float:
+    """The distance along a heading's ray of a log-distance variable, kept within 1e-4 to 100
+    cells (a line search may try anything)."""
+    return math.exp(min(max(x, _LOG_HANDLE[0]), _LOG_HANDLE[1]))
 
 
 def pieces_moved_by(free: np.ndarray, n: int) -> np.ndarray:
@@ -372,7 +381,7 @@ class SmoothGA:
             # twice the GA's constraint samples: the verdict looks between them too
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
                                  pieces, 2 * self.config.samples)
-            q = yield from self._polish(obj, layout, q, 1e6, POLISH_ITERS, "polish",
+            q = yield from self._polish(obj, layout, q, 1e5, POLISH_ITERS, "polish",
                                         "polishing the best path")
             yield Phase("polish", "judging the polished path")
             verdict = ctx.judge(q)

@@ -138,7 +138,8 @@ class Obstacles:
         dist[own] = 0.0
         col[own], row[own] = c[own], r[own]
         todo = np.flatnonzero(inside & ~own)
-        reach = 1
+        # a finite cap settles every point within its rows: scan them at once
+        reach = max(1, min(int(np.ceil(cap / cs)), self.height)) if np.isfinite(cap) else 1
         while len(todo):
             self._scan_rows(todo, reach, c, r, x, y, dist, col, row)
             settled = dist[todo] <= reach * cs
@@ -178,9 +179,50 @@ class Obstacles:
             row[hit] = rows[lane, k]
             col[hit] = np.where(right_nearer[lane, k], cr[lane, k], cl[lane, k]).astype(np.int64)
 
+    def signed(self, xy: np.ndarray, cap: float) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distance to ``O`` capped at ``cap`` (negative inside a square or outside the
+        workspace: minus the depth) and its gradient, the unit vector away from the nearest
+        obstacle point (zero where the cap is reached)."""
+        cs = self.cs
+        xy = np.asarray(xy, dtype=float)
+        d, col, row = self.distance(xy, cap=cap)
+        x, y = xy[:, 0], xy[:, 1]
+        g = np.zeros_like(xy)
+        out = d.copy()
+        sq = col >= 0
+        if sq.any():
+            x0, y0 = col[sq] * cs, row[sq] * cs
+            nx = np.clip(x[sq], x0, x0 + cs)
+            ny = np.clip(y[sq], y0, y0 + cs)
+            vx, vy = x[sq] - nx, y[sq] - ny
+            n = np.hypot(vx, vy)
+            ok = n > 0
+            gs = np.zeros((int(sq.sum()), 2))
+            gs[ok, 0], gs[ok, 1] = vx[ok] / n[ok], vy[ok] / n[ok]
+            inside = ~ok                                     # in (or on) the square
+            if inside.any():
+                depth = np.stack([x[sq][inside] - x0[inside], x0[inside] + cs - x[sq][inside],
+                                  y[sq][inside] - y0[inside], y0[inside] + cs - y[sq][inside]],
+                                 axis=1)
+                side = np.argmin(depth, axis=1)
+                normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+                gs[inside] = normals[side]
+                idx = np.flatnonzero(sq)[inside]
+                out[idx] = -depth[np.arange(len(side)), side]
+            g[sq] = gs
+        border = ~sq & (d < cap)
+        if border.any():
+            w_, h_ = self.extent
+            b = np.stack([x[border], w_ - x[border], y[border], h_ - y[border]], axis=1)
+            side = np.argmin(b, axis=1)
+            inward = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+            g[border] = inward[side]
+            out[border] = b[np.arange(len(side)), side]
+        return np.minimum(out, cap), g
+
     def local(self, reach: int) -> "LocalDistance":
         """The optimiser's signed distance within ``reach`` cells (see :class:`LocalDistance`)."""
-        return LocalDistance(self.occ, self.cs, reach)
+        return LocalDistance(self.occ, self.cs, reach, self)
 
     def pairs(self, lo: np.ndarray, hi: np.ndarray, reach: float
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -353,10 +395,12 @@ class LocalDistance:
     # neighbour order: left, right, below, above, bottom-left, bottom-right, top-left, top-right
     _NEIGHBOURS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1))
 
-    def __init__(self, occupied: np.ndarray, cell_size: float, reach: int) -> None:
+    def __init__(self, occupied: np.ndarray, cell_size: float, reach: int,
+                 model: "Obstacles | None" = None) -> None:
         h, w = occupied.shape
         self.k = reach
         self.cs = cell_size
+        self.model = model if model is not None else Obstacles(occupied, cell_size)
         pad = np.ones((h + 2 * reach + 2, w + 2 * reach + 2), dtype=bool)
         pad[reach + 1 : reach + 1 + h, reach + 1 : reach + 1 + w] = occupied
         self.pad = pad
@@ -447,48 +491,6 @@ class LocalDistance:
         return d, act, g
 
     def _general(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        cs = self.cs
-        h, w = self.shape
-        col = np.clip(np.floor(pts[:, 0] / cs).astype(np.int64), -1, w)
-        row = np.clip(np.floor(pts[:, 1] / cs).astype(np.int64), -1, h)
-        cc = col[:, None] + self.offsets[None, :, 0]
-        rr = row[:, None] + self.offsets[None, :, 1]
-        off = self.k + 1
-        occ = self.pad[np.clip(rr + off, 0, self.pad.shape[0] - 1),
-                       np.clip(cc + off, 0, self.pad.shape[1] - 1)]
-        px, py = pts[:, 0:1], pts[:, 1:2]
-        x0, y0 = cc * cs, rr * cs
-        x1, y1 = x0 + cs, y0 + cs
-        dx = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
-        dy = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
-        outside = np.hypot(dx, dy)
-        inside_depth = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
-        signed = np.where(outside > 0, outside, -np.maximum(inside_depth, 0.0))
-        cap = self.k * cs
-        signed = np.where(occ, signed, np.inf)
-        j = np.argmin(signed, axis=1)
-        idx = np.arange(len(pts))
-        d = signed[idx, j]
-        gx = np.zeros(len(pts))
-        gy = np.zeros(len(pts))
-        o = outside[idx, j]
-        ex = np.where(px[:, 0] < x0[idx, j], -dx[idx, j], dx[idx, j])
-        ey = np.where(py[:, 0] < y0[idx, j], -dy[idx, j], dy[idx, j])
-        out = o > 0
-        gx[out] = ex[out] / o[out]
-        gy[out] = ey[out] / o[out]
-        ins = ~out & np.isfinite(d)
-        if ins.any():
-            pxi, pyi = px[ins, 0], py[ins, 0]
-            ji = j[ins]
-            ii = idx[ins]
-            cand = np.stack([pxi - x0[ii, ji], x1[ii, ji] - pxi, pyi - y0[ii, ji],
-                             y1[ii, ji] - pyi], axis=1)
-            side = np.argmin(cand, axis=1)
-            normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
-            gx[ins], gy[ins] = normals[side, 0], normals[side, 1]
-        d = np.minimum(d, cap)
-        capped = d >= cap
-        gx[capped] = 0.0
-        gy[capped] = 0.0
-        return d, np.stack([gx, gy], axis=1)
+        """Signed distance, capped at the reach, and its gradient, from the row scan of
+        :meth:`Obstacles.distance` (cost per point: the rows within reach, not their squares)."""
+        return self.model.signed(pts, self.k * self.cs)

@@ -79,11 +79,42 @@ class Problem:
         return (float(s[0]), float(s[1])), (float(t[0]), float(t[1]))
 
     @classmethod
-    def parse(cls, grid: Grid, start: str, goal: str) -> "Problem":
-        """From user text (``N`` or ``col,row``); raises PlanError with the argument named."""
-        try:
-            s = grid.parse_cell(start, "--start")
-            g = grid.parse_cell(goal, "--goal")
-        except MapError as exc:
-            raise PlanError(str(exc)) from None
-        return cls(grid, s, g)
+    def parse(cls, grid: Grid, start: str, goal: str, start_heading: float | None = None,
+              goal_heading: float | None = None) -> "Problem":
+        """From user text -- ``N`` (a cell number), ``col,row``, or ``@x,y``: a point in the map
+        frame (the map's own units and origin; metres on a ROS map) -- and headings in radians.
+        Raises PlanError with the argument named."""
+        ends = []
+        for text, what in ((start, "--start"), (goal, "--goal")):
+            if text.strip().startswith("@"):
+                point = parse_point(grid, text, what)
+                ends.append((grid.cell_at(*point), point))
+                continue
+            try:
+                ends.append((grid.parse_cell(text, what), None))
+            except MapError as exc:
+                raise PlanError(str(exc)) from None
+        (s, sp), (g, gp) = ends
+        return cls(grid, s, g, sp, gp, start_heading, goal_heading)
+
+
+def parse_point(grid: Grid, text: str, what: str = "point") -> Point:
+    """``@x,y`` in the map frame to a local point (map units); PlanError if it is not one or
+    lies outside the map."""
+    body = text.strip()[1:]
+    parts = body.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        x, y = (float(v) for v in parts)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError
+    except ValueError:
+        raise PlanError(f"{what} {text!r} is not a point @x,y") from None
+    lx, ly = x - grid.origin[0], y - grid.origin[1]
+    w, h = grid.extent
+    if not (0.0 < lx < w and 0.0 < ly < h):
+        ox, oy = grid.origin
+        raise PlanError(f"{what} {text!r} is outside the map, which spans x {ox:g}..{ox + w:g} "
+                        f"and y {oy:g}..{oy + h:g}")
+    return (lx, ly)
