@@ -105,43 +105,56 @@ def lengths(segments: tuple[np.ndarray, ...], rtol: float = 1e-10) -> np.ndarray
         if m == 2:
             d = ctrl[:, 1] - ctrl[:, 0]
             out[idx] = np.hypot(d[:, 0], d[:, 1])
-            continue
-        if m == 1:
-            continue
-        hodo = (m - 1) * np.diff(ctrl, axis=1)
-        kinks = (_kinks_cubic(ctrl) if m == 4
-                 else [np.array(bezier._speed_kinks(c)) for c in ctrl])
-        cid_l, lo_l, hi_l = [], [], []
-        for k, kk in enumerate(kinks):
-            cuts = np.concatenate([[0.0], kk, [1.0]])
-            cid_l.append(np.full(len(cuts) - 1, k))
-            lo_l.append(cuts[:-1])
-            hi_l.append(cuts[1:])
-        cid, lo, hi = np.concatenate(cid_l), np.concatenate(lo_l), np.concatenate(hi_l)
-        chord = np.abs(np.diff(ctrl, axis=1)).sum(axis=(1, 2))
-        tol = np.maximum(rtol * np.where(chord > 0, chord, 1.0), 1e-13)
-        whole = _gl(hodo, cid, lo, hi)
-        total = np.zeros(len(ctrl))
-        for _ in range(41):
-            mid = 0.5 * (lo + hi)
-            halves = _gl(hodo, np.concatenate([cid, cid]), np.concatenate([lo, mid]),
-                         np.concatenate([mid, hi]))
-            left, right = halves[: len(lo)], halves[len(lo):]
-            both = left + right
-            done = (hi - lo <= 0.125) & (np.abs(both - whole) <= tol[cid] * (hi - lo))
-            np.add.at(total, cid[done], both[done])
-            todo = ~done
-            if not todo.any():
-                break
-            cid, lo, mid, hi = cid[todo], lo[todo], mid[todo], hi[todo]
-            left, right = left[todo], right[todo]
-            cid = np.concatenate([cid, cid])
-            lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
-            whole = np.concatenate([left, right])
-        else:
-            np.add.at(total, cid, whole)
-        out[idx] = total
+        elif m > 2:
+            cid = np.arange(len(ctrl))
+            out[idx] = integrals(ctrl, cid, np.zeros(len(ctrl)), np.ones(len(ctrl)), rtol)
     return out
+
+
+def integrals(ctrl: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+              rtol: float = 1e-10) -> np.ndarray:
+    """Arc length of curve ``ctrl[cid[j]]`` (K curves of one degree >= 2) over ``[lo[j], hi[j]]``.
+
+    Each interval is first cut at its curve's speed minima inside it, then bisected until an
+    interval and its halves agree to ``rtol`` times the control polygon's length per unit of
+    parameter (intervals wider than 1/8 always split), all intervals of a level evaluated at
+    once.
+    """
+    m = ctrl.shape[1]
+    hodo = (m - 1) * np.diff(ctrl, axis=1)
+    kinks = (_kinks_cubic(ctrl) if m == 4 else [np.array(bezier._speed_kinks(c)) for c in ctrl])
+    owner, c_l, lo_l, hi_l = [], [], [], []
+    for j, (k, a, b) in enumerate(zip(cid.tolist(), lo.tolist(), hi.tolist())):
+        kk = kinks[k]
+        cuts = np.concatenate([[a], kk[(kk > a) & (kk < b)], [b]])
+        owner.append(np.full(len(cuts) - 1, j))
+        c_l.append(np.full(len(cuts) - 1, k))
+        lo_l.append(cuts[:-1])
+        hi_l.append(cuts[1:])
+    own, cid, lo, hi = (np.concatenate(v) for v in (owner, c_l, lo_l, hi_l))
+    chord = np.abs(np.diff(ctrl, axis=1)).sum(axis=(1, 2))
+    tol = np.maximum(rtol * np.where(chord > 0, chord, 1.0), 1e-13)
+    whole = _gl(hodo, cid, lo, hi)
+    total = np.zeros(len(owner))
+    for _ in range(41):
+        mid = 0.5 * (lo + hi)
+        halves = _gl(hodo, np.concatenate([cid, cid]), np.concatenate([lo, mid]),
+                     np.concatenate([mid, hi]))
+        left, right = halves[: len(lo)], halves[len(lo):]
+        both = left + right
+        done = (hi - lo <= 0.125) & (np.abs(both - whole) <= tol[cid] * (hi - lo))
+        np.add.at(total, own[done], both[done])
+        todo = ~done
+        if not todo.any():
+            break
+        own, cid, lo, mid, hi = own[todo], cid[todo], lo[todo], mid[todo], hi[todo]
+        left, right = left[todo], right[todo]
+        own, cid = np.concatenate([own, own]), np.concatenate([cid, cid])
+        lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+        whole = np.concatenate([left, right])
+    else:
+        np.add.at(total, own, whole)
+    return total
 
 
 def sample(segments: tuple[np.ndarray, ...], spacing: float,
@@ -182,6 +195,9 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float,
         cid = np.concatenate([np.full(int(c), j) for j, c in enumerate(cnt)])
         t_all = np.concatenate([per_piece[k]["t"] for k in idx.tolist()])
         pts = _eval(m - 1, ctrl, cid, t_all)
+        ends = t_all == 1.0                       # the end points exactly, not Horner's sums
+        pts[ends] = ctrl[cid[ends], -1]
+        pts[t_all == 0.0] = ctrl[cid[t_all == 0.0], 0]
         if m >= 2:
             d1 = _eval(m - 2, (m - 1) * np.diff(ctrl, axis=1), cid, t_all)
         else:
@@ -195,11 +211,14 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float,
                 kap = np.where(s2 > 0, cross / s2**1.5, np.inf)
         else:
             kap = np.zeros(len(t_all))
-        # exact arc length between consecutive samples of a piece
+        # arc length between consecutive samples of a piece, adaptively (exact to rounding)
         first = np.r_[True, cid[1:] != cid[:-1]]
         lo_t = np.where(first, t_all, np.r_[0.0, t_all[:-1]])
-        if m >= 2:
-            steps = _gl((m - 1) * np.diff(ctrl, axis=1), cid, lo_t, t_all)
+        if m == 2:
+            d = ctrl[cid, 1] - ctrl[cid, 0]
+            steps = np.hypot(d[:, 0], d[:, 1]) * (t_all - lo_t)
+        elif m > 2:
+            steps = integrals(ctrl, cid, lo_t, t_all)
         else:
             steps = np.zeros(len(t_all))
         steps[first] = 0.0

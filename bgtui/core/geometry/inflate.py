@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: the most lattice cells a relaxed lattice may have before the growths are coarsened
-CELL_BUDGET = 10_000_000
+CELL_BUDGET = 16_000_000
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,96 @@
+"""Path measurements batched over pieces of one degree agree with the one-curve kernels."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from bgtui.core.curves import batch, bezier, spline
+
+# coordinates on a 1/8 grid: distinct points, coincident ones (cusps) and collinear runs are all
+# common, without the subnormal values that make any arc length meaningless
+polygons = st.integers(4, 40).flatmap(
+    lambda n: arrays(np.int64, (n, 2), elements=st.integers(-160, 160)).map(lambda a: a / 8.0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(polygons)
+def test_lengths_agree_with_adaptive_quadrature_per_piece(q):
+    path = spline.to_path(q)
+    got = batch.lengths(path.segments)
+    ref = [bezier.arc_length(s) for s in path.segments]
+    assert got == pytest.approx(ref, rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(polygons)
+def test_max_curvature_agrees_with_the_one_curve_search(q):
+    path = spline.to_path(q)
+    got = batch.max_abs_curvature(path.segments)
+    ref = [bezier.max_abs_curvature(s) for s in path.segments]
+    for a, b, seg in zip(got, ref, path.segments):
+        if bezier.arc_length(seg) < 1e-9:        # a piece that is a point has no curvature
+            continue
+        # at a near-cusp the peak is a numerical spike: both must see one, of no fixed height
+        if b > 1e6:
+            assert a > 1e6
+        else:
+            assert a == pytest.approx(b, rel=1e-6, abs=1e-12)
+
+
+@st.composite
+def walks(draw):
+    """Control polygons as a planner makes them: steps of 0.3 to 3 that turn by less than 110
+    degrees (no back-and-forth, where the curve would have a cusp)."""
+    n = draw(st.integers(4, 30))
+    turns = draw(st.lists(st.floats(-1.9, 1.9), min_size=n - 1, max_size=n - 1))
+    steps = draw(st.lists(st.floats(0.3, 3.0), min_size=n - 1, max_size=n - 1))
+    heading = np.cumsum(turns)
+    d = np.column_stack([np.cos(heading), np.sin(heading)]) * np.array(steps)[:, None]
+    return np.vstack([[0.0, 0.0], np.cumsum(d, axis=0)])
+
+
+@settings(max_examples=40, deadline=None)
+@given(walks())
+def test_samples_are_on_the_curve_with_their_arc_length_and_curvature(q):
+    path = spline.to_path(q)
+    if path.length() < 1e-9:                          # all one point: nothing to sample
+        return
+    s = path.sample(0.5)
+    assert s["s"][0] == 0.0 and np.all(np.diff(s["s"]) >= -1e-12)
+    assert s["s"][-1] == pytest.approx(path.length(), rel=1e-9, abs=1e-12)
+    assert (s["x"][0], s["y"][0]) == tuple(q[0]) and (s["x"][-1], s["y"][-1]) == tuple(q[-1])
+    # every sample lies on some piece, where that piece's curvature is the one reported
+    pts = np.column_stack([s["x"], s["y"]])
+    for seg in path.segments[:3]:
+        if bezier.arc_length(seg) < 1e-6:            # a point: it has no curvature
+            continue
+        t = np.linspace(0, 1, 4001)
+        on = bezier.evaluate(seg, t)
+        d = np.hypot(*(pts[:, None, :] - on[None, :, :]).transpose(2, 0, 1))
+        hit = d.min(axis=1) < 1e-9
+        if hit.any():
+            k = bezier.curvature(seg, t[d[hit].argmin(axis=1)])
+            # where the speed vanishes (a cusp) the curvature is a numerical spike: skip it
+            finite = (np.abs(k) < 1e6) & (np.abs(s["curvature"][hit]) < 1e6)
+            assert s["curvature"][hit][finite] == pytest.approx(k[finite], rel=1e-3, abs=1e-6)
+
+
+def test_a_path_of_mixed_degrees_is_measured_by_groups():
+    line = np.array([[0.0, 0.0], [3.0, 4.0]])
+    cubic = np.array([[3.0, 4.0], [4.0, 5.0], [6.0, 5.0], [7.0, 4.0]])
+    quad = np.array([[7.0, 4.0], [8.0, 3.0], [9.0, 4.0]])
+    path = bezier.Path((line, cubic, quad))
+    assert path.segment_lengths()[0] == 5.0
+    assert path.segment_lengths()[1:] == pytest.approx(
+        [bezier.arc_length(cubic), bezier.arc_length(quad)], rel=1e-12)
+    assert path.max_abs_curvature() == float("inf")      # the line meets the cubic at a corner
+
+
+def test_a_polyline_corner_is_unbounded_curvature_and_a_straight_one_zero():
+    bent = bezier.Path.polyline(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]))
+    assert bent.first_corner() == (0, pytest.approx(90.0))
+    assert bent.max_abs_curvature() == float("inf")
+    straight = bezier.Path.polyline(np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]]))
+    assert straight.first_corner() is None and straight.max_abs_curvature() == 0.0

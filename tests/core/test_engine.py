@@ -1,0 +1,128 @@
+"""The one engine loop: every phase a step (timed, reported, stoppable), one unit-free geometry,
+the limits a query asks for, and a result after a stop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bgtui.core import algorithms
+from bgtui.core.curves import bezier
+from bgtui.core.engine import NoResult, Planner
+from bgtui.core.model.config import ConfigError, PlanConfig
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import PlanError, Problem
+from bgtui.io.bundled import path_of
+from bgtui.io.maps import load_map
+
+PAPER = load_map(path_of("paper_fig2.map"))
+ROOM = Grid.from_rows([
+    "..........",
+    "..........",
+    "....@@....",
+    "....@@....",
+    "..........",
+    "..........",
+], cell_size=10.0)
+QUICK = {"population": 2, "generations": 2}
+
+
+def plan(grid=ROOM, start=(0, 0), goal=(9, 5), algorithm="bgtui", **kw):
+    prob = kw.pop("problem", None) or Problem(grid, start, goal)
+    return Planner(prob, PlanConfig.for_algorithm(algorithm, **{**QUICK, **kw})).run_to_end()
+
+
+def test_phases_come_in_order_and_their_times_add_up():
+    planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)),
+                      PlanConfig.for_algorithm("bgtui", **QUICK))
+    phases = [p.phase for p in planner.run()]
+    assert list(dict.fromkeys(phases)) == ["reach", "lower bound", "seed", "GA", "polish",
+                                           "certify", "measure"]
+    r = planner.result()
+    parts = {k: v for k, v in r.timings.items() if k != "total"}
+    assert set(parts) == set(dict.fromkeys(phases))
+    assert r.timings["total"] == pytest.approx(sum(parts.values()), rel=1e-12)
+
+
+def test_a_run_stopped_in_the_ga_keeps_its_best_and_one_stopped_before_has_none():
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    planner = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK))
+    for p in planner.run():
+        if p.phase == "GA":
+            break
+    r = planner.result()
+    assert r.cancelled and r.generations_run == 0 and r.length > 0
+    early = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK))
+    for p in early.run():
+        assert p.best is None
+        break
+    with pytest.raises(NoResult):
+        early.result()
+
+
+@pytest.mark.parametrize("cs", [2.0**-40, 2.0**-10, 1.0, 2.0**20, 2.0**660])
+def test_the_geometry_does_not_depend_on_the_unit(cs):
+    # powers of two scale exactly, so the engine sees the very same query in cell units
+    grid = Grid(ROOM.occupied, cell_size=cs)
+    ref = plan(ROOM, clearance=2.0)                       # cs 10, clearance 0.2 cell
+    r = plan(grid, clearance=0.2 * cs)
+    assert r.feasible == ref.feasible and r.certificate.split(";")[0] == "clear"
+    assert r.length / cs == pytest.approx(ref.length / 10.0, rel=1e-12)
+    assert r.max_curvature * cs == pytest.approx(ref.max_curvature * 10.0, rel=1e-12)
+    assert r.lower_bound / cs == pytest.approx(ref.lower_bound / 10.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("cs", [1e-12, 1e200])
+def test_extreme_cell_sizes_plan_like_any_other(cs):
+    r = plan(Grid(ROOM.occupied, cell_size=cs), clearance=0.2 * cs)
+    ref = plan(ROOM, clearance=2.0)
+    assert r.feasible and math.isfinite(r.length)
+    assert r.length / cs == pytest.approx(ref.length / 10.0, rel=1e-3)
+
+
+def test_the_default_limit_is_one_turn_per_cell_and_a_clearance_caps_it_at_its_radius():
+    r = plan()
+    assert r.curvature_limit == pytest.approx(0.1) and r.feasible
+    assert r.max_curvature <= 0.1
+    assert "one cell" in r.curvature_limit_source
+    free = plan(max_curvature="none", clearance=4.0)      # arcs of radius R = 4 at most
+    assert free.curvature_limit == pytest.approx(0.25) and free.max_curvature <= 0.25
+    assert plan(algorithm="paper").curvature_limit is None
+
+
+def test_clearance_and_turning_radius_together_are_certified():
+    r = plan(clearance=3.0, max_curvature=0.08, generations=4)
+    assert r.feasible and r.min_clearance > 3.0 and r.max_curvature <= 0.08
+    assert r.lower_bound_exact and "clearance" in r.lower_bound_kind
+    d = np.hypot(r.samples()["x"][:, None] - 50.0, r.samples()["y"][:, None] - 30.0)
+    assert d.min() > 3.0                                 # the block's corners are (40..60, 20..40)
+
+
+def test_headings_are_left_and_arrived_along_exactly():
+    prob = Problem(ROOM, (0, 0), (9, 5), start_heading=math.pi / 2, goal_heading=0.0)
+    r = plan(problem=prob)
+    first, last = r.path.segments[0], r.path.segments[-1]
+    d0 = bezier.derivative(first, np.array([0.0]))[0]
+    d1 = bezier.derivative(last, np.array([1.0]))[0]
+    assert math.atan2(d0[1], d0[0]) == pytest.approx(math.pi / 2, abs=1e-12)
+    assert math.atan2(d1[1], d1[0]) == pytest.approx(0.0, abs=1e-12)
+    assert r.feasible
+
+
+def test_a_point_anywhere_in_a_cell_is_where_the_path_starts():
+    prob = Problem(ROOM, (0, 0), (9, 5), start_point=(2.0, 7.5), goal_point=(98.0, 51.0))
+    r = plan(problem=prob)
+    assert tuple(r.path.start) == (2.0, 7.5) and tuple(r.path.end) == (98.0, 51.0)
+
+
+def test_an_impossible_robot_is_refused_in_the_first_phase():
+    planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)),
+                      PlanConfig.for_algorithm("bgtui", clearance=6.0))
+    with pytest.raises(PlanError, match="radius 6 does not fit"):
+        for p in planner.run():
+            assert p.phase == "reach"
+
+
+def test_an_unknown_algorithm_is_an_error_not_the_default():
+    with pytest.raises(ConfigError, match="--algorithm must be one of"):
+        algorithms.lookup("astar")
