@@ -206,8 +206,8 @@ def lbfgs_steps(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.nda
             if len(s_hist) > memory:
                 s_hist.pop(0)
                 y_hist.pop(0)
-        if f - fn < 1e-12 * max(1.0, abs(f)):
-            x, f, g = xn, fn, gn
+        if f - fn < 1e-10 * max(1.0, abs(f)) or float(np.abs(xn - x).max()) < 1e-8:
+            x, f, g = xn, fn, gn                          # no longer getting anywhere
             break
         x, f, g = xn, fn, gn
     return x, f

@@ -49,8 +49,9 @@ MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
 #: shares of the curvature limit the objective aims at, lowered in turn while the verdict finds
 #: the curvature too high (constraints hold at samples; the curve between them may bend more)
 K_SHARE = (0.99, 0.97, 0.94, 0.9, 0.85, 0.8)
-#: L-BFGS iterations of the final polish
+#: L-BFGS iterations of the final polish, and of each local repair after it
 POLISH_ITERS = 100
+REPAIR_ITERS = 40
 #: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
 SEED_SLACK = 1.1
 #: the seed keeps at least this clearance (cells), so its legs do not graze corners
@@ -376,12 +377,13 @@ class SmoothGA:
         pieces = fam.pieces if fam is not None else None
         m_level = np.zeros(n - 3, dtype=np.int64)
         k_level = np.zeros(n - 3, dtype=np.int64)
-        for _ in range(2 * len(MARGINS)):
+        for round_ in range(2 * len(MARGINS)):
             yield Phase("polish", f"polishing {n - 3 if pieces is None else len(pieces)} pieces")
             # twice the GA's constraint samples: the verdict looks between them too
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
                                  pieces, 2 * self.config.samples)
-            q = yield from self._polish(obj, layout, q, 1e5, POLISH_ITERS, "polish",
+            iters = POLISH_ITERS if round_ == 0 else REPAIR_ITERS
+            q = yield from self._polish(obj, layout, q, 1e5, iters, "polish",
                                         "polishing the best path")
             yield Phase("polish", "judging the polished path")
             verdict = ctx.judge(q)

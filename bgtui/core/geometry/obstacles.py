@@ -444,40 +444,50 @@ class LocalDistance:
 
     def _eight(self, pts: np.ndarray,
                below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # laid out (8, S): numpy reduces across 8 long rows far faster than along short ones
         cs = self.cs
         h, w = self.shape
         col = np.floor(np.clip(pts[:, 0] / cs, -1.0, w + 0.999999)).astype(np.int64)
         row = np.floor(np.clip(pts[:, 1] / cs, -1.0, h + 0.999999)).astype(np.int64)
         cell = (row + 1) * (w + 2) + (col + 1)
-        lx = pts[:, 0] - col * cs
-        by = pts[:, 1] - row * cs
+        free = np.take(self.free_bits, cell)
+        inside_all = np.take(self.self_occ_flat, cell)
+        d = np.full(len(pts), cs)
+        # a free cell whose eight neighbours are free is a cell (the cap) from any obstacle:
+        # only the others need the distances (in open maps, few of them)
+        ix = np.flatnonzero((free != 255) | inside_all)
+        if not len(ix):
+            return d, ix, np.empty((0, 2))
+        free, inside = free[ix], inside_all[ix]
+        lx = pts[ix, 0] - col[ix] * cs
+        by = pts[ix, 1] - row[ix] * cs
         rx = cs - lx
         ty = cs - by
         lx2, rx2, by2, ty2 = lx * lx, rx * rx, by * by, ty * ty
-        cand = np.empty((8, len(pts)))
+        # laid out (8, S): numpy reduces across 8 long rows far faster than along short ones
+        cand = np.empty((8, len(ix)))
         cand[0], cand[1], cand[2], cand[3] = lx, rx, by, ty
         np.sqrt(lx2 + by2, out=cand[4])
         np.sqrt(rx2 + by2, out=cand[5])
         np.sqrt(lx2 + ty2, out=cand[6])
         np.sqrt(rx2 + ty2, out=cand[7])
         # 0 for an occupied neighbour, one cell (the cap) for a free one
-        free = np.take(self.free_bits, cell)
         cand += ((free[None, :] >> self._SHIFTS) & 1) * cs
-        d = np.minimum(np.minimum.reduce(cand, axis=0), cs)
-        inside = np.take(self.self_occ_flat, cell)
+        dd = np.minimum(np.minimum.reduce(cand, axis=0), cs)
         if inside.any():
-            d[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
-        act = np.flatnonzero(d < np.minimum(below, cs))
-        g = np.empty((len(act), 2))
-        if len(act):
-            a_in = inside[act]
-            j = np.argmin(cand[:, act], axis=0)
+            dd[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
+        d[ix] = dd
+        below_ix = below[ix] if np.ndim(below) else below
+        sub = np.flatnonzero(dd < np.minimum(below_ix, cs))
+        act = ix[sub]
+        g = np.empty((len(sub), 2))
+        if len(sub):
+            a_in = inside[sub]
+            j = np.argmin(cand[:, sub], axis=0)
             edge = (j < 4) & ~a_in
             g[edge] = self._EDGE_GRAD[j[edge]]
             corner = (j >= 4) & ~a_in
             if corner.any():
-                ai, jc = act[corner], j[corner] - 4
+                ai, jc = sub[corner], j[corner] - 4
                 sx = self._CORNER_SIGN[jc, 0]
                 sy = self._CORNER_SIGN[jc, 1]
                 vx = np.where(sx > 0, lx[ai], rx[ai]) * sx
@@ -485,7 +495,7 @@ class LocalDistance:
                 n = np.maximum(np.hypot(vx, vy), 1e-300)
                 g[corner, 0], g[corner, 1] = vx / n, vy / n
             if a_in.any():
-                ai = act[a_in]
+                ai = sub[a_in]
                 depth = np.stack([lx[ai], rx[ai], by[ai], ty[ai]], axis=1)
                 g[a_in] = -self._EDGE_GRAD[np.argmin(depth, axis=1)]
         return d, act, g

@@ -124,7 +124,7 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
         curvature_limit=None if limit_cells is None else limit_cells / cs,
         curvature_limit_source=limit_source,
         min_clearance=min(verdict.collision.min_clearance, float(clear.min())) * cs,
-        mean_clearance=float(clear.mean()) * cs, smoothness=smoothness(xy * cs),
+        mean_clearance=float(clear.mean()) * cs, smoothness=smoothness(xy) / cs / cs,
         objective=best.objective, sampled_hits=best.hits, generation_found=best.generation,
         history=history, lower_bound=bound * cs, lower_bound_kind=bound_kind,
         lower_bound_exact=bound_exact, timings=timings, cancelled=cancelled,
