@@ -2,8 +2,9 @@
 
 For each query on the paper's Fig. 2 map (Table I's four rows, plus the two diagonals of
 Fig. 3) and each of ``--seeds`` seeds, runs the paper's GA with its own settings on the polyline
-(the non-smooth baseline) and on the Bezier curve, then bgtui's default planner without limits
-and with ``--max-curvature`` (default 0.1, the paper's Fig. 5 level). Prints one table to stdout
+(the non-smooth baseline) and on the Bezier curve, then bgtui's planner with its curvature limit
+lifted (``--max-curvature none``) and with ``--max-curvature`` (default 0.1: the paper's Fig. 5
+level, and bgtui's own default of one turn per cell on this map). Prints one table to stdout
 (``--json`` prints the figures as one JSON document instead); progress goes to stderr.
 
 Paper mode figures are the GA's objective (length + penalty, what Table I reports) and the
@@ -46,7 +47,7 @@ def measure(seeds: int, kmax: float, progress=None) -> list[dict[str, Any]]:
         row: dict[str, Any] = {"start": s, "goal": g, "table_i": TABLE_I.get((s, g))}
         for key, algo, extra in (("paper_polyline", "paper", {"curve": "polyline"}),
                                  ("paper_bezier", "paper", {}),
-                                 ("bgtui", "bgtui", {}),
+                                 ("bgtui", "bgtui", {"max_curvature": "none"}),
                                  ("bgtui_kmax", "bgtui", {"max_curvature": kmax})):
             results = []
             for seed in range(seeds):
@@ -99,7 +100,7 @@ def render(rows: list[dict[str, Any]], seeds: int, kmax: float) -> None:
               show_lines=True)
     for col in ("query", "Table I\nnon-smooth\nobj (gen)", "Table I\nsmooth\nobj (gen)",
                 "lower\nbound", "paper GA\npolyline\nobj (gen) feas",
-                "paper GA\nBezier\nobj (gen) feas", "bgtui\nlength gap feas",
+                "paper GA\nBezier\nobj (gen) feas", "bgtui, no\ncurv. limit\nlength gap feas",
                 f"bgtui k<={kmax:g}\nlength gap feas", "bgtui vs\nTable I\nsmooth"):
         t.add_column(col, justify="right")
     for r in rows:
