@@ -29,6 +29,7 @@ from itertools import pairwise
 
 import numpy as np
 
+from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.geometry.visibility import Visibility, convex_corners, exact_ends
 from bgtui.core.model.grid import Grid
 
@@ -124,6 +125,7 @@ class _Clearance:
         self.occ = grid.occupied
         self.h, self.w = self.occ.shape
         self.r = r
+        self.obstacles = Obstacles(self.occ)
         x, y, ex, ey = convex_corners(self.occ)
         self.centre = np.stack([x, y], axis=1).astype(float)
         #: a corner's quarter circle spans angles [theta0, theta0 + pi/2], opposite its cell
@@ -131,16 +133,12 @@ class _Clearance:
 
     # -- admissibility ---------------------------------------------------------------------------
     def points_clear(self, p: np.ndarray) -> np.ndarray:
-        """Points (n, 2) at distance r - eps or more from occupied cells and the map boundary."""
-        r = self.r
-        x, y = p[:, 0], p[:, 1]
-        ok = (x >= r - _EPS) & (x <= self.w - r + _EPS) & (y >= r - _EPS) & (y <= self.h - r + _EPS)
-        k = np.arange(math.ceil(2 * r) + 2)
-        c = np.floor(x - r).astype(np.int64)[:, None, None] + k[None, :, None]
-        rows = np.floor(y - r).astype(np.int64)[:, None, None] + k[None, None, :]
-        d2 = _point_box_dist2(x[:, None, None], y[:, None, None], c, rows)
-        near = _occupied_at(self.occ, c, rows) & (d2 < (r - _EPS) ** 2)
-        return ok & ~near.any(axis=(1, 2))
+        """Points (n, 2) at distance r - eps or more from occupied cells and the map boundary
+        (the obstacle model's exact distance)."""
+        if not len(p):
+            return np.zeros(0, dtype=bool)
+        return self.obstacles.distance(np.asarray(p, dtype=float), cap=self.r)[0] >= (
+            self.r - _EPS)
 
     def segments_clear(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Segments keeping clearance; their end points must already be admissible."""
