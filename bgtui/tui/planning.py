@@ -38,9 +38,12 @@ def failure_text(exc: BaseException | None, what: str = "planning failed") -> st
 
 
 def drive(problem: Problem, config: PlanConfig, ticket: Ticket,
-          post: Callable[[object], object], is_cancelled: Callable[[], bool]) -> None:
+          post: Callable[[object], object], is_cancelled: Callable[[], bool],
+          dots: Callable[[], float] | None = None) -> None:
+    """Run the engine, posting its steps. ``dots`` gives the scale the map is drawn at, so the
+    curve's braille for it is computed here rather than in the UI thread."""
     try:
-        _drive(problem, config, ticket, post, is_cancelled)
+        _drive(problem, config, ticket, post, is_cancelled, dots)
     except (PlanError, ConfigError) as exc:
         post(RunFailed(ticket.run_id, str(exc)))
     except Exception as exc:  # the app must keep running whatever the engine does
@@ -48,16 +51,24 @@ def drive(problem: Problem, config: PlanConfig, ticket: Ticket,
 
 
 def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
-           post: Callable[[object], object], is_cancelled: Callable[[], bool]) -> None:
+           post: Callable[[object], object], is_cancelled: Callable[[], bool],
+           dots: Callable[[], float] | None) -> None:
     planner = Planner(problem, config)
     grid = problem.grid
     last: Candidate | None = None
     overlay = curvature = None
+
+    def rasterised(path, points) -> raster.Overlay:
+        drawn = raster.overlay(path, points, grid)
+        if dots is not None:
+            drawn.layers(dots())
+        return drawn
+
     for progress in planner.run():
         best = progress.best  # None while the engine prepares
         if best is not None and best is not last:  # rasterise only when the best changed
             last = best
-            overlay = raster.overlay(progress.path, best.points, grid)
+            overlay = rasterised(progress.path, best.points)
             curvature = raster.curvature_profile(progress.path)
         post(Progress(ticket.run_id, progress, overlay, curvature))
         if is_cancelled():
@@ -71,6 +82,5 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
             return
     result = planner.result()
     samples = result.samples()
-    post(RunFinished(ticket.run_id, result,
-                     raster.overlay(result.path, result.control_points, grid),
+    post(RunFinished(ticket.run_id, result, rasterised(result.path, result.control_points),
                      (samples["s"], samples["curvature"])))

@@ -1,17 +1,19 @@
 """The map as characters: a ScrollView that renders only the visible lines (Line API).
 
-Each map cell is two columns wide so it looks square. Glyphs tell the cells apart without
-colour (NO_COLOR): free ``· ``, occupied ``██``, start ``S``, goal ``G``, and the cursor is a
-``[`` in front of the cell's key glyph, in reverse video. The best curve is drawn over the map
-in braille dots (4 x 4 dots per cell), control points as ``o`` and, on a toggle, their convex
-hull as a dashed braille line (the paper's Fig. 3). Where the curve crosses an occupied cell
-its dots are shown in reverse video.
+The drawing itself (glyphs, braille, what reads without colour) is :mod:`bgtui.tui.cells`; the
+scales are :mod:`bgtui.tui.zoom`. This widget holds the state -- map, query, curve, cursor,
+zoom -- and turns keys and the mouse into cursor moves and paint strokes. Only the characters
+that change are refreshed, and nothing it keeps grows with the map but the map itself (the
+overview's block counts are a third of it, built when first shown).
 
 Screen line 0 is the TOP row of the map (row ``height - 1``): the map's y axis points up.
-Only lines and cells that change are refreshed.
+Scrolling moves by whole cells: the view is a whole number of cells wide and high, and the
+scroll offsets snap to cell boundaries.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from rich.segment import Segment
@@ -25,44 +27,40 @@ from textual.strip import Strip
 
 from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
-from bgtui.tui.raster import BRAILLE, Overlay
+from bgtui.tui import zoom as zooms
+from bgtui.tui.cells import STYLE_NAMES, Scene, detail_line, overview_line, runs
+from bgtui.tui.pyramid import Pyramid
+from bgtui.tui.raster import Overlay
+from bgtui.tui.zoom import Zoom
 
 Cell = tuple[int, int]
 
-FREE, BLOCKED = "·", "█"
 _FULL_REFRESH_CELLS = 400  # beyond this many changed cells, repaint the whole view
-_STYLE_NAMES = ("free", "occupied", "start", "goal", "cursor", "path", "path-blocked", "hull",
-                "hull-blocked", "mark", "mark-blocked")
-(_FREE, _OCCUPIED, _START, _GOAL, _CURSOR, _PATH, _PATH_BLOCKED, _HULL, _HULL_BLOCKED, _MARK,
- _MARK_BLOCKED) = range(len(_STYLE_NAMES))
 
 
 class GridView(ScrollView, can_focus=True):
     """The editable map with the planned curve drawn over it."""
 
-    COMPONENT_CLASSES = {f"grid-view--{name}" for name in _STYLE_NAMES}
+    COMPONENT_CLASSES = {f"grid-view--{name}" for name in STYLE_NAMES}
 
+    # Theme colours only: the map follows the theme, light or dark, and reads without colour.
     DEFAULT_CSS = """
     GridView {
         width: auto;
         height: auto;
-        background: #101418;
+        background: $surface;
         scrollbar-size: 1 1;
-        & > .grid-view--free { color: #5c6670; background: #101418; }
-        & > .grid-view--occupied { color: #9aa4ae; background: #101418; }
-        & > .grid-view--start { color: #000000; background: #43a047; text-style: bold; }
-        & > .grid-view--goal { color: #000000; background: #ffb300; text-style: bold; }
-        & > .grid-view--cursor { color: #ffee58; background: #101418; text-style: bold reverse; }
-        & > .grid-view--path { color: #ff5252; background: #101418; text-style: bold; }
-        & > .grid-view--path-blocked {
-            color: #ff5252; background: #101418; text-style: bold reverse;
-        }
-        & > .grid-view--hull { color: #42a5f5; background: #101418; }
-        & > .grid-view--hull-blocked { color: #42a5f5; background: #101418; text-style: reverse; }
-        & > .grid-view--mark { color: #64b5f6; background: #101418; text-style: bold; }
-        & > .grid-view--mark-blocked {
-            color: #64b5f6; background: #101418; text-style: bold reverse;
-        }
+        & > .grid-view--free { color: $foreground 40%; }
+        & > .grid-view--occupied { color: $foreground 75%; }
+        & > .grid-view--start { color: $background; background: $success; text-style: bold; }
+        & > .grid-view--goal { color: $background; background: $warning; text-style: bold; }
+        & > .grid-view--cursor { color: $accent; text-style: bold reverse; }
+        & > .grid-view--path { color: $error; text-style: bold; }
+        & > .grid-view--path-blocked { color: $error; text-style: bold reverse; }
+        & > .grid-view--hull { color: $primary; }
+        & > .grid-view--hull-blocked { color: $primary; text-style: reverse; }
+        & > .grid-view--mark { color: $secondary; text-style: bold; }
+        & > .grid-view--mark-blocked { color: $secondary; text-style: bold reverse; }
     }
     """
 
@@ -79,6 +77,7 @@ class GridView(ScrollView, can_focus=True):
         Binding("pagedown", "page(-1)", show=False),
         Binding("home", "edge(-1)", show=False),
         Binding("end", "edge(1)", show=False),
+        Binding("tab", "screen.focus_settings", "Settings", show=False),
     ]
 
     class CursorMoved(Message):
@@ -110,10 +109,15 @@ class GridView(ScrollView, can_focus=True):
         self._goal = doc.goal
         self._overlay = Overlay.empty(doc.grid)
         self._show_hull = False
+        self._show_marks = True
         self._cursor: Cell = doc.start or (0, 0)
-        self._styles: dict[str, Style] | None = None
+        self._styles: list[Style] | None = None
         self._last_drag: Cell | None = None
-        self.virtual_size = Size(2 * doc.grid.width, doc.grid.height)
+        self._pyramid = Pyramid(doc.grid.occupied)
+        self._zoom = Zoom.of_detail(1)
+        self._auto = True  # the detail zoom follows the room (zoom to fit)
+        self._room = (2 * doc.grid.width, doc.grid.height)
+        self.virtual_size = Size(*self._zoom.virtual_size(doc.grid.width, doc.grid.height))
 
     # -- public state ---------------------------------------------------------------------------
     @property
@@ -121,10 +125,13 @@ class GridView(ScrollView, can_focus=True):
         return self._cursor
 
     @property
+    def zoom(self) -> Zoom:
+        return self._zoom
+
+    @property
     def cursor_visible(self) -> bool:
         """Whether the cursor's cell is inside the visible part of the map."""
-        col, row = self._cursor
-        cell = Region(2 * col, self._grid.height - 1 - row, 2, 1)
+        cell = Region(*self._zoom.region(*self._cursor, self._grid.height))
         window = Region(*self.scroll_offset, *self.scrollable_content_region.size)
         return window.contains_region(cell)
 
@@ -140,44 +147,111 @@ class GridView(ScrollView, can_focus=True):
     def show_hull(self, value: bool) -> None:
         if value != self._show_hull:
             self._show_hull = value
-            rows = np.nonzero(self._overlay.hull.any(axis=1))[0]
-            self._refresh_chars({int(r): (0, 2 * self._grid.width - 1) for r in rows})
+            self._refresh_lines(self._layers().hull.span)
 
-    def set_document(self, doc: MapDocument) -> None:
-        """Show ``doc``; repaints only the cells that changed (all of them for a new size)."""
+    @property
+    def show_marks(self) -> bool:
+        return self._show_marks
+
+    @show_marks.setter
+    def show_marks(self, value: bool) -> None:
+        if value != self._show_marks:
+            self._show_marks = value
+            self._refresh_lines(self._layers().marks.span)
+
+    def set_document(self, doc: MapDocument, flipped: np.ndarray | None = None) -> None:
+        """Show ``doc``; repaints only the cells that changed (all of them for a new size).
+        ``flipped`` are the (row, col) cells whose occupancy changed, if the caller knows."""
         old = self._grid
         grid = doc.grid
         ends_before = {self._start, self._goal}
         self._grid, self._start, self._goal = grid, doc.start, doc.goal
         if old.occupied.shape != grid.occupied.shape:
+            self._pyramid = Pyramid(grid.occupied)
             self._overlay = Overlay.empty(grid)
-            self.virtual_size = Size(2 * grid.width, grid.height)
+            self._auto = True
+            self._apply_zoom(self._fitting())
             col, row = self._cursor
             self.move_cursor(min(col, grid.width - 1), min(row, grid.height - 1))
             self.refresh()
-            self.call_after_refresh(self.scroll_to_cursor)  # once the new size is laid out
             return
-        changed = {(int(c), int(r)) for r, c in np.argwhere(old.occupied != grid.occupied)}
+        if flipped is None:
+            flipped = np.argwhere(old.occupied != grid.occupied)
+        self._pyramid.rebase(grid.occupied, flipped)
+        changed = {(int(c), int(r)) for r, c in flipped} if len(flipped) <= \
+            _FULL_REFRESH_CELLS else None
+        if changed is None:
+            self.refresh()
+            return
         changed |= {c for c in ends_before ^ {doc.start, doc.goal} if c is not None}
         self.refresh_cells(changed)
 
     def set_overlay(self, overlay: Overlay | None) -> None:
-        """Draw ``overlay`` (None: no curve); repaints only the characters that differ."""
+        """Draw ``overlay`` (None: no curve); repaints only the lines that differ."""
         if overlay is self._overlay:
             return
-        new = overlay if overlay is not None else Overlay.empty(self._grid)
-        if new.path.shape != (self._grid.height, 2 * self._grid.width):
-            new = Overlay.empty(self._grid)
-        diff = new.differs(self._overlay)
-        if not self._show_hull:
-            diff &= (new.path != self._overlay.path) | (new.marks != self._overlay.marks)
-        self._overlay = new
-        spans: dict[int, tuple[int, int]] = {}
-        for line in np.nonzero(diff.any(axis=1))[0]:
-            cols = np.nonzero(diff[line])[0]
-            spans[int(line)] = (int(cols[0]), int(cols[-1]))
-        self._refresh_chars(spans)
+        new = overlay if overlay is not None and overlay.fits(self._grid) \
+            else Overlay.empty(self._grid)
+        old_layers, self._overlay = self._layers(), new
+        new_layers = self._layers()
+        top = int(self.scroll_offset.y)
+        changed = [line for line in range(top, top + self.size.height)
+                   if not (old_layers.path.same_row(new_layers.path, line)
+                           and (not self._show_marks
+                                or old_layers.marks.same_row(new_layers.marks, line))
+                           and (not self._show_hull
+                                or old_layers.hull.same_row(new_layers.hull, line)))]
+        if changed:
+            self._refresh_lines((changed[0], changed[-1]))
 
+    # -- zoom -----------------------------------------------------------------------------------
+    def set_room(self, room: tuple[int, int]) -> None:
+        """The characters and lines the map may take (inside its border); the view zooms to
+        fit when it follows the room, and sizes itself to whole cells."""
+        self._room = (max(4, room[0]), max(2, room[1]))
+        self._apply_zoom(self._fitting() if self._auto else self._zoom)
+
+    def _fitting(self) -> Zoom:
+        g = self._grid
+        return zooms.fit_detail(g.width, g.height, self._room)
+
+    def toggle_overview(self) -> None:
+        """Switch between the overview (the whole map in view) and the detail view at the
+        cursor, zoomed to fit."""
+        g = self._grid
+        if self._zoom.detail:
+            self._auto = False
+            self._apply_zoom(zooms.fit_overview(g.width, g.height, self._room))
+        else:
+            self._auto = True
+            self._apply_zoom(self._fitting())
+
+    def zoom_step(self, direction: int) -> None:
+        g = self._grid
+        self._auto = False
+        self._apply_zoom(zooms.step(self._zoom, direction, g.width, g.height))
+
+    def _apply_zoom(self, zoom: Zoom) -> None:
+        g = self._grid
+        changed = zoom != self._zoom
+        self._zoom = zoom
+        vw, vh = zoom.virtual_size(g.width, g.height)
+        ux, uy = zoom.cell_chars
+        cols, lines = self._room
+        need_v = vh > lines
+        need_h = vw > cols - need_v
+        need_v = vh > lines - need_h
+        width = min(vw, (cols - need_v) // ux * ux)
+        height = min(vh, (lines - need_h) // uy * uy)
+        border = self.styles.gutter.totals
+        self.styles.width = max(ux, width) + need_v + border[0]
+        self.styles.height = max(uy, height) + need_h + border[1]
+        self.virtual_size = Size(vw, vh)
+        if changed:
+            self.refresh()
+        self.call_after_refresh(self.scroll_to_cursor)
+
+    # -- cursor and scrolling -------------------------------------------------------------------
     def move_cursor(self, col: int, row: int) -> None:
         g = self._grid
         col = max(0, min(g.width - 1, col))
@@ -190,10 +264,33 @@ class GridView(ScrollView, can_focus=True):
 
     def scroll_to_cursor(self) -> None:
         """Scroll (without animation) so the cursor's cell is in view."""
-        col, row = self._cursor
-        line = self._grid.height - 1 - row
-        self.scroll_to_region(Region(2 * col, line, 2, 1), animate=False,
-                              spacing=Spacing(1, 2, 1, 2), immediate=True)
+        x, y, w, h = self._zoom.region(*self._cursor, self._grid.height)
+        ux, uy = self._zoom.cell_chars
+        self.scroll_to_region(Region(x, y, w, h), animate=False,
+                              spacing=Spacing(uy, ux, uy, ux), immediate=True)
+
+    def _snap(self, value: float, current: float, unit: int, limit: float) -> float:
+        """``value`` on a cell boundary, rounded the way it moves from ``current``."""
+        value = max(0.0, min(float(value), limit))
+        if unit <= 1:
+            return round(value)
+        cells = value / unit
+        cells = math.ceil(cells - 1e-9) if value > current else math.floor(cells + 1e-9)
+        return float(max(0, min(int(limit) // unit, cells)) * unit)
+
+    def validate_scroll_x(self, value: float) -> float:
+        return self._snap(value, self.scroll_x, self._zoom.cell_chars[0], self.max_scroll_x)
+
+    def validate_scroll_target_x(self, value: float) -> float:
+        return self._snap(value, self.scroll_target_x, self._zoom.cell_chars[0],
+                          self.max_scroll_x)
+
+    def validate_scroll_y(self, value: float) -> float:
+        return self._snap(value, self.scroll_y, self._zoom.cell_chars[1], self.max_scroll_y)
+
+    def validate_scroll_target_y(self, value: float) -> float:
+        return self._snap(value, self.scroll_target_y, self._zoom.cell_chars[1],
+                          self.max_scroll_y)
 
     def on_mount(self) -> None:
         self.call_after_refresh(self.scroll_to_cursor)
@@ -207,119 +304,97 @@ class GridView(ScrollView, can_focus=True):
         if len(cells) > _FULL_REFRESH_CELLS:
             self.refresh()
             return
-        h = self._grid.height
-        spans: dict[int, tuple[int, int]] = {}
-        for col, row in cells:
-            line = h - 1 - row
-            lo, hi = spans.get(line, (2 * col, 2 * col + 1))
-            spans[line] = (min(lo, 2 * col), max(hi, 2 * col + 1))
-        self._refresh_chars(spans)
-
-    def _refresh_chars(self, spans: dict[int, tuple[int, int]]) -> None:
-        """Repaint, per screen line, the characters lo..hi (virtual coordinates)."""
-        if not spans:
-            return
-        if len(spans) > _FULL_REFRESH_CELLS:
-            self.refresh()
-            return
         sx, sy = self.scroll_offset
-        regions = [Region(lo - sx, line - sy, hi - lo + 1, 1) for line, (lo, hi) in spans.items()]
-        self.refresh(*regions)
+        h = self._grid.height
+        regions = []
+        for col, row in cells:
+            x, y, w, hh = self._zoom.region(col, row, h)
+            regions.append(Region(x - sx, y - sy, w, hh))
+        if regions:
+            self.refresh(*regions)
+
+    def _refresh_lines(self, span: tuple[int, int]) -> None:
+        """Repaint the visible part of virtual lines span[0]..span[1]."""
+        lo, hi = span
+        if hi < lo:
+            return
+        sy = int(self.scroll_offset.y)
+        lo, hi = max(lo, sy), min(hi, sy + self.size.height - 1)
+        if lo <= hi:
+            self.refresh(Region(0, lo - sy, self.size.width, hi - lo + 1))
 
     def notify_style_update(self) -> None:
         super().notify_style_update()
         self._styles = None
 
     # -- rendering ------------------------------------------------------------------------------
-    def _style_table(self) -> dict[str, Style]:
+    def _layers(self):
+        return self._overlay.layers(self._zoom.dots)
+
+    def _style_table(self) -> list[Style]:
+        """The rich style of each style number of :mod:`bgtui.tui.cells` (cached until the
+        CSS or the theme changes)."""
         if self._styles is None:
-            self._styles = {name.removeprefix("grid-view--"): self.get_component_rich_style(name)
-                            for name in self.COMPONENT_CLASSES}
+            self._styles = [self.get_component_rich_style(f"grid-view--{name}")
+                            for name in STYLE_NAMES]
         return self._styles
 
     def render_line(self, y: int) -> Strip:
-        sx, sy = self.scroll_offset
+        sx, sy = (int(v) for v in self.scroll_offset)
         width = self.size.width
         g = self._grid
         line = y + sy
-        if line >= g.height or width <= 0:
+        vw, vh = self.virtual_size
+        if line >= vh or width <= 0:
             return Strip.blank(width, self.rich_style)
-        c0 = sx // 2
-        c1 = min(g.width, (sx + width) // 2 + 1)
-        runs = self._cells(line, c0, c1)
-        segments = [Segment(text, style) for text, style in runs]
-        strip = Strip(segments, 2 * (c1 - c0))
-        strip = strip.crop(sx - 2 * c0, sx - 2 * c0 + width)
+        scene = Scene(self._layers(), self._start, self._goal, self._cursor, self._show_hull,
+                      self._show_marks)
+        zoom = self._zoom
+        if zoom.detail:
+            k = 2 * zoom.n
+            c0, c1 = sx // k, min(g.width, -(-(sx + width) // k))
+            codes, styles = detail_line(g.occupied, zoom.n, line, c0, c1, scene)
+            offset = sx - k * c0
+        else:
+            x1 = min(vw, sx + width)
+            codes, styles = overview_line(self._pyramid, zoom.n, line, sx, x1, scene)
+            offset = 0
+        table = self._style_table()
+        strip = Strip([Segment(text, table[sid]) for text, sid in runs(codes, styles)],
+                      len(codes))
+        strip = strip.crop(offset, offset + width)
         return strip.extend_cell_length(width, self.rich_style)
-
-    def _cells(self, line: int, c0: int, c1: int) -> list[tuple[str, Style]]:
-        """Text runs (merged by style) for map cells c0..c1-1 of screen ``line``.
-
-        Vectorised over the line: one code point and one style per character, then runs.
-        """
-        st = self._style_table()
-        g = self._grid
-        row = g.height - 1 - line
-        a, b = 2 * c0, 2 * c1
-        occ = np.repeat(g.occupied[row, c0:c1], 2)
-        right = (np.arange(b - a) % 2).astype(bool)
-        code = np.where(occ, ord(BLOCKED), np.where(right, ord(" "), ord(FREE))).astype(np.uint32)
-        style = np.where(occ, _OCCUPIED, _FREE).astype(np.uint8)
-        ov = self._overlay
-        bits = ov.path[line, a:b].astype(np.uint32)
-        if self._show_hull:
-            hull = ov.hull[line, a:b].astype(np.uint32)
-            on = hull > 0
-            code[on] = BRAILLE + hull[on]
-            style[on] = np.where(occ[on], _HULL_BLOCKED, _HULL)
-            bits = np.where(bits > 0, bits | hull, 0)
-        on = bits > 0
-        code[on] = BRAILLE + bits[on]
-        style[on] = np.where(occ[on], _PATH_BLOCKED, _PATH)
-        on = ov.marks[line, a:b]
-        code[on] = ord("o")
-        style[on] = np.where(occ[on], _MARK_BLOCKED, _MARK)
-        for cell, key, sid in ((self._start, "S", _START), (self._goal, "G", _GOAL)):
-            if cell is not None and cell[1] == row and c0 <= cell[0] < c1:
-                j = 2 * (cell[0] - c0)
-                code[j] = ord(key)
-                code[j + 1] = BRAILLE + bits[j + 1] if bits[j + 1] else ord(" ")
-                style[j:j + 2] = sid
-        col, crow = self._cursor
-        if crow == row and c0 <= col < c1:
-            j = 2 * (col - c0)
-            key = ("S" if self._start == (col, row) else "G" if self._goal == (col, row)
-                   else BLOCKED if g.occupied[row, col] else FREE)
-            code[j], code[j + 1] = ord("["), ord(key)
-            style[j:j + 2] = _CURSOR
-        text = code.astype("<u4").tobytes().decode("utf-32-le")
-        cuts = [0, *(np.flatnonzero(style[1:] != style[:-1]) + 1).tolist(), len(text)]
-        names = _STYLE_NAMES
-        return [(text[i:j], st[names[style[i]]]) for i, j in zip(cuts, cuts[1:])]
 
     # -- keyboard -------------------------------------------------------------------------------
     def action_move(self, dc: int, dr: int) -> None:
         col, row = self._cursor
-        self.move_cursor(col + dc, row + dr)
+        mx, my = self._zoom.move
+        self.move_cursor(col + dc * mx, row + dr * my)
 
     def action_page(self, direction: int) -> None:
-        rows = max(1, self.scrollable_content_region.height - 1)
+        uy = self._zoom.cell_chars[1]
+        lines = max(1, self.scrollable_content_region.height // uy - 1)
         col, row = self._cursor
-        self.move_cursor(col, row + direction * rows)
+        self.move_cursor(col, row + direction * lines * self._zoom.move[1])
 
     def action_edge(self, direction: int) -> None:
         col, row = self._cursor
         self.move_cursor(0 if direction < 0 else self._grid.width - 1, row)
 
     # -- mouse ----------------------------------------------------------------------------------
+    def _virtual(self, offset) -> tuple[int, int]:
+        return int(offset.x + self.scroll_offset.x), int(offset.y + self.scroll_offset.y)
+
     def cell_at(self, event: events.MouseEvent) -> Cell | None:
         offset = event.get_content_offset(self)
         if offset is None:
             return None
-        vx = offset.x + self.scroll_offset.x
-        vy = offset.y + self.scroll_offset.y
-        col, row = vx // 2, self._grid.height - 1 - vy
-        return (col, row) if self._grid.in_bounds(col, row) else None
+        vx, vy = self._virtual(offset)
+        vw, vh = self.virtual_size
+        if not (0 <= vx < vw and 0 <= vy < vh):
+            return None
+        g = self._grid
+        return self._zoom.cell_at(vx, vy, g.width, g.height)
 
     def on_mouse_down(self, event: events.MouseDown) -> None:
         if event.button != 1:
@@ -329,25 +404,26 @@ class GridView(ScrollView, can_focus=True):
             return
         event.stop()
         self.focus()
+        self.move_cursor(*cell)
+        if not self._zoom.detail:  # the overview is for finding your way: a click moves there
+            return
         self.capture_mouse()
         self._last_drag = cell
-        self.move_cursor(*cell)
         self.post_message(self.StrokeStarted(cell))
 
     def on_mouse_move(self, event: events.MouseMove) -> None:
         if self._last_drag is None:
             return
-        offset = event.get_content_offset_capture(self)
-        vx = offset.x + self.scroll_offset.x
-        vy = offset.y + self.scroll_offset.y
+        vx, vy = self._virtual(event.get_content_offset_capture(self))
         g = self._grid
-        col = max(0, min(g.width - 1, vx // 2))
-        row = max(0, min(g.height - 1, g.height - 1 - vy))
-        if (col, row) == self._last_drag:
+        vw, vh = self.virtual_size
+        cell = self._zoom.cell_at(max(0, min(vw - 1, vx)), max(0, min(vh - 1, vy)),
+                                  g.width, g.height)
+        if cell == self._last_drag:
             return
-        cells = _line_cells(self._last_drag, (col, row))
-        self._last_drag = (col, row)
-        self.move_cursor(col, row)
+        cells = _line_cells(self._last_drag, cell)
+        self._last_drag = cell
+        self.move_cursor(*cell)
         self.post_message(self.StrokeMoved(tuple(cells)))
 
     def on_mouse_up(self, event: events.MouseUp) -> None:
