@@ -10,10 +10,11 @@ from textual.worker import WorkerState
 
 from bgtui.io.maps import load_document
 from bgtui.tui import planning
-from bgtui.tui.screens import main as main_screen
+from bgtui.tui.screens import running
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
+from bgtui.tui.widgets.result import verdict_text
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
                          set_query, settle, start_endless_run, status_text, tap)
 
@@ -130,7 +131,8 @@ class TestKeys:
             listed = " ".join(k for k, _ in KEYS)
             for binding in MainScreen.BINDINGS:
                 for key in binding.key.split(","):
-                    shown = {"question_mark": "?", "space": "space"}.get(key, key)
+                    shown = {"question_mark": "?", "plus": "+", "minus": "-",
+                             "equals_sign": "="}.get(key, key)
                     assert shown in listed, key
             await pilot.press("escape")
             assert not isinstance(app.screen, HelpScreen)
@@ -202,8 +204,9 @@ class TestRun:
             result = app.main.result
             assert result is not None and not result.cancelled
             assert len(result.history) == SMALL_RUN["generations"] + 1
-            assert app.main.grid_view.overlay.path.any()  # the curve is drawn
-            assert "verdict: " in app.main.result_panel.plain
+            assert not app.main.grid_view.overlay.is_empty  # the curve is drawn
+            lines = app.main.result_panel.plain.splitlines()
+            assert verdict_text(result) in lines and lines[2].startswith("collision: ")
 
     async def test_cancel_stops_the_worker_and_keeps_the_partial_result(self, paper):
         """escape cancels the run; the best path so far is certified and marked cancelled."""
@@ -301,7 +304,7 @@ class TestRunFailures:
         def explode(*args, **kwargs):
             raise RuntimeError("the worker broke")
 
-        monkeypatch.setattr(main_screen, "drive", explode)
+        monkeypatch.setattr(running, "drive", explode)
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:

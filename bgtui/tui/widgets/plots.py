@@ -1,8 +1,15 @@
-"""Live plots (textual-plotext): the best objective per generation (paper Fig. 4) and the
-curvature along the best path against arc length (Fig. 5), its maximum marked.
+"""Live plots (textual-plotext): the objective per generation (paper Fig. 4) and the curvature
+along the best path against arc length (Fig. 5), its maximum marked where its value is.
+
+* Fig. 4 draws the engine's ``best`` -- the best so far, which never rises -- and, as other
+  labelled series, the population's best and mean of each generation (the mean is cut at the
+  top when it would squash the rest). Generation ticks are whole numbers; both axes have evenly
+  spaced 1-2-5 ticks (:func:`bgtui.io.svg.nice_ticks`).
+* Every label carries its unit; titles are shortened to the plot's width so they are never
+  dropped, and a plot too small for a legend shows the best so far alone and says so.
 
 Each widget owns its ``self.plt`` (never the global plotext module) and every series has an
-explicit colour, because plotext's automatic colours vary and would break the snapshots.
+explicit colour and marker, so the series differ without colour too and snapshots are stable.
 """
 
 from __future__ import annotations
@@ -11,20 +18,63 @@ import math
 from typing import Sequence
 
 import numpy as np
+from rich.text import Text
 from textual_plotext import PlotextPlot
 
 from bgtui.core.records import HistoryRow
+from bgtui.io.svg import nice_ticks
+from bgtui.tui.units import MAP_UNITS, Units
 
-BEST_COLOUR = (255, 82, 82)  # the paper draws the optimum in red
-CURVATURE_COLOUR = (255, 82, 82)
-MAX_COLOUR = (255, 179, 0)
-LIMIT_COLOUR = (158, 158, 158)
+BEST_COLOUR = (230, 57, 70)  # the paper draws the optimum in red
+GEN_BEST_COLOUR = (245, 130, 32)
+MEAN_COLOUR = (66, 135, 245)
+CURVATURE_COLOUR = (230, 57, 70)
+MAX_COLOUR = (245, 130, 32)
+LIMIT_COLOUR = (140, 140, 140)
+LEGEND_LINES = 11  # a plot this tall or taller has room for a legend
+
+
+def tick_labels(ticks: Sequence[float], step: float) -> list[str]:
+    """Labels with as many decimals as the step needs, all alike."""
+    decimals = max(0, -math.floor(math.log10(step) + 1e-9)) if step > 0 else 0
+    if step >= 1e6:
+        return [f"{t:.3g}" for t in ticks]
+    return [f"{t:.{decimals}f}" for t in ticks]
+
+
+def fit_title(width: int, *titles: str) -> str:
+    """The first of ``titles`` (longest first) that fits ``width`` columns."""
+    for title in titles:
+        if len(title) <= width - 2:
+            return title
+    return titles[-1][:max(0, width - 2)]
+
+
+def peak_marker(s: np.ndarray, kappa: np.ndarray,
+                peak: float | None) -> tuple[float, float, float]:
+    """Where Fig. 5's max marker goes and the value its label gives: at the sample of largest
+    |kappa|, at height +-``peak`` (the certified maximum, when known) with that sample's sign,
+    so the marker stands at the value the title states."""
+    i = int(np.argmax(np.abs(kappa)))
+    value = abs(float(kappa[i])) if peak is None else float(peak)
+    return float(s[i]), math.copysign(value, float(kappa[i])), value
 
 
 class _Plot(PlotextPlot):
     DEFAULT_CSS = """
     _Plot { height: 1fr; min-height: 6; }
     """
+
+    _args: tuple = ()
+
+    def render(self):
+        try:
+            return super().render()
+        except Exception as exc:  # plotext has corner cases; a plot must never stop the app
+            return Text(f"(plot not drawn: {type(exc).__name__})", style="italic")
+
+    def on_resize(self) -> None:
+        self._draw(*self._args)  # titles and ticks follow the size
 
     def _frame(self, title: str, xlabel: str) -> None:
         plt = self.plt
@@ -33,54 +83,116 @@ class _Plot(PlotextPlot):
         plt.xlabel(xlabel)
         plt.frame(True)
 
+    def _ticks(self, axis: str, lo: float, hi: float, count: int,
+               integer: bool = False) -> tuple[float, float]:
+        """Evenly spaced 1-2-5 ticks. The y axis ends on ticks; the x axis ends where the data
+        does (generation 12 is the last, not 15), with the ticks inside it."""
+        if hi - lo < 1e-6 * max(1.0, abs(hi)):  # a constant series: a narrow band around it
+            pad = max(abs(hi) * 0.005, 0.01)
+            lo, hi = lo - pad, hi + pad
+        start, end, step, ticks = nice_ticks(lo, hi, count=count, integer=integer)
+        if axis == "x":
+            start, end = lo, hi
+            ticks = [t for t in ticks if lo - 1e-9 <= t <= hi + 1e-9]
+        labels = tick_labels(ticks, step)
+        (self.plt.xticks if axis == "x" else self.plt.yticks)(ticks, labels)
+        (self.plt.xlim if axis == "x" else self.plt.ylim)(start, end)
+        return start, end
+
+    def _draw(self, *args) -> None:
+        raise NotImplementedError
+
 
 class ConvergencePlot(_Plot):
-    """Best objective so far per generation (Fig. 4)."""
+    """Objective per generation: best so far, population best, mean (Fig. 4)."""
 
     def on_mount(self) -> None:
         self.show_history(())
 
     def show_history(self, history: Sequence[HistoryRow]) -> None:
-        # short titles: plotext drops a title wider than the plot (44 columns at 80x24)
-        title = "Fig. 4: best objective"
-        if history:
-            title += f" {history[-1].best:.2f}"
+        self._args = (tuple(history),)
+        self._draw(*self._args)
+
+    def _draw(self, history: tuple[HistoryRow, ...] = ()) -> None:
+        width, height = self.size
+        last = f" {history[-1].best:.2f}" if history else ""
+        small = height < LEGEND_LINES
+        what = "best so far" if small else "objective"
+        title = fit_title(width, f"Fig. 4: {what}{last}", f"Fig. 4 {what}{last}",
+                          f"Fig. 4{last}", "Fig. 4")
         self._frame(title, "generation")
         if history:
-            gens = [row.generation for row in history]
-            self.plt.plot(gens, [row.best for row in history], color=BEST_COLOUR,
-                          marker="braille")
-            self.plt.xlim(0, max(1, gens[-1]))
+            self._series(history, small, max(4, width // 10), max(2, height // 4))
         self.refresh()
+
+    def _series(self, history: tuple[HistoryRow, ...], small: bool, xcount: int,
+                ycount: int) -> None:
+        gens = [row.generation for row in history]
+        best = [row.best for row in history]
+        others = [] if small else [
+            ([row.population_best for row in history], "generation best", GEN_BEST_COLOUR,
+             "dot"),
+            ([row.mean for row in history], "mean", MEAN_COLOUR, "+")]
+        core = [v for v in best + [v for s in others[:1] for v in s[0]] if math.isfinite(v)]
+        if not core:
+            return
+        lo, hi = min(core), max(core)
+        means = [v for s in others[1:] for v in s[0] if math.isfinite(v)]
+        span = max(hi - lo, 1e-9 * max(1.0, abs(hi)))
+        # a far mean is cut off at the top, but its lowest point always shows (plotext cannot
+        # label a series with no point in view)
+        top = max([hi] + [min(v, hi + 2 * span) for v in means] + [min(means, default=hi)])
+        self._ticks("x", 0, max(1, gens[-1]), xcount, integer=True)
+        self._ticks("y", min([lo] + means), top, ycount)
+        for ys, label, colour, marker in reversed(others):  # the best so far on top
+            self.plt.plot(gens, ys, color=colour, marker=marker, label=label)
+        self.plt.plot(gens, best, color=BEST_COLOUR, marker="braille",
+                      label=None if small else "best so far")
 
 
 class CurvaturePlot(_Plot):
     """Signed curvature against arc length along the best path (Fig. 5), max |kappa| marked."""
+
+    units: Units = MAP_UNITS
 
     def on_mount(self) -> None:
         self.show_profile(None, None)
 
     def show_profile(self, s: np.ndarray | None, kappa: np.ndarray | None,
                      limit: float | None = None, peak: float | None = None) -> None:
-        """Plot kappa(s); ``peak`` is the certified max |kappa| (else the samples' maximum)."""
-        title = "Fig. 5: curvature"
+        """Plot kappa(s); ``peak`` is the certified max |kappa| (else the samples' maximum):
+        the marker stands at that value, at the sample where |kappa| is largest."""
+        self._args = (s, kappa, limit, peak)
+        self._draw(*self._args)
+
+    def _draw(self, s=None, kappa=None, limit=None, peak=None) -> None:
+        width, height = self.size
+        u = self.units
         points = None
         if s is not None and kappa is not None and len(s):
             k = np.asarray(kappa, dtype=float)
             ok = np.isfinite(k)
             if ok.any():
                 points = np.asarray(s, dtype=float)[ok], k[ok]
+        shown = ""
         if points is not None:
             xs, ks = points
-            i = int(np.argmax(np.abs(ks)))
-            shown = abs(float(ks[i])) if peak is None else peak
-            title += f", max |k| {shown:.4g}" if math.isfinite(shown) else ", max |k| inf (cusp)"
-        self._frame(title, "arc length")
+            mx, my, value = peak_marker(xs, ks, peak)
+            shown = (f" max |k| {value:.3g} {u.curvature}" if math.isfinite(value)
+                     else " max |k| inf (cusp)")
+        title = fit_title(width, f"Fig. 5: curvature{shown}", f"Fig. 5{shown}",
+                          f"Fig. 5 curvature ({u.curvature})", "Fig. 5")
+        self._frame(title, f"arc length ({u.length})")
         if points is not None:
+            self._ticks("x", 0.0, max(float(xs[-1]), 1e-9), max(4, width // 10))
+            bound = max(float(np.max(np.abs(ks))), limit or 0.0,
+                        value if math.isfinite(value) else 0.0) * 1.05 or 1.0
+            self._ticks("y", min(-bound if limit else float(ks.min()), 0.0),
+                        max(bound if limit else float(ks.max()), 0.0), max(2, height // 4))
             self.plt.plot(xs.tolist(), ks.tolist(), color=CURVATURE_COLOUR, marker="braille")
-            self.plt.scatter([float(xs[i])], [float(ks[i])], color=MAX_COLOUR, marker="*")
             if limit is not None and math.isfinite(limit):
                 for y in (limit, -limit):
                     self.plt.hline(y, color=LIMIT_COLOUR)
-            self.plt.xlim(0, max(float(xs[-1]), 1e-9))
+            if math.isfinite(value):
+                self.plt.scatter([mx], [my], color=MAX_COLOUR, marker="*")
         self.refresh()

@@ -1,4 +1,9 @@
-"""The result panel: the certifier's verdict and the figures of the plan."""
+"""The result panel: the verdict, why, and the figures of the plan, each with its unit.
+
+Collision and curvature are shown apart, so "clear of obstacles" never stands alone beside
+NOT FEASIBLE: the verdict line says which part failed. Rows wrap, so a narrow panel (60x20)
+shows every figure whole.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +15,51 @@ from rich.table import Table
 from rich.text import Text
 from textual.widgets import Static
 
+from bgtui.tui.units import MAP_UNITS, Units
+
 if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
 
 
-def _num(value: float, digits: int = 4) -> str:
-    return f"{value:.{digits}g}" if math.isfinite(value) else "-"
+def verdict_text(result: "PlanResult") -> str:
+    """``FEASIBLE``, or ``NOT FEASIBLE:`` and what failed."""
+    if result.feasible:
+        return "FEASIBLE"
+    why = [what for bad, what in ((not result.collision_free, "collision not cleared"),
+                                  (not result.curvature_ok, "curvature over the limit")) if bad]
+    return "NOT FEASIBLE: " + " and ".join(why)
+
+
+def result_rows(result: "PlanResult", units: Units,
+                elapsed: str = "") -> list[tuple[str, str]]:
+    """(label, value) rows of the panel, in order; ``elapsed`` is the run's time as the app's
+    clock measured it (the engine's own timings go to the export)."""
+    cfg = result.config
+    clearance = float(cfg.clearance)
+    if result.collision_free:
+        collision = "certified clear" + (f" by > {clearance:g} {units.length}"
+                                         if clearance > 0 else "")
+    else:
+        collision = f"NOT certified: {result.certificate}"
+    kmax = units.of_curvature(result.max_curvature)
+    limit = result.curvature_limit
+    if limit is None:
+        curvature = f"max {kmax} (no limit)"
+    else:
+        state = "ok" if result.curvature_ok else "EXCEEDED"
+        curvature = f"max {kmax}, limit {units.of_curvature(limit)}: {state}"
+    rows = [("collision", collision), ("curvature", curvature),
+            ("length", units.of_length(result.length))]
+    bound = units.of_length(result.lower_bound)
+    rows.append(("shortest" if result.lower_bound_exact else "lower bnd", bound))
+    if math.isfinite(result.gap):
+        rows.append(("gap", f"{result.gap * 100:.2f} %"))
+    if math.isfinite(result.min_clearance):
+        rows.append(("clearance", f"min {units.of_length(result.min_clearance)}"))
+    rows.append(("found at", f"generation {result.generation_found} of {cfg.generations}"))
+    if elapsed:
+        rows.append(("time", elapsed))
+    return rows
 
 
 class ResultPanel(Static):
@@ -23,43 +67,45 @@ class ResultPanel(Static):
     ResultPanel { height: 1fr; padding: 0 1; }
     """
 
+    _shown: tuple | None = None  # the last show_result arguments, redrawn in a new theme
+
     def on_mount(self) -> None:
-        self.show_hint("No plan yet: set a start (s) and a goal (g), then press r.")
+        self.show_hint("No plan yet: r plans (s and g move the start and the goal).")
+        self.app.theme_changed_signal.subscribe(self, self._retheme)
+
+    def _retheme(self, _theme) -> None:
+        if self._shown is not None:
+            self.show_result(*self._shown)
+
+    def _colour(self, name: str) -> str:
+        """A theme colour as a rich colour (rich renderables know no Textual variables)."""
+        return self.app.theme_variables.get(name, "default").split()[0]
 
     plain = ""
     """What the panel shows, as plain text."""
 
     def show_hint(self, text: str) -> None:
         self.plain = text
+        self._shown = None
         self.update(Text(text, style="italic"), layout=False)  # 1fr high: no new layout
 
-    def show_result(self, result: "PlanResult", stale: bool = False) -> None:
+    def show_result(self, result: "PlanResult", stale: bool = False,
+                    units: Units = MAP_UNITS, elapsed: str = "") -> None:
+        self._shown = (result, stale, units, elapsed)
         cfg = result.config
         head = Text.assemble(("Result", "bold"), f"  {cfg.algorithm}, seed {cfg.seed}")
         if result.cancelled:
-            head.append(f"  CANCELLED at generation {result.generations_run} of {cfg.generations}",
-                        style="bold #ffb300")
+            head.append(f"\nCANCELLED at generation {result.generations_run} of "
+                        f"{cfg.generations}", style=f"bold {self._colour('text-warning')}")
         if stale:
-            head.append("  (map edited since)", style="italic")
-        verdict = (Text("FEASIBLE", style="bold #43a047") if result.feasible
-                   else Text("NOT FEASIBLE", style="bold #ff5252"))
-        gap = f"  gap {result.gap * 100:.2f}%" if math.isfinite(result.gap) else ""
-        limit = result.curvature_limit
-        kline = _num(result.max_curvature)
-        if limit is not None:
-            kline += f"  (limit {limit:.4g}: {'ok' if result.curvature_ok else 'EXCEEDED'})"
-        rows = [
-            ("verdict", verdict),
-            ("certifier", Text(result.certificate)),
-            ("length", Text(f"{result.length:.4f}")),
-            ("lower bound", Text(f"{_num(result.lower_bound, 6)}{gap}")),
-            ("max |curv.|", Text(kline)),
-            ("found at", Text(f"generation {result.generation_found}")),
-        ]
+            head.append("\n(the map was edited since)", style="italic")
+        verdict = verdict_text(result)
+        style = "bold " + self._colour("text-success" if result.feasible else "text-error")
         table = Table.grid(padding=(0, 1))
         table.add_column(style="dim", no_wrap=True)
-        table.add_column()
+        table.add_column(overflow="fold")
+        rows = result_rows(result, units, elapsed)
         for name, value in rows:
             table.add_row(name, value)
-        self.plain = "\n".join([head.plain] + [f"{a}: {b}" for a, b in rows])
-        self.update(Group(head, table), layout=False)
+        self.plain = "\n".join([head.plain, verdict] + [f"{a}: {b}" for a, b in rows])
+        self.update(Group(head, Text(verdict, style=style), table), layout=False)

@@ -1,0 +1,289 @@
+"""Planning from the main screen: start, stream, cancel, finish -- a mixin of MainScreen.
+
+Planning runs in a thread worker (:func:`bgtui.tui.planning.drive`) that posts one
+:class:`~bgtui.tui.messages.Progress` per engine step; a newer one replaces a queued one, so the
+UI is never flooded. A map edit or a new run supersedes the running one; ``escape`` cancels it
+and keeps the best path found so far. The elapsed time ticks on a timer of its own, so it moves
+during a long engine step too (a lower bound on a big map), not only when a step ends.
+
+The status line says what the GA's best is so far and how its samples fare ("7 samples in
+walls" for the paper's GA, "over a limit" for bgtui's clearance and curvature): the best so far
+is the shortest clear one once there is one, so its length can rise when the first clear one
+appears. The verdict at the end is the certifiers', not the samples'.
+
+It relies on the screen's ``editor``, ``params``, ``status``, ``grid_view``, ``result_panel``,
+``units``, ``show_pane`` and ``_clock``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING, Callable
+
+from textual import work
+from textual.timer import Timer
+from textual.worker import Worker, WorkerState, get_current_worker
+
+from bgtui.core.model.config import ConfigError, PlanConfig
+from bgtui.core.model.problem import PlanError, Problem
+from bgtui.tui.messages import Progress, RunFailed, RunFinished
+from bgtui.tui.planning import Ticket, drive, failure_text
+from bgtui.tui.widgets.plots import ConvergencePlot, CurvaturePlot
+from bgtui.tui.widgets.result import verdict_text
+
+if TYPE_CHECKING:
+    from bgtui.core.model.result import PlanResult
+
+PLOT_INTERVAL = 0.5  # seconds between live plot redraws during a run (plotext is slow)
+CLOCK_INTERVAL = 0.2  # seconds between ticks of the elapsed time
+
+
+def samples_text(algorithm: str, hits: int) -> str:
+    """What the GA's sampled check says of its best curve, in words."""
+    if hits == 0:
+        return "samples clear"
+    what = "in walls" if algorithm == "paper" else "over a limit"
+    return f"{hits} sample{'s' if hits != 1 else ''} {what}"
+
+
+class RunActions:
+    _ticket: Ticket | None = None
+    _worker: Worker | None = None
+    _launched = 0  # the run_id of the run self._worker is running
+    _runs = 0
+    _started = 0.0
+    _last_plot = 0.0
+    _plotted_curvature: object = None
+    _plot_turn = False
+    _frame_epoch = 0
+    _pending_steps = 0
+    _clock_timer: Timer | None = None
+    _algorithm = ""
+    _run_time = ""  # the finished run's elapsed time, as the status line showed it
+    result: "PlanResult | None" = None
+    _finished: RunFinished | None = None  # the last finished run's message
+    _stale = False  # the map was edited since that run
+
+    @property
+    def running(self) -> bool:
+        return self._ticket is not None
+
+    def action_run(self) -> None:
+        doc = self.editor.doc
+        if doc.start is None or doc.goal is None:
+            missing = " and ".join(w for w, c in (("a start (s)", doc.start),
+                                                 ("a goal (g)", doc.goal)) if c is None)
+            self.notify(f"put {missing} on the map first", severity="error", title="cannot plan")
+            return
+        try:
+            config = self.params.config()
+        except ConfigError as exc:
+            self.show_pane("plan")
+            self.notify(str(exc), severity="error", title="check the settings")
+            return
+        problem = Problem(doc.grid, doc.start, doc.goal)
+        try:
+            problem.validate()
+        except PlanError as exc:
+            self.notify(str(exc), severity="error", title="cannot plan")
+            return
+        except Exception as exc:  # whatever a check raises is a message, never a crash
+            self.notify(failure_text(exc), severity="error", title="cannot plan")
+            return
+        self.start_run(problem, config)
+
+    def start_run(self, problem: Problem, config: PlanConfig) -> None:
+        self._supersede_run(restore=False)
+        self._runs += 1
+        self._ticket = Ticket(self._runs)
+        self._started = self._clock()
+        self._last_plot = 0.0
+        self._frame_epoch += 1  # drop plot updates still pending from the last result
+        self._pending_steps = 0
+        self._algorithm = config.algorithm
+        self.status.set_run(f"planning: {config.algorithm}, population {config.population}, "
+                            f"{config.generations} generations", self._elapsed())
+        self._start_clock()
+        self.result_panel.show_hint("Planning... escape cancels and keeps the best path so far.")
+        self.show_pane("plots")
+        ticket = self._ticket
+        # start computing after this frame is drawn, so the two do not fight over the GIL
+        self.call_after_refresh(self._launch, problem, config, ticket)
+
+    def _launch(self, problem: Problem, config: PlanConfig, ticket: Ticket) -> None:
+        if self._ticket is ticket:  # not superseded meanwhile
+            self._launched = ticket.run_id
+            self._worker = self._plan(problem, config, ticket)
+
+    @work(thread=True, exclusive=True, group="plan", exit_on_error=False)
+    def _plan(self, problem: Problem, config: PlanConfig, ticket: Ticket) -> None:
+        worker = get_current_worker()
+        view = self.grid_view  # its zoom is an immutable value: safe to read from here
+        drive(problem, config, ticket, self.post_message, lambda: worker.is_cancelled,
+              dots=lambda: view.zoom.dots)
+
+    # -- the clock --------------------------------------------------------------------------------
+    def _elapsed(self) -> str:
+        return f"{max(0.0, self._clock() - self._started):.1f} s"
+
+    def _start_clock(self) -> None:
+        if self._clock_timer is None:
+            self._clock_timer = self.set_interval(CLOCK_INTERVAL, self._tick)
+        else:
+            self._clock_timer.resume()
+
+    def _tick(self) -> None:
+        if self._ticket is None:
+            self._clock_timer.pause()
+            return
+        self.status.set_clock(self._elapsed())
+
+    def _stop_clock(self) -> None:
+        if self._clock_timer is not None:
+            self._clock_timer.pause()
+        self.status.set_clock(self._elapsed())
+
+    # -- superseding and cancelling -------------------------------------------------------------
+    def _supersede_run(self, restore: bool = True) -> bool:
+        """Stop the running plan without keeping its result (a map edit, a new run).
+
+        With ``restore`` the screen goes back to the last finished result (or to nothing).
+        Returns whether a run was stopped.
+        """
+        if self._ticket is None:
+            return False
+        self._ticket.keep_partial = False
+        self._ticket = None
+        if self._worker is not None:
+            self._worker.cancel()
+        self._stop_clock()
+        if restore:
+            self.status.set_run("run stopped: the map changed", "")
+            self._show_finished()
+        return True
+
+    def action_cancel(self) -> None:
+        if self.cancel_open():
+            return
+        if self._ticket is None or self._worker is None:
+            self.grid_view.focus()
+            return
+        self._ticket.keep_partial = True
+        self._worker.cancel()
+        self.status.set_run("cancelling: certifying the best path so far...")
+
+    def _current(self, run_id: int) -> bool:
+        return self._ticket is not None and self._ticket.run_id == run_id
+
+    # -- showing ----------------------------------------------------------------------------------
+    def _show_finished(self) -> None:
+        """Show the last finished run (path, plots, result), or an empty map and plots."""
+        done = self._finished
+        convergence = self.query_one(ConvergencePlot)
+        curvature = self.query_one(CurvaturePlot)
+        curvature.units = self.units
+        if done is None:
+            self.grid_view.set_overlay(None)
+            self.result_panel.show_hint("No plan yet: r plans (s and g move the start and the "
+                                        "goal).")
+            self._frames(lambda: convergence.show_history(()),
+                         lambda: curvature.show_profile(None, None))
+            return
+        result = done.result
+        self.grid_view.set_overlay(done.overlay)
+        self.result_panel.show_result(result, stale=self._stale, units=self.units,
+                                      elapsed=self._run_time)
+        self._frames(lambda: convergence.show_history(result.history),
+                     lambda: curvature.show_profile(*done.curvature, result.curvature_limit,
+                                                    result.max_curvature))
+
+    def _frames(self, *steps: Callable[[], None]) -> None:
+        """Run each step after the next repaint, one a frame: a plot costs some 10-20 ms to
+        draw, and spreading them keeps every frame short. A later call replaces the pending
+        steps."""
+        self._frame_epoch += 1
+        epoch = self._frame_epoch
+        self._pending_steps = len(steps)
+
+        def run(rest: tuple[Callable[[], None], ...]) -> None:
+            if rest and epoch == self._frame_epoch:
+                rest[0]()
+                self._pending_steps = len(rest) - 1
+                self.call_after_refresh(run, rest[1:])
+
+        self.call_after_refresh(run, steps)
+
+    @property
+    def settled(self) -> bool:
+        """No run going and nothing left to draw (tests and screenshots wait for this)."""
+        return self._ticket is None and self._pending_steps == 0
+
+    # -- the worker's messages --------------------------------------------------------------------
+    def on_progress(self, message: Progress) -> None:
+        if not self._current(message.run_id):
+            return
+        p = message.progress
+        best = p.best
+        if best is None or message.curvature is None:  # the engine is still preparing
+            self.status.set_run(f"{p.phase}: {p.detail}...", self._elapsed())
+            return
+        self.grid_view.set_overlay(message.overlay)
+        where = (f"gen {p.generation}/{p.generations}" if p.phase == "GA"
+                 else f"{p.phase}: {p.detail}")
+        self.status.set_run(f"{where}  best {self.units.of_length(best.length)}, "
+                            f"{samples_text(self._algorithm, best.hits)}", self._elapsed())
+        now = time.monotonic()
+        if now - self._last_plot >= PLOT_INTERVAL / 2:
+            # the two plots take turns, so one frame never has to draw both
+            self._last_plot = now
+            self._plot_turn = not self._plot_turn
+            if self._plot_turn:
+                self.query_one(ConvergencePlot).show_history(p.history)
+            elif message.curvature is not self._plotted_curvature:  # the best changed
+                self._plotted_curvature = message.curvature
+                self.query_one(CurvaturePlot).show_profile(*message.curvature)
+
+    def on_run_finished(self, message: RunFinished) -> None:
+        if not self._current(message.run_id):
+            return
+        self._ticket = None
+        self._stop_clock()
+        self._run_time = self._elapsed()
+        result = message.result
+        self.result = result
+        self._finished = message
+        self._stale = False
+        self._show_finished()
+        state = "cancelled" if result.cancelled else "done"
+        self.status.set_run(f"{state}: gen {result.generations_run}, length "
+                            f"{self.units.of_length(result.length)}, {verdict_text(result)}")
+        self.show_pane("result")
+        if result.cancelled:
+            self.notify(f"cancelled at generation {result.generations_run}: "
+                        f"showing the best path so far", timeout=4)
+
+    def on_run_failed(self, message: RunFailed) -> None:
+        if not self._current(message.run_id):
+            return
+        self._ticket = None
+        self._stop_clock()
+        self._show_finished()
+        if message.cancelled:
+            self.status.set_run(message.error)
+            self.notify(message.error, timeout=4)
+            return
+        self.status.set_run("planning failed: see the Result tab")
+        self.result_panel.show_hint(message.error)
+        self.show_pane("result")
+        self.notify(message.error, severity="error", title="cannot plan")
+
+    def on_worker_state_changed(self, event: Worker.StateChanged) -> None:
+        """A worker that died of an error nothing caught still ends as a message."""
+        if event.state != WorkerState.ERROR:
+            return
+        worker, error = event.worker, event.worker.error
+        if worker is self._worker and self._ticket is not None \
+                and self._launched == self._ticket.run_id:
+            self.on_run_failed(RunFailed(self._ticket.run_id, failure_text(error)))
+        elif worker.group == "open":
+            self.open_failed(failure_text(error, f"{self._opening}: cannot open it"))

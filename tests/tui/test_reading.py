@@ -1,0 +1,267 @@
+"""Reading the result (issue 8): the status line's words, the result panel's verdict and units,
+the plots' series and ticks, the clock that ticks during a long engine step."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from bgtui.core import records
+from bgtui.core.model.problem import Problem
+from bgtui.io.maps import load_document
+from bgtui.tui import planning
+from bgtui.tui.app import make_app
+from bgtui.tui.messages import RunFinished
+from bgtui.tui.screens.running import samples_text
+from bgtui.tui.units import METRES, units_for
+from bgtui.tui.widgets.plots import ConvergencePlot, CurvaturePlot, peak_marker
+from bgtui.tui.widgets.result import result_rows, verdict_text
+from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, set_query, settle,
+                         status_text)
+
+
+async def finished(pilot, seen) -> RunFinished:
+    configure(pilot, SMALL_RUN)
+    await set_query(pilot)
+    await pilot.press("r")
+    await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+    await settle(pilot, lambda: pilot.app.main.settled)
+    return next(m for m in seen if isinstance(m, RunFinished))
+
+
+class TestStatusLine:
+    def test_samples_say_what_they_are(self):
+        assert samples_text("paper", 7) == "7 samples in walls"
+        assert samples_text("bgtui", 1) == "1 sample over a limit"
+        assert samples_text("paper", 0) == "samples clear"
+
+    async def test_the_status_during_and_after_a_run(self, paper):
+        """During a run: the generation, the best length with its unit, and how its samples
+        fare; at the end the verdict, never a bare 'clear' beside NOT FEASIBLE."""
+        seen: list = []
+        texts: list[str] = []
+        app = app_for(paper, size=(120, 34))
+        async with app.run_test(message_hook=seen.append) as pilot:
+            status = app.main.status
+            original = status.set_run
+
+            def spy(text, clock=None):
+                texts.append(text)
+                original(text, clock)
+
+            status.set_run = spy
+            done = await finished(pilot, seen)
+            ga = [t for t in texts if t.startswith("gen ")]
+            assert ga and all(re.match(r"gen \d+/8  best \d+\.\d\d u, "
+                                       r"(samples clear|\d+ samples? in walls)$", t) for t in ga)
+            final = status_text(app)
+            assert final == (f"done: gen 8, length {done.result.length:.2f} u, "
+                             f"{verdict_text(done.result)}")
+
+    async def test_the_clock_ticks_during_a_long_engine_step(self, paper, monkeypatch):
+        """A step that takes long (a lower bound on a big map) still shows the time moving:
+        the clock has its own timer."""
+        gate = threading.Event()
+
+        class Slow:
+            def __init__(self, problem, config):
+                pass
+
+            def run(self):
+                yield records.Progress("lower bound", "visibility graph", -1, 8, None, None,
+                                       records.HistoryView([], 0), 0.0)
+                gate.wait(10)
+
+            def result(self):
+                raise RuntimeError("stopped")
+
+        monkeypatch.setattr(planning, "Planner", Slow)
+        app = make_app(paper, None, size_hint=(80, 24), clock=time.monotonic,
+                       cursor_blink=False)
+        async with app.run_test() as pilot:
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: status_text(app).startswith("lower bound"))
+            first = app.main.status.clock
+            await pilot.pause(0.5)
+            assert app.main.status.clock != first and app.main.status.clock.endswith(" s")
+            gate.set()
+            await settle(pilot, lambda: not app.main.running)
+
+    async def test_a_check_that_breaks_is_a_message_not_a_crash(self, paper, monkeypatch):
+        """r with a query check that raises something other than PlanError: an error notice,
+        the app keeps running."""
+        def broken(self):
+            raise ZeroDivisionError("division by zero")
+
+        monkeypatch.setattr(Problem, "validate", broken)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await set_query(pilot)
+            await pilot.press("r")
+            assert notes(seen, "error") == ["planning failed: ZeroDivisionError: division by "
+                                            "zero"]
+            assert app.is_running and not app.main.running
+
+
+class TestResultPanel:
+    async def test_curvature_failure_is_said_as_such(self, paper):
+        """Only the curvature limit failed: the verdict says so; the collision row says the
+        curve was certified clear -- the two are never confused."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            bad = dataclasses.replace(done.result, collision_free=True, curvature_ok=False,
+                                      curvature_limit=0.01,
+                                      certificate="clear of obstacles, but |curvature| "
+                                                  "reaches 2.5 > 0.01")
+            app.main.result_panel.show_result(bad, units=app.main.units)
+            lines = app.main.result_panel.plain.splitlines()
+            assert lines[1] == "NOT FEASIBLE: curvature over the limit"
+            assert lines[2] == "collision: certified clear"
+            assert lines[3].endswith("limit 0.01 1/u: EXCEEDED")
+
+    async def test_collision_failure_gives_the_certifiers_reason(self, paper):
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            bad = dataclasses.replace(done.result, collision_free=False,
+                                      certificate="segment 0 enters occupied cell (3, 4)")
+            rows = dict(result_rows(bad, app.main.units))
+            assert verdict_text(bad) == "NOT FEASIBLE: collision not cleared"
+            assert rows["collision"] == "NOT certified: segment 0 enters occupied cell (3, 4)"
+
+    async def test_every_figure_has_its_unit(self, paper):
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            rows = dict(result_rows(done.result, app.main.units))
+            for name in ("length", "shortest"):
+                assert rows[name].endswith(" u"), name
+            assert rows["clearance"].endswith(" u") and "1/u" in rows["curvature"]
+            assert rows["gap"].endswith(" %")
+
+    async def test_the_panel_wraps_at_60x20(self, paper):
+        """A narrow panel shows every figure whole: nothing is cut off at its right edge."""
+        seen: list = []
+        app = app_for(paper, size=(60, 20))
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await finished(pilot, seen)
+            panel = app.main.result_panel
+            assert app.main.query_one("#side-tabs").active == "result"
+            shown = " ".join(panel.render_line(y).text.strip()
+                             for y in range(panel.size.height))
+            gap = dict(result_rows(app.main.result, app.main.units))["gap"]
+            assert gap in shown and "…" not in shown
+
+
+class TestUnits:
+    def test_a_ros_map_is_in_metres(self):
+        assert units_for("site/warehouse.yaml") is METRES
+        assert units_for("maps/paper_fig2.map").length == "u"
+        assert METRES.of_curvature(0.5) == "0.5 1/m"
+
+    async def test_a_ros_map_shows_metres_everywhere(self, tmp_path):
+        """Opened from a ROS yaml: the cursor's coordinates, the settings' clearance and
+        curvature fields and the result's figures are in m and 1/m."""
+        (tmp_path / "tiny.pgm").write_bytes(b"P5\n8 4\n255\n" + bytes([254] * 32))
+        (tmp_path / "tiny.yaml").write_text("image: tiny.pgm\nresolution: 0.05\n"
+                                            "origin: [-1.0, -2.0, 0.0]\nnegate: 0\n"
+                                            "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        path = str(tmp_path / "tiny.yaml")
+        seen: list = []
+        app = app_for(load_document(path), path)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            main = app.main
+            assert str(main.status.query_one("#cursor-status").render()).rstrip().endswith(" m")
+            assert str(main.query_one("#label-clearance").render()) == "clearance m"
+            assert str(main.query_one("#label-max_curvature").render()) == "max curv 1/m"
+            await set_query(pilot, start=(0, 0), goal=(7, 3))
+            configure(pilot, SMALL_RUN)
+            await pilot.press("r")
+            await settle(pilot, lambda: main.result is not None and main.settled)
+            rows = dict(result_rows(main.result, main.units))
+            assert rows["length"].endswith(" m") and "1/m" in rows["curvature"]
+            assert re.search(r"best [\d.]+ m", status_text(app)) is None  # it is done
+            assert " m, " in status_text(app)
+
+
+def y_labels(text: str) -> list[float]:
+    return [float(m.group(1)) for m in re.finditer(r"^\s*(-?[\d.]+)[┤├]", text, re.M)]
+
+
+def history(values: list[tuple[float, float, float]]) -> tuple[records.HistoryRow, ...]:
+    return tuple(records.HistoryRow(i, b, p, m, 0.5) for i, (b, p, m) in enumerate(values))
+
+
+class TestPlots:
+    ROWS = [(300.0, 300.0, 900.0), (250.0, 260.0, 700.0), (250.0, 255.0, 400.0),
+            (221.5, 221.5, 300.0), (221.5, 230.0, 290.0), (219.0, 219.0, 280.0),
+            (219.0, 222.0, 260.0)]
+
+    async def test_fig4_labels_its_three_series_with_whole_generations(self, paper):
+        """A tall Fig. 4: best so far, generation best and mean are labelled; the x ticks are
+        whole generations; the y labels are evenly spaced."""
+        app = app_for(paper, PAPER_MAP, size=(120, 34))
+        async with app.run_test() as pilot:
+            plot = app.main.query_one(ConvergencePlot)
+            plot.show_history(history(self.ROWS))
+            await pilot.pause()
+            text = plot.render().plain
+            for label in ("best so far", "generation best", "mean"):
+                assert label in text
+            bottom = [line for line in text.splitlines() if re.fullmatch(r"[\s\d]+", line)]
+            assert bottom and all(t.isdigit() for t in bottom[-1].split())
+            labels = y_labels(text)
+            steps = np.diff(labels)
+            assert len(labels) >= 3 and np.allclose(steps, steps[0])
+
+    async def test_fig4_plots_the_best_so_far_which_never_rises(self, paper):
+        """The engine's best (best so far) is what is drawn as 'best so far': finished runs'
+        histories never rise."""
+        seen: list = []
+        app = app_for(paper, PAPER_MAP)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            best = [row.best for row in done.result.history]
+            assert all(b <= a for a, b in zip(best, best[1:]))
+            plot = app.main.query_one(ConvergencePlot)
+            assert [row.best for row in plot._args[0]] == best
+
+    async def test_a_small_fig4_says_it_shows_the_best_so_far_alone(self, paper):
+        app = app_for(paper, PAPER_MAP, size=(60, 20))
+        async with app.run_test() as pilot:
+            app.main.show_pane("plots")
+            plot = app.main.query_one(ConvergencePlot)
+            plot.show_history(history(self.ROWS))
+            await pilot.pause()
+            text = plot.render().plain
+            assert "mean" not in text and text.lstrip().startswith("Fig. 4")
+
+    @pytest.mark.parametrize("peak", [None, 0.31])
+    def test_the_max_marker_stands_at_the_value_it_states(self, peak):
+        s = np.linspace(0, 10, 11)
+        kappa = np.array([0, 0.1, -0.2, -0.3, 0.1, 0, 0, 0, 0, 0, 0.0])
+        x, y, value = peak_marker(s, kappa, peak)
+        assert x == 3.0 and y == -value and value == (0.3 if peak is None else 0.31)
+
+    async def test_fig5_titles_say_the_unit(self, paper):
+        app = app_for(paper, PAPER_MAP, size=(120, 34))
+        async with app.run_test() as pilot:
+            plot = app.main.query_one(CurvaturePlot)
+            s = np.linspace(0, 100, 50)
+            plot.show_profile(s, 0.05 * np.sin(s / 10), 0.1, 0.0512)
+            await pilot.pause()
+            text = plot.render().plain
+            assert "max |k| 0.0512 1/u" in text and "arc length (u)" in text
+            assert not math.isnan(y_labels(text)[0])
