@@ -5,7 +5,10 @@ Plain Python (no Textual), so the rules are easy to test:
 * the start and the goal sit only on free cells, and a cell holding either is never painted;
 * a mouse stroke (press, drag, release) is one undo step;
 * the document is *dirty* when it differs from the last one saved or opened, so undoing back
-  to the saved map makes it clean again.
+  to the saved map makes it clean again. The start and goal count only when the map's file can
+  hold them (bgtui JSON, and a new map, which is saved as JSON): on a MovingAI ``.map`` or a ROS
+  map they are a query, not an edit, and ask no save question (the app remembers them for the
+  file instead, :mod:`bgtui.tui.userstate`).
 
 Documents are immutable (:class:`~bgtui.io.maps.MapDocument`); the history keeps no copies of
 them, only what each edit changed (:class:`Change`): the cells it flipped and the start and goal
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable
+from pathlib import Path
 
 import numpy as np
 
@@ -84,6 +88,13 @@ class Change:
     def nbytes(self) -> int:
         return int(self.cells.nbytes)
 
+    def flipped(self, width: int, size: int) -> np.ndarray:
+        """(k, 2) array of the (row, col) cells this change flips, on a map ``width`` wide of
+        ``size`` cells."""
+        flat = (np.flatnonzero(np.unpackbits(self.cells, count=size)) if self.packed
+                else self.cells.astype(np.int64))
+        return np.column_stack([flat // width, flat % width])
+
     def apply(self, doc: MapDocument, forward: bool = True) -> MapDocument:
         """``doc`` with this change made (``forward``) or taken back."""
         grid = doc.grid
@@ -106,6 +117,7 @@ class MapEditor:
         self._undo: list[Change] = []
         self._redo: list[Change] = []
         self._stroke_base: MapDocument | None = None
+        self.last_flipped: np.ndarray | None = None  # (row, col) cells the last edit flipped
 
     # -- state ---------------------------------------------------------------------------------
     @property
@@ -113,8 +125,18 @@ class MapEditor:
         return self.doc.grid
 
     @property
+    def keeps_query(self) -> bool:
+        """Whether the map's file holds a start and goal (see the module docstring)."""
+        return self.path is None or Path(self.path).suffix.lower() == ".json"
+
+    @property
     def dirty(self) -> bool:
-        return self.doc != self._saved
+        doc, saved = self.doc, self._saved
+        if doc is saved:
+            return False
+        if doc.grid is not saved.grid and doc.grid != saved.grid:
+            return True
+        return self.keeps_query and (doc.start, doc.goal) != (saved.start, saved.goal)
 
     @property
     def can_undo(self) -> bool:
@@ -137,6 +159,7 @@ class MapEditor:
         self._undo.clear()
         self._redo.clear()
         self._stroke_base = None
+        self.last_flipped = None
 
     def mark_saved(self, path: str) -> None:
         self.path = path
@@ -155,6 +178,7 @@ class MapEditor:
         """Make ``change``; outside a stroke it becomes an undo step. False if it is empty."""
         if change.empty:
             return False
+        self._flipped_by(change)
         self.doc = change.apply(self.doc)
         if self._stroke_base is None:
             self._record(change)
@@ -165,6 +189,7 @@ class MapEditor:
         if not self._undo:
             return False
         change = self._undo.pop()
+        self._flipped_by(change)
         self.doc = change.apply(self.doc, forward=False)
         self._redo.append(change)
         return True
@@ -174,9 +199,14 @@ class MapEditor:
         if not self._redo:
             return False
         change = self._redo.pop()
+        self._flipped_by(change)
         self.doc = change.apply(self.doc)
         self._undo.append(change)
         return True
+
+    def _flipped_by(self, change: Change) -> None:
+        grid = self.grid
+        self.last_flipped = change.flipped(grid.width, grid.occupied.size)
 
     def begin_stroke(self) -> None:
         """Edits until :meth:`end_stroke` form one undo step."""

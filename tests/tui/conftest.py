@@ -21,3 +21,12 @@ def paper_copy(tmp_path: Path) -> str:
     target = tmp_path / "paper_fig2.map"
     target.write_text(Path(PAPER_MAP).read_text())
     return str(target)
+
+
+@pytest.fixture(autouse=True)
+def config_home(tmp_path: Path, monkeypatch) -> Path:
+    """Each test gets its own config folder: the remembered theme and queries never leak
+    between tests, nor into the user's own ~/.config."""
+    home = tmp_path / "config-home"
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(home))
+    return home / "bgtui"

@@ -1,7 +1,9 @@
-"""Opening, saving and exporting in the app, driven with Textual's Pilot (screens/files.py):
-a map that fails to load is a message, a map that loads slowly (or never) freezes nothing, a
-query the file puts on a wall is left off visibly, saves and exports land where the user expects
-(never into the bundled maps), and an export is certified."""
+"""Opening, saving and exporting in the app, driven with Textual's Pilot (screens/files.py,
+screens/open_dialog.py): a map that fails to load is an error in the Open dialog, which stays
+open; a map that loads slowly (or never) freezes nothing; the unsaved-edits question comes once
+the chosen map has loaded; a query the file puts on a wall is left off visibly; saves and
+exports land where the user expects (never into the bundled maps), and an export is
+certified."""
 
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ from bgtui.core.geometry.collision import certify
 from bgtui.io.maps import load_document
 from bgtui.tui.screens import files
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
+from bgtui.tui.screens.open_dialog import MapTree, OpenDialog, PathSuggester
 from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, paper_doc, set_query,
                          settle, status_text)
 
@@ -25,11 +28,16 @@ RESCUE_SECONDS = 10.0  # a read that froze the app is released after this, to fa
 
 
 async def open_path(pilot, path) -> None:
-    """o, then the path typed into the prompt and enter (the map has no unsaved edits)."""
+    """o, then the path typed into the Open dialog and enter."""
     await pilot.press("o")
-    assert isinstance(pilot.app.screen, PromptDialog)
-    pilot.app.screen.query_one("#prompt-input").value = str(path)
+    assert isinstance(pilot.app.screen, OpenDialog)
+    pilot.app.screen.query_one("#open-path").value = str(path)
     await pilot.press("enter")
+
+
+def dialog_error(app) -> str:
+    """The error the Open dialog shows ('' if it is not open)."""
+    return app.screen.error if isinstance(app.screen, OpenDialog) else ""
 
 
 def release(fifo) -> bool:
@@ -77,31 +85,32 @@ def wall_json(tmp_path, start, goal, name: str = "walled.json") -> str:
 
 
 def cell_glyphs(app, col: int, row: int) -> str:
-    """The two characters the grid view draws for a cell (the map fits the view unscrolled)."""
+    """The first two characters the grid view draws for a cell (the map fits the view
+    unscrolled, at whatever zoom fits it)."""
     view = app.main.grid_view
-    line = view.render_line(view._grid.height - 1 - row)
-    return line.text[2 * col:2 * col + 2]
+    x, y, _, _ = view.zoom.region(col, row, view._grid.height)
+    return view.render_line(y).text[x:x + 2]
 
 
 class TestFiles:
-    async def test_open_a_broken_map_keeps_the_current_one(self, paper, tmp_path):
-        """A map that fails to load is an error message; the edited map is untouched."""
+    async def test_open_a_broken_map_keeps_the_dialog_and_the_map(self, paper, tmp_path):
+        """A map that fails to load is an error in the Open dialog, which stays open for
+        another try; the edited map is untouched."""
         bad = tmp_path / "bad.map"
         bad.write_text("type octile\nheight x\n")
-        seen: list = []
         app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
-            await pilot.press("space", "o", "d")  # edited: discard when asked
-            assert isinstance(app.screen, PromptDialog)
-            app.screen.query_one("#prompt-input").value = str(bad)
-            await pilot.press("enter")
-            await settle(pilot, lambda: notes(seen, "error"))
-            assert any("bad.map" in n for n in notes(seen, "error"))
+        async with app.run_test() as pilot:
+            await pilot.press("space")  # an edit
+            await open_path(pilot, bad)  # no question yet: nothing is chosen
+            await settle(pilot, lambda: dialog_error(app))
+            assert dialog_error(app).startswith(f"{bad}: ")
+            assert isinstance(app.screen, OpenDialog)
             assert app.main.editor.is_occupied((0, 0))  # nothing lost
             assert status_text(app).startswith("not opened: ")
 
     async def test_open_replaces_the_map(self, paper, tmp_path):
-        """A map that loads replaces the current one, with its query, and counts as saved."""
+        """A map that loads closes the dialog and replaces the current one, with its query,
+        and counts as saved."""
         target = tmp_path / "other.json"
         target.write_text(json.dumps({"format": "bgtui.map/1", "width": 3, "height": 2,
                                       "rows": ["...", ".@."], "start": [0, 0],
@@ -116,15 +125,61 @@ class TestFiles:
             assert editor.doc.start == (0, 0) and editor.doc.goal == (2, 1)
             assert not editor.dirty and f"opened {target}" in notes(seen)
             assert app.main.grid_view.border_title == "other.json"
+            assert not isinstance(app.screen, OpenDialog)
 
-    async def test_open_asks_about_unsaved_edits(self, paper):
-        """o with unsaved edits asks first; cancel keeps everything."""
+    async def test_the_unsaved_question_comes_after_the_file_is_chosen(self, paper,
+                                                                       paper_copy):
+        """o with unsaved edits opens the browser at once; the question comes once the map
+        has loaded, and cancel keeps the edited map."""
         app = app_for(paper)
         async with app.run_test() as pilot:
-            await pilot.press("space", "o")
-            assert isinstance(app.screen, UnsavedDialog)
+            await pilot.press("space")
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
             await pilot.press("escape")
-            assert app.main.editor.dirty
+            assert app.main.editor.dirty and app.main.editor.is_occupied((0, 0))
+            assert app.main.editor.path is None
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
+            await pilot.press("d")
+            await settle(pilot, lambda: app.main.editor.path == paper_copy)
+            assert not app.main.editor.is_occupied((0, 0))
+
+    async def test_a_file_picked_in_the_tree_opens(self, paper, paper_copy):
+        """The dialog's DirectoryTree starts in the map's folder and lists map files; picking
+        one opens it."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("o")
+            tree = app.screen.query_one(MapTree)
+            assert FsPath(tree.path) == FsPath(paper_copy).parent
+            other = FsPath(paper_copy).with_name("other.map")
+            other.write_text("type octile\nheight 1\nwidth 3\nmap\n..@\n")
+            (other.parent / "notes.txt").write_text("not a map")
+            listed = [p.name for p in tree.filter_paths(other.parent.iterdir())]
+            assert "other.map" in listed and "notes.txt" not in listed
+            tree.post_message(MapTree.FileSelected(tree.root, other))
+            await settle(pilot, lambda: app.main.editor.path == str(other))
+            assert app.main.editor.grid.width == 3
+
+    async def test_enter_on_a_folder_browses_it(self, paper, tmp_path):
+        """A folder typed in the path field becomes the tree's folder; nothing is opened."""
+        (tmp_path / "sub").mkdir()
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await open_path(pilot, tmp_path / "sub")
+            assert isinstance(app.screen, OpenDialog)
+            assert FsPath(app.screen.query_one(MapTree).path) == tmp_path / "sub"
+            assert app.screen.query_one("#open-path").value == str(tmp_path / "sub") + os.sep
+
+    async def test_path_completion(self, tmp_path):
+        """The path field completes the last part from the folder; a folder gets a slash."""
+        (tmp_path / "maze.map").write_text("")
+        (tmp_path / "maps").mkdir()
+        suggest = PathSuggester().get_suggestion
+        assert await suggest(str(tmp_path / "maz")) == str(tmp_path / "maze.map")
+        assert await suggest(str(tmp_path / "mapz")) is None
+        assert await suggest(str(tmp_path / "map")) == str(tmp_path / "maps") + os.sep
 
     async def test_save_json_keeps_start_and_goal(self, paper, tmp_path):
         """w writes a bgtui JSON map; reopening it gives the same map and query."""
@@ -141,16 +196,23 @@ class TestFiles:
         assert doc.start == (0, 0) and doc.goal == (15, 15)
         assert doc.grid.occupied.tolist() == paper.grid.occupied.tolist()
 
-    async def test_failed_write_is_an_error_message(self, paper, tmp_path):
-        """Saving into a folder that does not exist says so and keeps the edits unsaved."""
-        seen: list = []
+    async def test_failed_write_keeps_the_prompt_with_the_error(self, paper, tmp_path):
+        """Saving into a folder that does not exist says why in the prompt, which stays open
+        for another name; the edits stay unsaved."""
         app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
+        async with app.run_test() as pilot:
             await pilot.press("space", "w")
-            app.screen.query_one("#prompt-input").value = str(tmp_path / "no" / "such.json")
+            target = tmp_path / "no" / "such.json"
+            app.screen.query_one("#prompt-input").value = str(target)
             await pilot.press("enter")
             await pilot.pause()
-            assert notes(seen, "error") and app.main.editor.dirty
+            assert isinstance(app.screen, PromptDialog)
+            assert app.screen.error.startswith(f"{target}: cannot write")
+            assert app.main.editor.dirty
+            app.screen.query_one("#prompt-input").value = str(tmp_path / "such.json")
+            await pilot.press("enter")
+            await pilot.pause()
+            assert not isinstance(app.screen, PromptDialog) and not app.main.editor.dirty
 
     async def test_new_map_of_a_chosen_size(self, paper):
         """n asks for the size and replaces the map with an empty one."""
@@ -201,8 +263,8 @@ class TestExport:
             await pilot.press("v", "enter")
             await pilot.pause()
         folder = FsPath(paper_copy).parent
-        for name in ("paper_fig2.path.svg", "paper_fig2.convergence.svg",
-                     "paper_fig2.curvature.svg"):
+        for name in ("paper_fig2.path.svg", "paper_fig2.path.convergence.svg",
+                     "paper_fig2.path.curvature.svg"):
             assert (folder / name).read_text().lstrip().startswith("<")
 
     async def test_export_before_a_run_says_so(self, paper):
@@ -219,22 +281,26 @@ class TestOpenNeverFreezes:
     """A map is read off the event loop: nothing the file does can freeze the app (issue 7)."""
 
     async def test_keys_and_ctrl_q_work_while_a_read_blocks(self, paper, paper_copy, gate):
-        """While the file is being read the status says so, the cursor moves, and ctrl+q
-        quits at once; the read's thread is a daemon, so it cannot keep the app from exiting."""
+        """While the file is being read the status and the dialog say so, the dialog takes
+        keys, and ctrl+q quits at once; the read's thread is a daemon, so it cannot keep the
+        app from exiting."""
         app = app_for(paper)
         async with app.run_test() as pilot:
             await open_path(pilot, paper_copy)
             await settle(pilot, lambda: gate.threads)
             assert status_text(app) == f"opening {paper_copy} ... (escape stops waiting)"
-            await pilot.press("right", "up")
-            assert app.main.grid_view.cursor == (1, 1)
+            state = str(app.screen.query_one("#open-state").render())
+            assert state == f"opening {paper_copy} ... (escape stops waiting)"
+            await pilot.press("x")
+            assert app.screen.query_one("#open-path").value == paper_copy + "x"
             await pilot.press("ctrl+q")
         assert not app.is_running and app.return_code == 0
         assert gate.threads[0].daemon and gate.threads[0].is_alive()  # still blocked
 
     async def test_escape_stops_waiting_and_the_late_map_is_dropped(self, paper, paper_copy,
                                                                    gate):
-        """escape while a map loads gives up on it; when the read ends later, nothing changes."""
+        """escape while a map loads closes the dialog and gives up on the map; when the read
+        ends later, nothing changes."""
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
@@ -242,6 +308,7 @@ class TestOpenNeverFreezes:
             await open_path(pilot, paper_copy)
             await settle(pilot, lambda: gate.threads)
             await pilot.press("escape")
+            assert not isinstance(app.screen, OpenDialog)
             assert status_text(app) == (f"stopped waiting for {paper_copy}; "
                                         f"the map is unchanged")
             gate.release()
@@ -250,21 +317,7 @@ class TestOpenNeverFreezes:
             assert app.main.editor.doc is doc and app.main.editor.path is None
             assert not any(n.startswith("opened") for n in notes(seen))
 
-    async def test_edits_made_while_a_map_loads_are_asked_about(self, paper, paper_copy, gate):
-        """An edit made while the map loaded is not thrown away: the unsaved-edits question
-        comes again, and cancel keeps the edited map."""
-        app = app_for(paper)
-        async with app.run_test() as pilot:
-            await open_path(pilot, paper_copy)
-            await settle(pilot, lambda: gate.threads)
-            await pilot.press("space")  # edit (0, 0)
-            gate.release()
-            await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
-            await pilot.press("escape")
-            assert app.main.editor.is_occupied((0, 0)) and app.main.editor.dirty
-            assert app.main.editor.path is None
-
-    async def test_a_fifo_is_a_message(self, paper, tmp_path):
+    async def test_a_fifo_is_an_error_in_the_dialog(self, paper, tmp_path):
         """A FIFO given as the map: an error naming it, the map unchanged, no freeze (a reader
         left blocked on it is released when the test ends)."""
         fifo = tmp_path / "pipe.map"
@@ -272,15 +325,14 @@ class TestOpenNeverFreezes:
         rescue = threading.Timer(RESCUE_SECONDS, release, (fifo,))
         rescue.daemon = True
         rescue.start()
-        seen: list = []
         try:
             app = app_for(paper)
-            async with app.run_test(message_hook=seen.append) as pilot:
+            async with app.run_test() as pilot:
                 doc = app.main.editor.doc
                 await open_path(pilot, fifo)
-                await settle(pilot, lambda: notes(seen, "error"))
+                await settle(pilot, lambda: dialog_error(app))
                 assert not rescue.finished.is_set()  # the app answered by itself
-                [error] = notes(seen, "error")
+                error = dialog_error(app)
                 assert error.startswith(f"{fifo}: ")
                 assert status_text(app) == f"not opened: {error}"
                 assert app.main.editor.doc is doc
@@ -288,43 +340,40 @@ class TestOpenNeverFreezes:
             rescue.cancel()
             release(fifo)
 
-    async def test_dev_zero_is_a_message(self, paper, tmp_path):
+    async def test_dev_zero_is_an_error_in_the_dialog(self, paper, tmp_path):
         """A map that is /dev/zero (through a link named like a map) is refused with a
         message; the app keeps running with its map."""
         zero = tmp_path / "zero.map"
         zero.symlink_to("/dev/zero")
-        seen: list = []
         app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
+        async with app.run_test() as pilot:
             doc = app.main.editor.doc
             await open_path(pilot, zero)
-            await settle(pilot, lambda: notes(seen, "error"))
-            [error] = notes(seen, "error")
-            assert error.startswith(f"{zero}: ")
+            await settle(pilot, lambda: dialog_error(app))
+            assert dialog_error(app).startswith(f"{zero}: ")
             assert app.is_running and app.main.editor.doc is doc
 
-    async def test_a_reader_that_breaks_is_a_message(self, paper, paper_copy, monkeypatch):
+    async def test_a_reader_that_breaks_is_an_error_in_the_dialog(self, paper, paper_copy,
+                                                                  monkeypatch):
         """An error no reader foresaw (here MemoryError) is a message too, not a crash."""
 
         def starve(path):
             raise MemoryError
 
         monkeypatch.setattr(files, "load_document", starve)
-        seen: list = []
         app = app_for(paper)
-        async with app.run_test(message_hook=seen.append) as pilot:
+        async with app.run_test() as pilot:
             await open_path(pilot, paper_copy)
-            await settle(pilot, lambda: notes(seen, "error"))
-            assert notes(seen, "error") == [f"{paper_copy}: cannot read it: out of memory"]
+            await settle(pilot, lambda: dialog_error(app))
+            assert dialog_error(app) == f"{paper_copy}: cannot read it: out of memory"
             assert app.is_running
-
 
     async def test_a_failure_showing_the_map_is_a_message(self, paper, paper_copy,
                                                           monkeypatch):
         """Even an error after the read, while the screen takes the new map, is a message."""
         from bgtui.tui.screens.main import MainScreen
 
-        def broken(self, doc, path):
+        def broken(self, doc, path, source=""):
             raise RuntimeError("no room for the overlay")
 
         monkeypatch.setattr(MainScreen, "_replace_document", broken)
@@ -420,13 +469,29 @@ class TestBundledMap:
             await pilot.press("r")
             await settle(pilot, lambda: app.main.result is not None)
             offered = []
-            for key in ("e", "v", "o"):
+            for key, field in (("e", "#prompt-input"), ("v", "#prompt-input"),
+                               ("o", "#open-path")):
                 await pilot.press(key)
-                if isinstance(app.screen, UnsavedDialog):  # the query set is an edit
-                    await pilot.press("d")
-                offered.append(app.screen.query_one("#prompt-input").value)
+                offered.append(app.screen.query_one(field).value)
+                if key == "o":
+                    assert FsPath(app.screen.query_one(MapTree).path) == tmp_path
                 await pilot.press("escape")
         assert offered == ["paper_fig2.path.json", "paper_fig2.path.svg", ""]
+
+    async def test_saving_onto_a_bundled_map_is_refused(self, tmp_path, monkeypatch):
+        """Typing the bundled map's own path into the save prompt is refused in the prompt;
+        the bundled file is untouched."""
+        monkeypatch.chdir(tmp_path)
+        bundled = FsPath(PAPER_MAP).read_bytes()
+        app = app_for(paper_doc(), PAPER_MAP)
+        async with app.run_test() as pilot:
+            await pilot.press("right", "space", "w")
+            app.screen.query_one("#prompt-input").value = PAPER_MAP
+            await pilot.press("enter")
+            await pilot.pause()
+            assert isinstance(app.screen, PromptDialog)
+            assert "bundled" in app.screen.error and app.main.editor.dirty
+        assert FsPath(PAPER_MAP).read_bytes() == bundled
 
     async def test_a_map_of_the_users_own_still_saves_in_place(self, paper_copy):
         """The rule is for the bundled maps only: the user's own map is offered as itself."""

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from typing import Callable
+
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
@@ -43,17 +46,23 @@ class UnsavedDialog(ModalScreen[str]):
 
 
 class PromptDialog(ModalScreen[str | None]):
-    """Ask for one line of text (a file name); dismisses with it, or None if cancelled."""
+    """Ask for one line of text (a file name); dismisses with it, or None if cancelled.
+
+    With ``act``, the text is handed to it on enter: it returns None when done (the dialog
+    closes) or a one-line error, shown in the dialog, which stays open to try again.
+    """
 
     BINDINGS = [Binding("escape", "cancel", "Cancel")]
 
     def __init__(self, title: str, value: str = "", hint: str = "",
-                 cursor_blink: bool = True) -> None:
+                 cursor_blink: bool = True,
+                 act: Callable[[str], str | None] | None = None) -> None:
         super().__init__()
         self._title = title
         self._value = value
         self._hint = hint
         self._cursor_blink = cursor_blink
+        self._act = act
 
     def compose(self) -> ComposeResult:
         with Vertical(classes="dialog"):
@@ -61,6 +70,7 @@ class PromptDialog(ModalScreen[str | None]):
             inp = Input(self._value, id="prompt-input", compact=True, select_on_focus=False)
             inp.cursor_blink = self._cursor_blink
             yield inp
+            yield Static("", id="prompt-error", classes="dialog-error", markup=False)
             yield Static(self._hint or "enter: ok   esc: cancel", classes="dialog-hint")
 
     def on_mount(self) -> None:
@@ -68,10 +78,21 @@ class PromptDialog(ModalScreen[str | None]):
         inp.focus()
         inp.cursor_position = len(inp.value)
 
+    @property
+    def error(self) -> str:
+        return str(self.query_one("#prompt-error", Static).render())
+
     def on_input_submitted(self, event: Input.Submitted) -> None:
         event.stop()
-        text = event.value.strip()
-        self.dismiss(text or None)
+        text = os.path.expanduser(event.value.strip())
+        if not text:
+            self.dismiss(None)
+            return
+        error = self._act(text) if self._act is not None else None
+        if error:
+            self.query_one("#prompt-error", Static).update(error)
+        else:
+            self.dismiss(text)
 
     def action_cancel(self) -> None:
         self.dismiss(None)
@@ -96,7 +117,7 @@ class NewMapDialog(ModalScreen[tuple[int, int] | None]):
                     inp = Input(str(value), id=f"new-{name}", compact=True, type="integer")
                     inp.cursor_blink = self._cursor_blink
                     yield inp
-            yield Static("", id="new-error", classes="dialog-error")
+            yield Static("", id="new-error", classes="dialog-error", markup=False)
             yield Static("enter: create   tab: next field   esc: cancel", classes="dialog-hint")
 
     def on_mount(self) -> None:

@@ -14,13 +14,21 @@ does not load, a file that cannot be written) is a notification; nothing the use
   file puts on a wall, which is left off (:func:`~bgtui.tui.editor.placeable`); the walls stay
   as the file says.
 * The bundled maps (the map ``bgtui`` opens with no argument) are not the user's files: saves and
-  exports default to the current folder instead of theirs, so ``w`` never offers to overwrite
-  one and nothing is written into the installed package.
+  exports default to the current folder instead of theirs, and a save onto one is refused, so
+  nothing is written into the installed package. A bundled map opens with a query ready: its
+  bottom-left cell to its top-right one (on the paper's map, Fig. 3(a): cell 0 to cell 255).
+* A start and goal on a map whose file cannot hold them (``.map``, ROS ``.yaml``) are a query,
+  not an edit: the app remembers them for that file (:mod:`bgtui.tui.userstate`) and puts them
+  back when it is opened again, so they are never lost and never a reason to ask about saving.
+* Open is a dialog (:mod:`bgtui.tui.screens.open_dialog`): the unsaved-edits question comes
+  once the chosen map has loaded, and a map that fails keeps the dialog open with the error.
+* Saves and exports are prompts that stay open with the error when a write fails.
 """
 
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import os
 import threading
 from pathlib import Path as FsPath
@@ -34,6 +42,8 @@ from bgtui.io.maps import MapDocument, load_document, save_document
 from bgtui.tui.editor import placeable
 from bgtui.tui.planning import failure_text
 from bgtui.tui.screens.dialogs import NewMapDialog, PromptDialog, UnsavedDialog
+from bgtui.tui.screens.open_dialog import OpenDialog
+from bgtui.tui.userstate import Queries
 
 if TYPE_CHECKING:
     from textual.worker import Worker
@@ -98,6 +108,8 @@ class FileActions:
 
     _open_worker: "Worker | None" = None
     _opening = ""  # the path being opened, while _open_worker runs
+    _open_dialog: OpenDialog | None = None
+    queries: Queries
 
     def _guard_unsaved(self, action: str, proceed: Callable[[], None]) -> None:
         """Run ``proceed`` now, or after asking when there are unsaved edits."""
@@ -114,6 +126,40 @@ class FileActions:
 
         self.app.push_screen(UnsavedDialog(name, action), chosen)
 
+    # -- the query of a file that cannot hold one ------------------------------------------------
+    def with_query(self, doc: MapDocument, path: str | None) -> tuple[MapDocument, str]:
+        """``doc`` with the start and goal it opens with, and a line saying where they came
+        from ('' if from the file itself or nowhere): remembered for this file, or a bundled
+        map's corners."""
+        if path is None or doc.start is not None or doc.goal is not None \
+                or FsPath(path).suffix.lower() == ".json":
+            return doc, ""
+        g = doc.grid
+        recalled = self.queries.recall(path, (g.width, g.height))
+        if recalled is not None:
+            placed, _ = placeable(dataclasses.replace(doc, start=recalled[0], goal=recalled[1]))
+            if placed.start is not None or placed.goal is not None:
+                return placed, "start and goal as you last set them on this map"
+        if is_bundled(path):
+            corners = dataclasses.replace(doc, start=(0, 0), goal=(g.width - 1, g.height - 1))
+            placed, notes = placeable(corners)
+            if not notes:
+                what = " (Fig. 3(a))" if FsPath(path).name == "paper_fig2.map" else ""
+                return placed, f"0 -> {g.number(g.width - 1, g.height - 1)}{what}"
+        return doc, ""
+
+    def remember_query(self) -> None:
+        """Keep the start and goal for the map's file, when the file cannot hold them."""
+        editor = self.editor
+        if editor.path is None or editor.keeps_query:
+            return
+        doc = editor.doc
+        note = self.queries.remember(editor.path, (doc.grid.width, doc.grid.height),
+                                     doc.start, doc.goal)
+        if note:
+            self.notify(note, severity="warning", title="start and goal not remembered")
+
+    # -- defaults ---------------------------------------------------------------------------------
     def _own_file(self) -> FsPath | None:
         """The map's file, if saves and exports may default to it or beside it: None for a new
         map and for a bundled one (their defaults are in the current folder)."""
@@ -134,52 +180,66 @@ class FileActions:
         stem = FsPath(path).stem if path else (self.editor.grid.name or "map")
         return folder / f"{stem}{suffix}"
 
-    def _prompt(self, title: str, value: str, done: Callable[[str], None], hint: str = "") -> None:
-        def submitted(text: str | None) -> None:
-            if text:
-                done(os.path.expanduser(text))
+    def _prompt(self, title: str, value: str, act: Callable[[str], str | None],
+                then: Callable[[], None] | None = None, hint: str = "") -> None:
+        """Ask for a path; ``act`` returns None when done, or an error shown in the prompt."""
+        def closed(text: str | None) -> None:
+            if text and then is not None:
+                then()
 
-        self.app.push_screen(PromptDialog(title, value, hint, cursor_blink=self._cursor_blink),
-                             submitted)
+        self.app.push_screen(PromptDialog(title, value, hint, cursor_blink=self._cursor_blink,
+                                          act=act), closed)
 
+    # -- save -------------------------------------------------------------------------------------
     def action_save(self) -> None:
         self._ask_save()
 
     def _ask_save(self, then: Callable[[], None] | None = None) -> None:
-        def save(path: str) -> None:
+        def save(path: str) -> str | None:
+            if is_bundled(path):
+                return (f"{FsPath(path).name} is one of bgtui's bundled maps: save yours "
+                        f"under another name or folder")
+            doc = self.editor.doc
             try:
-                save_document(self.editor.doc, path)
+                save_document(doc, path)
             except MapError as exc:
-                self.notify(str(exc), severity="error", title="not saved")
-                return
+                return str(exc)
             self.editor.mark_saved(path)
             self._update_title()
-            lost = ""
-            doc = self.editor.doc
-            if FsPath(path).suffix.lower() == ".map" and (doc.start or doc.goal):
-                lost = " (a .map keeps no start or goal: use .json for those)"
-            self.notify(f"saved {path}{lost}")
-            if then is not None:
-                then()
+            kept = ""
+            if not self.editor.keeps_query and (doc.start or doc.goal):
+                self.remember_query()
+                kept = (" (the walls: a .map holds no start or goal, so bgtui keeps them for "
+                        "this file; .json keeps them in the file)")
+            self.notify(f"saved {path}{kept}")
+            return None
 
-        self._prompt("Save the map as (.json or .map)", self._default_save_path(), save)
+        self._prompt("Save the map as (.json keeps start and goal, .map the walls)",
+                     self._default_save_path(), save, then)
 
+    # -- open -------------------------------------------------------------------------------------
     def action_open(self) -> None:
-        self._guard_unsaved("open another map", self._ask_open)
-
-    def _ask_open(self) -> None:
         own = self._own_file()
-        folder = str(own.parent) + os.sep if own is not None else ""
-        self._prompt("Open a map (.map, .json, .yaml)", folder, self.open_map)
+        folder = own.parent if own is not None else FsPath.cwd()
+        start = str(folder) + os.sep if own is not None else ""
+        self._open_dialog = OpenDialog(start, folder, self.open_map, self.cancel_open,
+                                       cursor_blink=self._cursor_blink)
+        self.app.push_screen(self._open_dialog)
+
+    def _dialog(self) -> OpenDialog | None:
+        """The Open dialog, if it is the screen on top."""
+        dialog = self._open_dialog
+        return dialog if dialog is not None and self.app.screen is dialog else None
 
     def open_map(self, path: str) -> None:
-        """Read ``path`` off the event loop; the map is replaced once it has loaded."""
+        """Read ``path`` off the event loop; the map is replaced once it has loaded (after the
+        unsaved-edits question, if there are any)."""
         self._opening = path
         self.status.set_run(f"opening {path} ... (escape stops waiting)")
-        self._open_worker = self._load(path, self.editor.doc)
+        self._open_worker = self._load(path)
 
     @work(exclusive=True, group="open", exit_on_error=False)
-    async def _load(self, path: str, before: MapDocument) -> None:
+    async def _load(self, path: str) -> None:
         try:
             doc = await in_daemon_thread(load_document, path)
         except MapError as exc:
@@ -189,15 +249,18 @@ class FileActions:
             self.open_failed(failure_text(exc, f"{path}: cannot read it"))
             return
         self._open_worker = None
-        if self.editor.doc is not before and self.editor.dirty:  # edited while it loaded
-            self._guard_unsaved(f"open {FsPath(path).name}", lambda: self._opened(doc, path))
-        else:
-            self._opened(doc, path)
+        dialog = self._dialog()
+        if dialog is not None:
+            dialog.dismiss(None)
+        self._open_dialog = None
+        self.status.set_run(f"{FsPath(path).name} loaded")
+        self._guard_unsaved(f"open {FsPath(path).name}", lambda: self._opened(doc, path))
 
     def _opened(self, doc: MapDocument, path: str) -> None:
         doc, notes = as_opened(doc)
-        self._replace_document(doc, path)
-        self.notify(f"opened {path}")
+        doc, source = self.with_query(doc, path)
+        self._replace_document(doc, path, source)
+        self.notify(f"opened {path}", timeout=4)
         self.say_notes(notes, path)
 
     def say_notes(self, notes: list[str], path: str | None) -> None:
@@ -210,7 +273,11 @@ class FileActions:
     def open_failed(self, message: str) -> None:
         self._open_worker = None
         self.status.set_run(f"not opened: {message}")
-        self.notify(message, severity="error", title="cannot open the map")
+        dialog = self._dialog()
+        if dialog is not None:
+            dialog.show_error(message)
+        else:
+            self.notify(message, severity="error", title="cannot open the map")
 
     def cancel_open(self) -> bool:
         """Stop waiting for a map being opened; False if none is."""
@@ -221,6 +288,7 @@ class FileActions:
         self.status.set_run(f"stopped waiting for {self._opening}; the map is unchanged")
         return True
 
+    # -- new, quit --------------------------------------------------------------------------------
     def action_new(self) -> None:
         self._guard_unsaved("start a new map", self._ask_new)
 
@@ -232,7 +300,7 @@ class FileActions:
                 return
             self.cancel_open()  # the new map is the user's latest word
             self._replace_document(MapDocument(Grid.empty(*size, cell_size=g.cell_size)), None)
-            self.notify(f"new {size[0]}x{size[1]} map")
+            self.notify(f"new {size[0]}x{size[1]} map", timeout=3)
 
         self.app.push_screen(NewMapDialog(g.width, g.height, cursor_blink=self._cursor_blink),
                              create)
@@ -240,28 +308,29 @@ class FileActions:
     def action_quit(self) -> None:
         self._guard_unsaved("quit", self.app.exit)
 
-    # -- export ---------------------------------------------------------------------------------
+    # -- export -----------------------------------------------------------------------------------
     def _need_result(self) -> "PlanResult | None":
         if self.result is None:
             self.notify("nothing to export yet: plan first (r)", severity="warning")
         return self.result
+
+    def _stale_note(self) -> str:
+        return " (for the map before your last edits)" if self._stale else ""
 
     def action_export(self) -> None:
         result = self._need_result()
         if result is None:
             return
 
-        def write(path: str) -> None:
+        def write(path: str) -> str | None:
             from bgtui.io import export
 
             try:
                 export.write(result, path)
             except OSError as exc:
-                self.notify(f"{path}: cannot write: {exc.strerror or exc}", severity="error",
-                            title="not exported")
-                return
-            note = " (for the map before your last edits)" if self._stale else ""
-            self.notify(f"exported {path}{note}")
+                return f"{path}: cannot write: {exc.strerror or exc}"
+            self.notify(f"exported {path}{self._stale_note()}")
+            return None
 
         self._prompt("Export the path as JSON", str(self._beside_map(".path.json")), write)
 
@@ -270,24 +339,19 @@ class FileActions:
         if result is None:
             return
 
-        def write(path: str) -> None:
-            try:
-                from bgtui.io import svg
-            except ImportError:
-                self.notify("SVG export is not available in this build", severity="error")
-                return
+        def write(path: str) -> str | None:
+            from bgtui.io import svg
+
             base = path[:-4] if path.lower().endswith(".svg") else path
-            base = base[:-5] if base.endswith(".path") else base
             files = [(path, svg.plan_svg), (f"{base}.convergence.svg", svg.convergence_svg),
                      (f"{base}.curvature.svg", svg.curvature_svg)]
-            try:
-                for target, make in files:
+            for target, make in files:
+                try:
                     svg.write_svg(make(result), target)
-            except OSError as exc:
-                self.notify(f"{target}: cannot write: {exc.strerror or exc}", severity="error",
-                            title="not exported")
-                return
-            self.notify("exported " + ", ".join(t for t, _ in files))
+                except OSError as exc:
+                    return f"{target}: cannot write: {exc.strerror or exc}"
+            self.notify("exported " + ", ".join(t for t, _ in files) + self._stale_note())
+            return None
 
         self._prompt("Export SVG pictures (map + path; convergence and curvature beside it)",
                      str(self._beside_map(".path.svg")), write)

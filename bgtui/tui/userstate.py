@@ -1,0 +1,133 @@
+"""What the app remembers between sessions, in small JSON files under the user's config folder.
+
+``$XDG_CONFIG_HOME/bgtui/`` (``~/.config/bgtui/`` when the variable is unset or not absolute):
+
+* ``config.json`` -- ``{"theme": "textual-light"}``: the theme chosen last (ctrl+p, Theme);
+* ``queries.json`` -- the start and goal last set on each map file whose format cannot hold
+  them (a MovingAI ``.map``, a ROS ``.yaml``), keyed by the file's resolved path, with the map's
+  size so a query is never put on a different map; the most recent :data:`QUERIES_KEPT`.
+
+A start and goal are a query, not an edit of the map: on such a file setting them asks no save
+question, and they are back the next time the file is opened. Files are written atomically
+(:func:`bgtui.io.atomic.atomic_write_text`). Reading never fails: a missing file is empty, and a
+file that is not what it should be is ignored with a one-line note the app shows the user.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from bgtui.io.atomic import atomic_write_text
+
+QUERIES_KEPT = 200
+Cell = tuple[int, int]
+
+
+def config_dir() -> Path:
+    base = os.environ.get("XDG_CONFIG_HOME", "")
+    root = Path(base) if base and os.path.isabs(base) else Path.home() / ".config"
+    return root / "bgtui"
+
+
+def _read(name: str) -> tuple[dict[str, Any], str]:
+    """The JSON object in ``name``, and a note for the user if the file was unusable."""
+    path = config_dir() / name
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return {}, ""
+    except (OSError, UnicodeDecodeError) as exc:
+        return {}, f"{path}: cannot read it ({type(exc).__name__}); using the defaults"
+    try:
+        data = json.loads(text)
+    except ValueError:
+        return {}, f"{path}: not valid JSON; using the defaults"
+    if not isinstance(data, dict):
+        return {}, f"{path}: not a JSON object; using the defaults"
+    return data, ""
+
+
+def _write(name: str, data: dict[str, Any]) -> str:
+    """Write ``data`` to ``name`` atomically; a note for the user if that failed, else ''."""
+    folder = config_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(folder / name, json.dumps(data, indent=1, sort_keys=True) + "\n")
+    except OSError as exc:
+        return f"{folder / name}: cannot write: {exc.strerror or exc}"
+    return ""
+
+
+def load_theme() -> tuple[str | None, str]:
+    """The remembered theme name (None if none), and a note if config.json was unusable."""
+    data, note = _read("config.json")
+    theme = data.get("theme")
+    return (theme if isinstance(theme, str) else None), note
+
+
+def save_theme(theme: str) -> str:
+    data, _ = _read("config.json")
+    if data.get("theme") == theme:
+        return ""
+    data["theme"] = theme
+    return _write("config.json", data)
+
+
+def _key(path: str | os.PathLike[str]) -> str:
+    try:
+        return str(Path(path).resolve())
+    except (OSError, RuntimeError):
+        return str(Path(path).absolute())
+
+
+def _cell(value: Any) -> Cell | None:
+    if (isinstance(value, list) and len(value) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        return value[0], value[1]
+    return None
+
+
+@dataclass
+class Queries:
+    """The remembered queries (see the module docstring); ``note`` is '' or one line about
+    a queries.json that could not be used."""
+
+    entries: dict[str, dict[str, Any]] = field(default_factory=dict)
+    note: str = ""
+
+    @classmethod
+    def load(cls) -> "Queries":
+        data, note = _read("queries.json")
+        return cls({k: v for k, v in data.items() if isinstance(v, dict)}, note)
+
+    def recall(self, path: str | os.PathLike[str],
+               size: tuple[int, int]) -> tuple[Cell | None, Cell | None] | None:
+        """The start and goal remembered for ``path``, if they were set on a map of ``size``."""
+        entry = self.entries.get(_key(path))
+        if entry is None or _cell(entry.get("size")) != size:
+            return None
+        return _cell(entry.get("start")), _cell(entry.get("goal"))
+
+    def remember(self, path: str | os.PathLike[str], size: tuple[int, int],
+                 start: Cell | None, goal: Cell | None) -> str:
+        """Keep this query for ``path`` (forget it when both are None); returns a note if the
+        file could not be written, else ''."""
+        key = _key(path)
+        entry = {"size": list(size), "start": list(start) if start else None,
+                 "goal": list(goal) if goal else None}
+        if self.entries.get(key) == entry:
+            return ""
+        fresh = Queries.load()  # another bgtui may have written since: keep its queries too
+        if not fresh.note:
+            self.entries = {**fresh.entries, **{k: v for k, v in self.entries.items()
+                                                 if k not in fresh.entries}}
+        self.entries.pop(key, None)
+        if start is not None or goal is not None:
+            self.entries[key] = entry  # the most recent last
+        while len(self.entries) > QUERIES_KEPT:
+            self.entries.pop(next(iter(self.entries)))
+        return _write("queries.json", self.entries)

@@ -1,0 +1,133 @@
+"""The first minute (issue 8): the bundled map opens with the paper's query ready, a JSON map
+with its own, and a start or goal set on a ``.map`` is a query the app remembers for the file,
+never an edit that asks to be saved."""
+
+from __future__ import annotations
+
+import json
+
+from bgtui.io.maps import load_document
+from bgtui.tui.messages import RunFinished
+from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
+from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, paper_doc, settle,
+                         status_text)
+
+
+class TestReadyOnOpen:
+    async def test_the_bundled_paper_map_plans_at_once(self):
+        """``bgtui`` with no argument: cell 0 to cell 255 (the paper's Fig. 3(a)) is set, the
+        status says so, and r plans without asking for anything."""
+        seen: list = []
+        app = app_for(paper_doc(), PAPER_MAP)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            doc = app.main.editor.doc
+            assert (doc.start, doc.goal) == ((0, 0), (15, 15))
+            assert status_text(app) == "ready: r plans 0 -> 255 (Fig. 3(a)); ? help"
+            assert not app.main.editor.dirty
+            configure(pilot, SMALL_RUN)
+            await pilot.press("r")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            assert not notes(seen, "error")
+
+    async def test_a_json_map_opens_with_its_start_and_goal(self, tmp_path):
+        path = tmp_path / "q.json"
+        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
+                                    "rows": ["....."] * 3, "start": [1, 0], "goal": [4, 2]}))
+        app = app_for(load_document(path), str(path))
+        async with app.run_test():
+            doc = app.main.editor.doc
+            assert (doc.start, doc.goal) == ((1, 0), (4, 2))
+            assert app.main.grid_view.cursor == (1, 0)
+
+    async def test_a_map_of_the_users_own_opens_without_a_query(self, paper_copy):
+        """Only the bundled maps get the corners: a user's .map has no query until one is
+        set (or remembered)."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test():
+            assert app.main.editor.doc.start is None
+            assert status_text(app) == "ready: s start, g goal, r run; ? help"
+
+
+class TestQueriesOnAMovingAIMap:
+    async def test_setting_start_and_goal_asks_no_save_question(self, paper_copy):
+        """On a .map the start and goal are a query: the title shows no edit mark and q quits
+        at once."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            exits: list = []
+            app.exit = lambda *a, **k: exits.append(a)
+            await pilot.press("s")
+            app.main.grid_view.move_cursor(15, 15)
+            await pilot.press("g")
+            assert app.main.editor.doc.goal == (15, 15)
+            assert not app.main.editor.dirty and "*" not in app.main.grid_view.border_title
+            await pilot.press("q")
+            assert exits and not isinstance(app.screen, UnsavedDialog)
+
+    async def test_the_query_is_back_when_the_map_is_opened_again(self, paper_copy,
+                                                                  config_home):
+        """Quit, start again on the same file: the start and goal are where they were, and a
+        note says where they came from."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            app.main.grid_view.move_cursor(3, 0)
+            await pilot.press("s")
+            app.main.grid_view.move_cursor(12, 15)
+            await pilot.press("g")
+        assert (config_home / "queries.json").is_file()
+        again = app_for(load_document(paper_copy), paper_copy)
+        async with again.run_test():
+            doc = again.main.editor.doc
+            assert (doc.start, doc.goal) == ((3, 0), (12, 15))
+            assert "as you last set them" in status_text(again)
+
+    async def test_a_remembered_query_is_not_put_on_another_map(self, paper_copy,
+                                                                tmp_path):
+        """The file changed size since: the remembered query is not used."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("s")
+        with open(paper_copy, "w") as f:
+            f.write("type octile\nheight 2\nwidth 2\nmap\n..\n..\n")
+        again = app_for(load_document(paper_copy), paper_copy)
+        async with again.run_test():
+            assert again.main.editor.doc.start is None
+
+    async def test_saving_walls_as_map_keeps_the_query_and_says_how(self, paper_copy):
+        """w on a .map with a query: the walls are saved, the query stays (remembered), and the
+        message says .json would keep it in the file."""
+        seen: list = []
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("s", "right", "space", "w")
+            assert isinstance(app.screen, PromptDialog)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert not app.main.editor.dirty and app.main.editor.doc.start == (0, 0)
+            [saved] = [n for n in notes(seen) if n.startswith("saved")]
+            assert ".json keeps them in the file" in saved
+        again = app_for(load_document(paper_copy), paper_copy)
+        async with again.run_test():
+            assert again.main.editor.doc.start == (0, 0)
+            assert again.main.editor.is_occupied((1, 0))
+
+    async def test_on_a_json_map_the_query_is_part_of_the_file(self, tmp_path):
+        """A JSON map holds its query: moving the start is an unsaved edit."""
+        path = tmp_path / "q.json"
+        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
+                                    "rows": ["....."] * 3, "start": [1, 0], "goal": [4, 2]}))
+        app = app_for(load_document(path), str(path))
+        async with app.run_test() as pilot:
+            await pilot.press("right", "s")
+            assert app.main.editor.dirty
+            await pilot.press("q")
+            assert isinstance(app.screen, UnsavedDialog)
+
+    async def test_an_unreadable_queries_file_is_a_warning(self, paper_copy, config_home):
+        config_home.mkdir(parents=True)
+        (config_home / "queries.json").write_text("{not json")
+        seen: list = []
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.pause()
+            assert any("queries.json: not valid JSON" in n for n in notes(seen, "warning"))
