@@ -2,18 +2,25 @@
 
 ``bgtui [MAP]`` calls :func:`make_app`; the tests and the screenshot script use the same
 factory, pinning what varies (terminal size, theme, clock, cursor blink).
+
+The command palette (ctrl+p) lists every action (:mod:`bgtui.tui.commands`) and Textual's
+themes, light ones included; the theme chosen is remembered for the next start
+(:mod:`bgtui.tui.userstate`).
 """
 
 from __future__ import annotations
 
 import gc
 import time
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
 
-from textual.app import App
+from textual.app import App, SystemCommand
 from textual.binding import Binding
+from textual.screen import Screen
 
 from bgtui.io.maps import MapDocument
+from bgtui.tui import userstate
+from bgtui.tui.commands import main_commands
 from bgtui.tui.screens.main import MainScreen
 
 DEFAULT_THEME = "textual-dark"
@@ -24,7 +31,7 @@ class BgtuiApp(App[None]):
 
     CSS_PATH = "app.tcss"
     TITLE = "bgtui"
-    ENABLE_COMMAND_PALETTE = False
+    NOTIFICATION_TIMEOUT = 5
     BINDINGS = [
         # Textual's own ctrl+q quits at once; ours asks first when there are unsaved edits.
         Binding("ctrl+q", "quit_checked", "Quit", show=False, priority=True),
@@ -33,19 +40,38 @@ class BgtuiApp(App[None]):
     def __init__(self, doc: MapDocument, path: str | None = None, *,
                  size_hint: tuple[int, int] | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 theme: str = DEFAULT_THEME, cursor_blink: bool = True) -> None:
+                 theme: str | None = None, cursor_blink: bool = True) -> None:
         super().__init__()
         self._doc = doc
         self._path = path
         self.size_hint = size_hint
         self._clock = clock
         self._cursor_blink = cursor_blink
-        self.theme = theme
+        self._theme_note = ""
+        if theme is None:
+            theme, self._theme_note = userstate.load_theme()
+            if theme is not None and theme not in self.available_themes:
+                self._theme_note = (f"{userstate.config_dir() / 'config.json'}: no theme "
+                                    f"{theme!r}; using {DEFAULT_THEME}")
+                theme = None
+        self._saved_theme = theme or DEFAULT_THEME
+        self.theme = self._saved_theme
 
     def on_mount(self) -> None:
+        self.theme_changed_signal.subscribe(self, self._remember_theme)
+        if self._theme_note:
+            self.notify(self._theme_note, severity="warning", title="bgtui settings")
         # Everything built so far lives as long as the app: keep it out of the cyclic garbage
         # collector's full passes, which otherwise stall a frame for ~100 ms now and then.
         self.call_after_refresh(gc.freeze)
+
+    def _remember_theme(self, theme) -> None:
+        if theme.name == self._saved_theme:
+            return
+        self._saved_theme = theme.name
+        note = userstate.save_theme(theme.name)
+        if note:
+            self.notify(note, severity="warning", title="theme not remembered")
 
     def on_unmount(self) -> None:
         gc.unfreeze()
@@ -54,16 +80,20 @@ class BgtuiApp(App[None]):
         return MainScreen(self._doc, self._path, clock=self._clock,
                           cursor_blink=self._cursor_blink)
 
+    def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
+        for command in super().get_system_commands(screen):
+            if command.title != "Quit":  # ours asks about unsaved edits
+                yield command
+        if isinstance(screen, MainScreen):
+            yield from main_commands(screen)
+
     @property
     def main(self) -> MainScreen:
         """The main screen (whatever dialog is on top of it)."""
         return next(s for s in self.screen_stack if isinstance(s, MainScreen))
 
     def action_quit_checked(self) -> None:
-        if isinstance(self.screen, MainScreen):
-            self.screen.action_quit()
-        else:
-            self.main.action_quit()
+        self.main.action_quit()
 
     def run_test(self, **kwargs: Any):
         """As App.run_test; the terminal size defaults to ``size_hint`` when one was given."""
@@ -74,12 +104,13 @@ class BgtuiApp(App[None]):
 
 def make_app(doc: MapDocument, path: str | None = None, *,
              size_hint: tuple[int, int] | None = None,
-             clock: Callable[[], float] | None = None, theme: str = DEFAULT_THEME,
+             clock: Callable[[], float] | None = None, theme: str | None = None,
              cursor_blink: bool = True) -> BgtuiApp:
     """The app on ``doc`` (read from ``path``, if it came from a file).
 
     ``size_hint`` is the terminal size used when run headless (tests, screenshots); ``clock``
-    replaces ``time.monotonic`` for the elapsed times shown, so snapshots can freeze it.
+    replaces ``time.monotonic`` for the elapsed times shown, so snapshots can freeze it;
+    ``theme`` None is the one remembered from the last session (or textual-dark).
     """
     return BgtuiApp(doc, path, size_hint=size_hint, clock=clock or time.monotonic,
                     theme=theme, cursor_blink=cursor_blink)

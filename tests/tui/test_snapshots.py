@@ -1,20 +1,38 @@
 """Snapshot tests of the app's screens (pytest-textual-snapshot).
 
 The apps come from :func:`bgtui.tui.app.make_app`, the CLI's own factory, with the terminal size,
-theme, seed (the settings' default, 0), clock (frozen: elapsed times read 0.0 s) and cursor blink
-pinned. Runs are seeded and small, and each test waits for the planner before the screenshot.
-Regenerate with ``pytest tests/tui --snapshot-update`` and look at the report before committing.
+theme (textual-dark unless a test says textual-light), seed (the settings' default, 0), clock
+(frozen: elapsed times read 0.0 s) and cursor blink pinned. Runs are seeded and small, and each
+test waits for the planner before the screenshot. The sizes are the issue's: 60x20, 80x24,
+120x34 and 200x60. Regenerate with ``pytest tests/tui --snapshot-update`` and look at the
+report before committing.
 """
 
 from __future__ import annotations
 
 import json
 
-from bgtui.io.maps import load_document
-from bgtui.tui import planning
-from tui_helpers import PAPER_MAP, app_for, large_doc, paper_doc
+import numpy as np
 
-WIDE = (140, 45)
+from bgtui.core.curves.bezier import Path
+from bgtui.io.maps import load_document
+from bgtui.tui import planning, raster
+from bgtui.tui.app import make_app
+from tui_helpers import PAPER_MAP, app_for, frozen_clock, large_doc, paper_doc
+
+WIDE = (120, 34)
+HUGE = (200, 60)
+SMALLEST = (60, 20)
+
+
+def light_app(doc, path=None, size=(80, 24)):
+    """The app in the light theme (everything else pinned as app_for does)."""
+    return make_app(doc, path, size_hint=size, clock=frozen_clock, cursor_blink=False,
+                    theme="textual-light")
+
+
+def app_at(size, doc=None, path=PAPER_MAP):
+    return app_for(doc or paper_doc(), path, size)
 # the paper's algorithm, whose results change least as the engine evolves; small and seeded
 SMALL = {"algorithm": "paper", "population": 40, "generations": 12}
 
@@ -46,13 +64,28 @@ async def seeded_run(pilot, *keys: str) -> None:
 
 
 class TestFirstScreen:
-    def test_paper_map_80x24(self, snap_compare):
-        """The paper's Fig. 2 map at 80x24: the grid, the settings tab, status and footer."""
-        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24))
+    """The bundled paper map as ``bgtui`` opens it: the query 0 -> 255 ready, the map whole."""
 
-    def test_paper_map_140x45(self, snap_compare):
-        """At 140x45 the settings, the result and both plots are shown together."""
-        assert snap_compare(app_for(paper_doc(), PAPER_MAP, WIDE), terminal_size=WIDE)
+    def test_paper_map_60x20(self, snap_compare):
+        """The smallest size: the whole map, the settings tab, and a footer that keeps Help
+        and Quit."""
+        assert snap_compare(app_at(SMALLEST), terminal_size=SMALLEST)
+
+    def test_paper_map_80x24(self, snap_compare):
+        """The classic terminal: the map, the settings tab, status (clock, cursor) and footer."""
+        assert snap_compare(app_at((80, 24)), terminal_size=(80, 24))
+
+    def test_paper_map_120x34(self, snap_compare):
+        """From 120x34 on, the settings, the result and both plots are shown together."""
+        assert snap_compare(app_at(WIDE), terminal_size=WIDE)
+
+    def test_paper_map_200x60(self, snap_compare):
+        """A big terminal: the map zooms to fit (zoom 3: 6 x 3 characters a cell)."""
+        assert snap_compare(app_at(HUGE), terminal_size=HUGE)
+
+    def test_paper_map_light_80x24(self, snap_compare):
+        """The light theme: the map's background follows it."""
+        assert snap_compare(light_app(paper_doc(), PAPER_MAP), terminal_size=(80, 24))
 
 
 class TestEditing:
@@ -75,7 +108,7 @@ class TestEditing:
     def test_unsaved_edits_dialog(self, snap_compare):
         """q after an edit asks whether to save, discard or cancel."""
         assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
-                            press=["space", "q"])
+                            press=["right", "space", "q"])
 
     def test_new_map_dialog(self, snap_compare):
         """n asks for the size of the new map, prefilled with the current one."""
@@ -84,43 +117,60 @@ class TestEditing:
 
 
 class TestRun:
+    def test_finished_seeded_run_60x20(self, snap_compare):
+        """At 60x20 the result tab wraps every figure whole, with its unit."""
+        assert snap_compare(app_at(SMALLEST), terminal_size=SMALLEST, run_before=seeded_run)
+
     def test_finished_seeded_run_80x24(self, snap_compare):
-        """After a seeded run at 80x24 the result tab shows the certifier's verdict and the
-        curve is drawn over the map in braille with its control points."""
-        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
-                            run_before=seeded_run)
+        """After a seeded run at 80x24 the result tab shows the verdict, collision and
+        curvature apart, and the curve is drawn over the map in braille with its control
+        points."""
+        assert snap_compare(app_at((80, 24)), terminal_size=(80, 24), run_before=seeded_run)
 
     def test_plots_tab_80x24(self, snap_compare):
-        """t brings the plots tab forward: Fig. 4 (best objective) and Fig. 5 (curvature)."""
+        """t brings the plots tab forward: Fig. 4 (the best so far, labelled series, whole
+        generations) and Fig. 5 (curvature with its unit)."""
 
         async def run_then_plots(pilot):
             await seeded_run(pilot, "t")
 
-        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
-                            run_before=run_then_plots)
+        assert snap_compare(app_at((80, 24)), terminal_size=(80, 24), run_before=run_then_plots)
 
-    def test_finished_run_wide_with_hull(self, snap_compare):
-        """At 140x45 with the convex hull on (h): map, settings, result and both plots."""
+    def test_finished_run_120x34_with_hull(self, snap_compare):
+        """At 120x34 with the convex hull on (h): map, settings, result and both plots."""
 
         async def run_with_hull(pilot):
             await seeded_run(pilot, "h")
 
-        assert snap_compare(app_for(paper_doc(), PAPER_MAP, WIDE), terminal_size=WIDE,
-                            run_before=run_with_hull)
+        assert snap_compare(app_at(WIDE), terminal_size=WIDE, run_before=run_with_hull)
+
+    def test_finished_run_200x60_without_control_points(self, snap_compare):
+        """At 200x60 the map is at zoom 3 and p has hidden the control points: the curve
+        alone, smooth at 12 x 12 dots a cell."""
+
+        async def run_no_points(pilot):
+            await seeded_run(pilot, "p")
+
+        assert snap_compare(app_at(HUGE), terminal_size=HUGE, run_before=run_no_points)
+
+    def test_finished_run_light_120x34(self, snap_compare):
+        """The light theme after a run: map, curve, verdict colours and plots all readable."""
+        assert snap_compare(light_app(paper_doc(), PAPER_MAP, WIDE), terminal_size=WIDE,
+                            run_before=seeded_run)
 
 
 class TestHelp:
     def test_help_screen(self, snap_compare):
-        """? lists every key and the meaning of each glyph on the map."""
+        """? says how to close it first, lists every key and glyph, and has a footer."""
         assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
                             press=["question_mark"])
 
 
 class TestErrors:
     def test_run_without_start_and_goal(self, snap_compare):
-        """r on a map with no start or goal: an error notification, nothing else changes."""
-        assert snap_compare(app_for(paper_doc(), PAPER_MAP), terminal_size=(80, 24),
-                            press=["r"])
+        """r on a map with no start or goal (a new map, not the bundled one): an error
+        notification, nothing else changes."""
+        assert snap_compare(app_for(paper_doc()), terminal_size=(80, 24), press=["r"])
 
     def test_bad_setting_shown_beside_its_field(self, snap_compare):
         """A population of 1: the engine's message appears under the field, in red."""
@@ -171,13 +221,27 @@ class TestErrors:
 
 class TestLargeMap:
     def test_256_map_scrolled(self, snap_compare):
-        """A 256x256 map scrolled with the cursor (shift+arrows move 8 cells, pgdn a page)."""
+        """A 256x256 map scrolled with the cursor (shift+arrows move 8 cells, pgdn a page),
+        by whole cells."""
         async def scroll(pilot):
             await pilot.pause()
             pilot.app.main.grid_view.move_cursor(70, 92)
             await pilot.press("shift+up", "shift+right", "pagedown", "up", "right")
 
         assert snap_compare(app_for(large_doc()), terminal_size=(80, 24), run_before=scroll)
+
+    def test_256_map_overview_with_a_curve(self, snap_compare):
+        """z: the whole 256x256 map, 8 x 8 cells a braille dot, a curve drawn over it."""
+        doc = large_doc()
+
+        async def overview(pilot):
+            await pilot.pause()
+            ctrl = np.array([[5.0, 5.0], [2000.0, 300.0], [600.0, 2300.0], [2555.0, 2555.0]])
+            pilot.app.main.grid_view.set_overlay(raster.overlay(Path.single(ctrl), ctrl,
+                                                                doc.grid))
+            await pilot.press("z")
+
+        assert snap_compare(app_for(doc), terminal_size=(80, 24), run_before=overview)
 
 
 class TestNoColor:

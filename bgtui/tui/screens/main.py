@@ -1,48 +1,63 @@
 """The main screen: the map, the settings, the result and the plots, and what every key does.
 
-The screen owns the behaviour; the widgets draw. Planning runs in a thread worker
-(:func:`bgtui.tui.planning.drive`) that posts one :class:`~bgtui.tui.messages.Progress` per
-generation; a newer one replaces a queued one, so the UI is never flooded. A map edit or a new
-run supersedes the running one; ``escape`` cancels it and keeps the best path found so far.
+The screen owns the behaviour; the widgets draw. Planning is the :class:`RunActions` mixin
+(:mod:`bgtui.tui.screens.running`), files the :class:`FileActions` one
+(:mod:`bgtui.tui.screens.files`); this module is layout, editing and the view.
+
+Layout follows the terminal. From :data:`WIDE` on, settings, result and both plots are shown
+together; below it they are tabs (``t``). The map takes the room the side panel leaves (the side
+panel keeps a minimum width: :func:`side_width`) and zooms to fit it, more characters a cell
+when there is room; ``z`` switches to the overview, ``+``/``-`` zoom by hand.
 """
 
 from __future__ import annotations
 
 import time
+from contextlib import suppress
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
-from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
+from textual.notifications import Notification, Notify
 from textual.screen import Screen
-from textual.widgets import Footer, Tab, Tabs
-from textual.worker import Worker, WorkerState, get_current_worker
+from textual.widgets import Input, Select, Tab, Tabs
 
-from bgtui.core.model.config import ConfigError, PlanConfig
-from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.maps import MapDocument
 from bgtui.tui.editor import EditRefused, MapEditor
-from bgtui.tui.messages import Progress, RunFailed, RunFinished
-from bgtui.tui.planning import Ticket, drive, failure_text
 from bgtui.tui.screens.files import FileActions, as_opened
 from bgtui.tui.screens.help import HelpScreen
+from bgtui.tui.screens.running import RunActions
+from bgtui.tui.units import units_for
+from bgtui.tui.userstate import Queries
+from bgtui.tui.widgets.footer import RankedFooter
 from bgtui.tui.widgets.grid_view import GridView
 from bgtui.tui.widgets.params import ParamsPanel
 from bgtui.tui.widgets.plots import ConvergencePlot, CurvaturePlot
 from bgtui.tui.widgets.result import ResultPanel
 from bgtui.tui.widgets.status import StatusLine, cursor_text
 
-if TYPE_CHECKING:
-    from bgtui.core.model.result import PlanResult
-
 PANES = ("plan", "result", "plots")
 WIDE = (120, 34)  # from this size on, settings, result and plots are all shown
-PLOT_INTERVAL = 0.5  # seconds between live plot redraws during a run (plotext is slow)
+SETTINGS_WIDTH = 38  # the settings column of the wide layout
+PLOTS_MIN = 40  # the plots column of the wide layout, at least
+NARROW = 80  # below this width the side panel and the status line get their short forms
+# actions whose keys are printable: while a text field has the focus they type into it, so
+# the footer does not offer them
+_TYPED = frozenset({"run", "toggle", "set_start", "set_goal", "undo", "redo", "clear", "new",
+                    "open", "save", "export", "export_svg", "overview", "zoom_in", "zoom_out",
+                    "hull", "marks", "next_pane", "help", "quit"})
 
 
-class MainScreen(FileActions, Screen):
+def side_width(width: int, height: int) -> int:
+    """The least room the side panel keeps, in columns."""
+    if width >= WIDE[0] and height >= WIDE[1]:
+        return SETTINGS_WIDTH + PLOTS_MIN
+    return 26 if width < NARROW else 40
+
+
+class MainScreen(FileActions, RunActions, Screen):
     AUTO_FOCUS = "#grid"
 
     BINDINGS = [
@@ -55,11 +70,15 @@ class MainScreen(FileActions, Screen):
         Binding("U,ctrl+r", "redo", "Redo", show=False),
         Binding("c", "clear", "Clear", show=False),
         Binding("n", "new", "New", show=False),
-        Binding("o", "open", "Open", show=False),
+        Binding("o", "open", "Open"),
         Binding("w", "save", "Save"),
-        Binding("e", "export", "Export"),
+        Binding("e", "export", "Export", show=False),
         Binding("v", "export_svg", "SVG", show=False),
+        Binding("z", "overview", "Overview"),
+        Binding("plus,equals_sign", "zoom_in", "Zoom in", show=False),
+        Binding("minus", "zoom_out", "Zoom out", show=False),
         Binding("h", "hull", "Hull", show=False),
+        Binding("p", "marks", "Points", show=False),
         Binding("t", "next_pane", "Panel", show=False),
         Binding("question_mark", "help", "Help"),
         Binding("q", "quit", "Quit"),
@@ -68,49 +87,53 @@ class MainScreen(FileActions, Screen):
     def __init__(self, doc: MapDocument, path: str | None, *,
                  clock: Callable[[], float] = time.monotonic, cursor_blink: bool = True) -> None:
         super().__init__()
+        self.queries = Queries.load()
         doc, self._load_notes = as_opened(doc)
+        doc, self._query_source = self.with_query(doc, path)
         self.editor = MapEditor(doc, path)
+        self.units = units_for(path)
         self._clock = clock
         self._cursor_blink = cursor_blink
-        self._ticket: Ticket | None = None
-        self._worker: Worker | None = None
-        self._launched = 0  # the run_id of the run self._worker is running
-        self._runs = 0
-        self._started = 0.0
-        self._last_plot = 0.0
-        self._plotted_curvature: object = None
-        self._plot_turn = False
-        self._frame_epoch = 0
-        self._pending_steps = 0
         self._stroke_value = True
         self._stroke_refused = False
-        self.result: PlanResult | None = None
-        self._finished: RunFinished | None = None  # the last finished run's message
-        self._stale = False  # the map was edited since that run
+        self._undoable: list[Notification] = []
 
     # -- layout ---------------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
         with Horizontal(id="body"):
             yield GridView(self.editor.doc, id="grid")
             with Vertical(id="side"):
-                yield Tabs(Tab("Settings", id="plan"), Tab("Result", id="result"),
-                           Tab("Plots", id="plots"), id="side-tabs")
-                yield ParamsPanel(id="params", cursor_blink=self._cursor_blink)
+                tabs = Tabs(Tab("Settings", id="plan"), Tab("Result", id="result"),
+                            Tab("Plots", id="plots"), id="side-tabs")
+                tabs.can_focus = False  # t and the mouse switch them; tab goes to the settings
+                yield tabs
+                yield ParamsPanel(id="params", cursor_blink=self._cursor_blink,
+                                  length_unit=self.units.length)
                 # this order places the wide layout's grid: settings | plots (two rows), result
                 with Vertical(id="plots-panel"):
                     yield ConvergencePlot(id="plot-convergence")
                     yield CurvaturePlot(id="plot-curvature")
                 yield ResultPanel(id="result-panel")
         yield StatusLine(id="status")
-        yield Footer(compact=True)
+        yield RankedFooter(compact=True)
 
     def on_mount(self) -> None:
+        self.query_one(CurvaturePlot).units = self.units
         self._layout_for(self.app.size.width, self.app.size.height)
         self._show_panes()
         self._update_title()
         self._show_cursor()
-        self.status.set_run("ready: s start, g goal, r run, ? help")
+        self.status.set_run(self._ready_text(self._query_source))
         self.say_notes(self._load_notes, self.editor.path)
+        for note in (self.queries.note,):
+            if note:
+                self.notify(note, severity="warning", title="bgtui settings")
+
+    def _ready_text(self, source: str = "") -> str:
+        doc = self.editor.doc
+        if doc.start is not None and doc.goal is not None:
+            return f"ready: r plans{' ' + source if source else ''}; ? help"
+        return "ready: s start, g goal, r run; ? help"
 
     def on_resize(self, event) -> None:
         self._layout_for(event.size.width, event.size.height)
@@ -120,6 +143,11 @@ class MainScreen(FileActions, Screen):
         if wide != self.has_class("-wide"):
             self.set_class(wide, "-wide")
             self._show_panes()
+        self.query_one("#side").styles.min_width = side_width(width, height)
+        # the map's border takes two columns and two lines; the status line and footer two
+        self.grid_view.set_room((width - side_width(width, height) - 2, height - 4))
+        self._show_cursor()
+        self._update_title()
 
     @property
     def wide(self) -> bool:
@@ -162,16 +190,25 @@ class MainScreen(FileActions, Screen):
         i = PANES.index(tabs.active) if tabs.active in PANES else -1
         self.show_pane(PANES[(i + 1) % len(PANES)])
 
+    def action_focus_settings(self) -> None:
+        """tab on the map: the settings come forward and their first field takes the focus."""
+        self.show_pane("plan")
+        self.call_after_refresh(self.params.first_field().focus)
+
     def _update_title(self) -> None:
         g = self.editor.grid
         name = FsPath(self.editor.path).name if self.editor.path else (g.name or "untitled")
         mark = " *" if self.editor.dirty else ""
         view = self.grid_view
         view.border_title = f"{name}{mark}"
-        view.border_subtitle = f"{g.width}x{g.height}" + (" hull" if view.show_hull else "")
+        flags = [f"{g.width}x{g.height}", view.zoom.label(),
+                 "hull" if view.show_hull else "", "" if view.show_marks else "no points"]
+        view.border_subtitle = " ".join(f for f in flags if f)
 
     def _show_cursor(self) -> None:
-        self.status.set_cursor(cursor_text(self.editor.grid, self.grid_view.cursor))
+        short = self.app.size.width < NARROW
+        self.status.set_cursor(cursor_text(self.editor.grid, self.grid_view.cursor, self.units,
+                                           short=short))
 
     def on_input_submitted(self, event) -> None:
         """enter in a settings field goes back to the map."""
@@ -179,6 +216,28 @@ class MainScreen(FileActions, Screen):
 
     def on_grid_view_cursor_moved(self, message: GridView.CursorMoved) -> None:
         self._show_cursor()
+
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """Keys that would type into the focused field are not offered in the footer; Stop
+        only while there is something to stop."""
+        if action in _TYPED and isinstance(self.focused, (Input, Select)):
+            return False
+        if action == "cancel":
+            return self.running or self._open_worker is not None
+        return True
+
+    # -- notices ----------------------------------------------------------------------------
+    def notify_undoable(self, message: str) -> None:
+        """A notice about an edit; it goes away if the edit is undone."""
+        note = Notification(message, "", "information", 4.0)
+        self._undoable.append(note)
+        self.app.post_message(Notify(note))
+
+    def _withdraw_undoable(self) -> None:
+        for note in self._undoable:
+            with suppress(KeyError):
+                self.app._unnotify(note)  # Textual 8.2.8: the one way to take a toast back
+        self._undoable.clear()
 
     # -- editing --------------------------------------------------------------------------------
     def _edited(self) -> None:
@@ -189,13 +248,19 @@ class MainScreen(FileActions, Screen):
         newly_stale = self.result is not None and not self._stale
         self._stale = self.result is not None
         if not self._supersede_run() and newly_stale:
-            self.result_panel.show_result(self.result, stale=True)
-        self.grid_view.set_document(self.editor.doc)
+            self.result_panel.show_result(self.result, stale=True, units=self.units,
+                                          elapsed=self._run_time)
+        doc = self.editor.doc
+        query_before = (self.grid_view._start, self.grid_view._goal)
+        self.grid_view.set_document(doc, self.editor.last_flipped)
+        if (doc.start, doc.goal) != query_before:
+            self.remember_query()
         self._update_title()
         self._show_cursor()
+        self.refresh_bindings()
 
     def _refused(self, reason: str) -> None:
-        self.notify(reason, severity="warning")
+        self.notify(reason, severity="warning", timeout=4)
 
     def action_toggle(self) -> None:
         changed, refused = self.editor.toggle(self.grid_view.cursor)
@@ -230,7 +295,8 @@ class MainScreen(FileActions, Screen):
         try:
             changed = getattr(self.editor, f"set_{which}")(self.grid_view.cursor)
         except EditRefused as exc:
-            self.notify(str(exc), severity="warning", title=f"cannot put the {which} here")
+            self.notify(str(exc), severity="warning", title=f"cannot put the {which} here",
+                        timeout=4)
             return
         if changed:
             self._edited()
@@ -243,29 +309,54 @@ class MainScreen(FileActions, Screen):
 
     def action_undo(self) -> None:
         if self.editor.undo():
+            self._withdraw_undoable()
             self._edited()
         else:
-            self.notify("nothing to undo", severity="information")
+            self.notify("nothing to undo", timeout=2)
 
     def action_redo(self) -> None:
         if self.editor.redo():
             self._edited()
         else:
-            self.notify("nothing to redo", severity="information")
+            self.notify("nothing to redo", timeout=2)
 
     def action_clear(self) -> None:
         if self.editor.clear():
             self._edited()
-            self.notify("every obstacle cleared (u undoes it)")
+            self.notify_undoable("every obstacle cleared (u undoes it)")
 
+    # -- the view -------------------------------------------------------------------------------
     def action_hull(self) -> None:
-        view = self.grid_view
-        view.show_hull = not view.show_hull
+        self.grid_view.show_hull = not self.grid_view.show_hull
         self._update_title()
 
-    def _replace_document(self, doc: MapDocument, path: str | None) -> None:
+    def action_marks(self) -> None:
+        self.grid_view.show_marks = not self.grid_view.show_marks
+        self._update_title()
+
+    def action_overview(self) -> None:
+        self.grid_view.toggle_overview()
+        self._update_title()
+
+    def action_zoom_in(self) -> None:
+        self.grid_view.zoom_step(1)
+        self._update_title()
+
+    def action_zoom_out(self) -> None:
+        self.grid_view.zoom_step(-1)
+        self._update_title()
+
+    def action_help(self) -> None:
+        self.app.push_screen(HelpScreen())
+
+    # -- another map ----------------------------------------------------------------------------
+    def _replace_document(self, doc: MapDocument, path: str | None, source: str = "") -> None:
         self._supersede_run(restore=False)
+        old = self.editor.grid
         self.editor.replace(doc, path)
+        if path is not None:
+            self.units = units_for(path)
+            self.params.set_units(self.units.length)
         view = self.grid_view
         view.set_document(doc)
         if doc.start is not None:
@@ -276,199 +367,11 @@ class MainScreen(FileActions, Screen):
         self._show_finished()
         self._update_title()
         self._show_cursor()
-        self.status.set_run("ready")
-
-    def action_help(self) -> None:
-        self.app.push_screen(HelpScreen())
-
-    # -- planning -------------------------------------------------------------------------------
-    @property
-    def running(self) -> bool:
-        return self._ticket is not None
-
-    def action_run(self) -> None:
-        doc = self.editor.doc
-        if doc.start is None or doc.goal is None:
-            missing = " and ".join(w for w, c in (("a start (s)", doc.start),
-                                                 ("a goal (g)", doc.goal)) if c is None)
-            self.notify(f"put {missing} on the map first", severity="error", title="cannot plan")
-            return
-        try:
-            config = self.params.config()
-        except ConfigError as exc:
-            self.show_pane("plan")
-            self.notify(str(exc), severity="error", title="check the settings")
-            return
-        problem = Problem(doc.grid, doc.start, doc.goal)
-        try:
-            problem.validate()
-        except PlanError as exc:
-            self.notify(str(exc), severity="error", title="cannot plan")
-            return
-        self.start_run(problem, config)
-
-    def start_run(self, problem: Problem, config: PlanConfig) -> None:
-        self._supersede_run(restore=False)
-        self._runs += 1
-        self._ticket = Ticket(self._runs)
-        self._started = self._clock()
-        self._last_plot = 0.0
-        self._frame_epoch += 1  # drop plot updates still pending from the last result
-        self._pending_steps = 0
-        self.status.set_run(f"planning: {config.algorithm}, population {config.population}, "
-                            f"{config.generations} generations")
-        self.result_panel.show_hint("Planning... escape cancels and keeps the best path so far.")
-        self.show_pane("plots")
-        ticket = self._ticket
-        # start computing after this frame is drawn, so the two do not fight over the GIL
-        self.call_after_refresh(self._launch, problem, config, ticket)
-
-    def _launch(self, problem: Problem, config: PlanConfig, ticket: Ticket) -> None:
-        if self._ticket is ticket:  # not superseded meanwhile
-            self._launched = ticket.run_id
-            self._worker = self._plan(problem, config, ticket)
-
-    @work(thread=True, exclusive=True, group="plan", exit_on_error=False)
-    def _plan(self, problem: Problem, config: PlanConfig, ticket: Ticket) -> None:
-        worker = get_current_worker()
-        drive(problem, config, ticket, self.post_message, lambda: worker.is_cancelled)
-
-    def _supersede_run(self, restore: bool = True) -> bool:
-        """Stop the running plan without keeping its result (a map edit, a new run).
-
-        With ``restore`` the screen goes back to the last finished result (or to nothing).
-        Returns whether a run was stopped.
-        """
-        if self._ticket is None:
-            return False
-        self._ticket.keep_partial = False
-        self._ticket = None
-        if self._worker is not None:
-            self._worker.cancel()
-        if restore:
-            self.status.set_run("run stopped: the map changed")
-            self._show_finished()
-        return True
-
-    def _show_finished(self) -> None:
-        """Show the last finished run (path, plots, result), or an empty map and plots."""
-        done = self._finished
-        convergence = self.query_one(ConvergencePlot)
-        curvature = self.query_one(CurvaturePlot)
-        if done is None:
-            self.grid_view.set_overlay(None)
-            self.result_panel.show_hint("No plan yet: press r to plan.")
-            self._frames(lambda: convergence.show_history(()),
-                         lambda: curvature.show_profile(None, None))
-            return
-        result = done.result
-        self.grid_view.set_overlay(done.overlay)
-        self.result_panel.show_result(result, stale=self._stale)
-        self._frames(lambda: convergence.show_history(result.history),
-                     lambda: curvature.show_profile(*done.curvature, result.curvature_limit,
-                                                    result.max_curvature))
-
-    def _frames(self, *steps: Callable[[], None]) -> None:
-        """Run each step after the next repaint, one a frame: a plot costs some 10-20 ms to
-        draw, and spreading them keeps every frame short. A later call replaces the pending
-        steps."""
-        self._frame_epoch += 1
-        epoch = self._frame_epoch
-        self._pending_steps = len(steps)
-
-        def run(rest: tuple[Callable[[], None], ...]) -> None:
-            if rest and epoch == self._frame_epoch:
-                rest[0]()
-                self._pending_steps = len(rest) - 1
-                self.call_after_refresh(run, rest[1:])
-
-        self.call_after_refresh(run, steps)
-
-    @property
-    def settled(self) -> bool:
-        """No run going and nothing left to draw (tests and screenshots wait for this)."""
-        return self._ticket is None and self._pending_steps == 0
-
-    def action_cancel(self) -> None:
-        if self.cancel_open():
-            return
-        if self._ticket is None or self._worker is None:
-            self.grid_view.focus()
-            return
-        self._ticket.keep_partial = True
-        self._worker.cancel()
-        self.status.set_run("cancelling: certifying the best path so far...")
-
-    def _current(self, run_id: int) -> bool:
-        return self._ticket is not None and self._ticket.run_id == run_id
-
-    def _elapsed(self) -> str:
-        return f"{max(0.0, self._clock() - self._started):.1f} s"
-
-    def on_progress(self, message: Progress) -> None:
-        if not self._current(message.run_id):
-            return
-        p = message.progress
-        best = p.best
-        if best is None or message.curvature is None:  # the engine is still preparing
-            self.status.set_run(f"{p.phase}: {p.detail}...  {self._elapsed()}")
-            return
-        self.grid_view.set_overlay(message.overlay)
-        where = (f"gen {p.generation}/{p.generations}" if p.phase == "GA"
-                 else f"{p.phase}: {p.detail}")
-        self.status.set_run(
-            f"{where}  best {best.length:.2f}  "
-            f"{'feasible' if best.hits == 0 else f'{best.hits} hits'}  {self._elapsed()}")
-        now = time.monotonic()
-        if now - self._last_plot >= PLOT_INTERVAL / 2:
-            # the two plots take turns, so one frame never has to draw both
-            self._last_plot = now
-            self._plot_turn = not self._plot_turn
-            if self._plot_turn:
-                self.query_one(ConvergencePlot).show_history(p.history)
-            elif message.curvature is not self._plotted_curvature:  # the best changed
-                self._plotted_curvature = message.curvature
-                self.query_one(CurvaturePlot).show_profile(*message.curvature)
-
-    def on_run_finished(self, message: RunFinished) -> None:
-        if not self._current(message.run_id):
-            return
-        self._ticket = None
-        result = message.result
-        self.result = result
-        self._finished = message
-        self._stale = False
-        self._show_finished()
-        verdict = "feasible" if result.feasible else "NOT feasible"
-        state = "cancelled" if result.cancelled else "done"
-        self.status.set_run(f"{state}: gen {result.generations_run}  length {result.length:.2f}  "
-                            f"{verdict}  {self._elapsed()}")
-        self.show_pane("result")
-        if result.cancelled:
-            self.notify(f"cancelled at generation {result.generations_run}: "
-                        f"showing the best path so far")
-
-    def on_run_failed(self, message: RunFailed) -> None:
-        if not self._current(message.run_id):
-            return
-        self._ticket = None
-        self._show_finished()
-        if message.cancelled:
-            self.status.set_run(message.error)
-            self.notify(message.error)
-            return
-        self.status.set_run("planning failed: see the Result tab")
-        self.result_panel.show_hint(message.error)
-        self.show_pane("result")
-        self.notify(message.error, severity="error", title="cannot plan")
-
-    def on_worker_state_changed(self, event: Worker.StateChanged) -> None:
-        """A worker that died of an error nothing caught still ends as a message."""
-        if event.state != WorkerState.ERROR:
-            return
-        worker, error = event.worker, event.worker.error
-        if worker is self._worker and self._ticket is not None \
-                and self._launched == self._ticket.run_id:
-            self.on_run_failed(RunFailed(self._ticket.run_id, failure_text(error)))
-        elif worker.group == "open":
-            self.open_failed(failure_text(error, f"{self._opening}: cannot open it"))
+        self.status.set_run(self._ready_text(source), "")
+        g = doc.grid
+        if (old.width, old.height, old.cell_size) != (g.width, g.height, g.cell_size):
+            reset = self.params.reset_map_settings()
+            if reset:
+                self.notify("settings back to their defaults for this "
+                            f"{g.width}x{g.height} map: " + ", ".join(reset),
+                            title="settings", timeout=8)

@@ -4,6 +4,14 @@ An empty field means "the algorithm's default", shown as the placeholder, so swi
 algorithm changes every untouched field with it. Each field is checked on its own with
 :meth:`PlanConfig.for_algorithm` (the rules live in the engine, not here) and the engine's
 message -- ``--population must be an integer in 2..100000, got 1`` -- is shown under the field.
+
+Lengths and curvatures are in the map's unit, named beside the field. What belongs to one map --
+the population, generations, samples and control points chosen for its size, a clearance or a
+curvature limit in its units -- is not carried over to a map of another size: those fields go
+back to their defaults (:meth:`ParamsPanel.reset_map_settings`) and the app says which.
+
+The focused field is marked (its label in the accent colour, bold, and its box tinted), and
+escape or enter goes back to the map; the footer says so while a field has the focus.
 """
 
 from __future__ import annotations
@@ -13,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal, VerticalScroll
 from textual.widgets import Input, Label, Select, Static
 
@@ -46,6 +55,18 @@ FIELDS: tuple[Field, ...] = (
     Field("clearance", "clearance", "float"),
 )
 _BY_NAME = {f.name: f for f in FIELDS}
+# what a map's size or units decide (see the module docstring)
+MAP_SETTINGS = ("population", "generations", "samples", "control_points", "clearance",
+                "max_curvature")
+
+
+def label_of(f: Field, length_unit: str) -> str:
+    """The field's label, with the map's unit where the value has one."""
+    if f.name == "clearance":
+        return f"clearance {length_unit}"
+    if f.name == "max_curvature":
+        return f"max curv 1/{length_unit}"
+    return f.label
 
 
 def parse(field: Field, text: str) -> Any:
@@ -76,31 +97,42 @@ def parse(field: Field, text: str) -> Any:
 class ParamsPanel(VerticalScroll, can_focus=False):
     """Inputs for every planner setting, with the error beside each field."""
 
+    BINDINGS = [
+        Binding("escape", "leave", "Map"),
+        Binding("tab", "app.focus_next", "Next"),
+    ]
+
     DEFAULT_CSS = """
     ParamsPanel {
         height: auto;
         max-height: 100%;
         padding: 0 1;
         & .param-row { height: 1; }
-        & .param-label { width: 12; color: $text-muted; }
+        & .param-label { width: 13; color: $text-muted; }
+        & .param-row.-focused > .param-label { color: $text-accent; text-style: bold; }
         & Input { width: 1fr; max-width: 20; }
+        & Input:focus { background: $accent 30%; }
         & Select { width: 1fr; max-width: 20; }
-        & .param-error { color: #ff6e6e; height: auto; padding-left: 12; display: none; }
+        & Select:focus > SelectCurrent { background: $accent 30%; }
+        & .param-error { color: $text-error; height: auto; padding-left: 13; display: none; }
         & .param-error.-shown { display: block; }
-        & Input.-invalid { color: #ff6e6e; text-style: bold underline; }
+        & Input.-invalid { color: $text-error; text-style: bold underline; }
     }
     """
 
-    def __init__(self, *, id: str | None = None, cursor_blink: bool = True) -> None:
+    def __init__(self, *, id: str | None = None, cursor_blink: bool = True,
+                 length_unit: str = "u") -> None:
         super().__init__(id=id)
         self._cursor_blink = cursor_blink
+        self._unit = length_unit
         self.errors: dict[str, str] = {}
 
     def compose(self) -> ComposeResult:
         defaults = PlanConfig.for_algorithm(DEFAULT_ALGORITHM)
         for f in FIELDS:
             with Horizontal(classes="param-row"):
-                yield Label(f.label, classes="param-label")
+                yield Label(label_of(f, self._unit), classes="param-label",
+                            id=f"label-{f.name}")
                 if f.kind == "choice":
                     yield Select([(c, c) for c in f.choices], value=getattr(defaults, f.name),
                                  allow_blank=False, compact=True, id=f"param-{f.name}")
@@ -110,6 +142,40 @@ class ParamsPanel(VerticalScroll, can_focus=False):
                     inp.cursor_blink = self._cursor_blink
                     yield inp
             yield Static("", classes="param-error", id=f"error-{f.name}")
+
+    def on_descendant_focus(self, event) -> None:
+        row = event.widget.parent
+        if row is not None and row.has_class("param-row"):
+            row.add_class("-focused")
+
+    def on_descendant_blur(self, event) -> None:
+        row = event.widget.parent
+        if row is not None and row.has_class("param-row"):
+            row.remove_class("-focused")
+
+    def action_leave(self) -> None:
+        self.screen.grid_view.focus()
+
+    def set_units(self, length_unit: str) -> None:
+        if length_unit != self._unit:
+            self._unit = length_unit
+            for f in FIELDS:
+                self.query_one(f"#label-{f.name}", Label).update(label_of(f, length_unit))
+
+    def reset_map_settings(self) -> list[str]:
+        """Empty the fields that belong to the last map (:data:`MAP_SETTINGS`); returns
+        ``population (was 200)`` for each one that had a value."""
+        reset = []
+        for name in MAP_SETTINGS:
+            widget = self.query_one(f"#param-{name}", Input)
+            if widget.value.strip():
+                reset.append(f"{_BY_NAME[name].label} (was {widget.value.strip()})")
+                widget.value = ""
+                self.check(name)
+        return reset
+
+    def first_field(self):
+        return self.query_one(f"#param-{FIELDS[0].name}")
 
     # -- values ---------------------------------------------------------------------------------
     @property
