@@ -27,7 +27,8 @@ EPILOG = (
     "Without --batch the terminal app opens on MAP (default: the paper's Fig. 2 map); it needs "
     "a terminal, and the query and planner options belong to --batch. stdout of --batch is "
     "JSON Lines; the summary and errors go to stderr. Exit codes: 0 ok, 1 internal error, "
-    "2 usage or settings, 3 bad input file, 4 impossible query, 5 cannot write output, "
+    "2 usage or settings, 3 bad input file, 4 impossible query (in a suite: some query was, "
+    "and every other one was planned), 5 cannot write output, "
     "6 --strict and a plan not certified feasible; Ctrl+C, SIGHUP and SIGTERM remove any "
     "half-written file and exit 128 + the signal (130, 129, 143); a closed stdout "
     "(| head) exits 141 quietly.")
@@ -49,7 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
         "genetic algorithm over Bezier control points (Song, Wang, Sheng).",
         epilog=EPILOG,
     )
-    p.add_argument("map", nargs="?", help="map file: MovingAI .map, ROS .yaml, bgtui .json")
+    p.add_argument("map", nargs="?", help="map file: MovingAI .map, ROS .yaml, bgtui .json; "
+                   "with --batch also a folder of MovingAI maps and their .scen files")
     p.add_argument("--version", action="version", version=f"bgtui {__version__}")
     p.add_argument("--batch", action="store_true", help="plan headless and export JSON")
     q = p.add_argument_group("query (with --batch)")
@@ -62,7 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "counter-clockwise from the map's x axis: the path leaves along it")
     q.add_argument("--goal-heading", type=_float("--goal-heading"), dest="goal_heading",
                    metavar="DEG", help="the heading to arrive with at the goal, degrees")
-    q.add_argument("--scen", help="MovingAI .scen file: plan every query in it")
+    q.add_argument("--scen", action="append", metavar="FILE",
+                   help="MovingAI .scen file (or a folder of them): plan every query in it, "
+                   "on the map each query names (beside the file) or on MAP; give it again "
+                   "for more files")
     q.add_argument("--out", help="export file; a folder when there are several plans or when "
                    "it ends with /")
     q.add_argument("--svg", help="also write an SVG picture (map, control points, hull, path) "
@@ -70,7 +75,17 @@ def build_parser() -> argparse.ArgumentParser:
                    "are several plans or when it ends with /")
     q.add_argument("--strict", action="store_true",
                    help="exit 6 if any plan is not certified feasible")
-    q.add_argument("--quiet", action="store_true", help="no summary on stderr")
+    q.add_argument("--quiet", action="store_true", help="no summary or progress on stderr")
+    q.add_argument("--resume", action="store_true",
+                   help="skip the runs whose export is already there, complete, with the same "
+                   "settings (after an interrupted batch)")
+    q.add_argument("--workers", type=_int("--workers"), metavar="N",
+                   help="plan N runs at once in a pool of processes (default: the number of "
+                   "cores); 1 plans in this process")
+    q.add_argument("--dask", metavar="ADDRESS",
+                   help="plan on a Dask distributed scheduler at ADDRESS (tcp://host:8786), "
+                   "or 'local' for a LocalCluster of --workers processes on this machine; "
+                   "needs pip install 'bgtui[dask]'")
     g = p.add_argument_group("planner (with --batch; defaults are the algorithm's own)")
     g.add_argument("--algorithm", default=None,
                    help="bgtui (default: smooth, certified, near-shortest) or paper (the "

@@ -7,6 +7,10 @@ Inside :func:`like_ctrl_c` they raise :class:`Terminated` instead, a BaseExcepti
 KeyboardInterrupt (so no ``except Exception`` swallows it), and the CLI exits with
 ``128 + signal`` after the same clean-up. A second signal while the first one is being handled
 is ignored, so it cannot interrupt the clean-up itself.
+
+:func:`held` keeps Ctrl+C, SIGTERM and SIGHUP waiting for the length of a block that must not
+be cut in two (a batch reporting a run: its JSON line and its count in the summary); they are
+delivered as soon as the block ends.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import signal
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Terminated", "like_ctrl_c"]
+__all__ = ["Terminated", "held", "like_ctrl_c"]
 
 _SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
 
@@ -54,3 +58,22 @@ def like_ctrl_c() -> Iterator[None]:
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+
+
+_HELD = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+              if hasattr(signal, name))
+
+
+@contextlib.contextmanager
+def held() -> Iterator[None]:
+    """Within the block, SIGINT, SIGTERM and SIGHUP wait (main thread, where the platform can
+    block signals); a signal that came meanwhile is handled when the block ends."""
+    if (not hasattr(signal, "pthread_sigmask")
+            or threading.current_thread() is not threading.main_thread()):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)

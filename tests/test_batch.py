@@ -130,9 +130,12 @@ def test_a_repeated_query_keeps_both_exports(tmp_path, capsys):
     code, out, _ = run(capsys, "--batch", PAPER, "--scen", scen, *FAST, "--out",
                        tmp_path / "o", "--quiet")
     assert code == Exit.OK
+    from bgtui.batch.suite import suite_seed
+
     outs = [json.loads(line)["out"] for line in out.splitlines()]
-    assert [Path(o).name for o in outs] == ["paper_fig2_0-15_s0.json",
-                                            "paper_fig2_0-15_s0_2.json"]
+    seeds = [suite_seed(0, 0, 0, 15, repeat) for repeat in (1, 2)]
+    assert seeds[0] != seeds[1]  # a repeat is another sample, not the same run again
+    assert [Path(o).name for o in outs] == [f"paper_fig2_0-15_s{s}.json" for s in seeds]
     for o in outs:
         assert json.loads(Path(o).read_text())["format"] == "bgtui.path/1"
 

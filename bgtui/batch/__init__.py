@@ -1,12 +1,25 @@
 """``bgtui --batch``: plan headless, export JSON (and SVG), report JSON Lines on stdout.
 
-Everything that can be refused is refused before the first plan starts, in this order, so a
-failure writes nothing: the arguments and settings (exit 2), the map and scenario files (3), the
-queries (2 for a malformed cell, 4 for an impossible query), the memory the settings would need
-(2), then every output path (5; see :mod:`bgtui.io.outputs`). Then each plan runs, its export
-is written (atomically), its SVGs, and only then its JSON line, so an export named on stdout is
-complete. When stdout's reader goes away (``| head -1``) the batch stops at once, quietly, with
-every export written so far complete (exit 141); a full stdout is an output error (5).
+A single query (``--start``/``--goal``, with ``--runs`` seeds) is refused before its first plan
+if anything about it can be refused, in this order, so a failure writes nothing: the arguments
+and settings (exit 2), the map (3), the query (2 for a malformed cell, 4 for an impossible
+one), the memory the settings would need (2), then every output path (5; see
+:mod:`bgtui.io.outputs`).
+
+A suite (``--scen``, several, or a folder of maps and scenarios: :mod:`bgtui.batch.suite`)
+streams: the scenario files and maps are read and the output folders checked first, then each
+query is validated, and its files checked, as its turn comes. An impossible query is that
+query's result (a ``{"type": "impossible"}`` line saying why) and the batch goes on; it exits 4
+at the end if any query was impossible. ``--strict`` refuses every query up front instead, as
+a single query is refused, and stops at the first query the engine finds unreachable.
+
+Runs are planned by :mod:`bgtui.batch.work` (this process, a process pool, or Dask); this
+process writes each run's export (atomically), its SVGs, and only then its JSON line, in the
+tasks' order, so an export named on stdout is complete and the output does not depend on the
+worker count. An interrupted batch (Ctrl+C, SIGTERM, SIGHUP) stops its workers, prints the
+summary of what it finished and exits 128 + the signal; ``--resume`` skips the runs whose
+export is already there with the same settings. When stdout's reader goes away (``| head -1``)
+the batch stops at once, quietly (exit 141); a full stdout is an output error (5).
 """
 
 from __future__ import annotations
@@ -15,102 +28,78 @@ import argparse
 import json
 import math
 import os
-import statistics
+import re
 import sys
-from dataclasses import dataclass
+from collections import deque
 from pathlib import Path
 from typing import Any
 
 from bgtui.exits import CliError, Exit
 
 RUNS_MAX = 100_000  # each run writes its own export; a million files is not a batch, it's a bug
+WORKERS_MAX = 1024
 FIGURES_BYTES = 200  # what one run keeps in memory for the --runs summary
+_LEFTOVER = re.compile(r"^\..+\.(json|svg)\.[^.]+\.tmp$")  # an atomic write a kill cut short
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
 
 
 def run(args: argparse.Namespace) -> int:
     """Plan every query of ``args`` (a parsed ``bgtui --batch`` command line)."""
-    from bgtui.io.outputs import OutputError, check, create_folders, lay_out, safe_stem
-
     if args.runs is None:
         args.runs = 1
     _check_arguments(args)
-    seeds = _seeds(args)
-    base = _config(args, seeds[0])
-    _config(args, seeds[-1])
-    doc = _load_map(args.map)
-    grid = doc.grid
-    problems, inputs = _problems(args, doc)
-    _check_memory(base, grid.width, grid.height, len(seeds))
-    keys = [(grid.number(*p.start), grid.number(*p.goal), s) for p in problems for s in seeds]
-    try:
-        layout = lay_out(args.out, args.svg, safe_stem(grid.name or Path(args.map).stem), keys)
-        check(layout, inputs)
-    except OutputError as exc:
-        raise CliError(Exit.OUTPUT, str(exc))
-    if not _stdout_open():
-        raise CliError(Exit.OUTPUT, "stdout is closed; --batch writes a JSON line there for "
-                                    "each plan")
-    try:
-        create_folders(layout)
-    except OutputError as exc:
-        raise CliError(Exit.OUTPUT, str(exc))
+    seed = 0 if args.seed is None else args.seed
+    _config(args, seed)  # the settings are checked before any file is read
+    is_suite = _is_suite(args)
+    batch = _suite(args, seed) if is_suite else _single(args, seed)
+    return _drive(args, batch, is_suite)
 
-    summary = Summary(quiet=args.quiet)
-    files = iter(layout.plans)
-    failures: list[tuple[Any, str]] = []
-    total = 0
-    for prob in problems:
-        figures: list[Figures] = []
-        for seed in seeds:
-            plan = next(files)
-            result = _plan_one(prob, base if seed == seeds[0] else _config(args, seed), plan)
-            total += 1
-            if not result.feasible:
-                failures.append((result, failure_reason(result)))
-            emit({"type": "run", "out": str(plan.export.path), **run_record(result)})
-            summary.run(result, plan.export.path)
-            figures.append(Figures.of(result))
-        if len(figures) > 1:
-            stats = run_statistics(figures)
-            emit({"type": "summary", "start": grid.number(*prob.start),
-                  "goal": grid.number(*prob.goal), **stats})
-            summary.stats(prob, stats)
-    if args.strict and failures:
-        result, reason = failures[0]
-        g = result.problem.grid
-        print(f"bgtui: --strict: {len(failures)} of {total} plans not certified feasible; "
-              f"first {g.number(*result.problem.start)} -> {g.number(*result.problem.goal)} "
-              f"seed {result.config.seed}: {reason}", file=sys.stderr)
-        return int(Exit.INFEASIBLE)
-    return int(Exit.OK)
+
+class _Batch:
+    """The tasks of a batch and what it needs to run them."""
+
+    def __init__(self, maps, stems, total, tasks, checker=None, folders=()) -> None:
+        self.maps, self.stems, self.total, self.tasks = maps, stems, total, tasks
+        self.checker, self.folders = checker, set(folders)
 
 
 # -- before planning --------------------------------------------------------------------------
 def _check_arguments(args: argparse.Namespace) -> None:
-    if not args.map:
-        raise CliError(Exit.USAGE, "--batch needs a MAP file")
+    if not args.map and not args.scen:
+        raise CliError(Exit.USAGE, "--batch needs a MAP file (or --scen FILE, or a folder)")
     if not args.out:
         raise CliError(Exit.USAGE, "--batch needs --out FILE (or --out FOLDER/)")
     if not 1 <= args.runs <= RUNS_MAX:
         raise CliError(Exit.USAGE, f"--runs must be an integer in 1..{RUNS_MAX} (each run "
                                    f"writes its own export), got {args.runs}")
-    if args.scen and (args.start or args.goal):
-        raise CliError(Exit.USAGE, "give either --scen or --start/--goal, not both")
-    if not args.scen and not (args.start and args.goal):
+    if args.workers is not None and not 1 <= args.workers <= WORKERS_MAX:
+        raise CliError(Exit.USAGE, f"--workers must be an integer in 1..{WORKERS_MAX}, got "
+                                   f"{args.workers}")
+    if args.dask not in (None, "local") and args.workers is not None:
+        raise CliError(Exit.USAGE, "--workers goes with --dask local; a scheduler at an "
+                                   "address has its own workers")
+    suite = bool(args.scen)
+    if suite and (args.start or args.goal):
+        raise CliError(Exit.USAGE, "give either --scen (or a folder) or --start/--goal, not "
+                                   "both")
+    if not _is_suite(args) and not (args.start and args.goal):
         raise CliError(Exit.USAGE, "--batch needs --start and --goal (or --scen FILE)")
-    if args.scen and (args.start_heading is not None or args.goal_heading is not None):
+    if suite and (args.start_heading is not None or args.goal_heading is not None):
         raise CliError(Exit.USAGE, "--start-heading and --goal-heading go with --start and "
                                    "--goal, not with --scen")
 
 
-def _seeds(args: argparse.Namespace) -> range:
-    from bgtui.core.model.config import SEED_MAX
-
-    base = 0 if args.seed is None else args.seed
-    if 0 <= base <= SEED_MAX < base + args.runs - 1:
-        raise CliError(Exit.USAGE, f"--seed {base} with --runs {args.runs} needs seeds up to "
-                                   f"{base + args.runs - 1}, above the largest, {SEED_MAX}")
-    return range(base, base + args.runs)
+def _is_suite(args: argparse.Namespace) -> bool:
+    """--scen, or a folder of maps and scenarios as MAP (with --start/--goal a folder is a
+    map that cannot be read)."""
+    return bool(args.scen) or (os.path.isdir(args.map) and not (args.start or args.goal))
 
 
 def _config(args: argparse.Namespace, seed: int):
@@ -144,56 +133,91 @@ def _config(args: argparse.Namespace, seed: int):
         raise CliError(Exit.USAGE, message)
 
 
-def _load_map(path: str):
-    from bgtui.core.model.grid import MapError
-    from bgtui.io.maps import load_document
-
-    try:
-        doc = load_document(path)
-    except MapError as exc:
-        raise CliError(Exit.INPUT, str(exc))
-    for note in doc.warnings:
-        print(f"bgtui: warning: {note}", file=sys.stderr)
-    return doc
-
-
-def _problems(args: argparse.Namespace, doc) -> tuple[list, list[tuple[str, str]]]:
-    """The queries to plan, each checked, and the input files (path, role) they came from."""
-    from bgtui.core.model.grid import MapError
+def _single(args: argparse.Namespace, seed: int) -> _Batch:
+    """One query over ``--runs`` seeds: everything checked before the first plan."""
+    from bgtui.batch.suite import Task, load_map
+    from bgtui.batch.work import Job
+    from bgtui.core.model.config import SEED_MAX
     from bgtui.core.model.problem import PlanError, Problem
-    from bgtui.io.maps import load_scen
+    from bgtui.io.outputs import OutputError, check, lay_out, safe_stem
 
+    if 0 <= seed <= SEED_MAX < seed + args.runs - 1:
+        raise CliError(Exit.USAGE, f"--seed {seed} with --runs {args.runs} needs seeds up to "
+                                   f"{seed + args.runs - 1}, above the largest, {SEED_MAX}")
+    configs = [_config(args, s) for s in range(seed, seed + args.runs)]
+    doc = load_map(args.map)
     grid = doc.grid
-    roles = ["the map file"] + ["the map's image"] * (len(doc.sources) - 1)
-    inputs = list(zip(doc.sources or (args.map,), roles))
+    heads = [None if h is None else math.radians(h)
+             for h in (args.start_heading, args.goal_heading)]
     try:
-        if args.scen:
-            inputs.append((args.scen, "the scenario file"))
-            queries = load_scen(args.scen)
-            if not queries:
-                raise CliError(Exit.INPUT, f"{args.scen}: no queries in the scenario file")
-            problems = []
-            for i, q in enumerate(queries, 1):
-                if (q.width, q.height) != (grid.width, grid.height):
-                    raise CliError(Exit.INPUT, f"{args.scen}: query {i} is for a "
-                                   f"{q.width}x{q.height} map, {args.map} is "
-                                   f"{grid.width}x{grid.height}")
-                problems.append(Problem(grid, q.start, q.goal))
-        else:
-            heads = [None if h is None else math.radians(h)
-                     for h in (args.start_heading, args.goal_heading)]
-            problems = [Problem.parse(grid, args.start, args.goal, *heads)]
-    except MapError as exc:
-        raise CliError(Exit.INPUT, str(exc))
+        prob = Problem.parse(grid, args.start, args.goal, *heads)
+        prob.validate()
     except PlanError as exc:
         raise CliError(Exit.QUERY, str(exc))
-    for i, prob in enumerate(problems, 1):
-        try:
-            prob.validate()
-        except PlanError as exc:
-            where = f"{args.scen}: query {i}: " if args.scen else ""
-            raise CliError(Exit.QUERY, f"{where}{exc}")
-    return problems, inputs
+    _check_memory(configs[0], [grid], args.runs, _workers(args, args.runs))
+    stem = safe_stem(grid.name or Path(args.map).stem)
+    cells = (grid.number(*prob.start), grid.number(*prob.goal))
+    roles = ["the map file"] + ["the map's image"] * (len(doc.sources) - 1)
+    try:
+        layout = lay_out(args.out, args.svg, stem, [(*cells, c.seed) for c in configs])
+        check(layout, list(zip(doc.sources or (args.map,), roles)))
+    except OutputError as exc:
+        raise CliError(Exit.OUTPUT, str(exc))
+    _open_outputs(layout)
+    ends = (prob.start, prob.goal, prob.start_point, prob.goal_point, prob.start_heading,
+            prob.goal_heading)
+    tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None), files)
+             for i, (cfg, files) in enumerate(zip(configs, layout.plans))]
+    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks))
+
+
+def _suite(args: argparse.Namespace, seed: int) -> _Batch:
+    """Scenario files: read and checked as a whole only where that is cheap (see the module
+    docstring); each query is validated and its files checked when its turn comes."""
+    from bgtui.batch.suite import load_suite
+    from bgtui.core.model.problem import PlanError, Problem
+    from bgtui.io.outputs import Checker, Layout, OutputError, check_folders, wants_folder
+
+    suite = load_suite(args.map if args.map else None, list(args.scen or []), args.runs)
+    grids = [e.doc.grid for e in suite.maps.values()]
+    _check_memory(_config(args, seed), grids, suite.runs, _workers(args, suite.total))
+    if args.strict:  # refuse-all: every query checked before the first plan
+        for path, queries, keys in suite.scens:
+            for number, (q, key) in enumerate(zip(queries, keys), 1):
+                try:
+                    Problem(suite.maps[key].doc.grid, q.start, q.goal).validate()
+                except PlanError as exc:
+                    raise CliError(Exit.QUERY, f"{path}: query {number}: {exc}")
+    many = suite.total > 1
+    out_folder = many or wants_folder(args.out)
+    svg_folder = args.svg is not None and (many or wants_folder(args.svg))
+    folders = [(Path(args.out), "--out")] if out_folder else []
+    if svg_folder:
+        folders.append((Path(args.svg), "--svg"))
+    layout = Layout([], folders)
+    try:
+        check_folders(layout)
+    except OutputError as exc:
+        raise CliError(Exit.OUTPUT, str(exc))
+    _open_outputs(layout)
+    tasks = suite.tasks(lambda s: _config(args, s), seed, args.out, args.svg, out_folder,
+                        svg_folder)
+    return _Batch({k: e.doc.grid for k, e in suite.maps.items()},
+                  {k: e.stem for k, e in suite.maps.items()}, suite.total, tasks,
+                  Checker(suite.inputs), [f for f, _ in folders])
+
+
+def _open_outputs(layout) -> None:
+    """stdout must be there, and the output folders are made: the last step before planning."""
+    from bgtui.io.outputs import OutputError, create_folders
+
+    if not _stdout_open():
+        raise CliError(Exit.OUTPUT, "stdout is closed; --batch writes a JSON line there for "
+                                    "each plan")
+    try:
+        create_folders(layout)
+    except OutputError as exc:
+        raise CliError(Exit.OUTPUT, str(exc))
 
 
 def _stdout_open() -> bool:
@@ -217,16 +241,25 @@ def physical_memory() -> int | None:
         return None
 
 
-def _check_memory(config, width: int, height: int, runs: int) -> None:
+def _workers(args: argparse.Namespace, total: int) -> int:
+    """Plans at once on this machine: 1 with a remote --dask scheduler or a single task."""
+    if args.dask not in (None, "local"):
+        return 1
+    return max(1, min(args.workers or default_workers(), total))
+
+
+def _check_memory(config, grids, runs: int, workers: int) -> None:
     """Refuse settings whose estimated peak memory exceeds this machine's RAM."""
-    need = config.memory_estimate(width, height) + FIGURES_BYTES * runs
+    grid = max(grids, key=lambda g: config.memory_estimate(g.width, g.height))
+    need = config.memory_estimate(grid.width, grid.height) * workers + FIGURES_BYTES * runs
     have = physical_memory()
     if have is not None and need > have:
-        raise CliError(Exit.USAGE, f"these settings need about {_gib(need)} of memory "
+        each = f" ({workers} plans at once)" if workers > 1 else ""
+        raise CliError(Exit.USAGE, f"these settings need about {_gib(need)} of memory{each} "
                                    f"(--algorithm {config.algorithm} --population "
                                    f"{config.population} --samples {config.samples} on a "
-                                   f"{width}x{height} map), more than this machine's "
-                                   f"{_gib(have)}; lower --population or --samples")
+                                   f"{grid.width}x{grid.height} map), more than this "
+                                   f"machine's {_gib(have)}; lower --population or --samples")
 
 
 def _gib(n: int) -> str:
@@ -234,29 +267,88 @@ def _gib(n: int) -> str:
 
 
 # -- planning and writing ---------------------------------------------------------------------
-def _plan_one(prob, cfg, plan):
-    from bgtui.core.engine import Planner
-    from bgtui.core.model.problem import PlanError
-    from bgtui.io import export, svg
+def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
+    from bgtui.batch.progress import Progress
+    from bgtui.batch.writer import Writer
 
-    try:                # reachability and the robot's room are the engine's first phase
-        result = Planner(prob, cfg).run_to_end()
-    except PlanError as exc:
-        raise CliError(Exit.QUERY, str(exc))
+    if args.resume:
+        _remove_leftovers(batch.folders)
+    writer = Writer(args, batch, is_suite)
+    runner = _runner(args, batch)
+    pending: deque = deque()
+    ok = False
     try:
-        export.write(result, str(plan.export.path))
-    except OSError as exc:
-        raise CliError(Exit.OUTPUT, f"{plan.export.path}: cannot write the export: "
-                                    f"{exc.strerror or exc}")
-    if plan.svgs:
-        texts = (svg.plan_svg(result), svg.convergence_svg(result), svg.curvature_svg(result))
-        for out, text in zip(plan.svgs, texts):
-            try:
-                svg.write_svg(text, str(out.path))
-            except OSError as exc:
-                raise CliError(Exit.OUTPUT, f"{out.path}: cannot write the SVG: "
-                                            f"{exc.strerror or exc}")
-    return result
+        with Progress(writer.console, batch.total) as progress:
+            writer.progress = progress
+            for task in batch.tasks:
+                pending.append((task, _handle(args, batch, task, runner)))
+                while len(pending) >= runner.window:
+                    writer.finish(*pending.popleft())
+            while pending:
+                writer.finish(*pending.popleft())
+        ok = True
+    except BrokenPipeError:
+        raise
+    except BaseException as exc:
+        from bgtui.signals import Terminated
+
+        if isinstance(exc, (KeyboardInterrupt, Terminated)):
+            writer.recover()
+        writer.close(interrupted=True)
+        raise
+    finally:
+        runner.close(abort=not ok)
+    return writer.close(interrupted=False)
+
+
+def _handle(args: argparse.Namespace, batch: _Batch, task, runner):
+    """What will give ``task``'s outcome: already known (an impossible query, or a run an
+    earlier batch finished, with --resume), or a job given to the runner."""
+    from bgtui.batch.suite import finished_export
+    from bgtui.batch.work import Outcome
+    from bgtui.core.model.problem import PlanError
+    from bgtui.io.outputs import OutputError
+
+    if batch.checker is not None:  # a suite: this task's files and query, now
+        try:
+            batch.checker.plan(task.files, batch.folders)
+        except OutputError as exc:
+            raise CliError(Exit.OUTPUT, str(exc))
+        try:
+            task.problem.validate()
+        except PlanError as exc:
+            outcome = Outcome(None, error=" ".join(str(exc).split()))
+            return lambda: outcome
+    if args.resume:
+        doc = finished_export(task)
+        if doc is not None:
+            return lambda: doc
+    return runner.submit(task.job)
+
+
+def _runner(args: argparse.Namespace, batch: _Batch):
+    from bgtui.batch.work import DaskRunner, Inline, PoolRunner
+
+    if args.dask is not None:
+        return DaskRunner(batch.maps, args.dask, args.workers or default_workers())
+    workers = _workers(args, batch.total)
+    return PoolRunner(batch.maps, workers) if workers > 1 else Inline(batch.maps)
+
+
+def _remove_leftovers(folders) -> None:
+    """--resume: temporary files of exports a killed batch was writing (``.NAME.XXXX.tmp``:
+    the atomic write's own names, never a file a user made) are removed."""
+    for folder in folders:
+        try:
+            entries = list(os.scandir(folder))
+        except OSError:
+            continue
+        for entry in entries:
+            if _LEFTOVER.match(entry.name) and entry.is_file(follow_symlinks=False):
+                try:
+                    os.unlink(entry.path)
+                except OSError:
+                    pass
 
 
 def emit(record: dict[str, Any]) -> None:
@@ -286,111 +378,3 @@ def silence_stdout() -> None:
         os.dup2(devnull, fd)
     finally:
         os.close(devnull)
-
-
-def _finite(v: float) -> float | None:
-    return v if math.isfinite(v) else None
-
-
-def run_record(r) -> dict[str, Any]:
-    g = r.problem.grid
-    return {"start": g.number(*r.problem.start), "goal": g.number(*r.problem.goal),
-            "algorithm": r.config.algorithm, "seed": r.config.seed, "feasible": r.feasible,
-            "length": r.length, "lower_bound": _finite(r.lower_bound), "gap": _finite(r.gap),
-            "max_curvature": _finite(r.max_curvature), "generation_found": r.generation_found,
-            "time": r.timings.get("total", 0.0)}
-
-
-def failure_reason(r) -> str:
-    """Why a plan is not feasible: the collision certifier's reason, the curvature, or both."""
-    reasons = []
-    if not r.collision_free:
-        reasons.append(r.certificate)
-    if not r.curvature_ok:
-        limit = r.config.curvature_limit(r.problem.grid.cell_size)
-        reasons.append(f"max |curvature| {r.max_curvature:.4f} is over the limit {limit:g}")
-    return "; ".join(reasons) or "not certified"
-
-
-@dataclass(frozen=True)
-class Figures:
-    """What the --runs summary needs of one run (a result itself holds its whole history)."""
-
-    length: float
-    feasible: bool
-    generation: int
-    time: float
-    gap: float
-    lower_bound: float
-
-    @classmethod
-    def of(cls, r) -> "Figures":
-        return cls(r.length, r.feasible, r.generation_found, r.timings.get("total", 0.0), r.gap,
-                   r.lower_bound)
-
-
-def run_statistics(runs: list[Figures]) -> dict[str, Any]:
-    """Best, median, mean and standard deviation of length over runs, as GA papers report."""
-    lengths = [r.length for r in runs]
-    feas = [r.length for r in runs if r.feasible]
-    out: dict[str, Any] = {
-        "runs": len(runs),
-        "feasible_rate": len(feas) / len(runs),
-        "length_best": min(lengths), "length_median": statistics.median(lengths),
-        "length_mean": statistics.fmean(lengths),
-        "length_std": statistics.stdev(lengths) if len(lengths) > 1 else 0.0,
-        "feasible_length_best": min(feas) if feas else None,
-        "feasible_length_median": statistics.median(feas) if feas else None,
-        "generations_median": statistics.median(r.generation for r in runs),
-        "time_median": statistics.median(r.time for r in runs),
-        "lower_bound": _finite(runs[0].lower_bound),
-    }
-    gaps = [r.gap for r in runs if math.isfinite(r.gap)]
-    out["gap_median"] = statistics.median(gaps) if gaps else None
-    return out
-
-
-class Summary:
-    """The human summary on stderr; silent with --quiet. File names and labels are printed
-    literally (rich Text, never markup), one line per plan however narrow the terminal."""
-
-    def __init__(self, quiet: bool) -> None:
-        self.console = None
-        if not quiet:
-            from rich.console import Console
-
-            self.console = Console(stderr=True, highlight=False)
-
-    def _print(self, *parts: str | tuple[str, str]) -> None:
-        from rich.text import Text
-
-        assert self.console is not None
-        self.console.print(Text.assemble(*parts), soft_wrap=True)
-
-    def run(self, r, target: Path) -> None:
-        if self.console is None:
-            return
-        g = r.problem.grid
-        if r.feasible:
-            verdict: tuple[str, str] = ("feasible", "green")
-            why = r.certificate
-        else:
-            verdict, why = ("NOT feasible", "red"), failure_reason(r)
-        gap = f", gap {r.gap * 100:.2f}% over {r.lower_bound:.2f}" if math.isfinite(r.gap) else ""
-        self._print(
-            f"{g.number(*r.problem.start)} -> {g.number(*r.problem.goal)} "
-            f"[{r.config.algorithm}, seed {r.config.seed}]: ", verdict,
-            f" ({why}); length {r.length:.4f}{gap}; max |curvature| {r.max_curvature:.4f}; "
-            f"best at generation {r.generation_found}; "
-            f"{r.timings.get('total', 0.0) * 1000:.0f} ms -> ",
-            str(target))
-
-    def stats(self, prob, s: dict[str, Any]) -> None:
-        if self.console is None:
-            return
-        g = prob.grid
-        self._print(
-            f"{g.number(*prob.start)} -> {g.number(*prob.goal)} over {s['runs']} runs: "
-            f"feasible {s['feasible_rate'] * 100:.0f}%, length best {s['length_best']:.4f} "
-            f"median {s['length_median']:.4f} mean {s['length_mean']:.4f} "
-            f"sd {s['length_std']:.4f}")

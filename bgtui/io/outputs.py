@@ -25,13 +25,14 @@ from __future__ import annotations
 import dataclasses
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
 
 from bgtui.io.atomic import target_kind
 
-__all__ = ["Layout", "Output", "OutputError", "PlanFiles", "check", "create_folders",
-           "export_names", "lay_out", "safe_stem", "svg_files", "wants_folder"]
+__all__ = ["Checker", "Layout", "Namer", "Output", "OutputError", "PlanFiles", "check",
+           "check_folders", "create_folders", "export_names", "lay_out", "plan_files",
+           "safe_stem", "svg_files", "wants_folder"]
 
 PLOT_SUFFIXES = (".convergence.svg", ".curvature.svg")
 
@@ -78,14 +79,22 @@ def safe_stem(name: str) -> str:
 
 def export_names(stem: str, keys: Sequence[tuple[int, int, int]]) -> list[str]:
     """File names for plans keyed (start cell, goal cell, seed), in order; repeats get _2, _3."""
-    seen: dict[tuple[int, int, int], int] = {}
-    names = []
-    for key in keys:
-        seen[key] = seen.get(key, 0) + 1
-        start, goal, seed = key
-        repeat = f"_{seen[key]}" if seen[key] > 1 else ""
-        names.append(f"{stem}_{start}-{goal}_s{seed}{repeat}.json")
-    return names
+    namer = Namer()
+    return [namer.name(stem, *key) for key in keys]
+
+
+class Namer:
+    """Export names given one at a time (a suite names each plan as it comes): the k-th plan
+    with the same stem, cells and seed gets ``_k`` (k > 1)."""
+
+    def __init__(self) -> None:
+        self._seen: dict[tuple[str, int, int, int], int] = {}
+
+    def name(self, stem: str, start: int, goal: int, seed: int) -> str:
+        key = (stem, start, goal, seed)
+        self._seen[key] = self._seen.get(key, 0) + 1
+        repeat = f"_{self._seen[key]}" if self._seen[key] > 1 else ""
+        return f"{stem}_{start}-{goal}_s{seed}{repeat}.json"
 
 
 def svg_files(svg: Path) -> tuple[Path, Path, Path]:
@@ -110,44 +119,71 @@ def lay_out(out: str, svg: str | None, stem: str,
         exports = [Output(Path(out), "--out")]
     if svg_folder:
         folders.append((Path(svg), "--svg"))  # type: ignore[arg-type]
-    plans = []
-    for export in exports:
-        pictures: tuple[Output, ...] = ()
-        if svg is not None:
-            first = Path(svg) / (export.path.stem + ".svg") if svg_folder else Path(svg)
-            role = "the SVG" if svg_folder else "--svg"
-            plan_svg, conv, curv = svg_files(first)
-            pictures = (Output(plan_svg, role), Output(conv, f"{role}'s convergence plot"),
-                        Output(curv, f"{role}'s curvature plot"))
-        plans.append(PlanFiles(export, pictures))
-    return Layout(plans, folders)
+    return Layout([plan_files(export, svg, svg_folder) for export in exports], folders)
+
+
+def plan_files(export: Output, svg: str | None, svg_folder: bool) -> PlanFiles:
+    """One plan's export and, with ``svg``, its three pictures (named after the export in an
+    SVG folder)."""
+    if svg is None:
+        return PlanFiles(export)
+    first = Path(svg) / (export.path.stem + ".svg") if svg_folder else Path(svg)
+    role = "the SVG" if svg_folder else "--svg"
+    plan_svg, conv, curv = svg_files(first)
+    return PlanFiles(export, (Output(plan_svg, role), Output(conv, f"{role}'s convergence plot"),
+                              Output(curv, f"{role}'s curvature plot")))
 
 
 def check(layout: Layout, inputs: Sequence[tuple[str, str]]) -> None:
     """Refuse a layout that would lose data or fail part-way; ``inputs`` are (path, role)."""
-    input_keys: dict[object, tuple[str, str]] = {}
-    for path, role in inputs:
-        for key in _identity(Path(path)):
-            input_keys.setdefault(key, (path, role))
-    written: dict[object, Output] = {}
+    checker = Checker(inputs)
     for output in layout.outputs():
-        kind = target_kind(output.path)
-        for key in _identity(output.path):
-            if key in input_keys:
-                path, role = input_keys[key]
-                raise OutputError(f"{output.path}: {output.role} would overwrite {role} "
-                                  f"({path}); choose another output name")
-            if kind == "device":
-                continue
-            other = written.setdefault(key, output)
-            if other is not output:
-                raise OutputError(f"{output.path}: {output.role} and {other.role} would both "
-                                  f"write this file; give them different names")
+        checker.clash(output)
     for folder, option in layout.folders:
         _check_folder(folder, option)
     in_folders = {folder for folder, _ in layout.folders}
     for output in layout.outputs():
         _check_file(output, checked_parent=output.path.parent in in_folders)
+
+
+class Checker:
+    """The same checks as :func:`check`, one output at a time, for a batch that streams: a
+    suite checks its folders first (:func:`check_folders`) and each plan's files just before
+    that plan, so the first plan does not wait for every output of a long suite."""
+
+    def __init__(self, inputs: Sequence[tuple[str, str]]) -> None:
+        self._inputs: dict[object, tuple[str, str]] = {}
+        for path, role in inputs:
+            for key in _identity(Path(path)):
+                self._inputs.setdefault(key, (path, role))
+        self._written: dict[object, Output] = {}
+
+    def clash(self, output: Output) -> None:
+        """OutputError if ``output`` is an input or another output already checked."""
+        kind = target_kind(output.path)
+        for key in _identity(output.path):
+            if key in self._inputs:
+                path, role = self._inputs[key]
+                raise OutputError(f"{output.path}: {output.role} would overwrite {role} "
+                                  f"({path}); choose another output name")
+            if kind == "device":
+                continue
+            other = self._written.setdefault(key, output)
+            if other is not output:
+                raise OutputError(f"{output.path}: {output.role} and {other.role} would both "
+                                  f"write this file; give them different names")
+
+    def plan(self, files: PlanFiles, folders: Collection[Path] = ()) -> None:
+        """Every check of one plan's files; ``folders`` are those already checked."""
+        for output in (files.export, *files.svgs):
+            self.clash(output)
+            _check_file(output, checked_parent=output.path.parent in folders)
+
+
+def check_folders(layout: Layout) -> None:
+    """The folder checks of :func:`check` alone (missing, not a folder, not writable)."""
+    for folder, option in layout.folders:
+        _check_folder(folder, option)
 
 
 def create_folders(layout: Layout) -> None:

@@ -1,0 +1,220 @@
+"""What a batch plans: one query, or a suite of MovingAI scenarios, as a stream of tasks.
+
+A suite is every query of one or more ``.scen`` files (``--scen`` given once or more, or a
+folder of maps with their scenarios). Before the first plan the scenario files are parsed (a
+few milliseconds per thousand queries: the total is needed for the progress bar) and the maps
+they name are loaded, each once; each query is validated, named and checked against the
+inputs and the other outputs only when its turn comes, so the first plan starts at once.
+
+Seeds. A single query's runs use ``seed, seed + 1, ...`` as always. In a suite each run gets
+its own seed derived from the batch seed, the run, the query's cells and which repeat of that
+query it is (:func:`suite_seed`), so every query draws its own random numbers and a result
+depends on nothing but the task itself: not on the worker count, the order of completion or
+the other queries. The record's ``seed`` reproduces a run alone with ``--start``/``--goal``.
+
+A scenario's map is the one its queries name, next to the scenario file (MovingAI's layout);
+``bgtui --batch MAP --scen FILE`` plans FILE's queries on MAP instead, as before.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from bgtui.batch.work import Job
+from bgtui.exits import CliError, Exit
+from bgtui.io.outputs import Namer, Output, PlanFiles, plan_files, safe_stem
+
+__all__ = ["MapEntry", "Suite", "Task", "finished_export", "suite_seed"]
+
+
+def suite_seed(seed: int, run: int, start: int, goal: int, repeat: int) -> int:
+    """The seed of run ``run`` (0-based) of the ``repeat``-th (1-based) occurrence of the
+    query ``start -> goal`` in a suite planned with ``--seed seed``: the first four bytes of
+    BLAKE2b of ``bgtui-seed/{seed}/{run}/{start}-{goal}/{repeat}``, big-endian (0..2^32-1)."""
+    text = f"bgtui-seed/{seed}/{run}/{start}-{goal}/{repeat}".encode()
+    return int.from_bytes(hashlib.blake2b(text, digest_size=4).digest(), "big")
+
+
+@dataclass(frozen=True)
+class MapEntry:
+    path: str
+    doc: Any  # MapDocument
+    stem: str  # the exports' name stem and the summary's label
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run, as the batch's own process sees it: the job for a worker, the files it
+    will write, and where it came from (for messages)."""
+
+    index: int
+    map_key: int
+    problem: Any  # Problem (its grid stays in this process; workers get ``job``)
+    job: Job
+    files: PlanFiles
+    where: str = ""  # "FILE.scen: query 12: " in messages, "" for a single query
+
+    @property
+    def cells(self) -> tuple[int, int]:
+        g = self.problem.grid
+        return g.number(*self.problem.start), g.number(*self.problem.goal)
+
+
+@dataclass
+class Suite:
+    """The scenario files' queries and their maps; :meth:`tasks` streams the runs."""
+
+    maps: dict[int, MapEntry]
+    scens: list[tuple[str, list, list[int]]]  # (path, queries, map key of each query)
+    runs: int
+    inputs: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def total(self) -> int:
+        return self.runs * sum(len(queries) for _, queries, _ in self.scens)
+
+    def tasks(self, config_for, seed: int, out: str, svg: str | None,
+              out_folder: bool, svg_folder: bool) -> Iterator[Task]:
+        """Every run in order; ``config_for(seed)`` gives the settings of a seed."""
+        from bgtui.core.model.problem import Problem
+
+        namer = Namer()
+        repeats: dict[tuple[int, int, int], int] = {}
+        index = 0
+        for path, queries, keys in self.scens:
+            for number, (q, key) in enumerate(zip(queries, keys), 1):
+                entry = self.maps[key]
+                grid = entry.doc.grid
+                problem = Problem(grid, q.start, q.goal)
+                start, goal = grid.number(*q.start), grid.number(*q.goal)
+                repeat = repeats[key, start, goal] = repeats.get((key, start, goal), 0) + 1
+                for run in range(self.runs):
+                    s = suite_seed(seed, run, start, goal, repeat)
+                    cfg = config_for(s)
+                    name = namer.name(entry.stem, start, goal, s)
+                    export = Output(Path(out) / name, "the export") if out_folder else \
+                        Output(Path(out), "--out")
+                    yield Task(index, key, problem, Job(key, (q.start, q.goal), cfg,
+                                                        svg is not None),
+                               plan_files(export, svg, svg_folder), f"{path}: query {number}: ")
+                    index += 1
+
+
+def load_suite(map_arg: str | None, scen_args: list[str], runs: int) -> Suite:
+    """Parse the scenario files and load their maps (see the module docstring)."""
+    from bgtui.core.model.grid import MapError
+    from bgtui.io.maps import load_scen
+
+    scen_paths = []
+    folder_map = map_arg is not None and os.path.isdir(map_arg)
+    for arg in ([map_arg] if folder_map else []) + list(scen_args):
+        if os.path.isdir(arg):
+            found = sorted(str(p) for p in Path(arg).iterdir() if p.suffix.lower() == ".scen")
+            if not found:
+                raise CliError(Exit.INPUT, f"{arg}: no .scen files in the folder")
+            scen_paths += found
+        else:
+            scen_paths.append(arg)
+    maps: dict[int, MapEntry] = {}
+    by_path: dict[str, int] = {}
+    inputs: list[tuple[str, str]] = []
+
+    def map_key(path: str) -> int:
+        real = os.path.realpath(path)
+        if real not in by_path:
+            by_path[real] = len(maps)
+            doc = load_map(path)
+            maps[by_path[real]] = MapEntry(path, doc, safe_stem(doc.grid.name or Path(path).stem))
+            roles = ["the map file"] + ["the map's image"] * (len(doc.sources) - 1)
+            inputs.extend(zip(doc.sources or (path,), roles))
+        return by_path[real]
+
+    fixed = None if map_arg is None or folder_map else map_key(map_arg)
+    scens = []
+    try:
+        for path in scen_paths:
+            inputs.append((path, "the scenario file"))
+            queries = load_scen(path)
+            if not queries:
+                raise CliError(Exit.INPUT, f"{path}: no queries in the scenario file")
+            keys = []
+            for number, q in enumerate(queries, 1):
+                key = fixed if fixed is not None else map_key(
+                    str(Path(path).parent / q.map))
+                grid = maps[key].doc.grid
+                if (q.width, q.height) != (grid.width, grid.height):
+                    raise CliError(Exit.INPUT, f"{path}: query {number} is for a "
+                                   f"{q.width}x{q.height} map, {maps[key].path} is "
+                                   f"{grid.width}x{grid.height}")
+                keys.append(key)
+            scens.append((path, queries, keys))
+    except MapError as exc:
+        raise CliError(Exit.INPUT, str(exc))
+    stems: dict[str, str] = {}
+    for entry in maps.values():
+        other = stems.setdefault(entry.stem, entry.path)
+        if other != entry.path:
+            raise CliError(Exit.OUTPUT, f"{other} and {entry.path} would both name their "
+                                        f"exports {entry.stem}_...; plan them in separate "
+                                        f"batches or rename one")
+    return Suite(maps, scens, runs, inputs)
+
+
+def load_map(path: str):
+    """A map document (exit 3 if it cannot be read); its warnings go to stderr."""
+    import sys
+
+    from bgtui.core.model.grid import MapError
+    from bgtui.io.maps import load_document
+
+    try:
+        doc = load_document(path)
+    except MapError as exc:
+        raise CliError(Exit.INPUT, str(exc))
+    for note in doc.warnings:
+        print(f"bgtui: warning: {note}", file=sys.stderr)
+    return doc
+
+
+# -- --resume -------------------------------------------------------------------------------
+def finished_export(task: Task) -> dict[str, Any] | None:
+    """The export document of ``task`` if a complete one with the same settings is there
+    already (and its SVGs, when asked for): an export is written atomically, so one that
+    parses is complete; one from other settings, another map or query, or a cancelled run
+    does not count."""
+    from bgtui.core.model.grid import MapError
+    from bgtui.io.reading import read_text
+
+    path = task.files.export.path
+    if not os.path.isfile(path) or not all(os.path.isfile(o.path) for o in task.files.svgs):
+        return None
+    try:
+        doc = json.loads(read_text(path))
+    except (MapError, ValueError):
+        return None
+    try:
+        grid, problem = task.problem.grid, task.problem
+        same = (doc["format"] == "bgtui.path/1"
+                and doc["planner"]["parameters"] == task.job.config.to_json()
+                and not doc["planner"]["cancelled"]
+                and (doc["map"]["name"], doc["map"]["width"], doc["map"]["height"])
+                == (grid.name, grid.width, grid.height)
+                and (doc["start"]["cell"], doc["goal"]["cell"]) == task.cells
+                and _same_point(doc["start"], problem.start_xy, grid.origin)
+                and _same_point(doc["goal"], problem.goal_xy, grid.origin)
+                and isinstance(doc["length"], float) and "timings" in doc["planner"])
+    except (KeyError, TypeError):
+        return None
+    return doc if same else None
+
+
+def _same_point(end: dict[str, Any], xy, origin: tuple[float, float]) -> bool:
+    return math.isclose(end["x"], float(xy[0]) + origin[0], abs_tol=1e-9) and \
+        math.isclose(end["y"], float(xy[1]) + origin[1], abs_tol=1e-9)

@@ -1,0 +1,201 @@
+"""Planning a batch's jobs: in this process, in a pool of processes, or on a Dask cluster.
+
+Every runner plans a :class:`Job` with the same function, :func:`plan`, which returns the
+export's text (and the SVGs' texts) instead of writing them. The batch's own process writes
+every file and every JSON line, in the jobs' order (:mod:`bgtui.batch`), so a worker that is
+killed leaves nothing half-written behind and no output depends on which worker planned what:
+a job's seed is fixed before it is scheduled, and the engine is deterministic given its seed.
+
+Maps travel once per worker, never per job: a job names its map by a key. The process pool
+hands every worker the maps when it starts (its initializer); on Dask they are scattered to
+every worker (``broadcast=True``) and each job gets the map's future, which the worker already
+holds.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import threading
+from collections.abc import Callable, Mapping
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any
+
+from bgtui.core.engine import Planner
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import PlanError, Problem
+from bgtui.exits import CliError, Exit
+from bgtui.io import export, svg
+
+__all__ = ["DaskRunner", "Inline", "Job", "Outcome", "PoolRunner", "plan"]
+
+#: jobs in flight per worker: enough that a slow job does not leave the others idle while its
+#: results wait to be written in order, few enough that the waiting exports stay small
+IN_FLIGHT = 4
+
+
+@dataclass(frozen=True)
+class Job:
+    """What a worker needs to plan one run: the map's key, the query and the settings."""
+
+    map_key: int
+    ends: tuple[Any, ...]  # Problem's start, goal, start_point, goal_point and headings
+    config: PlanConfig
+    svg: bool = False
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A planned run (the export's text and the SVGs') or why its query is impossible."""
+
+    text: str | None
+    svgs: tuple[str, ...] = ()
+    error: str | None = None
+
+
+def plan(grid: Grid, job: Job) -> Outcome:
+    """Plan ``job`` on ``grid``; an impossible query (PlanError) is the outcome, not an error."""
+    problem = Problem(grid, *job.ends)
+    try:
+        result = Planner(problem, job.config).run_to_end()
+    except PlanError as exc:
+        return Outcome(None, error=" ".join(str(exc).split()))
+    pictures: tuple[str, ...] = ()
+    if job.svg:
+        pictures = (svg.plan_svg(result), svg.convergence_svg(result), svg.curvature_svg(result))
+    return Outcome(export.dumps(result), pictures)
+
+
+Handle = Callable[[], Outcome]
+
+
+class Inline:
+    """One worker: this process, one job at a time (planned when its outcome is asked for)."""
+
+    window = 1
+
+    def __init__(self, maps: Mapping[int, Grid]) -> None:
+        self.maps = maps
+
+    def submit(self, job: Job) -> Handle:
+        return lambda: plan(self.maps[job.map_key], job)
+
+    def close(self, abort: bool = False) -> None:
+        pass
+
+
+# -- a pool of processes on this machine --------------------------------------------------------
+_MAPS: Mapping[int, Grid] = {}
+
+
+def _start_worker(maps: Mapping[int, Grid]) -> None:
+    """A pool worker's start: keep the maps; Ctrl+C is the batch's to handle, not the worker's
+    (the terminal sends SIGINT to the whole process group; the batch then stops the pool);
+    and end with the batch, even when it was killed (SIGKILL leaves it no time to stop its
+    workers, and a worker holds its queue's pipe open itself, so it would wait forever)."""
+    global _MAPS
+    _MAPS = maps
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_end_with, args=(parent,), daemon=True).start()
+
+
+def _end_with(parent) -> None:
+    multiprocessing.connection.wait([parent.sentinel])
+    os._exit(1)
+
+
+def _plan_in_worker(job: Job) -> Outcome:
+    return plan(_MAPS[job.map_key], job)
+
+
+class PoolRunner:
+    """``workers`` processes (forkserver where the platform has it: no threads or signal
+    handlers of the batch are inherited, and each worker starts from a server that has
+    already imported the engine)."""
+
+    def __init__(self, maps: Mapping[int, Grid], workers: int) -> None:
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        if ctx.get_start_method() == "forkserver":
+            ctx.set_forkserver_preload(["bgtui.batch.work"])
+        self.window = IN_FLIGHT * workers
+        self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker,
+                                        initargs=(dict(maps),))
+
+    def submit(self, job: Job) -> Handle:
+        future = self.pool.submit(_plan_in_worker, job)
+
+        def outcome() -> Outcome:
+            try:
+                return future.result()
+            except BrokenProcessPool:
+                raise CliError(Exit.FAILURE, "a worker process died (killed, or out of "
+                                             "memory?); finished exports are complete, rerun "
+                                             "with --resume") from None
+        return outcome
+
+    def close(self, abort: bool = False) -> None:
+        if not abort:
+            self.pool.shutdown(wait=True)
+            return
+        # stop now: running jobs are killed (their results were never going to be written),
+        # queued ones dropped. The workers go first: one still starting would otherwise find
+        # the pool's queues gone and say so on stderr. The pool's workers are the only
+        # processes the batch starts.
+        children = multiprocessing.active_children()
+        for child in children:
+            child.terminate()
+        for child in children:
+            child.join(timeout=5)
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+# -- a Dask cluster -------------------------------------------------------------------------------
+class DaskRunner:
+    """Jobs on a Dask distributed scheduler at ``address``, or on a LocalCluster of
+    ``workers`` single-threaded processes on loopback when ``address`` is ``"local"``."""
+
+    def __init__(self, maps: Mapping[int, Grid], address: str, workers: int) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise CliError(Exit.USAGE, "--dask needs Dask's distributed scheduler: "
+                                       "pip install 'bgtui[dask]'") from None
+        self.cluster = None
+        try:
+            if address == "local":
+                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                            processes=True, host="127.0.0.1",
+                                            dashboard_address=None,
+                                            silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
+            else:
+                self.client = Client(address, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            self.close()
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            raise CliError(Exit.USAGE, f"--dask {address}: cannot reach the scheduler: "
+                                       f"{reason}") from None
+        nthreads = sum(self.client.nthreads().values()) or workers
+        self.window = IN_FLIGHT * nthreads
+        self.maps = {key: self.client.scatter(grid, broadcast=True, hash=False)
+                     for key, grid in maps.items()}
+
+    def submit(self, job: Job) -> Handle:
+        future = self.client.submit(plan, self.maps[job.map_key], job, pure=False)
+        return future.result
+
+    def close(self, abort: bool = False) -> None:
+        client = getattr(self, "client", None)
+        if client is not None:
+            client.close()
+        if self.cluster is not None:
+            self.cluster.close()

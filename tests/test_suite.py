@@ -1,0 +1,353 @@
+"""Scenario suites (issue 9): every query planned, an impossible one is its own result, the
+first plan starts at once, a summary table, progress, and --resume after an interruption.
+
+In-process through main(argv) where that is enough; real processes for signals and kills."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bgtui.batch.suite import suite_seed
+from bgtui.cli import Exit, main
+from bgtui.io.bundled import path_of
+
+PAPER = Path(path_of("paper_fig2.map"))
+FAST = ["--algorithm", "paper", "--population", "20", "--generations", "5", "--workers", "1"]
+TIMEOUT = 60
+# (x, y) with y from the top, as MovingAI writes them: cells 0, 15, 240 and 255 are corners
+CORNER = {0: (0, 15), 15: (15, 15), 240: (0, 0), 255: (15, 0), 7: (7, 15)}
+
+
+def scen_line(start: int, goal: int, name: str = "m.map") -> str:
+    (sx, sy), (gx, gy) = CORNER[start], CORNER[goal]
+    return f"0\t{name}\t16\t16\t{sx}\t{sy}\t{gx}\t{gy}\t100\n"
+
+
+def suite(folder: Path, queries, name: str = "q.scen", map_name: str = "m.map") -> Path:
+    """A scenario file beside a copy of the paper map, as MovingAI lays them out."""
+    (folder / map_name).write_bytes(PAPER.read_bytes())
+    scen = folder / name
+    scen.write_text("version 1\n" + "".join(scen_line(s, g, map_name) for s, g in queries))
+    return scen
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, [json.loads(line) for line in out.splitlines()], err
+
+
+def without_time(record: dict) -> dict:
+    return {k: v for k, v in record.items() if k != "time"}
+
+
+def table_row(err: str, name: str) -> list[str]:
+    """The cells of the summary table's row for ``name``."""
+    for line in err.splitlines():
+        cells = line.split()
+        if cells[:1] == [name]:
+            return cells
+    raise AssertionError(f"no row {name!r} in:\n{err}")
+
+
+def test_a_suite_plans_every_query_on_the_map_it_names(tmp_path, capsys):
+    scen = suite(tmp_path, [(0, 15), (240, 255), (0, 255)])
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o")
+    assert code == Exit.OK
+    assert [(r["type"], r["map"], r["start"], r["goal"]) for r in recs] == [
+        ("run", "m", 0, 15), ("run", "m", 240, 255), ("run", "m", 0, 255)]
+    assert [r["seed"] for r in recs] == [suite_seed(0, 0, s, g, 1)
+                                         for s, g in ((0, 15), (240, 255), (0, 255))]
+    for r in recs:
+        doc = json.loads(Path(r["out"]).read_text())
+        assert (doc["start"]["cell"], doc["goal"]["cell"], doc["length"]) == (
+            r["start"], r["goal"], r["length"])
+        assert doc["planner"]["seed"] == r["seed"]
+    feasible = sum(r["feasible"] for r in recs)
+    assert table_row(err, "m")[:4] == ["m", "3", "0", f"{feasible / 3:.1%}"]
+    assert table_row(err, "all")[:3] == ["all", "3", "0"]
+
+
+def test_a_record_seed_reproduces_the_run_alone(tmp_path, capsys):
+    scen = suite(tmp_path, [(0, 15)])
+    _, (rec,), _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o/")
+    _, (alone,), _ = run(capsys, "--batch", tmp_path / "m.map", "--start", "0", "--goal", "15",
+                         *FAST, "--seed", rec["seed"], "--out", tmp_path / "alone.json")
+    assert without_time(alone) | {"out": rec["out"]} == without_time(rec)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**63 - 1), st.integers(0, 10**5), st.integers(0, 10**7),
+       st.integers(0, 10**7), st.integers(1, 50))
+def test_suite_seeds_are_fixed_in_range_and_differ_per_query(seed, run_, start, goal, repeat):
+    s = suite_seed(seed, run_, start, goal, repeat)
+    assert 0 <= s < 2**32 and s == suite_seed(seed, run_, start, goal, repeat)
+    others = {suite_seed(seed, run_ + 1, start, goal, repeat),
+              suite_seed(seed, run_, start, goal, repeat + 1),
+              suite_seed(seed + 1, run_, start, goal, repeat)}
+    assert s not in others  # a 32-bit hash collision here would be a 1 in 10^9 event
+
+
+def test_an_impossible_query_is_that_querys_result(tmp_path, capsys):
+    scen = suite(tmp_path, [(0, 15), (7, 15), (240, 255)])  # cell 7 is a wall
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o")
+    assert code == Exit.QUERY
+    assert [r["type"] for r in recs] == ["run", "impossible", "run"]
+    bad = recs[1]
+    assert (bad["start"], bad["goal"], bad["map"]) == (7, 15, "m")
+    assert bad["error"] == "start cell 7 (7,0) is occupied"
+    assert len(list((tmp_path / "o").iterdir())) == 2
+    assert table_row(err, "all")[:3] == ["all", "3", "1"]
+    assert err.splitlines()[-1] == (f"bgtui: 1 of 3 runs were impossible queries; first "
+                                    f"{scen}: query 2: 7 -> 15: start cell 7 (7,0) is occupied")
+
+
+def test_an_unreachable_goal_found_by_the_engine_is_a_result_too(tmp_path, capsys):
+    (tmp_path / "w.map").write_text("type octile\nheight 3\nwidth 3\nmap\n.@.\n.@.\n.@.\n")
+    scen = tmp_path / "w.scen"
+    scen.write_text("version 1\n0\tw.map\t3\t3\t0\t2\t2\t2\t2\n0\tw.map\t3\t3\t0\t2\t0\t0\t2\n")
+    code, recs, _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o",
+                        "--quiet")
+    assert code == Exit.QUERY
+    assert [r["type"] for r in recs] == ["impossible", "run"]
+    assert "unreachable" in recs[0]["error"] and "\n" not in recs[0]["error"]
+
+
+def test_strict_refuses_the_whole_suite_before_planning(tmp_path, capsys):
+    scen = suite(tmp_path, [(0, 15), (240, 255), (7, 15)])
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--strict",
+                          "--out", tmp_path / "o")
+    assert code == Exit.QUERY and recs == []
+    assert err == f"bgtui: error: {scen}: query 3: start cell 7 (7,0) is occupied\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_first_plan_starts_before_the_other_queries_are_validated(tmp_path, capsys,
+                                                                     monkeypatch):
+    from bgtui.core import engine
+    from bgtui.core.model import problem
+
+    events: list[str] = []
+    validate, plan = problem.Problem.validate, engine.Planner.run_to_end
+
+    def counted_validate(self):
+        events.append("validate")
+        return validate(self)
+
+    def counted_plan(self):
+        events.append("plan")
+        return plan(self)
+
+    monkeypatch.setattr(problem.Problem, "validate", counted_validate)
+    monkeypatch.setattr(engine.Planner, "run_to_end", counted_plan)
+    scen = suite(tmp_path, [(0, 15)] * 40)
+    code, recs, _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o",
+                        "--quiet")
+    assert code == Exit.OK and len(recs) == 40
+    # the batch's own check of query 1 and the engine's, then query 1 is planned
+    assert events[:3] == ["validate", "validate", "plan"]
+
+
+def test_several_scenario_files_and_a_folder_of_maps(tmp_path, capsys):
+    a = suite(tmp_path, [(0, 15)], "a.scen", "a.map")
+    b = suite(tmp_path, [(240, 255), (0, 255)], "b.scen", "b.map")
+    code, recs, err = run(capsys, "--batch", "--scen", a, "--scen", b, *FAST,
+                          "--out", tmp_path / "o")
+    assert code == Exit.OK
+    assert [(r["map"], r["start"]) for r in recs] == [("a", 0), ("b", 240), ("b", 0)]
+    assert table_row(err, "a")[1] == "1" and table_row(err, "b")[1] == "2"
+    assert table_row(err, "all")[1] == "3"
+    code, again, _ = run(capsys, "--batch", tmp_path, *FAST, "--out", tmp_path / "p",
+                         "--quiet")  # the folder: every .scen in it, sorted by name
+    assert code == Exit.OK
+    assert [without_time(r) | {"out": ""} for r in again] == \
+        [without_time(r) | {"out": ""} for r in recs]
+
+
+def test_a_scenario_naming_a_missing_map_is_an_input_error(tmp_path, capsys):
+    scen = tmp_path / "q.scen"
+    scen.write_text("version 1\n" + scen_line(0, 15, "nowhere.map"))
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o")
+    assert code == Exit.INPUT and recs == []
+    assert err == f"bgtui: error: {tmp_path / 'nowhere.map'}: cannot read: no such file\n"
+
+
+def test_two_maps_with_one_name_are_refused_before_planning(tmp_path, capsys):
+    (tmp_path / "x").mkdir()
+    (tmp_path / "y").mkdir()
+    a = suite(tmp_path / "x", [(0, 15)])
+    b = suite(tmp_path / "y", [(0, 15)])
+    code, _, err = run(capsys, "--batch", "--scen", a, "--scen", b, *FAST,
+                       "--out", tmp_path / "o")
+    assert code == Exit.OUTPUT
+    assert "would both name their exports m_..." in err and len(err.splitlines()) == 1
+
+
+def test_an_export_onto_an_input_is_refused_when_its_turn_comes(tmp_path, capsys):
+    scen = suite(tmp_path, [(0, 15), (240, 255)])
+    out = tmp_path / "o"
+    out.mkdir()
+    second = out / f"m_240-255_s{suite_seed(0, 0, 240, 255, 1)}.json"
+    os.link(tmp_path / "m.map", second)  # the second export would overwrite the map
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", out)
+    assert code == Exit.OUTPUT and [r["start"] for r in recs] == [0]
+    assert err.splitlines()[-1] == (f"bgtui: error: {second}: the export would overwrite the "
+                                    f"map file ({tmp_path / 'm.map'}); choose another output "
+                                    f"name")
+    assert table_row(err, "all")[1] == "1"  # the summary covers what was written
+    assert (tmp_path / "m.map").read_bytes() == PAPER.read_bytes()
+
+
+# -- --resume ---------------------------------------------------------------------------------
+def test_resume_plans_only_what_is_missing_and_reports_it_all(tmp_path, capsys, monkeypatch):
+    from bgtui.core import engine
+
+    scen = suite(tmp_path, [(0, 15), (240, 255), (0, 255), (15, 240)])
+    code, full, _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o",
+                        "--quiet")
+    assert code == Exit.OK
+    Path(full[1]["out"]).unlink()
+    stale = Path(full[3]["out"])  # another batch's settings under the same name
+    doc = json.loads(stale.read_text())
+    doc["planner"]["parameters"]["population"] = 21
+    stale.write_text(json.dumps(doc))
+    kept = Path(full[0]["out"]).read_bytes()
+    planned = []
+    real = engine.Planner.run_to_end
+    monkeypatch.setattr(engine.Planner, "run_to_end",
+                        lambda self: planned.append(self.problem.start) or real(self))
+    code, again, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o",
+                           "--resume")
+    assert code == Exit.OK
+    assert planned == [(0, 15), (15, 0)]  # query 2 (240 -> 255) and query 4 (15 -> 240)
+    assert [without_time(r) for r in again] == [without_time(r) for r in full]
+    assert [r["time"] for r in again][0::2] == [r["time"] for r in full][0::2]
+    assert Path(full[0]["out"]).read_bytes() == kept
+    assert "4 runs" in err and "(2 found done by --resume)" in err
+
+
+def test_resume_with_other_settings_plans_everything_again(tmp_path, capsys):
+    scen = suite(tmp_path, [(0, 15), (240, 255)])
+    run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o", "--quiet")
+    code, again, err = run(capsys, "--batch", "--scen", scen, *FAST, "--generations", "6",
+                           "--out", tmp_path / "o", "--resume")
+    assert code == Exit.OK and len(again) == 2
+    assert "found done" not in err
+    for r in again:
+        assert json.loads(Path(r["out"]).read_text())["planner"]["parameters"][
+            "generations"] == 6
+
+
+def bgtui_process(*argv) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "bgtui", *map(str, argv)],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_exports(folder: Path, count: int) -> None:
+    deadline = time.monotonic() + TIMEOUT
+    while time.monotonic() < deadline:
+        if folder.is_dir() and len(list(folder.glob("*.json"))) >= count:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"fewer than {count} exports in {folder} after {TIMEOUT} s")
+
+
+SLOW = ["--algorithm", "paper", "--population", "200", "--generations", "150"]
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_sigterm_leaves_finished_exports_and_a_summary_of_them(tmp_path, workers):
+    scen = suite(tmp_path, [(0, 15), (240, 255), (0, 255), (15, 240)] * 10)
+    p = bgtui_process("--batch", "--scen", scen, *SLOW, "--workers", workers,
+                      "--out", tmp_path / "o")
+    wait_for_exports(tmp_path / "o", 2)
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=TIMEOUT)
+    assert p.returncode == Exit.TERMINATED
+    assert err.splitlines()[-1] == "bgtui: interrupted by SIGTERM"
+    assert "Traceback" not in err
+    recs = [json.loads(line) for line in out.splitlines()]
+    exports = sorted((tmp_path / "o").iterdir())
+    assert sorted(Path(r["out"]).name for r in recs) == [e.name for e in exports]
+    assert 2 <= len(exports) < 40
+    for e in exports:
+        assert json.loads(e.read_text())["format"] == "bgtui.path/1"
+    assert table_row(err, "all")[1] == str(len(exports))
+    assert re.search(rf"interrupted: {len(exports)} of 40 runs written", err)
+
+
+def test_a_killed_batch_resumes_without_redoing_finished_work(tmp_path):
+    scen = suite(tmp_path, [(0, 15), (240, 255), (0, 255), (15, 240)] * 5)
+    p = bgtui_process("--batch", "--scen", scen, *SLOW, "--workers", "2",
+                      "--out", tmp_path / "o")
+    wait_for_exports(tmp_path / "o", 3)
+    p.kill()  # no clean-up at all: only the atomic writes protect the exports
+    p.communicate(timeout=TIMEOUT)
+    done = {e.name: e.read_bytes() for e in (tmp_path / "o").glob("*.json")}
+    assert 3 <= len(done) < 20
+    for data in done.values():
+        assert json.loads(data)["format"] == "bgtui.path/1"
+    p = subprocess.run([sys.executable, "-m", "bgtui", "--batch", "--scen", str(scen), *SLOW,
+                        "--workers", "2", "--out", str(tmp_path / "o"), "--resume"],
+                       stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                       timeout=TIMEOUT * 3)
+    assert p.returncode == Exit.OK, p.stderr
+    recs = [json.loads(line) for line in p.stdout.splitlines()]
+    assert len(recs) == 20 and len(list((tmp_path / "o").iterdir())) == 20  # no leftovers
+    assert f"({len(done)} found done by --resume)" in p.stderr
+    for name, data in done.items():
+        assert (tmp_path / "o" / name).read_bytes() == data  # finished work untouched
+
+
+# -- progress -----------------------------------------------------------------------------------
+def test_progress_is_a_plain_line_every_few_seconds_when_not_a_terminal(tmp_path, capsys,
+                                                                        monkeypatch):
+    from bgtui.batch import progress
+
+    monkeypatch.setattr(progress, "PLAIN_EVERY", 0.05)
+    scen = suite(tmp_path, [(0, 15), (240, 255)] * 3)
+    code, _, err = run(capsys, "--batch", "--scen", scen, "--algorithm", "paper",
+                       "--workers", "1", "--out", tmp_path / "o")
+    assert code == Exit.OK
+    lines = [x for x in err.splitlines() if x.startswith("bgtui: ") and " runs (" in x]
+    assert lines, err
+    for line in lines:
+        assert re.fullmatch(r"bgtui: [0-6]/6 runs \([0-9.]+%\), [0-9.]+ runs/s, ETA "
+                            r"(-|[0-9]+s|[0-9]+m[0-9]{2}s), [0-6] feasible", line), line
+
+
+def test_progress_bar_on_a_terminal_shows_done_rate_eta_and_feasible():
+    import io
+
+    from rich.console import Console
+
+    from bgtui.batch.progress import Progress
+
+    screen = io.StringIO()
+    console = Console(file=screen, force_terminal=True, width=120, color_system=None)
+    with Progress(console, 10) as bar:
+        for feasible in (True, False, None):
+            bar.add(feasible)
+        bar._bar.refresh()
+        text = screen.getvalue()
+    assert "3/10" in text and "runs/s" in text and "ETA" in text
+    assert "1 feasible, 1 impossible" in text
+
+
+def test_eta_text():
+    from bgtui.batch.progress import eta_text
+
+    assert [eta_text(v) for v in (None, float("inf"), 4.4, 65, 3600 * 2 + 60 * 5)] == [
+        "-", "-", "4s", "1m05s", "2h05m"]
