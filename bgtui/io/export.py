@@ -50,6 +50,12 @@ def _num(v: float) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def _finite_values(row: dict[str, Any]) -> dict[str, Any]:
+    """``row`` with its non-finite floats (an overflowing objective) as None."""
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in row.items()}
+
+
 def _xy(grid_origin: tuple[float, float], pts: np.ndarray) -> list[list[float]]:
     ox, oy = grid_origin
     return [[float(x) + ox, float(y) + oy] for x, y in np.asarray(pts, dtype=float)]
@@ -107,9 +113,9 @@ def to_document(result: PlanResult) -> dict[str, Any]:
             "generation_found": result.generation_found,
             "generations_run": result.generations_run,
             "cancelled": result.cancelled,
-            "objective": result.objective,
+            "objective": _num(result.objective),
             "sampled_hits": result.sampled_hits,
-            "history": [row.to_json() for row in result.history],
+            "history": [_finite_values(row.to_json()) for row in result.history],
             "timings": dict(result.timings),
         },
     }
