@@ -1,0 +1,135 @@
+"""Every core, then a cluster (issue 9): a process pool and a real Dask LocalCluster on
+loopback give the records and exports of a sequential run, byte for byte apart from timings."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from bgtui.cli import Exit, main
+
+MAPS = Path(__file__).resolve().parents[2] / "shared" / "maps" / "movingai"  # ../shared
+SETTINGS = ["--algorithm", "paper", "--population", "30", "--generations", "8", "--quiet"]
+
+
+def den_suite(tmp_path: Path, queries: int = 8) -> Path:
+    """The first queries of the shipped den312d scenario, beside a copy of its map."""
+    (tmp_path / "den312d.map").write_bytes((MAPS / "den312d.map").read_bytes())
+    lines = (MAPS / "den312d-random-1.scen").read_text().splitlines()
+    scen = tmp_path / "den.scen"
+    scen.write_text("\n".join(lines[: queries + 1]) + "\n")
+    return scen
+
+
+def batch(capsys, tmp_path: Path, scen: Path, out: str, *extra) -> tuple[list[dict], dict]:
+    code = main(["--batch", "--scen", str(scen), *SETTINGS, "--out", str(tmp_path / out),
+                 *map(str, extra)])
+    stdout, err = capsys.readouterr()
+    assert code == Exit.OK, err
+    records = [json.loads(line) for line in stdout.splitlines()]
+    exports = {p.name: timeless(json.loads(p.read_text()))
+               for p in sorted((tmp_path / out).iterdir())}
+    return [timeless(r) | {"out": Path(r["out"]).name} for r in records], exports
+
+
+def timeless(doc: dict) -> dict:
+    """A record or an export without what measures time."""
+    doc = dict(doc)
+    doc.pop("time", None)
+    if "planner" in doc:
+        doc["planner"] = {k: v for k, v in doc["planner"].items() if k != "timings"}
+        doc["metrics"] = {k: v for k, v in doc["metrics"].items() if k != "time"}
+    return doc
+
+
+def test_worker_counts_give_the_sequential_records_and_exports(tmp_path, capsys):
+    scen = den_suite(tmp_path)
+    sequential = batch(capsys, tmp_path, scen, "w1", "--workers", "1")
+    assert len(sequential[0]) == 8 and len(sequential[1]) == 8
+    for workers in ("2", "3"):
+        assert batch(capsys, tmp_path, scen, f"w{workers}", "--workers", workers) == sequential
+
+
+def test_dask_local_cluster_gives_the_sequential_records_and_exports(tmp_path, capsys):
+    import distributed  # noqa: F401  (never skipped: the test extra installs Dask)
+
+    scen = den_suite(tmp_path, 6)
+    sequential = batch(capsys, tmp_path, scen, "seq", "--workers", "1")
+    on_dask = batch(capsys, tmp_path, scen, "dask", "--dask", "local", "--workers", "2")
+    assert on_dask == sequential
+
+
+def test_dask_at_an_address_sends_each_map_once_per_worker(tmp_path, capsys):
+    from distributed import LocalCluster, wait
+
+    from bgtui.batch.work import DaskRunner, Job, plan
+    from bgtui.core.model.config import PlanConfig
+    from bgtui.io.maps import load_scen, load_map
+
+    scen = den_suite(tmp_path, 4)
+    grid = load_map(tmp_path / "den312d.map")
+    cfg = PlanConfig.for_algorithm("paper", population=30, generations=8)
+    jobs = [Job(0, (q.start, q.goal), cfg) for q in load_scen(scen)]
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                      host="127.0.0.1", dashboard_address=None) as cluster:
+        runner = DaskRunner({0: grid}, cluster.scheduler_address, 1)
+        (key,) = [f.key for f in runner.maps.values()]
+        held = runner.client.has_what()
+        assert len(held) == 2 and all(keys == (key,) for keys in held.values())  # broadcast
+        futures = [runner.client.submit(plan, runner.maps[0], job, pure=False) for job in jobs]
+        wait(futures)
+        deps = runner.client.run_on_scheduler(
+            lambda dask_scheduler: {k: sorted(d.key for d in ts.dependencies)
+                                    for k, ts in dask_scheduler.tasks.items()})
+        assert all(deps[f.key] == [key] for f in futures)  # each task takes the map's key
+        outcomes = [f.result() for f in futures]
+        runner.close()
+    local = [plan(grid, job) for job in jobs]
+    assert [timeless(json.loads(o.text)) for o in outcomes] == \
+        [timeless(json.loads(o.text)) for o in local]
+
+
+def test_a_remote_scheduler_gives_the_sequential_records(tmp_path, capsys):
+    from distributed import LocalCluster
+
+    scen = den_suite(tmp_path, 4)
+    sequential = batch(capsys, tmp_path, scen, "seq", "--workers", "1")
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                      host="127.0.0.1", dashboard_address=None) as cluster:
+        got = batch(capsys, tmp_path, scen, "dask", "--dask", cluster.scheduler_address)
+    assert got == sequential
+
+
+def test_dask_without_the_extra_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    scen = den_suite(tmp_path, 2)
+    code = main(["--batch", "--scen", str(scen), *SETTINGS, "--dask", "local",
+                 "--out", str(tmp_path / "o")])
+    out, err = capsys.readouterr()
+    assert code == Exit.USAGE and out == ""
+    assert err == ("bgtui: error: --dask needs Dask's distributed scheduler: pip install "
+                   "'bgtui[dask]'\n")
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
+    scen = den_suite(tmp_path, 2)
+    code = main(["--batch", "--scen", str(scen), *SETTINGS, "--dask", "tcp://127.0.0.1:9",
+                 "--out", str(tmp_path / "o")])
+    out, err = capsys.readouterr()
+    assert code == Exit.USAGE and out == ""
+    assert err.startswith("bgtui: error: --dask tcp://127.0.0.1:9: cannot reach the "
+                          "scheduler: ") and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--workers", "0"], "--workers must be an integer in 1..1024, got 0"),
+    (["--dask", "tcp://127.0.0.1:9", "--workers", "2"], "--workers goes with --dask local"),
+])
+def test_bad_worker_settings_are_one_line(tmp_path, capsys, argv, words):
+    scen = den_suite(tmp_path, 2)
+    code = main(["--batch", "--scen", str(scen), *SETTINGS, *argv, "--out", str(tmp_path / "o")])
+    out, err = capsys.readouterr()
+    assert code == Exit.USAGE and out == "" and words in err and len(err.splitlines()) == 1
