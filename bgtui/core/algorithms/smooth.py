@@ -51,7 +51,7 @@ MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
 K_SHARE = (0.99, 0.97, 0.94, 0.9, 0.85, 0.8)
 #: L-BFGS iterations of the final polish, and of each local repair after it
 POLISH_ITERS = 100
-REPAIR_ITERS = 40
+REPAIR_ITERS = 100
 #: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
 SEED_SLACK = 1.1
 #: the seed keeps at least this clearance (cells), so its legs do not graze corners

@@ -1,0 +1,106 @@
+"""How fast a plan stops: the engine's longest step, and Ctrl+C on a running batch.
+
+    python benchmarks/cancel_latency.py [--map MAP --start S --goal G] [--signals 12]
+
+1. **Engine steps.** The app's worker checks for cancel between two engine steps, so the
+   longest step is the worst wait after escape. One plan is driven in-process and the time
+   between consecutive Progress records is measured; the longest few are printed with their
+   phase.
+2. **Ctrl+C in a batch.** ``bgtui --batch`` is started as a process and sent SIGINT at random
+   moments of its run (seeded); the time from the signal to the process's exit is printed
+   (median and worst), with the exit codes (130 expected).
+
+Default: the biggest shared map, the nav2 warehouse (1006 x 1674 cells of 3 cm), corner to
+corner. Figures, not assertions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bgtui.core.engine import Planner
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.problem import Problem
+from bgtui.io.maps import load_document
+
+ROOT = Path(__file__).resolve().parents[1]
+WAREHOUSE = ROOT.parent / "shared" / "maps" / "ros" / "nav2" / "warehouse.yaml"
+
+
+def engine_steps(map_path: Path, start: str, goal: str, extra: dict) -> list[tuple[float, str]]:
+    grid = load_document(map_path).grid
+    planner = Planner(Problem.parse(grid, start, goal), PlanConfig.for_algorithm("bgtui", **extra))
+    steps = []
+    last = time.perf_counter()
+    label = "start"
+    for p in planner.run():
+        now = time.perf_counter()
+        steps.append((now - last, f"{label} -> {p.phase}: {p.detail}"))
+        last, label = now, f"{p.phase}: {p.detail}"
+    planner.result()
+    return steps
+
+
+def batch_signals(map_path: Path, start: str, goal: str, count: int, seed: int,
+                  extra: list[str]) -> list[tuple[float, float, int]]:
+    """(moment of the signal, seconds to exit, exit code) per run."""
+    rng = np.random.default_rng(seed)
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "bgtui", "--batch", str(map_path), "--start", start,
+               "--goal", goal, "--out", str(Path(tmp) / "p.json"), "--quiet", *extra]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+        whole = time.perf_counter() - t0
+        for _ in range(count):
+            moment = float(rng.uniform(0.05, 0.95 * whole))
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            time.sleep(moment)
+            sent = time.perf_counter()
+            proc.send_signal(signal.SIGINT)
+            code = proc.wait()
+            out.append((moment, time.perf_counter() - sent, code))
+            for leftover in Path(tmp).glob("*.tmp"):
+                out[-1] = (moment, out[-1][1], -999)          # a temp file left behind
+                os.unlink(leftover)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--map", type=Path, default=WAREHOUSE)
+    ap.add_argument("--start", default="34,1640")
+    ap.add_argument("--goal", default="1003,4")
+    ap.add_argument("--signals", type=int, default=12)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--clearance", type=float, default=None)
+    args = ap.parse_args(argv)
+    extra = {} if args.clearance is None else {"clearance": args.clearance}
+    cli_extra = [] if args.clearance is None else ["--clearance", str(args.clearance)]
+    steps = engine_steps(args.map, args.start, args.goal, extra)
+    total = sum(s for s, _ in steps)
+    print(f"engine: {len(steps)} steps in {total:.2f} s; longest:")
+    for dt, label in sorted(steps, reverse=True)[:5]:
+        print(f"  {dt * 1000:7.1f} ms  {label}")
+    print(f"  median step {statistics.median(s for s, _ in steps) * 1000:.1f} ms")
+    runs = batch_signals(args.map, args.start, args.goal, args.signals, args.seed, cli_extra)
+    lat = [dt for _, dt, _ in runs]
+    codes = sorted({c for _, _, c in runs})
+    print(f"batch Ctrl+C: {len(runs)} signals at random moments; exit after a median "
+          f"{statistics.median(lat) * 1000:.0f} ms, worst {max(lat) * 1000:.0f} ms; exit codes "
+          f"{codes}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
