@@ -6,9 +6,10 @@ Glyphs tell the cells apart without colour (NO_COLOR):
   start ``S`` and goal ``G`` (their cell in their colour), the cursor ``[`` before the cell's
   key glyph, its cell in reverse video; the curve in braille dots, control points ``o``, the
   convex hull as dashed braille; where the curve crosses an occupied cell it is in reverse video.
-* overview: occupied blocks as braille dots, the curve as braille dots over them (in reverse
-  video where it crosses an occupied dot), ``S`` and ``G`` in the character that holds them,
-  the cursor's character in reverse video. Control points are not drawn there: at a block of
+* overview: occupied blocks as braille dots; the curve's characters in reverse video (its dots
+  are the holes), so it stands out from the walls' dots without colour, and underlined too
+  where it crosses an occupied dot; ``S`` and ``G`` in the character that holds them, the
+  cursor's character in reverse video. Control points are not drawn there: at a block of
   cells a dot, nearly every character of the curve would hold one and hide it.
 
 Every function is vectorised over the line: one code point and one style number a character.
@@ -28,9 +29,9 @@ Cell = tuple[int, int]
 
 FREE, BLOCKED = "·", "█"
 STYLE_NAMES = ("free", "occupied", "start", "goal", "cursor", "path", "path-blocked", "hull",
-               "hull-blocked", "mark", "mark-blocked")
+               "hull-blocked", "mark", "mark-blocked", "route", "route-blocked")
 (FREE_S, OCCUPIED_S, START_S, GOAL_S, CURSOR_S, PATH_S, PATH_BLOCKED_S, HULL_S, HULL_BLOCKED_S,
- MARK_S, MARK_BLOCKED_S) = range(len(STYLE_NAMES))
+ MARK_S, MARK_BLOCKED_S, ROUTE_S, ROUTE_BLOCKED_S) = range(len(STYLE_NAMES))
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,8 @@ def overview_line(pyramid: Pyramid, level: int, line: int, x0: int, x1: int,
     crossed = np.zeros(n, bool)
     crossed[path[0] - x0] = (walls[path[0] - x0] & path[1]) > 0
     _ink(codes, styles, crossed, dataclasses.replace(scene, marks=False), line, x0, x1)
+    styles[styles == PATH_S] = ROUTE_S
+    styles[styles == PATH_BLOCKED_S] = ROUTE_BLOCKED_S
     m = 1 << level
 
     def char_of(cell: Cell) -> int | None:

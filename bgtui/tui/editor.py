@@ -5,10 +5,11 @@ Plain Python (no Textual), so the rules are easy to test:
 * the start and the goal sit only on free cells, and a cell holding either is never painted;
 * a mouse stroke (press, drag, release) is one undo step;
 * the document is *dirty* when it differs from the last one saved or opened, so undoing back
-  to the saved map makes it clean again. The start and goal count only when the map's file can
-  hold them (bgtui JSON, and a new map, which is saved as JSON): on a MovingAI ``.map`` or a ROS
-  map they are a query, not an edit, and ask no save question (the app remembers them for the
-  file instead, :mod:`bgtui.tui.userstate`).
+  to the saved map makes it clean again. Which cells differ is kept as a packed bit mask,
+  updated by each change's own cells, so asking costs nothing on a 5000 x 5000 map. The start
+  and goal count only when the map's file can hold them (bgtui JSON, and a new map, which is
+  saved as JSON): on a MovingAI ``.map`` or a ROS map they are a query, not an edit, and ask no
+  save question (the app remembers them for the file instead, :mod:`bgtui.tui.userstate`).
 
 Documents are immutable (:class:`~bgtui.io.maps.MapDocument`); the history keeps no copies of
 them, only what each edit changed (:class:`Change`): the cells it flipped and the start and goal
@@ -30,6 +31,7 @@ from bgtui.io.maps import MapDocument
 Cell = tuple[int, int]
 
 UNDO_LIMIT = 200  # steps
+_BITS = np.array([bin(i).count("1") for i in range(256)], dtype=np.int64)  # ones in a byte
 UNDO_BYTES = 64 * 2**20  # history beyond this is forgotten, oldest first (the last step stays)
 
 
@@ -118,6 +120,8 @@ class MapEditor:
         self._redo: list[Change] = []
         self._stroke_base: MapDocument | None = None
         self.last_flipped: np.ndarray | None = None  # (row, col) cells the last edit flipped
+        self._differs: np.ndarray | None = None  # packed: cells unlike the saved map's
+        self._differing = 0  # how many
 
     # -- state ---------------------------------------------------------------------------------
     @property
@@ -134,9 +138,26 @@ class MapEditor:
         doc, saved = self.doc, self._saved
         if doc is saved:
             return False
-        if doc.grid is not saved.grid and doc.grid != saved.grid:
+        if self._differing:
             return True
         return self.keeps_query and (doc.start, doc.goal) != (saved.start, saved.goal)
+
+    def _track(self, change: Change) -> None:
+        """Count the cells that differ from the saved map after ``change`` flips its cells."""
+        size = self.grid.occupied.size
+        if self._differs is None:
+            if not (change.packed or change.cells.size):
+                return
+            self._differs = np.zeros((size + 7) // 8, np.uint8)
+        if change.packed:
+            self._differs ^= change.cells
+            self._differing = int(_BITS[self._differs].sum())
+            return
+        index = change.cells.astype(np.int64)
+        byte, bit = index >> 3, (7 - (index & 7)).astype(np.uint8)
+        was = (self._differs[byte] >> bit) & 1
+        self._differing += int(len(index) - 2 * int(was.sum()))
+        np.bitwise_xor.at(self._differs, byte, (1 << bit).astype(np.uint8))
 
     @property
     def can_undo(self) -> bool:
@@ -160,10 +181,12 @@ class MapEditor:
         self._redo.clear()
         self._stroke_base = None
         self.last_flipped = None
+        self._differs, self._differing = None, 0
 
     def mark_saved(self, path: str) -> None:
         self.path = path
         self._saved = self.doc
+        self._differs, self._differing = None, 0
 
     # -- history -------------------------------------------------------------------------------
     def _record(self, change: Change) -> None:
@@ -207,6 +230,7 @@ class MapEditor:
     def _flipped_by(self, change: Change) -> None:
         grid = self.grid
         self.last_flipped = change.flipped(grid.width, grid.occupied.size)
+        self._track(change)
 
     def begin_stroke(self) -> None:
         """Edits until :meth:`end_stroke` form one undo step."""

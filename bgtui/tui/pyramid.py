@@ -8,10 +8,14 @@ visible at any level, scattered clutter fades out, and a street map keeps its st
 
 A level is built the first time it is asked for, from the level below (one pass over a quarter of
 the cells each time); after an edit the counts of the flipped cells' blocks are adjusted in place
-(:meth:`Pyramid.flipped`), so a key press on a 5000 x 5000 map costs what the edit costs.
+(:meth:`Pyramid.rebase`), so a key press on a 5000 x 5000 map costs what the edit costs. For a
+big map the levels can be built ahead in a thread (:meth:`Pyramid.warm_up`), so the first ``z``
+does not wait for them; a lock keeps that thread and the UI's edits apart.
 """
 
 from __future__ import annotations
+
+import threading
 
 import numpy as np
 
@@ -26,6 +30,14 @@ class Pyramid:
     def _reset(self, occupied: np.ndarray) -> None:
         self._occ = occupied[::-1]  # top row first (a view)
         self._levels: dict[int, np.ndarray] = {}
+        self._lock = threading.RLock()
+
+    def warm_up(self) -> None:
+        """Build every level, up to the one where the whole map is a single block, in a
+        daemon thread."""
+        top = max(0, (max(self._occ.shape) - 1).bit_length())
+        threading.Thread(target=self.counts, args=(top,), name="bgtui-overview",
+                         daemon=True).start()
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -37,21 +49,26 @@ class Pyramid:
         if occupied.shape != self._occ.shape or flipped is None or len(flipped) > _REBUILD:
             self._reset(occupied)
             return
-        self._occ = occupied[::-1]
-        if not self._levels or len(flipped) == 0:
-            return
-        h = self._occ.shape[0]
-        top = h - 1 - flipped[:, 0]
-        col = flipped[:, 1]
-        delta = np.where(self._occ[top, col], 1, -1).astype(np.int64)
-        for level, counts in self._levels.items():
-            # unsigned: adding -1 cast to the dtype wraps around to exactly count - 1
-            np.add.at(counts, (top >> level, col >> level), delta.astype(counts.dtype))
+        with self._lock:
+            self._occ = occupied[::-1]
+            if not self._levels or len(flipped) == 0:
+                return
+            h = self._occ.shape[0]
+            top = h - 1 - flipped[:, 0]
+            col = flipped[:, 1]
+            delta = np.where(self._occ[top, col], 1, -1).astype(np.int64)
+            for level, counts in self._levels.items():
+                # unsigned: adding -1 cast to the dtype wraps around to exactly count - 1
+                np.add.at(counts, (top >> level, col >> level), delta.astype(counts.dtype))
 
     def counts(self, level: int) -> np.ndarray:
         """Occupied cells per block at ``level`` (shape ceil(h / 2^L) x ceil(w / 2^L))."""
         if level == 0:
             return self._occ
+        with self._lock:
+            return self._build(level)
+
+    def _build(self, level: int) -> np.ndarray:
         found = self._levels.get(level)
         if found is not None:
             return found

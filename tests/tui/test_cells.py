@@ -100,7 +100,7 @@ class TestOverview:
         layers = raster.overlay(path, path.control_points(), g).layers(0.5)
         codes, styles = cells.overview_line(Pyramid(g.occupied), 1, 4, 0, 16,
                                             scene(layers=layers))
-        assert (styles == cells.PATH_S).all()
+        assert (styles == cells.ROUTE_S).all()  # in reverse video: it reads without colour
 
 
 class TestPyramid:

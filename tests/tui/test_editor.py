@@ -129,6 +129,41 @@ class TestDirty:
         ed.undo()
         assert not ed.dirty
 
+    def test_dirty_is_exactly_differs_from_the_saved_map(self):
+        """Whatever the edits (cells, strokes, clears, undo, redo, saves), dirty is whether
+        the walls differ from the saved ones: the incremental count agrees with a comparison."""
+        rng = np.random.default_rng(5)
+        ed = MapEditor(MapDocument(Grid(rng.random((9, 11)) < 0.3)), "x.map")
+        saved = ed.doc.grid
+        for step in range(300):
+            op = rng.integers(7)
+            cell = (int(rng.integers(11)), int(rng.integers(9)))
+            if op == 0:
+                ed.toggle(cell)
+            elif op == 1:
+                ed.begin_stroke()
+                ed.paint([cell, (cell[0], (cell[1] + 1) % 9)], bool(rng.integers(2)))
+                ed.end_stroke()
+            elif op == 2:
+                ed.clear()
+            elif op in (3, 4):
+                ed.undo()
+            elif op == 5:
+                ed.redo()
+            elif step % 20 == 0:
+                ed.mark_saved("x.map")
+                saved = ed.doc.grid
+            assert ed.dirty == (ed.doc.grid != saved), step
+
+    def test_a_query_on_a_map_file_is_not_an_edit(self):
+        """On a .map the start and goal are a query: setting them leaves the map clean; on a
+        JSON map (or a new one, saved as JSON) they are part of the file."""
+        for path, dirty in (("x.map", False), ("x.yaml", False), ("x.json", True),
+                            (None, True)):
+            ed = MapEditor(MapDocument(Grid.empty(4, 3)), path)
+            ed.set_start((0, 0))
+            assert ed.dirty == dirty, path
+
     def test_mark_saved(self):
         """After a save the current map is the clean one."""
         ed = editor()

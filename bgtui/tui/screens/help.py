@@ -51,7 +51,7 @@ GLYPHS: tuple[tuple[str, str], ...] = (
            "where it crosses an occupied cell"),
     ("o", "a control point (p hides them); h adds their convex hull (dashed)"),
     ("⣿⡇", "overview: a dot is a block of m x m cells holding a wall's worth (m) of "
-           "occupied cells"),
+           "occupied cells; the curve is in reverse video (underlined over a wall)"),
 )
 
 WORDS: tuple[tuple[str, str], ...] = (

@@ -257,7 +257,6 @@ class MainScreen(FileActions, RunActions, Screen):
             self.remember_query()
         self._update_title()
         self._show_cursor()
-        self.refresh_bindings()
 
     def _refused(self, reason: str) -> None:
         self.notify(reason, severity="warning", timeout=4)

@@ -104,6 +104,7 @@ class RunActions:
         self.status.set_run(f"planning: {config.algorithm}, population {config.population}, "
                             f"{config.generations} generations", self._elapsed())
         self._start_clock()
+        self.refresh_bindings()  # Stop is offered while a run goes
         self.result_panel.show_hint("Planning... escape cancels and keeps the best path so far.")
         self.show_pane("plots")
         ticket = self._ticket
@@ -139,9 +140,11 @@ class RunActions:
         self.status.set_clock(self._elapsed())
 
     def _stop_clock(self) -> None:
+        """The run is over (finished, failed or superseded): the clock stops, Stop goes."""
         if self._clock_timer is not None:
             self._clock_timer.pause()
         self.status.set_clock(self._elapsed())
+        self.refresh_bindings()
 
     # -- superseding and cancelling -------------------------------------------------------------
     def _supersede_run(self, restore: bool = True) -> bool:

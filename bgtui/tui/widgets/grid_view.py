@@ -36,6 +36,7 @@ from bgtui.tui.zoom import Zoom
 Cell = tuple[int, int]
 
 _FULL_REFRESH_CELLS = 400  # beyond this many changed cells, repaint the whole view
+_WARM_CELLS = 1 << 20  # maps this big get their overview built ahead, in a thread
 
 
 class GridView(ScrollView, can_focus=True):
@@ -61,6 +62,8 @@ class GridView(ScrollView, can_focus=True):
         & > .grid-view--hull-blocked { color: $primary; text-style: reverse; }
         & > .grid-view--mark { color: $secondary; text-style: bold; }
         & > .grid-view--mark-blocked { color: $secondary; text-style: bold reverse; }
+        & > .grid-view--route { color: $error; text-style: bold reverse; }
+        & > .grid-view--route-blocked { color: $error; text-style: bold reverse underline; }
     }
     """
 
@@ -113,7 +116,7 @@ class GridView(ScrollView, can_focus=True):
         self._cursor: Cell = doc.start or (0, 0)
         self._styles: list[Style] | None = None
         self._last_drag: Cell | None = None
-        self._pyramid = Pyramid(doc.grid.occupied)
+        self._pyramid = self._new_pyramid(doc.grid)
         self._zoom = Zoom.of_detail(1)
         self._auto = True  # the detail zoom follows the room (zoom to fit)
         self._room = (2 * doc.grid.width, doc.grid.height)
@@ -167,7 +170,7 @@ class GridView(ScrollView, can_focus=True):
         ends_before = {self._start, self._goal}
         self._grid, self._start, self._goal = grid, doc.start, doc.goal
         if old.occupied.shape != grid.occupied.shape:
-            self._pyramid = Pyramid(grid.occupied)
+            self._pyramid = self._new_pyramid(grid)
             self._overlay = Overlay.empty(grid)
             self._auto = True
             self._apply_zoom(self._fitting())
@@ -203,6 +206,13 @@ class GridView(ScrollView, can_focus=True):
                                 or old_layers.hull.same_row(new_layers.hull, line)))]
         if changed:
             self._refresh_lines((changed[0], changed[-1]))
+
+    @staticmethod
+    def _new_pyramid(grid: Grid) -> Pyramid:
+        pyramid = Pyramid(grid.occupied)
+        if grid.occupied.size >= _WARM_CELLS:
+            pyramid.warm_up()
+        return pyramid
 
     # -- zoom -----------------------------------------------------------------------------------
     def set_room(self, room: tuple[int, int]) -> None:
