@@ -91,38 +91,54 @@ def _f(v: float | None, fmt: str = "{:.2f}") -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v)
 
 
-def render(rows: list[dict[str, Any]], seeds: int, kmax: float) -> None:
+def render(rows: list[dict[str, Any]], seeds: int, kmax: float, console=None) -> None:
+    """Two tables that each fit 80 columns whole (no number is ever cut to ``190.…``): the
+    paper's GA beside Table I, then bgtui beside the exact shortest length."""
+    from rich import box
     from rich.console import Console
     from rich.table import Table
 
-    t = Table(title=f"Paper Fig. 2 map: Table I beside bgtui, {seeds} seeds per cell "
-                    "(medians; feasible = certified collision-free share)",
-              show_lines=True)
-    for col in ("query", "Table I\nnon-smooth\nobj (gen)", "Table I\nsmooth\nobj (gen)",
-                "lower\nbound", "paper GA\npolyline\nobj (gen) feas",
-                "paper GA\nBezier\nobj (gen) feas", "bgtui, no\ncurv. limit\nlength gap feas",
-                f"bgtui k<={kmax:g}\nlength gap feas", "bgtui vs\nTable I\nsmooth"):
-        t.add_column(col, justify="right")
+    console = console or Console(highlight=False)
+
+    def table(title: str, columns: Sequence[str]) -> Table:
+        t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1), pad_edge=False,
+                  title_justify="left")
+        for i, col in enumerate(columns):
+            t.add_column(col, justify="left" if i == 0 else "right", no_wrap=True)
+        return t
+
+    paper = table(f"The paper's GA (ours, faithful) beside Table I: objective and, below it, "
+                  f"the minimal generation; medians of {seeds} seeds; feas. = the share the "
+                  f"exact certifier proves collision-free",
+                  ("query", "Table I\nnon-smooth", "ours\npolyline", "feas.", "Table I\nsmooth",
+                   "ours\nBezier", "feas."))
+    ours = table(f"bgtui: certified length, gap to the exact shortest length, feasible share; "
+                 f"medians of {seeds} seeds, without a curvature limit and with k <= {kmax:g}",
+                 ("query", "shortest", "length", "gap", "feas.", f"length\nk<={kmax:g}", "gap",
+                  "feas.", "vs Table I\nsmooth"))
+
+    def gen(obj: float, generation: float) -> str:
+        return f"{obj:.2f}\n({generation:.0f})"
+
+    def share(x: dict[str, Any]) -> str:
+        return f"{x['feasible_rate'] * 100:.0f}%"
+
     for r in rows:
         ti = r["table_i"]
         pp, pb, b, bk = r["paper_polyline"], r["paper_bezier"], r["bgtui"], r["bgtui_kmax"]
-
-        def paper(x: dict[str, Any]) -> str:
-            return (f"{x['objective_median']:.2f} ({x['generation_median']:.0f})\n"
-                    f"{x['feasible_rate'] * 100:.0f}%")
-
-        def ours(x: dict[str, Any]) -> str:
-            return (f"{_f(x['length_median'])}\n{_f(x['gap_median'], '{:.2%}')}"
-                    f" {x['feasible_rate'] * 100:.0f}%")
-
+        query = f"{r['start']} -> {r['goal']}"
+        paper.add_row(query, gen(ti[1], ti[0]) if ti else "-",
+                      gen(pp["objective_median"], pp["generation_median"]), share(pp),
+                      gen(ti[3], ti[2]) if ti else "-",
+                      gen(pb["objective_median"], pb["generation_median"]), share(pb))
         vs = "-"
         if ti and bk["length_median"] is not None:
             vs = f"{bk['length_median'] / ti[3] - 1:+.1%}"
-        t.add_row(f"{r['start']} -> {r['goal']}",
-                  f"{ti[1]:.2f} ({ti[0]})" if ti else "-",
-                  f"{ti[3]:.2f} ({ti[2]})" if ti else "-",
-                  f"{r['lower_bound']:.2f}", paper(pp), paper(pb), ours(b), ours(bk), vs)
-    Console(highlight=False).print(t)
+        ours.add_row(query, f"{r['lower_bound']:.2f}", _f(b["length_median"]),
+                     _f(b["gap_median"], "{:.2%}"), share(b), _f(bk["length_median"]),
+                     _f(bk["gap_median"], "{:.2%}"), share(bk), vs)
+    console.print(paper)
+    console.print(ours)
 
 
 SEEDS_MAX = 1000

@@ -1,0 +1,53 @@
+"""``bgtui reproduce``'s printed tables read whole at 80 columns (issue 8: numbers were cut to
+``190.…``)."""
+
+from __future__ import annotations
+
+import io
+
+from rich.console import Console
+
+from bgtui.reproduce import QUERIES, TABLE_I, render
+
+
+def summary(obj, gen, feas, length, gap):
+    return {"objective_median": obj, "objective_best": obj, "generation_median": gen,
+            "feasible_rate": feas, "length_best": length, "length_median": length,
+            "gap_median": gap, "gap_max": gap, "max_curvature_max": 0.09, "time_median": 0.05}
+
+
+def rows():
+    out = []
+    for i, (s, g) in enumerate(QUERIES):
+        out.append({"start": s, "goal": g, "table_i": TABLE_I.get((s, g)),
+                    "lower_bound": 190.2912 + i,
+                    "paper_polyline": summary(1225.4917, 26, 0.4, 226.0, 0.18),
+                    "paper_bezier": summary(221.0031 + i, 49, 0.1, 222.0, 0.16),
+                    "bgtui": summary(190.9, 5, 1.0, 190.7512 + i, 0.10481),
+                    "bgtui_kmax": summary(191.5, 6, 0.9, 191.2804 + i, 0.0087)})
+    out[-1]["bgtui_kmax"] = summary(191.5, 6, 0.0, None, None)  # no feasible run
+    return out
+
+
+def printed(width: int = 80) -> str:
+    buf = io.StringIO()
+    render(rows(), 10, 0.1, console=Console(file=buf, width=width, highlight=False,
+                                            color_system=None))
+    return buf.getvalue()
+
+
+def test_every_number_is_whole_at_80_columns():
+    text = printed()
+    assert "…" not in text
+    assert max(len(line.rstrip()) for line in text.splitlines()) <= 80
+    for number in ("1225.49", "190.29", "195.29", "190.75", "10.48%", "191.28", "0.87%",
+                   "225.50", "221.04", "(26)", "(49)", "40%", "90%", "-13.5%"):
+        assert number in text, number
+
+
+def test_a_query_with_no_feasible_run_shows_a_dash():
+    """bgtui's table: a query none of whose runs was feasible has no length, gap or
+    comparison, and a feasible share of 0%."""
+    ours = printed().split("bgtui: certified length")[1]
+    line = next(li for li in ours.splitlines() if li.startswith(" 15 -> 240"))
+    assert line.split()[-4:] == ["-", "-", "0%", "-"]
