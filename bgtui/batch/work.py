@@ -14,15 +14,10 @@ holds.
 
 from __future__ import annotations
 
-import logging
-import multiprocessing
-import multiprocessing.connection
 import os
 import signal
 import threading
 from collections.abc import Callable, Mapping
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,7 +26,7 @@ from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.exits import CliError, Exit
-from bgtui.io import export, svg
+from bgtui.io import export
 
 __all__ = ["DaskRunner", "Inline", "Job", "Outcome", "PoolRunner", "plan"]
 
@@ -68,6 +63,8 @@ def plan(grid: Grid, job: Job) -> Outcome:
         return Outcome(None, error=" ".join(str(exc).split()))
     pictures: tuple[str, ...] = ()
     if job.svg:
+        from bgtui.io import svg
+
         pictures = (svg.plan_svg(result), svg.convergence_svg(result), svg.curvature_svg(result))
     return Outcome(export.dumps(result), pictures)
 
@@ -101,6 +98,8 @@ def _start_worker(maps: Mapping[int, Grid]) -> None:
     workers, and a worker holds its queue's pipe open itself, so it would wait forever)."""
     global _MAPS
     _MAPS = maps
+    import multiprocessing
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent = multiprocessing.parent_process()
     if parent is not None:
@@ -108,6 +107,8 @@ def _start_worker(maps: Mapping[int, Grid]) -> None:
 
 
 def _end_with(parent) -> None:
+    import multiprocessing.connection
+
     multiprocessing.connection.wait([parent.sentinel])
     os._exit(1)
 
@@ -122,6 +123,10 @@ class PoolRunner:
     already imported the engine)."""
 
     def __init__(self, maps: Mapping[int, Grid], workers: int) -> None:
+        from concurrent.futures import ProcessPoolExecutor  # a single plan never needs it
+
+        import multiprocessing
+
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
         if ctx.get_start_method() == "forkserver":
@@ -131,6 +136,8 @@ class PoolRunner:
                                         initargs=(dict(maps),))
 
     def submit(self, job: Job) -> Handle:
+        from concurrent.futures.process import BrokenProcessPool
+
         future = self.pool.submit(_plan_in_worker, job)
 
         def outcome() -> Outcome:
@@ -150,6 +157,8 @@ class PoolRunner:
         # queued ones dropped. The workers go first: one still starting would otherwise find
         # the pool's queues gone and say so on stderr. The pool's workers are the only
         # processes the batch starts.
+        import multiprocessing
+
         children = multiprocessing.active_children()
         for child in children:
             child.terminate()
@@ -164,6 +173,8 @@ class DaskRunner:
     ``workers`` single-threaded processes on loopback when ``address`` is ``"local"``."""
 
     def __init__(self, maps: Mapping[int, Grid], address: str, workers: int) -> None:
+        import logging
+
         try:
             from distributed import Client, LocalCluster
         except ImportError:

@@ -35,11 +35,11 @@ def single_point_crossover(parents: np.ndarray, probability: float,
         return children
     crossing = rng.random(pairs) < probability
     cut = rng.integers(1, n_bits, size=pairs)
-    tail = (np.arange(n_bits)[None, :] >= cut[:, None]) & crossing[:, None]
-    a = parents[0 : 2 * pairs : 2]
-    b = parents[1 : 2 * pairs : 2]
-    children[0 : 2 * pairs : 2] = np.where(tail, b, a)
-    children[1 : 2 * pairs : 2] = np.where(tail, a, b)
+    pair = np.flatnonzero(crossing)  # only the crossing pairs change
+    tail = np.arange(n_bits)[None, :] >= cut[pair, None]
+    a, b = parents[2 * pair], parents[2 * pair + 1]
+    children[2 * pair] = np.where(tail, b, a)
+    children[2 * pair + 1] = np.where(tail, a, b)
     return children
 
 

@@ -97,11 +97,11 @@ class PaperGA:
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
         cfg = self.config
         pop = rng.integers(0, 2, size=(cfg.population, self.k * self.bits), dtype=np.uint8)
+        ctrl = self.control_polygons(operators.decode(pop, self.k, self.bits))
+        length, hits = self.evaluate(ctrl)
         best: Candidate | None = None
         gen = 0
         while True:
-            ctrl = self.control_polygons(operators.decode(pop, self.k, self.bits))
-            length, hits = self.evaluate(ctrl)
             objective = length + self.penalty * hits
             i = int(np.argmin(objective))
             if best is None or objective[i] < best.objective:
@@ -113,10 +113,33 @@ class PaperGA:
             if gen == cfg.generations:
                 return
             # the next generation: roulette on fitness 1 / objective (eq. 9, 10), then operators
-            parents = pop[operators.roulette(1.0 / objective, cfg.population, rng)]
+            picks = operators.roulette(1.0 / objective, cfg.population, rng)
+            parents = pop[picks]
             pop = operators.single_point_crossover(parents, cfg.crossover, rng)
             pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
+            ctrl, length, hits = self._evaluate_children(pop, parents, picks, ctrl, length,
+                                                         hits)
             gen += 1
+
+    def _evaluate_children(self, pop: np.ndarray, parents: np.ndarray, picks: np.ndarray,
+                           ctrl: np.ndarray, length: np.ndarray, hits: np.ndarray):
+        """Control polygons, lengths and hits of the new population ``pop``.
+
+        A child that neither crossover nor mutation changed (about half of them with the
+        paper's probabilities, more as the population converges) is its parent, already
+        evaluated: it takes the parent's figures, and only the changed children are decoded
+        and evaluated. The random stream is untouched. The figures are the same up to the
+        last bits: a BLAS product's rounding depends a little on the batch it is computed in,
+        so a history value may differ by about 1e-14 from evaluating everyone again.
+        """
+        same = (pop == parents).all(axis=1)
+        ctrl, length, hits = ctrl[picks], length[picks], hits[picks]
+        new = np.flatnonzero(~same)
+        if len(new):
+            fresh = self.control_polygons(operators.decode(pop[new], self.k, self.bits))
+            ctrl[new] = fresh
+            length[new], hits[new] = self.evaluate(fresh)
+        return ctrl, length, hits
 
     def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
         """Remark 3: drop interior control points coinciding with an earlier point or the goal."""
