@@ -2,10 +2,11 @@
 
     python scripts/export_screenshots.py [--size 120x36] [--out docs/screenshot.svg]
 
-The app is built by the CLI's own factory on the bundled paper map (Fig. 2), with the start in
-cell 0 and the goal in cell 255 as in the paper's Fig. 3(a); a seeded run of the default
-algorithm is planned, the convex hull switched on, and the screen exported once the result is
-shown. The clock is frozen and the cursor does not blink, so the picture is reproducible.
+The app is built by the CLI's own factory on the bundled paper map (Fig. 2), which opens with
+the paper's Fig. 3(a) query (cell 0 to cell 255); a seeded run of the default algorithm is
+planned, the convex hull switched on, and the screen exported once the result is shown. The
+clock is frozen, the cursor does not blink and the theme is textual-dark whatever the user
+chose last, so the picture is reproducible.
 """
 
 from __future__ import annotations
@@ -19,17 +20,20 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bgtui.io.bundled import path_of  # noqa: E402
-from bgtui.io.maps import MapDocument, load_document  # noqa: E402
+from bgtui.io.maps import load_document  # noqa: E402
 from bgtui.tui.app import make_app  # noqa: E402
 
 
 async def screenshot(size: tuple[int, int], timeout: float = 60.0) -> str:
     source = str(path_of("paper_fig2.map"))
     doc = load_document(source)
-    doc = MapDocument(doc.grid, start=(0, 0), goal=(15, 15))
-    app = make_app(doc, source, size_hint=size, clock=lambda: 0.0, cursor_blink=False)
+    app = make_app(doc, source, size_hint=size, clock=lambda: 0.0, cursor_blink=False,
+                   theme="textual-dark")
     async with app.run_test() as pilot:
         await pilot.pause()
+        main = app.main
+        if (main.editor.doc.start, main.editor.doc.goal) != ((0, 0), (15, 15)):
+            raise SystemExit("export_screenshots: the paper map did not open with 0 -> 255")
         await pilot.press("r")
         waited = 0.0
         while app.main.result is None or not app.main.settled:
