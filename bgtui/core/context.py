@@ -8,6 +8,7 @@ whatever the map's unit; results are scaled back to the map's units on the way o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from collections.abc import Generator
 from typing import Callable
 
 import numpy as np
@@ -33,4 +34,6 @@ class Context:
     radius: float  # the clearance to keep, cells
     kappa: float | None  # the curvature limit every result is held to, 1/cell (None: none)
     bound: ShortestPath  # the lower bound's path, cells
-    judge: Callable[[np.ndarray], Verdict]  # the engine's verdict on control points (cells)
+    #: the engine's verdict on control points (cells): a generator (it yields now and then),
+    #: the verdict its return value
+    judge: Callable[[np.ndarray], Generator[int, None, Verdict]]

@@ -39,7 +39,7 @@ from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.config import CELL, PlanConfig
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.core.records import Algorithm, Candidate, HistoryRow, HistoryView, Phase, Progress, Step
-from bgtui.core.verdict import Verdict, judge
+from bgtui.core.verdict import Verdict, judge_steps
 
 if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
@@ -200,13 +200,14 @@ class Planner:
         self.history.append(HistoryRow(step.generation, best, step.population_best * cs,
                                        step.mean * cs, step.feasible_share))
 
-    def verdict(self, points: np.ndarray) -> Verdict:
-        """The verdict on the curve of ``points`` (cells): decided once per set of points."""
+    def verdict(self, points: np.ndarray) -> Generator[int, None, Verdict]:
+        """The verdict on the curve of ``points`` (cells), decided once per set of points; a
+        generator (a long path is judged a few hundred pieces a step), the verdict its value."""
         if self._verdict is not None and self._verdict[0] is points:
             return self._verdict[1]
         ctx = self._ctx
         path = self._algorithm.build_path(points)
-        v = judge(path, ctx.ws.obstacles, ctx.radius, ctx.kappa, unit=self.cs)
+        v = yield from judge_steps(path, ctx.ws.obstacles, ctx.radius, ctx.kappa, unit=self.cs)
         self._verdict = (points, v)
         return v
 
@@ -216,7 +217,14 @@ class Planner:
         ctx = self._ctx
         self.phase = "certify"
         yield self._progress("certifying the path")
-        verdict = self.verdict(points)
+        judging = self.verdict(points)
+        while True:
+            try:
+                done = next(judging)
+            except StopIteration as stop:
+                verdict = stop.value
+                break
+            yield self._progress(f"certifying the path ({done} pieces)")
         self.phase = "measure"
         path = self._algorithm.build_path(points)
         steps = measure(self.problem, self.config, path, points, verdict, ctx.ws.obstacles,

@@ -9,6 +9,7 @@ the final result ask this function; nothing else decides feasibility.
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from dataclasses import dataclass
 
 from bgtui.core.curves.bezier import Path
@@ -44,6 +45,46 @@ class Verdict:
         if self.curvature is None:
             return "clear"
         return f"clear; {self.curvature.reason}"
+
+
+#: segments judged per step of :func:`judge_steps`
+CHUNK = 400
+
+
+def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float | None,
+                unit: float = 1.0, chunk: int = CHUNK) -> Generator[int, None, Verdict]:
+    """:func:`judge` a few hundred segments at a time, yielding the number judged so far
+    between chunks (a long path takes a while); the verdict is the return value. The first
+    failure found is the one reported; segments are numbered as in the whole path."""
+    segs = path.segments
+    corner = path.first_corner() if limit is not None else None
+    col: Certificate | None = None
+    curv: CurvatureCertificate | None = None
+    low, worst = float("inf"), 0.0
+    for first in range(0, len(segs), chunk):
+        part = Path(segs[first:first + chunk])
+        c = certify(part, obstacles, clearance=clearance, unit=unit, first=first)
+        low = min(low, c.min_clearance)
+        if not c.feasible and col is None:
+            col = c
+        if limit is not None and curv is None:
+            k = certify_curvature(part, limit, unit=unit, first=first)
+            worst = max(worst, k.bound)
+            if not k.ok:
+                curv = k
+        if first + chunk < len(segs):
+            yield first + chunk
+    if col is None:
+        col = Certificate(True, "clear", None, low)
+    if limit is not None:
+        if corner is not None and curv is None:
+            k, angle = corner
+            curv = CurvatureCertificate(False, float("inf"),
+                                        f"the path turns {angle:.3g} degrees on the spot at the "
+                                        f"end of segment {k}: unbounded curvature", k)
+        if curv is None:
+            curv = CurvatureCertificate(True, worst, f"|curvature| <= {worst:.6g} proven")
+    return Verdict(col, curv)
 
 
 def judge(path: Path, obstacles: Obstacles, clearance: float, limit: float | None,

@@ -386,7 +386,14 @@ class SmoothGA:
             q = yield from self._polish(obj, layout, q, 1e5, iters, "polish",
                                         "polishing the best path")
             yield Phase("polish", "judging the polished path")
-            verdict = ctx.judge(q)
+            judging = ctx.judge(q)
+            while True:
+                try:
+                    next(judging)
+                except StopIteration as stop:
+                    verdict = stop.value
+                    break
+                yield Phase("polish", "judging the polished path")
             if verdict.feasible:
                 return q
             bad_c, bad_k = self._dense_violations(q)

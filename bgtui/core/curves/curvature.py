@@ -102,7 +102,7 @@ def _curvature_at(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def certify_curvature(path: Path, limit: float, max_depth: int = 30,
-                      unit: float = 1.0) -> CurvatureCertificate:
+                      unit: float = 1.0, first: int = 0) -> CurvatureCertificate:
     """Prove ``|kappa| <= limit`` on the whole path, or find where it fails.
 
     All pieces of one degree are bounded together; only the undecided intervals are halved.
@@ -115,7 +115,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         k, angle = corner
         return CurvatureCertificate(False, float("inf"),
                                     f"the path turns {angle:.3g} degrees on the spot at the end "
-                                    f"of segment {k}: unbounded curvature", k)
+                                    f"of segment {k + first}: unbounded curvature", k + first)
     worst = 0.0
     slack = 1.0 + 1e-9
     by_degree: dict[int, list[int]] = {}
@@ -125,7 +125,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
     for _, ks in sorted(by_degree.items()):
         ctrl = np.stack([path.segments[k] for k in ks])
         c, s = _parts_batch(ctrl)
-        seg = np.array(ks)
+        seg = np.array(ks) + first               # segments are named as in the whole path
         pos = np.arange(len(ks))                  # row of each open interval's piece in ctrl
         lo = np.zeros(len(ks))
         hi = np.ones(len(ks))

@@ -124,7 +124,7 @@ def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, ro
 
 
 def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
-            unit: float = 1.0) -> Certificate:
+            unit: float = 1.0, first: int = 0) -> Certificate:
     """Decide exactly whether ``dist(path, O) > clearance``, on the curve itself.
 
     Let ``R = clearance`` and ``eps = 1e-9 * max(W cs, H cs, max |control coordinate|)``; ``eps``
@@ -168,7 +168,8 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
         raise ValueError(f"clearance must be a finite number >= 0, got {clearance!r}")
     for k, seg in enumerate(path.segments):
         if not np.all(np.isfinite(seg)):
-            return Certificate(False, f"segment {k} has a non-finite control point", None, 0.0, k)
+            return Certificate(False, f"segment {k + first} has a non-finite control point", None,
+                               0.0, k + first)
     geo = grid if isinstance(grid, Obstacles) else of_grid(grid)
     scale = max(geo.extent[0], geo.extent[1],
                 max(float(np.abs(s).max()) for s in path.segments))
@@ -188,6 +189,7 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
     for m in sorted({len(seg) for seg in path.segments}):
         seg_of = np.array([k for k, seg in enumerate(path.segments) if len(seg) == m])
         ctrl = np.stack([path.segments[k] for k in seg_of])
+        seg_of = seg_of + first                  # segments are named as in the whole path
         pieces, piece_seg, _, _ = _cut(ctrl, seg_of, _FIRST_CUT)
         starts = pieces[:, 0].reshape(len(ctrl), -1, 2)
         seeds = np.concatenate([starts, ctrl[:, -1:]], axis=1)   # per segment, in path order

@@ -24,6 +24,7 @@ cells whose lines are the cell lines shifted by the growths.
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,28 +49,66 @@ def _lines(n: int, radius: float, growths: tuple[float, ...]) -> np.ndarray:
     return v[(v >= radius) & (v <= n - radius)]
 
 
-def _hits(occ_prefix: np.ndarray, mx: np.ndarray, my: np.ndarray, gx: float,
-          gy: float) -> np.ndarray:
+def _range_any(a: np.ndarray, start: np.ndarray, stop: np.ndarray,
+               axis: int) -> Generator[None, None, np.ndarray]:
+    """``a[start[k]:stop[k]].any()`` along ``axis`` (1: columns, 0: rows), one output column
+    (row) per range.
+
+    Ranges come in a few lengths; for each, windows of that length are ORed from two windows of
+    the largest power of two below it, built by doubling (log m boolean passes, no sums, no
+    transposes). A generator yielding between passes (big lattices take a while)."""
+    take = (lambda w, i: w[:, i]) if axis == 1 else (lambda w, i: w[i])  # noqa: E731
+
+    def shift(w: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        return w[:, lo:hi] if axis == 1 else w[lo:hi]
+
+    n = a.shape[axis]
+    shape = (a.shape[0], len(start)) if axis == 1 else (len(start), a.shape[1])
+    out = np.zeros(shape, dtype=bool)
+    length = stop - start
+    powers = {1: a}
+    for m in np.unique(length[length > 0]).tolist():
+        p = 1
+        while p * 2 <= m:
+            if p * 2 not in powers:
+                w = powers[p]
+                size = w.shape[axis]
+                powers[p * 2] = shift(w, 0, size - p) | shift(w, p, size)
+                yield
+            p *= 2
+        w = powers[p]
+        window = shift(w, 0, n - m + 1) | shift(w, m - p, m - p + n - m + 1)
+        sel = np.flatnonzero(length == m)
+        if axis == 1:
+            out[:, sel] = take(window, start[sel])
+        else:
+            out[sel] = take(window, start[sel])
+        yield
+    return out
+
+
+def _hits(occ: np.ndarray, mx: np.ndarray, my: np.ndarray, gx: float,
+          gy: float) -> Generator[None, None, np.ndarray]:
     """Lattice cells (midpoints mx, my) within the closed box-growth (gx, gy) of an occupied cell.
 
     A cell (c, r) grown by (gx, gy) covers ``[c - gx, c + 1 + gx] x [r - gy, r + 1 + gy]``; the
     midpoint lies in it iff ``c`` is in ``(mx - 1 - gx, mx + gx)`` (midpoints never sit on a
     lattice line, so open and closed agree) and likewise for rows. Separable: first per row
-    and lattice column, then per lattice row by a prefix sum over rows.
+    and lattice column, then per lattice row. A generator (see :func:`_range_any`).
     """
-    h1, w1 = occ_prefix.shape            # (H, W + 1): per row, prefix counts along columns
-    c0 = np.clip(np.floor(mx - 1 - gx).astype(np.int64) + 1, 0, w1 - 1)
-    c1 = np.clip(np.ceil(mx + gx).astype(np.int64), 0, w1 - 1)     # exclusive
-    per_row = (occ_prefix[:, c1] - occ_prefix[:, c0]) > 0         # (H, len(mx))
-    cum = np.zeros((h1 + 1, len(mx)), dtype=np.int32)
-    np.cumsum(per_row, axis=0, out=cum[1:])
-    r0 = np.clip(np.floor(my - 1 - gy).astype(np.int64) + 1, 0, h1)
-    r1 = np.clip(np.ceil(my + gy).astype(np.int64), 0, h1)
-    return (cum[r1] - cum[r0]) > 0                                  # (len(my), len(mx))
+    h, w = occ.shape
+    c0 = np.clip(np.floor(mx - 1 - gx).astype(np.int64) + 1, 0, w)
+    c1 = np.clip(np.ceil(mx + gx).astype(np.int64), 0, w)     # exclusive
+    per_row = yield from _range_any(occ, c0, c1, axis=1)       # (H, len(mx))
+    r0 = np.clip(np.floor(my - 1 - gy).astype(np.int64) + 1, 0, h)
+    r1 = np.clip(np.ceil(my + gy).astype(np.int64), 0, h)
+    return (yield from _range_any(per_row, r0, r1, axis=0))    # (len(my), len(mx))
 
 
 def _grow(occ: np.ndarray, radius: float, shapes: list[tuple[float, float]],
-          kind: str) -> Lattice:
+          kind: str) -> Generator[None, None, Lattice]:
+    """The lattice of the obstacles grown by ``shapes``; a generator yielding after each shape
+    (a big map takes a while), the lattice its return value."""
     h, w = occ.shape
     gx_all = tuple(g for g, _ in shapes)
     gy_all = tuple(g for _, g in shapes)
@@ -80,32 +119,50 @@ def _grow(occ: np.ndarray, radius: float, shapes: list[tuple[float, float]],
                        xs, ys, kind)
     mx = 0.5 * (xs[:-1] + xs[1:])
     my = 0.5 * (ys[:-1] + ys[1:])
-    prefix = np.zeros((h, w + 1), dtype=np.int32)
-    np.cumsum(occ, axis=1, out=prefix[:, 1:])
     blocked = np.zeros((len(my), len(mx)), dtype=bool)
     for gx, gy in shapes:
-        blocked |= _hits(prefix, mx, my, gx, gy)
+        yield
+        blocked |= yield from _hits(occ, mx, my, gx, gy)
     return Lattice(~blocked, xs, ys, kind)
 
 
 def relaxed(occ: np.ndarray, radius: float, budget: int = CELL_BUDGET) -> Lattice:
     """The staircase-grown obstacles (inside the disk of ``radius``): for lower bounds."""
+    return _run(relaxed_steps(occ, radius, budget))
+
+
+def conservative(occ: np.ndarray, radius: float) -> Lattice:
+    """The square-grown obstacles (around the disk of ``radius``): every path keeps clearance."""
+    return _run(conservative_steps(occ, radius))
+
+
+def _run(gen: Generator[None, None, Lattice]) -> Lattice:
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def relaxed_steps(occ: np.ndarray, radius: float,
+                  budget: int = CELL_BUDGET) -> Generator[None, None, Lattice]:
+    """:func:`relaxed` as a generator (see :func:`_grow`)."""
     h, w = occ.shape
     r = radius / math.sqrt(2.0)
     frac = {round(v % 1.0, 12) for v in (radius, -radius, r, -r)} - {0.0, 1.0}
     per_unit = 1 + len(frac)    # the cell lines and the shifted ones, mod 1
     if per_unit ** 2 * h * w <= budget:
-        return _grow(occ, radius, [(radius, 0.0), (0.0, radius), (r, r)],
-                     "staircase inscribed in the robot's disk")
+        return (yield from _grow(occ, radius, [(radius, 0.0), (0.0, radius), (r, r)],
+                                 "staircase inscribed in the robot's disk"))
     q = int(math.isqrt(max(budget // (h * w), 1)))
     if radius >= 1.0 or 4 * h * w > budget:
         rq, rr = math.floor(radius * q) / q, math.floor(r * q) / q
-        return _grow(occ, radius, [(rq, 0.0), (0.0, rq), (rr, rr)],
-                     f"staircase inscribed in the robot's disk, growths rounded down to "
-                     f"1/{q} cell")
-    return _grow(occ, radius, [(r, r)], "square inscribed in the robot's disk")
+        return (yield from _grow(occ, radius, [(rq, 0.0), (0.0, rq), (rr, rr)],
+                                 f"staircase inscribed in the robot's disk, growths rounded "
+                                 f"down to 1/{q} cell"))
+    return (yield from _grow(occ, radius, [(r, r)], "square inscribed in the robot's disk"))
 
 
-def conservative(occ: np.ndarray, radius: float) -> Lattice:
-    """The square-grown obstacles (around the disk of ``radius``): every path keeps clearance."""
-    return _grow(occ, radius, [(radius, radius)], "square around the robot's disk")
+def conservative_steps(occ: np.ndarray, radius: float) -> Generator[None, None, Lattice]:
+    """:func:`conservative` as a generator (see :func:`_grow`)."""
+    return (yield from _grow(occ, radius, [(radius, radius)], "square around the robot's disk"))

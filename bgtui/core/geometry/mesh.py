@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from collections import deque
+from collections.abc import Generator
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +91,18 @@ def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
     ``xs`` and ``ys`` default to the integers ``0 .. W`` and ``0 .. H``. Cost O(cells) in numpy
     plus O(rectangles) in Python.
     """
+    gen = build_mesh_steps(free, xs, ys)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,
+                     ys: np.ndarray | None = None) -> Generator[None, None, RectMesh]:
+    """:func:`build_mesh` as a generator that yields between its stages (a lattice of ten
+    million cells takes a few tenths of a second)."""
     free = np.asarray(free, dtype=bool)
     h, w = free.shape
     xs = np.arange(w + 1, dtype=float) if xs is None else np.asarray(xs, dtype=float)
@@ -102,6 +115,7 @@ def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
     step = np.diff(pad, axis=1)
     rr, starts = np.nonzero(step == 1)
     _, ends = np.nonzero(step == -1)   # same row order, one end per start
+    yield
     # runs with the same extent in consecutive rows form one rectangle
     order = np.lexsort((rr, ends, starts))
     s_o, e_o, r_o = starts[order], ends[order], rr[order]
@@ -115,6 +129,7 @@ def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
     last = np.r_[first[1:] - 1, len(order) - 1] if len(order) else first
     x0, x1 = s_o[first], e_o[first]
     y0, y1 = r_o[first], r_o[last] + 1
+    yield
     # crossings: runs of row j-1 overlapping runs of row j, different rectangles
     key_scale = w + 2
     skey = rr * key_scale + starts
@@ -140,6 +155,7 @@ def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
         lst.sort()
     for lst in top:
         lst.sort()
+    yield
     # vertex flags from the four cells around each vertex (outside counts as blocked)
     blocked = np.ones((h + 2, w + 2), dtype=bool)
     blocked[1:-1, 1:-1] = ~free

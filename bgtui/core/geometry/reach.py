@@ -53,7 +53,14 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
     if radius <= 0:
         return
     yield "room for the robot"
-    lattice, mesh = ws.grown("relaxed", radius)
+    growing = ws.grown_steps("relaxed", radius)
+    while True:
+        try:
+            next(growing)
+        except StopIteration as stop:
+            lattice, mesh = stop.value
+            break
+        yield "room for the robot"
     if ws.connected(mesh, start, goal):
         return
     raise PlanError(_too_narrow(ws, start, goal, radius, where, unit))

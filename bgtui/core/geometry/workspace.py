@@ -8,10 +8,12 @@ Everything here is in cell units: cell ``(c, r)`` is the square ``[c, c + 1] x [
 
 from __future__ import annotations
 
+from collections.abc import Generator
+
 import numpy as np
 
 from bgtui.core.geometry import inflate
-from bgtui.core.geometry.mesh import RectMesh, build_mesh, components
+from bgtui.core.geometry.mesh import RectMesh, build_mesh, build_mesh_steps, components
 from bgtui.core.geometry.obstacles import Obstacles
 
 
@@ -38,12 +40,23 @@ class Workspace:
         """The lattice and mesh of the obstacles grown by ``radius`` cells, ``how`` being
         ``"relaxed"`` (inside the robot's disk: bounds) or ``"conservative"`` (around it).
         Kept for the rest of the plan unless ``keep`` is False."""
+        gen = self.grown_steps(how, radius, keep)
+        while True:
+            try:
+                next(gen)
+            except StopIteration as stop:
+                return stop.value
+
+    def grown_steps(self, how: str, radius: float, keep: bool = True
+                    ) -> Generator[None, None, tuple[inflate.Lattice, RectMesh]]:
+        """:meth:`grown` as a generator that yields between the steps of the work."""
         key = (how, float(radius))
         if key in self._grown:
             return self._grown[key]
-        make = inflate.relaxed if how == "relaxed" else inflate.conservative
-        lat = make(self.occ, radius)
-        out = (lat, build_mesh(lat.free, lat.xs, lat.ys))
+        make = inflate.relaxed_steps if how == "relaxed" else inflate.conservative_steps
+        lat = yield from make(self.occ, radius)
+        yield
+        out = (lat, (yield from build_mesh_steps(lat.free, lat.xs, lat.ys)))
         if keep:
             self._grown[key] = out
         return out

@@ -92,6 +92,10 @@ class PlanResult:
         return self.sample_arrays
 
 
+#: segments measured per step of :func:`measure`
+CHUNK = 400
+
+
 def _scale_path(path: Path, factor: float) -> Path:
     return Path(tuple(seg * factor for seg in path.segments))
 
@@ -106,16 +110,28 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
     A generator: it yields the name of each measurement before making it (a long path takes a
     while), and returns the result."""
     cs = problem.grid.cell_size
-    yield "samples for the export"
-    samples = path_cells.sample(1.0 / 4.0)
+    segs = path_cells.segments
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("s", "x", "y", "heading", "curvature")}
+    clear_parts, kmax, total = [], 0.0, 0.0
+    for first in range(0, len(segs), CHUNK):      # a long path a few hundred pieces a step
+        yield f"samples for the export ({first} pieces)"
+        piece = Path(segs[first:first + CHUNK])
+        smp = piece.sample(1.0 / 4.0)
+        cut = slice(1, None) if first else slice(None)       # a join is sampled once
+        for k in parts:
+            parts[k].append(smp[k][cut] + (total if k == "s" else 0.0))
+        yield f"clearance along the path ({first} pieces)"
+        clear_parts.append(obstacles.distance(np.column_stack([smp["x"], smp["y"]])[cut])[0])
+        kmax = max(kmax, piece.max_abs_curvature())
+        total += piece.length()
+    samples = {k: np.concatenate(v) for k, v in parts.items()}
+    if path_cells.first_corner() is not None:
+        kmax = float("inf")
     xy = np.column_stack([samples["x"], samples["y"]])
-    yield "clearance along the path"
-    clear = obstacles.distance(xy)[0]
+    clear = np.concatenate(clear_parts)
     scaled = {"s": samples["s"] * cs, "x": samples["x"] * cs, "y": samples["y"] * cs,
               "heading": samples["heading"], "curvature": samples["curvature"] / cs}
-    yield "length and the largest curvature"
-    kmax = path_cells.max_abs_curvature()
-    length = path_cells.length() * cs
+    length = total * cs
     return PlanResult(
         problem=problem, config=config, path=_scale_path(path_cells, cs),
         control_points=np.asarray(points_cells) * cs, length=length,
