@@ -33,6 +33,8 @@ from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.problem import Problem
 from bgtui.io.maps import load_document
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 ROOT = Path(__file__).resolve().parents[1]
 WAREHOUSE = ROOT.parent / "shared" / "maps" / "ros" / "nav2" / "warehouse.yaml"
 
@@ -79,12 +81,20 @@ def batch_signals(map_path: Path, start: str, goal: str, count: int, seed: int,
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--map", type=Path, default=WAREHOUSE)
-    ap.add_argument("--start", default="34,1640")
-    ap.add_argument("--goal", default="1003,4")
+    ap.add_argument("--start", default=None, help="col,row (default: a far-apart query the "
+                    "robot fits at, as benchmarks/bench_maps.py picks them)")
+    ap.add_argument("--goal", default=None)
     ap.add_argument("--signals", type=int, default=12)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--clearance", type=float, default=None)
     args = ap.parse_args(argv)
+    if args.start is None or args.goal is None:
+        from bench_maps import far_queries
+
+        (s, g), = far_queries(args.map, 1, args.clearance or 0.0)
+        args.start, args.goal = f"{s[0]},{s[1]}", f"{g[0]},{g[1]}"
+    print(f"{args.map.name}: {args.start} -> {args.goal}"
+          + (f", clearance {args.clearance:g}" if args.clearance else ""))
     extra = {} if args.clearance is None else {"clearance": args.clearance}
     cli_extra = [] if args.clearance is None else ["--clearance", str(args.clearance)]
     steps = engine_steps(args.map, args.start, args.goal, extra)
