@@ -21,8 +21,13 @@ class Units:
         return f"1/{self.length}"
 
     def of_length(self, value: float, digits: int = 2) -> str:
-        """``203.05 u``; ``-`` for a value that is not finite."""
-        return f"{value:.{digits}f} {self.length}" if math.isfinite(value) else "-"
+        """``203.05 u``, ``0.0042 m`` (three significant digits below 1); ``-`` for a value
+        that is not finite."""
+        if not math.isfinite(value):
+            return "-"
+        if 0 < abs(value) < 1:
+            return f"{value:.3g} {self.length}"
+        return f"{value:.{digits}f} {self.length}"
 
     def of_curvature(self, value: float) -> str:
         return f"{value:.4g} {self.curvature}" if math.isfinite(value) else f"inf {self.curvature}"

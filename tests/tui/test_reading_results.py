@@ -170,6 +170,7 @@ class TestUnits:
         assert units_for("site/warehouse.yaml") is METRES
         assert units_for("maps/paper_fig2.map").length == "u"
         assert METRES.of_curvature(0.5) == "0.5 1/m"
+        assert METRES.of_length(28.7) == "28.70 m" and METRES.of_length(0.00423) == "0.00423 m"
 
     async def test_a_ros_map_shows_metres_everywhere(self, tmp_path):
         """Opened from a ROS yaml: the cursor's coordinates, the settings' clearance and

@@ -5,7 +5,7 @@ reads as layout, editing and planning. It relies on the screen's ``editor``, ``r
 ``status``, ``_stale``, ``_cursor_blink`` and ``_replace_document``. Every failure (a map that
 does not load, a file that cannot be written) is a notification; nothing the user made is lost.
 
-* A map is read off the event loop, in a daemon thread (:func:`in_daemon_thread`), so a file
+* A map is read off the event loop, in a daemon thread (:mod:`bgtui.tui.threads`), so a file
   that takes long, or forever (a FIFO nobody writes to), never freezes the screen: keys, ctrl+q
   and escape (stop waiting) keep working. If the map was edited while it loaded, the unsaved
   edits question is asked again before it is replaced.
@@ -27,12 +27,10 @@ does not load, a file that cannot be written) is a notification; nothing the use
 
 from __future__ import annotations
 
-import asyncio
 import dataclasses
 import os
-import threading
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING, Callable, TypeVar
+from typing import TYPE_CHECKING, Callable
 
 from textual import work
 
@@ -41,6 +39,7 @@ from bgtui.io.bundled import maps_dir
 from bgtui.io.maps import MapDocument, load_document, save_document
 from bgtui.tui.editor import placeable
 from bgtui.tui.planning import failure_text
+from bgtui.tui.threads import in_daemon_thread
 from bgtui.tui.screens.dialogs import NewMapDialog, PromptDialog, UnsavedDialog
 from bgtui.tui.screens.open_dialog import OpenDialog
 from bgtui.tui.userstate import Queries
@@ -50,7 +49,6 @@ if TYPE_CHECKING:
 
     from bgtui.core.model.result import PlanResult
 
-T = TypeVar("T")
 NOTE_SECONDS = 15  # warnings about the file just opened stay up this long
 
 
@@ -67,40 +65,6 @@ def is_bundled(path: str | os.PathLike[str]) -> bool:
         return FsPath(path).resolve().parent == maps_dir().resolve()
     except (OSError, RuntimeError):
         return False
-
-
-async def in_daemon_thread(fn: Callable[..., T], *args: object) -> T:
-    """``fn(*args)`` in a new daemon thread, awaited without blocking the event loop.
-
-    Not Textual's thread worker: that runs in asyncio's default executor, whose threads
-    ``asyncio.run`` joins when the app exits, and a read the kernel blocks (a FIFO with no
-    writer) cannot be interrupted, so the app could never quit. A daemon thread is abandoned at
-    exit instead. Cancelling the awaiting task stops the wait, not the thread; its late result
-    is dropped.
-    """
-    loop = asyncio.get_running_loop()
-    future: asyncio.Future[T] = loop.create_future()
-
-    def settle(ok: bool, value: object) -> None:
-        if not future.done():
-            if ok:
-                future.set_result(value)  # type: ignore[arg-type]
-            else:
-                future.set_exception(value)  # type: ignore[arg-type]
-
-    def run() -> None:
-        try:
-            value, ok = fn(*args), True
-        except BaseException as exc:  # handed to the awaiting task, which decides
-            value, ok = exc, False
-        try:
-            loop.call_soon_threadsafe(settle, ok, value)
-        except RuntimeError:  # the app (its event loop) has closed meanwhile
-            pass
-
-    threading.Thread(target=run, name=f"bgtui-{getattr(fn, '__name__', 'call')}",
-                     daemon=True).start()
-    return await future
 
 
 class FileActions:

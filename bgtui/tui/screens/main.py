@@ -1,8 +1,9 @@
 """The main screen: the map, the settings, the result and the plots, and what every key does.
 
-The screen owns the behaviour; the widgets draw. Planning is the :class:`RunActions` mixin
-(:mod:`bgtui.tui.screens.running`), files the :class:`FileActions` one
-(:mod:`bgtui.tui.screens.files`); this module is layout, editing and the view.
+The screen owns the behaviour; the widgets draw. Editing is the :class:`EditActions` mixin
+(:mod:`bgtui.tui.screens.editing`), planning :class:`RunActions`
+(:mod:`bgtui.tui.screens.running`), files :class:`FileActions` (:mod:`bgtui.tui.screens.files`);
+this module is layout, focus and the view.
 
 Layout follows the terminal. From :data:`WIDE` on, settings, result and both plots are shown
 together; below it they are tabs (``t``). The map takes the room the side panel leaves (the side
@@ -13,19 +14,19 @@ when there is room; ``z`` switches to the overview, ``+``/``-`` zoom by hand.
 from __future__ import annotations
 
 import time
-from contextlib import suppress
 from pathlib import Path as FsPath
 from typing import Callable
 
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
-from textual.notifications import Notification, Notify
+from textual.notifications import Notification
 from textual.screen import Screen
 from textual.widgets import Input, Select, Tab, Tabs
 
 from bgtui.io.maps import MapDocument
-from bgtui.tui.editor import EditRefused, MapEditor
+from bgtui.tui.editor import MapEditor
+from bgtui.tui.screens.editing import EditActions
 from bgtui.tui.screens.files import FileActions, as_opened
 from bgtui.tui.screens.help import HelpScreen
 from bgtui.tui.screens.running import RunActions
@@ -57,7 +58,7 @@ def side_width(width: int, height: int) -> int:
     return 26 if width < NARROW else 40
 
 
-class MainScreen(FileActions, RunActions, Screen):
+class MainScreen(EditActions, FileActions, RunActions, Screen):
     AUTO_FOCUS = "#grid"
 
     BINDINGS = [
@@ -94,8 +95,6 @@ class MainScreen(FileActions, RunActions, Screen):
         self.units = units_for(path)
         self._clock = clock
         self._cursor_blink = cursor_blink
-        self._stroke_value = True
-        self._stroke_refused = False
         self._undoable: list[Notification] = []
 
     # -- layout ---------------------------------------------------------------------------------
@@ -225,104 +224,6 @@ class MainScreen(FileActions, RunActions, Screen):
         if action == "cancel":
             return self.running or self._open_worker is not None
         return True
-
-    # -- notices ----------------------------------------------------------------------------
-    def notify_undoable(self, message: str) -> None:
-        """A notice about an edit; it goes away if the edit is undone."""
-        note = Notification(message, "", "information", 4.0)
-        self._undoable.append(note)
-        self.app.post_message(Notify(note))
-
-    def _withdraw_undoable(self) -> None:
-        for note in self._undoable:
-            with suppress(KeyError):
-                self.app._unnotify(note)  # Textual 8.2.8: the one way to take a toast back
-        self._undoable.clear()
-
-    # -- editing --------------------------------------------------------------------------------
-    def _edited(self) -> None:
-        """After a real change to the map: supersede a run, repaint, mark the result stale.
-
-        A refused edit (painting on the start, say) changes nothing and never comes here: it
-        is only a warning, and a running plan goes on."""
-        newly_stale = self.result is not None and not self._stale
-        self._stale = self.result is not None
-        if not self._supersede_run() and newly_stale:
-            self.result_panel.show_result(self.result, stale=True, units=self.units,
-                                          elapsed=self._run_time)
-        doc = self.editor.doc
-        query_before = (self.grid_view._start, self.grid_view._goal)
-        self.grid_view.set_document(doc, self.editor.last_flipped)
-        if (doc.start, doc.goal) != query_before:
-            self.remember_query()
-        self._update_title()
-        self._show_cursor()
-
-    def _refused(self, reason: str) -> None:
-        self.notify(reason, severity="warning", timeout=4)
-
-    def action_toggle(self) -> None:
-        changed, refused = self.editor.toggle(self.grid_view.cursor)
-        if changed:
-            self._edited()
-        if refused:
-            self._refused(refused)
-
-    def on_grid_view_stroke_started(self, message: GridView.StrokeStarted) -> None:
-        self._stroke_value = not self.editor.is_occupied(message.cell)
-        self._stroke_refused = False
-        self.editor.begin_stroke()
-        self._paint([message.cell])
-
-    def on_grid_view_stroke_moved(self, message: GridView.StrokeMoved) -> None:
-        if self.editor.in_stroke:
-            self._paint(list(message.cells))
-
-    def on_grid_view_stroke_ended(self, message: GridView.StrokeEnded) -> None:
-        self.editor.end_stroke()
-        self._update_title()
-
-    def _paint(self, cells) -> None:
-        changed, refused = self.editor.paint(cells, self._stroke_value)
-        if changed:
-            self._edited()
-        if refused and not self._stroke_refused:
-            self._stroke_refused = True  # say it once per stroke
-            self._refused(refused)
-
-    def _set_end(self, which: str) -> None:
-        try:
-            changed = getattr(self.editor, f"set_{which}")(self.grid_view.cursor)
-        except EditRefused as exc:
-            self.notify(str(exc), severity="warning", title=f"cannot put the {which} here",
-                        timeout=4)
-            return
-        if changed:
-            self._edited()
-
-    def action_set_start(self) -> None:
-        self._set_end("start")
-
-    def action_set_goal(self) -> None:
-        self._set_end("goal")
-
-    def action_undo(self) -> None:
-        if self.editor.undo():
-            self._withdraw_undoable()
-            self._edited()
-        else:
-            self.notify("nothing to undo", timeout=2)
-
-    def action_redo(self) -> None:
-        if self.editor.redo():
-            self._edited()
-        else:
-            self.notify("nothing to redo", timeout=2)
-
-    def action_clear(self) -> None:
-        if self.editor.clear():
-            self._edited()
-            self.notify_undoable("every obstacle cleared (u undoes it)")
 
     # -- the view -------------------------------------------------------------------------------
     def action_hull(self) -> None:

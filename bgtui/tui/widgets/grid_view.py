@@ -1,10 +1,10 @@
 """The map as characters: a ScrollView that renders only the visible lines (Line API).
 
 The drawing itself (glyphs, braille, what reads without colour) is :mod:`bgtui.tui.cells`; the
-scales are :mod:`bgtui.tui.zoom`. This widget holds the state -- map, query, curve, cursor,
-zoom -- and turns keys and the mouse into cursor moves and paint strokes. Only the characters
-that change are refreshed, and nothing it keeps grows with the map but the map itself (the
-overview's block counts are a third of it, built when first shown).
+scales are :mod:`bgtui.tui.zoom`; keys and the mouse are :mod:`bgtui.tui.widgets.grid_input`.
+This widget holds the state -- map, query, curve, cursor, zoom -- and draws it. Only the
+characters that change are refreshed, and nothing it keeps grows with the map but the map itself
+(the overview's block counts, a third of it, built ahead in a thread for a big map).
 
 Screen line 0 is the TOP row of the map (row ``height - 1``): the map's y axis points up.
 Scrolling moves by whole cells: the view is a whole number of cells wide and high, and the
@@ -18,7 +18,6 @@ import math
 import numpy as np
 from rich.segment import Segment
 from rich.style import Style
-from textual import events
 from textual.binding import Binding
 from textual.geometry import Region, Size, Spacing
 from textual.message import Message
@@ -31,6 +30,7 @@ from bgtui.tui import zoom as zooms
 from bgtui.tui.cells import STYLE_NAMES, Scene, detail_line, overview_line, runs
 from bgtui.tui.pyramid import Pyramid
 from bgtui.tui.raster import Overlay
+from bgtui.tui.widgets.grid_input import GridInput
 from bgtui.tui.zoom import Zoom
 
 Cell = tuple[int, int]
@@ -39,7 +39,7 @@ _FULL_REFRESH_CELLS = 400  # beyond this many changed cells, repaint the whole v
 _WARM_CELLS = 1 << 20  # maps this big get their overview built ahead, in a thread
 
 
-class GridView(ScrollView, can_focus=True):
+class GridView(GridInput, ScrollView, can_focus=True):
     """The editable map with the planned curve drawn over it."""
 
     COMPONENT_CLASSES = {f"grid-view--{name}" for name in STYLE_NAMES}
@@ -374,83 +374,3 @@ class GridView(ScrollView, can_focus=True):
                       len(codes))
         strip = strip.crop(offset, offset + width)
         return strip.extend_cell_length(width, self.rich_style)
-
-    # -- keyboard -------------------------------------------------------------------------------
-    def action_move(self, dc: int, dr: int) -> None:
-        col, row = self._cursor
-        mx, my = self._zoom.move
-        self.move_cursor(col + dc * mx, row + dr * my)
-
-    def action_page(self, direction: int) -> None:
-        uy = self._zoom.cell_chars[1]
-        lines = max(1, self.scrollable_content_region.height // uy - 1)
-        col, row = self._cursor
-        self.move_cursor(col, row + direction * lines * self._zoom.move[1])
-
-    def action_edge(self, direction: int) -> None:
-        col, row = self._cursor
-        self.move_cursor(0 if direction < 0 else self._grid.width - 1, row)
-
-    # -- mouse ----------------------------------------------------------------------------------
-    def _virtual(self, offset) -> tuple[int, int]:
-        return int(offset.x + self.scroll_offset.x), int(offset.y + self.scroll_offset.y)
-
-    def cell_at(self, event: events.MouseEvent) -> Cell | None:
-        offset = event.get_content_offset(self)
-        if offset is None:
-            return None
-        vx, vy = self._virtual(offset)
-        vw, vh = self.virtual_size
-        if not (0 <= vx < vw and 0 <= vy < vh):
-            return None
-        g = self._grid
-        return self._zoom.cell_at(vx, vy, g.width, g.height)
-
-    def on_mouse_down(self, event: events.MouseDown) -> None:
-        if event.button != 1:
-            return
-        cell = self.cell_at(event)
-        if cell is None:
-            return
-        event.stop()
-        self.focus()
-        self.move_cursor(*cell)
-        if not self._zoom.detail:  # the overview is for finding your way: a click moves there
-            return
-        self.capture_mouse()
-        self._last_drag = cell
-        self.post_message(self.StrokeStarted(cell))
-
-    def on_mouse_move(self, event: events.MouseMove) -> None:
-        if self._last_drag is None:
-            return
-        vx, vy = self._virtual(event.get_content_offset_capture(self))
-        g = self._grid
-        vw, vh = self.virtual_size
-        cell = self._zoom.cell_at(max(0, min(vw - 1, vx)), max(0, min(vh - 1, vy)),
-                                  g.width, g.height)
-        if cell == self._last_drag:
-            return
-        cells = _line_cells(self._last_drag, cell)
-        self._last_drag = cell
-        self.move_cursor(*cell)
-        self.post_message(self.StrokeMoved(tuple(cells)))
-
-    def on_mouse_up(self, event: events.MouseUp) -> None:
-        if self._last_drag is None:
-            return
-        self._last_drag = None
-        self.release_mouse()
-        self.post_message(self.StrokeEnded())
-
-
-def _line_cells(a: Cell, b: Cell) -> list[Cell]:
-    """The cells on the straight line from a (excluded) to b (included)."""
-    steps = max(abs(b[0] - a[0]), abs(b[1] - a[1]))
-    out: list[Cell] = []
-    for i in range(1, steps + 1):
-        t = i / steps
-        cell = (round(a[0] + (b[0] - a[0]) * t), round(a[1] + (b[1] - a[1]) * t))
-        if not out or out[-1] != cell:
-            out.append(cell)
-    return out
