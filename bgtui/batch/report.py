@@ -208,8 +208,13 @@ class SuiteTable:
         from rich.table import Table
         from rich.text import Text
 
-        table = Table(*self.HEADERS, title=title, box=box.SIMPLE_HEAD, title_justify="left",
-                      safe_box=True)
-        for i, row in enumerate(self.rows()):
+        rows = self.rows()
+        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(self.HEADERS)]
+        table = Table(title=title, box=box.SIMPLE_HEAD, title_justify="left", safe_box=True)
+        for header, width in zip(self.HEADERS, widths):
+            table.add_column(header, no_wrap=True, min_width=width)
+        for i, row in enumerate(rows):
             table.add_row(*map(Text, row), end_section=i == len(self.maps) - 1)
-        console.print(table, soft_wrap=False)
+        # as wide as it needs (a log file's console is 80 columns): names are never cut
+        console.print(table, width=max(console.width, sum(widths) + 3 * len(widths) + 2),
+                      crop=False)

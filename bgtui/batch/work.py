@@ -113,6 +113,10 @@ def _end_with(parent) -> None:
     os._exit(1)
 
 
+def _ready() -> None:
+    """A first job: the pool is up once a worker has run it."""
+
+
 def _plan_in_worker(job: Job) -> Outcome:
     return plan(_MAPS[job.map_key], job)
 
@@ -134,6 +138,18 @@ class PoolRunner:
         self.window = IN_FLIGHT * workers
         self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker,
                                         initargs=(dict(maps),))
+        # Start the pool now, with stderr pointed at the null device: the forkserver and so
+        # every worker inherit it. A worker has nothing to say there (what it does, and any
+        # error, comes back with its result), but one still starting when an interrupted
+        # batch goes away would print a traceback over the batch's one-line message.
+        saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(null, 2)
+            self.pool.submit(_ready).result()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            os.close(null)
 
     def submit(self, job: Job) -> Handle:
         from concurrent.futures.process import BrokenProcessPool
