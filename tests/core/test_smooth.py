@@ -10,7 +10,7 @@ from bgtui.core.curves.curvature import certify_curvature
 from bgtui.core.engine import Planner
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import Problem
-from bgtui.core.geometry.obstacles import LocalDistance
+from bgtui.core.geometry.nearby import LocalDistance
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
 

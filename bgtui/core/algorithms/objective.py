@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 
 from bgtui.core.curves import bezier, spline
-from bgtui.core.geometry.obstacles import LocalDistance
+from bgtui.core.geometry.nearby import LocalDistance
 
 #: Gauss-Legendre nodes per piece for the length: the pieces are short and smooth, and the
 #: reported length is computed adaptively on the final curve anyway
@@ -90,7 +90,7 @@ class Objective:
         bad = short > 0
         k = 0.0
         if self.kvec is not None:
-            excess = np.maximum(np.abs(_kappa(p1, p2)[0]) - self.kvec, 0.0)
+            excess = np.maximum(np.abs(sample_curvature(p1, p2)[0]) - self.kvec, 0.0)
             k = float(excess @ excess)
             bad |= excess > 0
         return float(short @ short), k, int(bad.sum())
@@ -111,7 +111,7 @@ class Objective:
             gc[act] = (-2.0 * weight * short)[:, None] * dg
             gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
         if self.kvec is not None:
-            kap, cross, s2 = _kappa(p1, p2)
+            kap, cross, s2 = sample_curvature(p1, p2)
             ex = np.maximum(np.abs(kap) - self.kvec, 0.0)
             hot = np.flatnonzero(ex)
             if len(hot):
@@ -133,7 +133,7 @@ class Objective:
         return f, g
 
 
-def _kappa(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_curvature(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Signed curvature (eq. 5), the cross product and the squared speed at samples."""
     cross = p1[:, 0] * p2[:, 1] - p1[:, 1] * p2[:, 0]
     s2 = np.maximum(p1[:, 0] ** 2 + p1[:, 1] ** 2, 1e-300)

@@ -38,7 +38,8 @@ from collections.abc import Generator, Iterator
 import numpy as np
 
 from bgtui.core.algorithms import seeding
-from bgtui.core.algorithms.objective import Objective, _kappa, lbfgs_steps
+from bgtui.core.algorithms.layout import Layout, near, pieces_moved_by
+from bgtui.core.algorithms.objective import Objective, lbfgs_steps, sample_curvature
 from bgtui.core.context import Context
 from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import shortest
@@ -56,92 +57,6 @@ REPAIR_ITERS = 100
 SEED_SLACK = 1.1
 #: the seed keeps at least this clearance (cells), so its legs do not graze corners
 SEED_CLEARANCE = 0.05
-
-
-class Layout:
-    """Free variables of a control polygon: the points marked free (never the end points), with
-    a heading pinning the second (second-last) point to the ray from the start (goal) along it
-    (its log distance along the ray is the variable). Points not free keep their place in
-    ``base``."""
-
-    def __init__(self, base: np.ndarray, start_heading: float | None,
-                 goal_heading: float | None, free: np.ndarray | None = None) -> None:
-        self.n = len(base)
-        self.base = base.copy()
-        self.q0, self.qn = base[0].copy(), base[-1].copy()
-        self.h0 = None if start_heading is None else np.array(
-            [math.cos(start_heading), math.sin(start_heading)])
-        self.h1 = None if goal_heading is None else np.array(
-            [math.cos(goal_heading), math.sin(goal_heading)])
-        mask = np.ones(self.n, dtype=bool) if free is None else np.asarray(free, dtype=bool).copy()
-        mask[0] = mask[-1] = False
-        if self.h0 is not None:
-            mask[1] = False
-        if self.h1 is not None:
-            mask[-2] = False
-        self.free = np.flatnonzero(mask)
-
-    def pack(self, q: np.ndarray) -> np.ndarray:
-        parts = [q[self.free].ravel()]
-        if self.h0 is not None:
-            parts.append([math.log(max(float((q[1] - self.q0) @ self.h0), 1e-6))])
-        if self.h1 is not None:
-            parts.append([math.log(max(float((self.qn - q[-2]) @ self.h1), 1e-6))])
-        return np.concatenate(parts)
-
-    def unpack(self, x: np.ndarray) -> np.ndarray:
-        q = self.base.copy()
-        m = 2 * len(self.free)
-        q[self.free] = x[:m].reshape(-1, 2)
-        k = m
-        if self.h0 is not None:
-            q[1] = self.q0 + _handle(x[k]) * self.h0
-            k += 1
-        if self.h1 is not None:
-            q[-2] = self.qn - _handle(x[k]) * self.h1
-        return q
-
-    def grad(self, q: np.ndarray, g: np.ndarray) -> np.ndarray:
-        """Gradient with respect to the packed variables from the gradient over all points."""
-        parts = [g[self.free].ravel()]
-        if self.h0 is not None:
-            parts.append([float(g[1] @ self.h0) * float((q[1] - self.q0) @ self.h0)])
-        if self.h1 is not None:
-            parts.append([-float(g[-2] @ self.h1) * float((self.qn - q[-2]) @ self.h1)])
-        return np.concatenate(parts)
-
-    def rebase(self, q: np.ndarray) -> "Layout":
-        """The same free set over another polygon (its fixed points become the base)."""
-        out = Layout.__new__(Layout)
-        out.__dict__.update(self.__dict__)
-        out.base = q.copy()
-        return out
-
-
-_LOG_HANDLE = (math.log(1e-4), math.log(100.0))
-
-
-def _handle(x: float) -> float:
-    """The distance along a heading's ray of a log-distance variable, kept within 1e-4 to 100
-    cells (a line search may try anything)."""
-    return math.exp(min(max(x, _LOG_HANDLE[0]), _LOG_HANDLE[1]))
-
-
-def pieces_moved_by(free: np.ndarray, n: int) -> np.ndarray:
-    """The pieces (k depends on points k .. k+3) that a move of the free points bends."""
-    touched = np.zeros(n - 3, dtype=bool)
-    for j in range(4):
-        idx = free - j
-        touched[idx[(idx >= 0) & (idx < n - 3)]] = True
-    return np.flatnonzero(touched)
-
-
-def near(indices: np.ndarray, n: int, span: int) -> np.ndarray:
-    """A mask of the points within ``span`` of any of ``indices``."""
-    mask = np.zeros(n, dtype=bool)
-    for i in np.asarray(indices, dtype=np.int64).tolist():
-        mask[max(i - span, 0):min(i + span + 1, n)] = True
-    return mask
 
 
 #: control points either side of a bend (or a violation) that the optimiser may move
@@ -166,7 +81,7 @@ class Family:
         full = ga.objective(n, MARGINS[0], K_SHARE[1])
         bad = self._bad_pieces(full, base)
         self.bends_too_hard = full.kvec is not None and bool(
-            (np.abs(_kappa(*full._parts(base)[3:])[0]) > full.kvec).any())
+            (np.abs(sample_curvature(*full._parts(base)[3:])[0]) > full.kvec).any())
         free = near(np.concatenate([bends, bad, bad + 3, [1, n - 2]]), n, SPAN)
         if free.mean() > LOCAL_SHARE:
             free[:] = True
@@ -187,7 +102,7 @@ class Family:
         d, _, _ = obj.clear.active(pts, obj.threshold)
         bad = d < obj.threshold
         if obj.kvec is not None:
-            bad |= np.abs(_kappa(p1, p2)[0]) > obj.kvec
+            bad |= np.abs(sample_curvature(p1, p2)[0]) > obj.kvec
         return np.unique(np.flatnonzero(bad) // obj.nc)
 
     def score(self, q: np.ndarray) -> tuple[float, float, int]:

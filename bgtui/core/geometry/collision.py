@@ -31,8 +31,8 @@ from functools import lru_cache
 import numpy as np
 
 from bgtui.core.curves.bezier import Path, split
-from bgtui.core.geometry.obstacles import (Obstacles, hull_lower_bounds, of_grid,
-                                          segment_nearest)
+from bgtui.core.geometry.hulls import hull_lower_bounds, segment_nearest
+from bgtui.core.geometry.obstacles import Obstacles, of_grid
 from bgtui.core.model.grid import Grid
 
 # Subdivision limits of the certifier: parameter intervals never get shorter than 2^-MAX_DEPTH,

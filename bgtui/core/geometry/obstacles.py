@@ -10,20 +10,25 @@ so touching an occupied square or the border is a collision, and the clearance o
 ``dist(p, O)`` (Euclidean; 0 on or in ``O``). The engine works in cell units (``cs = 1``).
 
 * :class:`Obstacles` -- exact ``dist(p, O)`` for many points with the square that realises it,
-  the edge squares near boxes, and (:func:`hull_lower_bounds`) exact distances from convex
-  hulls of control points, which the certifier bounds sub-curves with;
-* :class:`LocalDistance` -- the optimiser's view: *signed* distance (negative inside a square)
-  within a reach of a few cells, with its gradient, computed from the same squares;
+  its signed version with gradient, and the edge squares near boxes;
+* :mod:`bgtui.core.geometry.hulls` -- exact distances from convex hulls of control points and
+  from segments, which the certifier bounds sub-curves with;
+* :mod:`bgtui.core.geometry.nearby` -- the optimiser's view: signed distance within a reach of
+  a cell or a few, with its gradient, from the same squares (a fast path for one cell);
 * :func:`sampled_hits` -- the paper's sampled test (eq. 8 cell lookup on the padded square).
 """
 
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bgtui.core.model.grid import Grid
+
+if TYPE_CHECKING:
+    from bgtui.core.geometry.nearby import LocalDistance
 
 # Points per block in the sampled tests.
 _HIT_BLOCK = 8192
@@ -221,7 +226,10 @@ class Obstacles:
         return np.minimum(out, cap), g
 
     def local(self, reach: int) -> "LocalDistance":
-        """The optimiser's signed distance within ``reach`` cells (see :class:`LocalDistance`)."""
+        """The optimiser's signed distance within ``reach`` cells
+        (:class:`~bgtui.core.geometry.nearby.LocalDistance`)."""
+        from bgtui.core.geometry.nearby import LocalDistance
+
         return LocalDistance(self.occ, self.cs, reach, self)
 
     def pairs(self, lo: np.ndarray, hi: np.ndarray, reach: float
@@ -266,241 +274,3 @@ def point_clearance(grid: Grid, xy: np.ndarray) -> np.ndarray:
     pts = np.asarray(xy, dtype=float)
     flat = pts.reshape(-1, 2)
     return of_grid(grid).distance(flat)[0].reshape(pts.shape[:-1])
-
-
-def _hull_gaps(ctrl: np.ndarray, normals: np.ndarray, qmin: np.ndarray, qmax: np.ndarray,
-               box: np.ndarray, corner: np.ndarray, cs: float) -> np.ndarray:
-    """Lower bounds, exact when positive, on ``dist(hull(ctrl[box]), square)`` per pair.
-
-    ``corner`` ``(Np, 2)`` is each square's lower-left corner. For every unit axis ``u`` the gap
-    ``max(min_S u.s - max_Q u.q, min_Q u.q - max_S u.s)`` is at most the distance of the two
-    convex sets; the largest over the axes below equals it when they are disjoint, since the
-    direction of a closest pair is then among them:
-
-    * normals of all control point pairs ``Q_i Q_j`` (they include the hull's edge normals),
-      projections precomputed per sub-curve in ``qmin`` / ``qmax``;
-    * for each control point ``Q_i`` the direction to its nearest point ``s_i`` of the square
-      (covers vertex-to-corner and vertex-to-edge closest pairs), with gap
-      ``|s_i - Q_i| - max_j u_i.(Q_j - Q_i)``.
-
-    When the sets intersect every gap is ``<= 0``.
-    """
-    q = ctrl[box]                                                   # (Np, m, 2)
-    near = np.clip(q, corner[:, None, :], corner[:, None, :] + cs)
-    d = near - q
-    length = np.hypot(d[..., 0], d[..., 1])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.where(length[..., None] > 0, d / length[..., None], 0.0)
-    proj = (u[..., 0][:, :, None] * q[..., 0][:, None, :]          # proj[p, i, j] = u_i . Q_j
-            + u[..., 1][:, :, None] * q[..., 1][:, None, :])
-    own = np.einsum("pii->pi", proj)
-    gap = (length + own - proj.max(axis=2)).max(axis=1)
-    nx, ny = normals[box, :, 0], normals[box, :, 1]                 # (Np, A)
-    base = nx * corner[:, 0:1] + ny * corner[:, 1:2]
-    smin = base + cs * (np.minimum(nx, 0.0) + np.minimum(ny, 0.0))
-    smax = base + cs * (np.maximum(nx, 0.0) + np.maximum(ny, 0.0))
-    edge = np.maximum(smin - qmax[box], qmin[box] - smax).max(axis=1)
-    return np.maximum(gap, edge)
-
-
-def hull_lower_bounds(geo: Obstacles, ctrl: np.ndarray, reach: float) -> np.ndarray:
-    """``LB_k <= dist(hull(ctrl[k]), O)`` for sub-curves ``ctrl`` ``(K, m, 2)``, each LB capped
-    at ``reach`` and clipped at 0, exact below the cap when positive.
-
-    ``LB = max(0, min(reach, border gap, gaps to the edge squares within reach of the box))``.
-    The border gap ``min over control points of min(x, X - x, y, Y - y)`` is exact for the
-    hull (a convex set meets a half-plane first at a vertex). Only edge squares are needed
-    because every sub-curve handled here has an end point outside the occupied union (see
-    :class:`Obstacles`). Squares whose box-to-box distance to the sub-curve's bounding box is
-    ``>= reach`` are dropped without computing their gap.
-    """
-    m = ctrl.shape[1]
-    lb = np.minimum(geo.boundary(ctrl).min(axis=1), reach)
-    lo, hi = ctrl.min(axis=1), ctrl.max(axis=1)
-    box, col, row = geo.pairs(lo, hi, reach)
-    if len(box):
-        cs = geo.cs
-        corner = np.stack([col * cs, row * cs], axis=1).astype(float)
-        gx = np.maximum(np.maximum(corner[:, 0] - hi[box, 0], lo[box, 0] - corner[:, 0] - cs), 0.0)
-        gy = np.maximum(np.maximum(corner[:, 1] - hi[box, 1], lo[box, 1] - corner[:, 1] - cs), 0.0)
-        keep = gx * gx + gy * gy < reach * reach
-        box, corner = box[keep], corner[keep]
-    if len(box):
-        i, j = np.triu_indices(m, 1)
-        e = ctrl[:, j, :] - ctrl[:, i, :]
-        norm = np.hypot(e[..., 0], e[..., 1])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            normals = np.where(norm[..., None] > 0,
-                               np.stack([-e[..., 1], e[..., 0]], axis=-1) / norm[..., None], 0.0)
-        proj = np.einsum("kad,kjd->kaj", normals, ctrl)
-        gaps = _hull_gaps(ctrl, normals, proj.min(axis=2), proj.max(axis=2), box, corner, geo.cs)
-        starts = np.concatenate([[0], np.flatnonzero(np.diff(box)) + 1])
-        which = box[starts]
-        lb[which] = np.minimum(lb[which], np.minimum.reduceat(gaps, starts))
-    return np.maximum(lb, 0.0)
-
-
-def segment_nearest(geo: Obstacles, a: np.ndarray, b: np.ndarray, reach: float
-                     ) -> np.ndarray:
-    """The point of segment ``ab`` nearest to ``O`` (up to ``reach``): for a clipped overlap
-    with a square its middle (inside the square); otherwise the best of ``a``, ``b`` and the
-    projections of the nearby squares' corners onto the segment (a closest pair of a segment
-    and a box always involves one of these)."""
-    lo, hi = np.minimum(a, b)[None, :], np.maximum(a, b)[None, :]
-    _, col, row = geo.pairs(lo, hi, reach)
-    cands = [a, b]
-    if len(col):
-        cs, d = geo.cs, b - a
-        sq0 = np.stack([col * cs, row * cs], axis=1).astype(float)
-        sq1 = sq0 + cs
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t0 = (sq0 - a) / d
-            t1 = (sq1 - a) / d
-        flat = d == 0
-        inside_axis = (a >= sq0) & (a <= sq1)
-        enter = np.where(flat, np.where(inside_axis, -np.inf, np.inf), np.minimum(t0, t1))
-        leave = np.where(flat, np.where(inside_axis, np.inf, -np.inf), np.maximum(t0, t1))
-        t_in = np.maximum(enter.max(axis=1), 0.0)
-        t_out = np.minimum(leave.min(axis=1), 1.0)
-        cross = t_in <= t_out
-        if cross.any():
-            k = int(np.flatnonzero(cross)[0])
-            return a + 0.5 * (t_in[k] + t_out[k]) * d
-        dd = float(d @ d)
-        if dd > 0:
-            corners = np.concatenate([sq0, sq1, np.stack([sq0[:, 0], sq1[:, 1]], axis=1),
-                                      np.stack([sq1[:, 0], sq0[:, 1]], axis=1)])
-            t = np.clip((corners - a) @ d / dd, 0.0, 1.0)
-            cands.extend(a + t[:, None] * d)
-    pts = np.array(cands)
-    dist, _, _ = geo.distance(pts)
-    return pts[int(np.argmin(dist))]
-
-
-class LocalDistance:
-    """Signed distance from points to the nearest occupied closed square within reach.
-
-    Cells outside the map count as occupied, so the boundary is an obstacle too. Only squares
-    within ``reach`` cells of a point's cell are examined, so distances above
-    ``reach * cell_size`` are reported as that cap; inside a square the value is minus the
-    depth to its nearest edge. The gradient is the unit vector away from the nearest obstacle
-    point (the outward edge normal inside a square).
-
-    With ``reach == 1`` (clearance plus margin within one cell) the eight neighbours of a
-    point's cell are all that matter, and the distance is the least of up to four edge
-    distances and four corner distances, picked with a precomputed 8-neighbour mask per cell:
-    exact, and several times faster than the general search used for larger reach.
-    """
-
-    # neighbour order: left, right, below, above, bottom-left, bottom-right, top-left, top-right
-    _NEIGHBOURS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1))
-
-    def __init__(self, occupied: np.ndarray, cell_size: float, reach: int,
-                 model: "Obstacles | None" = None) -> None:
-        h, w = occupied.shape
-        self.k = reach
-        self.cs = cell_size
-        self.model = model if model is not None else Obstacles(occupied, cell_size)
-        pad = np.ones((h + 2 * reach + 2, w + 2 * reach + 2), dtype=bool)
-        pad[reach + 1 : reach + 1 + h, reach + 1 : reach + 1 + w] = occupied
-        self.pad = pad
-        self.shape = (h, w)
-        r = np.arange(-reach, reach + 1)
-        self.offsets = np.stack(np.meshgrid(r, r, indexing="ij"), axis=-1).reshape(-1, 2)
-        if reach == 1:
-            # per cell (including a ring outside the map): self-occupied flag and 8 neighbours
-            o = reach + 1
-            core = pad[o - 1 : o + h + 1, o - 1 : o + w + 1]  # rows -1..h, cols -1..w
-            big = np.ones((h + 4, w + 4), dtype=bool)
-            big[1:-1, 1:-1] = core
-            # one byte per cell: bit j set when neighbour j is free (a cell's 8 flags in 1 byte
-            # keep the table small on big maps; the float offsets are made per query)
-            bits = np.zeros((h + 2, w + 2), dtype=np.uint8)
-            for j, (dc, dr) in enumerate(self._NEIGHBOURS):
-                bits |= (~big[1 + dr : h + 3 + dr, 1 + dc : w + 3 + dc]).astype(np.uint8) << j
-            self.free_bits = bits.ravel()
-            self.self_occ_flat = core.ravel()
-
-    def __call__(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distances (S,) and unit gradients (S, 2) at every point."""
-        d, active, g = self.active(pts, np.inf)
-        full = np.zeros((len(pts), 2))
-        full[active] = g
-        return d, full
-
-    def active(self, pts: np.ndarray,
-               below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Distances (S,), the indices where the distance is below ``below`` (at most the cap),
-        and the gradients (A, 2) at just those points -- the only ones a hinge penalty sees."""
-        if self.k == 1:
-            return self._eight(pts, below)
-        d, g = self._general(pts)
-        act = np.flatnonzero(d < np.minimum(below, self.k * self.cs))
-        return d, act, g[act]
-
-    _SHIFTS = np.arange(8, dtype=np.uint8)[:, None]
-    _EDGE_GRAD = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    _CORNER_SIGN = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]])
-
-    def _eight(self, pts: np.ndarray,
-               below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        cs = self.cs
-        h, w = self.shape
-        col = np.floor(np.clip(pts[:, 0] / cs, -1.0, w + 0.999999)).astype(np.int64)
-        row = np.floor(np.clip(pts[:, 1] / cs, -1.0, h + 0.999999)).astype(np.int64)
-        cell = (row + 1) * (w + 2) + (col + 1)
-        free = np.take(self.free_bits, cell)
-        inside_all = np.take(self.self_occ_flat, cell)
-        d = np.full(len(pts), cs)
-        # a free cell whose eight neighbours are free is a cell (the cap) from any obstacle:
-        # only the others need the distances (in open maps, few of them)
-        ix = np.flatnonzero((free != 255) | inside_all)
-        if not len(ix):
-            return d, ix, np.empty((0, 2))
-        free, inside = free[ix], inside_all[ix]
-        lx = pts[ix, 0] - col[ix] * cs
-        by = pts[ix, 1] - row[ix] * cs
-        rx = cs - lx
-        ty = cs - by
-        lx2, rx2, by2, ty2 = lx * lx, rx * rx, by * by, ty * ty
-        # laid out (8, S): numpy reduces across 8 long rows far faster than along short ones
-        cand = np.empty((8, len(ix)))
-        cand[0], cand[1], cand[2], cand[3] = lx, rx, by, ty
-        np.sqrt(lx2 + by2, out=cand[4])
-        np.sqrt(rx2 + by2, out=cand[5])
-        np.sqrt(lx2 + ty2, out=cand[6])
-        np.sqrt(rx2 + ty2, out=cand[7])
-        # 0 for an occupied neighbour, one cell (the cap) for a free one
-        cand += ((free[None, :] >> self._SHIFTS) & 1) * cs
-        dd = np.minimum(np.minimum.reduce(cand, axis=0), cs)
-        if inside.any():
-            dd[inside] = -np.minimum(np.minimum(lx, rx), np.minimum(by, ty))[inside]
-        d[ix] = dd
-        below_ix = below[ix] if np.ndim(below) else below
-        sub = np.flatnonzero(dd < np.minimum(below_ix, cs))
-        act = ix[sub]
-        g = np.empty((len(sub), 2))
-        if len(sub):
-            a_in = inside[sub]
-            j = np.argmin(cand[:, sub], axis=0)
-            edge = (j < 4) & ~a_in
-            g[edge] = self._EDGE_GRAD[j[edge]]
-            corner = (j >= 4) & ~a_in
-            if corner.any():
-                ai, jc = sub[corner], j[corner] - 4
-                sx = self._CORNER_SIGN[jc, 0]
-                sy = self._CORNER_SIGN[jc, 1]
-                vx = np.where(sx > 0, lx[ai], rx[ai]) * sx
-                vy = np.where(sy > 0, by[ai], ty[ai]) * sy
-                n = np.maximum(np.hypot(vx, vy), 1e-300)
-                g[corner, 0], g[corner, 1] = vx / n, vy / n
-            if a_in.any():
-                ai = sub[a_in]
-                depth = np.stack([lx[ai], rx[ai], by[ai], ty[ai]], axis=1)
-                g[a_in] = -self._EDGE_GRAD[np.argmin(depth, axis=1)]
-        return d, act, g
-
-    def _general(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Signed distance, capped at the reach, and its gradient, from the row scan of
-        :meth:`Obstacles.distance` (cost per point: the rows within reach, not their squares)."""
-        return self.model.signed(pts, self.k * self.cs)
