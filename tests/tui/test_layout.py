@@ -8,7 +8,7 @@ from textual.widgets._footer import FooterKey
 
 from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
-from tui_helpers import PAPER_MAP, app_for, large_doc, paper_doc
+from tui_helpers import PAPER_MAP, app_for, cell_offset, large_doc, paper_doc
 
 SIZES = [(60, 20), (80, 24), (120, 34), (200, 60)]
 
@@ -42,6 +42,18 @@ class TestTerminalSizes:
         async with app.run_test() as pilot:
             await pilot.pause()
             assert app.main.grid_view.zoom.n == zoom
+
+    async def test_a_click_at_zoom_3_toggles_the_cell_under_it(self):
+        """At 200x60 a cell is 6 x 3 characters: a click on any of them is that cell."""
+        app = app_for(paper_doc(), PAPER_MAP, size=(200, 60))
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            assert app.main.grid_view.zoom.n == 3
+            x, y = cell_offset(app, 5, 7)
+            assert not app.main.editor.is_occupied((5, 7))
+            await pilot.click("#grid", offset=(x + 4, y + 2))  # the cell's last line
+            assert app.main.editor.is_occupied((5, 7))
+            assert app.main.grid_view.cursor == (5, 7)
 
     async def test_the_plots_get_room_at_120x34(self):
         """Settings 38 columns, plots the rest (at least 40), side by side."""
@@ -111,6 +123,20 @@ class TestBigMaps:
             assert any(0x2800 < ord(ch) < 0x2900 for ch in "".join(lines))  # blocks as dots
             await pilot.press("z")
             assert view.zoom.detail and view.cursor_visible
+
+    async def test_zooming_never_resizes_the_side_panel(self):
+        """z and +/- change the map's size inside its column, not the column: the side panel
+        and its plots keep their size (a plot redraw costs some 15 ms a key)."""
+        app = app_for(large_doc(), size=(120, 34))
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            side = app.main.query_one("#side").region
+            plot = app.main.query_one("#plot-convergence").region
+            for key in ("z", "z", "plus", "minus", "minus"):
+                await pilot.press(key)
+                await pilot.pause()
+                assert app.main.query_one("#side").region == side, key
+                assert app.main.query_one("#plot-convergence").region == plot, key
 
     async def test_arrows_in_the_overview_move_by_a_character(self):
         app = app_for(large_doc(), size=(80, 24))

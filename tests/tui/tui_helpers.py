@@ -44,12 +44,13 @@ def large_doc(side: int = 256) -> MapDocument:
 
 
 def cell_offset(app: BgtuiApp, col: int, row: int) -> tuple[int, int]:
-    """Offset of a map cell's left character inside the grid view (border included)."""
+    """Offset of a map cell's top-left character inside the grid view (border included), at
+    whatever zoom the view has."""
     view = app.main.grid_view
     top_left = view.content_region.offset - view.region.offset
     sx, sy = view.scroll_offset
-    line = view._grid.height - 1 - row
-    return top_left.x + 2 * col - sx, top_left.y + line - sy
+    x, y, _, _ = view.zoom.region(col, row, view._grid.height)
+    return top_left.x + x - sx, top_left.y + y - sy
 
 
 # the paper's GA: milliseconds a generation, so the tests exercise the UI, not the optimiser

@@ -100,7 +100,8 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
     # -- layout ---------------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
         with Horizontal(id="body"):
-            yield GridView(self.editor.doc, id="grid")
+            with Vertical(id="map-column"):
+                yield GridView(self.editor.doc, id="grid")
             with Vertical(id="side"):
                 tabs = Tabs(Tab("Settings", id="plan"), Tab("Result", id="result"),
                             Tab("Plots", id="plots"), id="side-tabs")
@@ -144,9 +145,16 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
             self._show_panes()
         self.query_one("#side").styles.min_width = side_width(width, height)
         # the map's border takes two columns and two lines; the status line and footer two
-        self.grid_view.set_room((width - side_width(width, height) - 2, height - 4))
+        view = self.grid_view
+        view.set_room((width - side_width(width, height) - 2, height - 4))
+        self._fit_map_column()
         self._show_cursor()
         self._update_title()
+
+    def _fit_map_column(self) -> None:
+        """The map's column is as wide as the map zoomed to fit, whatever zoom it is shown at,
+        so z and +/- never resize the side panel (and never redraw its plots)."""
+        self.query_one("#map-column").styles.width = self.grid_view.frame_for()[0]
 
     @property
     def wide(self) -> bool:
@@ -259,6 +267,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
             self.params.set_units(self.units.length)
         view = self.grid_view
         view.set_document(doc)
+        self._fit_map_column()
         if doc.start is not None:
             view.move_cursor(*doc.start)
         self.result = None

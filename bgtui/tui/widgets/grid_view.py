@@ -241,10 +241,11 @@ class GridView(GridInput, ScrollView, can_focus=True):
         self._auto = False
         self._apply_zoom(zooms.step(self._zoom, direction, g.width, g.height))
 
-    def _apply_zoom(self, zoom: Zoom) -> None:
+    def frame_for(self, zoom: Zoom | None = None) -> tuple[int, int]:
+        """Columns and lines the view takes at ``zoom`` (default: the zoom that fits the room),
+        border and scroll bars included: whole cells, at most the room."""
+        zoom = zoom or self._fitting()
         g = self._grid
-        changed = zoom != self._zoom
-        self._zoom = zoom
         vw, vh = zoom.virtual_size(g.width, g.height)
         ux, uy = zoom.cell_chars
         cols, lines = self._room
@@ -254,9 +255,14 @@ class GridView(GridInput, ScrollView, can_focus=True):
         width = min(vw, (cols - need_v) // ux * ux)
         height = min(vh, (lines - need_h) // uy * uy)
         border = self.styles.gutter.totals
-        self.styles.width = max(ux, width) + need_v + border[0]
-        self.styles.height = max(uy, height) + need_h + border[1]
-        self.virtual_size = Size(vw, vh)
+        return (max(ux, width) + need_v + border[0], max(uy, height) + need_h + border[1])
+
+    def _apply_zoom(self, zoom: Zoom) -> None:
+        g = self._grid
+        changed = zoom != self._zoom
+        self._zoom = zoom
+        self.styles.width, self.styles.height = self.frame_for(zoom)
+        self.virtual_size = Size(*zoom.virtual_size(g.width, g.height))
         if changed:
             self.refresh()
         self.call_after_refresh(self.scroll_to_cursor)
