@@ -78,23 +78,40 @@ def _kinks_cubic(ctrl: np.ndarray) -> list[np.ndarray]:
         comp[:, 0, :] = -c[:, 1:]
         comp[:, 1, 0] = comp[:, 2, 1] = 1.0
         roots[lead] = np.linalg.eigvals(comp)
-    for k in np.flatnonzero(~lead & (scale > 0)):       # lower degree: the few left, one by one
-        cf = coef[k]
-        nz = np.flatnonzero(np.abs(cf) > 1e-13 * scale[k])
-        cf = cf[nz[0]:]
-        if len(cf) >= 2:
-            r = np.roots(cf)
-            roots[k, : len(r)] = r
+    # lower degree (straight-ish pieces, where a ~ 0): the quadratic formula, then linear
+    quad = ~lead & (np.abs(coef[:, 1]) > 1e-13 * np.where(scale > 0, scale, 1.0))
+    if quad.any():
+        qa, qb, qc = coef[quad, 1], coef[quad, 2], coef[quad, 3]
+        disc = np.sqrt((qb * qb - 4 * qa * qc).astype(complex))
+        roots[quad, 0] = (-qb + disc) / (2 * qa)
+        roots[quad, 1] = (-qb - disc) / (2 * qa)
+    lin = ~lead & ~quad & (np.abs(coef[:, 2]) > 1e-13 * np.where(scale > 0, scale, 1.0))
+    if lin.any():
+        roots[lin, 0] = -coef[lin, 3] / coef[lin, 2]
     ok = (np.abs(roots.imag) < 1e-7) & (roots.real > 0) & (roots.real < 1)
     return [np.sort(roots[k].real[ok[k]]) for k in range(len(ctrl))]
 
 
-def _gl(hodo: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """16-point Gauss-Legendre integrals of the speed of curves ``cid`` over [lo, hi]."""
+def _gl(hodo: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+        power: np.ndarray | None = None) -> np.ndarray:
+    """16-point Gauss-Legendre integrals of the speed of curves ``cid`` over [lo, hi].
+
+    ``power`` (the hodographs' power-basis coefficients, :func:`_power`) lets a caller that
+    integrates the same curves many times convert them once; the coefficients are gathered
+    per interval, not per node, and evaluated by Horner's rule on all 16 nodes at once."""
     x, w = bezier._GL_X, bezier._GL_W
-    t = (lo[:, None] + (hi - lo)[:, None] * x[None, :]).ravel()
-    v = _eval(hodo.shape[1] - 1, hodo, np.repeat(cid, len(x)), t)
-    sp = np.hypot(v[:, 0], v[:, 1]).reshape(len(lo), len(x))
+    t = lo[:, None] + (hi - lo)[:, None] * x[None, :]              # (J, 16)
+    deg = hodo.shape[1] - 1
+    if deg > 4:
+        v = _eval(deg, hodo, np.repeat(cid, len(x)), t.ravel()).reshape(len(lo), len(x), 2)
+    else:
+        c = (_power(hodo) if power is None else power)[cid]         # (J, deg + 1, 2)
+        v = np.broadcast_to(c[:, None, deg], (len(lo), len(x), 2)).copy()
+        tt = t[..., None]
+        for i in range(deg - 1, -1, -1):
+            v *= tt
+            v += c[:, None, i]
+    sp = np.hypot(v[..., 0], v[..., 1])
     return (sp @ w) * (hi - lo)
 
 
@@ -123,23 +140,34 @@ def integrals(ctrl: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     m = ctrl.shape[1]
     hodo = (m - 1) * np.diff(ctrl, axis=1)
     kinks = (_kinks_cubic(ctrl) if m == 4 else [np.array(bezier._speed_kinks(c)) for c in ctrl])
-    owner, c_l, lo_l, hi_l = [], [], [], []
-    for j, (k, a, b) in enumerate(zip(cid.tolist(), lo.tolist(), hi.tolist())):
-        kk = kinks[k]
-        cuts = np.concatenate([[a], kk[(kk > a) & (kk < b)], [b]])
-        owner.append(np.full(len(cuts) - 1, j))
-        c_l.append(np.full(len(cuts) - 1, k))
-        lo_l.append(cuts[:-1])
-        hi_l.append(cuts[1:])
-    own, cid, lo, hi = (np.concatenate(v) for v in (owner, c_l, lo_l, hi_l))
+    width = max((len(k) for k in kinks), default=0)
+    own, lo, hi = np.arange(len(cid)), lo.astype(float), hi.astype(float)
+    total_n = len(cid)
+    if width:
+        pad = np.full((len(kinks), width), np.nan)
+        for k, kk in enumerate(kinks):
+            pad[k, : len(kk)] = kk
+        kk = pad[cid]
+        cut = ((kk > lo[:, None]) & (kk < hi[:, None])).any(axis=1)
+        if cut.any():                     # the few intervals a speed minimum falls inside
+            o_l, c_l, lo_l, hi_l = [own[~cut]], [cid[~cut]], [lo[~cut]], [hi[~cut]]
+            for j in np.flatnonzero(cut).tolist():
+                inner = kk[j][(kk[j] > lo[j]) & (kk[j] < hi[j])]
+                edges = np.concatenate([[lo[j]], np.sort(inner), [hi[j]]])
+                o_l.append(np.full(len(edges) - 1, j))
+                c_l.append(np.full(len(edges) - 1, cid[j]))
+                lo_l.append(edges[:-1])
+                hi_l.append(edges[1:])
+            own, cid, lo, hi = (np.concatenate(v) for v in (o_l, c_l, lo_l, hi_l))
     chord = np.abs(np.diff(ctrl, axis=1)).sum(axis=(1, 2))
     tol = np.maximum(rtol * np.where(chord > 0, chord, 1.0), 1e-13)
-    whole = _gl(hodo, cid, lo, hi)
-    total = np.zeros(len(owner))
+    power = _power(hodo) if m - 2 <= 4 else None
+    whole = _gl(hodo, cid, lo, hi, power)
+    total = np.zeros(total_n)
     for _ in range(41):
         mid = 0.5 * (lo + hi)
         halves = _gl(hodo, np.concatenate([cid, cid]), np.concatenate([lo, mid]),
-                     np.concatenate([mid, hi]))
+                     np.concatenate([mid, hi]), power)
         left, right = halves[: len(lo)], halves[len(lo):]
         both = left + right
         done = (hi - lo <= 0.125) & (np.abs(both - whole) <= tol[cid] * (hi - lo))
