@@ -35,11 +35,12 @@ def single_point_crossover(parents: np.ndarray, probability: float,
         return children
     crossing = rng.random(pairs) < probability
     cut = rng.integers(1, n_bits, size=pairs)
-    pair = np.flatnonzero(crossing)  # only the crossing pairs change
-    tail = np.arange(n_bits)[None, :] >= cut[pair, None]
-    a, b = parents[2 * pair], parents[2 * pair + 1]
-    children[2 * pair] = np.where(tail, b, a)
-    children[2 * pair + 1] = np.where(tail, a, b)
+    swap = (np.arange(n_bits)[None, :] >= cut[:, None]) & crossing[:, None]
+    a = children[0 : 2 * pairs : 2]  # views: the tails are swapped in place, by XOR
+    b = children[1 : 2 * pairs : 2]
+    d = (a ^ b) & swap.view(np.uint8)
+    a ^= d
+    b ^= d
     return children
 
 

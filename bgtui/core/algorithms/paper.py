@@ -97,19 +97,21 @@ class PaperGA:
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
         cfg = self.config
         pop = rng.integers(0, 2, size=(cfg.population, self.k * self.bits), dtype=np.uint8)
-        ctrl = self.control_polygons(operators.decode(pop, self.k, self.bits))
-        length, hits = self.evaluate(ctrl)
+        length, hits = self.evaluate(self.control_polygons(
+            operators.decode(pop, self.k, self.bits)))
         best: Candidate | None = None
         gen = 0
         while True:
             objective = length + self.penalty * hits
             i = int(np.argmin(objective))
             if best is None or objective[i] < best.objective:
+                points = self.control_polygons(operators.decode(pop[i:i + 1], self.k,
+                                                                self.bits))[0]
                 best = Candidate(objective=float(objective[i]), length=float(length[i]),
-                                 hits=int(hits[i]), points=ctrl[i].copy(), generation=gen)
+                                 hits=int(hits[i]), points=points, generation=gen)
             yield Step(generation=gen, best=best, population_best=float(objective[i]),
                        mean=float(objective.mean()),
-                       feasible_share=float(np.mean(hits == 0)))
+                       feasible_share=np.count_nonzero(hits == 0) / len(hits))
             if gen == cfg.generations:
                 return
             # the next generation: roulette on fitness 1 / objective (eq. 9, 10), then operators
@@ -117,13 +119,12 @@ class PaperGA:
             parents = pop[picks]
             pop = operators.single_point_crossover(parents, cfg.crossover, rng)
             pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
-            ctrl, length, hits = self._evaluate_children(pop, parents, picks, ctrl, length,
-                                                         hits)
+            length, hits = self._evaluate_children(pop, parents, picks, length, hits)
             gen += 1
 
     def _evaluate_children(self, pop: np.ndarray, parents: np.ndarray, picks: np.ndarray,
-                           ctrl: np.ndarray, length: np.ndarray, hits: np.ndarray):
-        """Control polygons, lengths and hits of the new population ``pop``.
+                           length: np.ndarray, hits: np.ndarray):
+        """Lengths and hits of the new population ``pop``.
 
         A child that neither crossover nor mutation changed (about half of them with the
         paper's probabilities, more as the population converges) is its parent, already
@@ -132,14 +133,12 @@ class PaperGA:
         last bits: a BLAS product's rounding depends a little on the batch it is computed in,
         so a history value may differ by about 1e-14 from evaluating everyone again.
         """
-        same = (pop == parents).all(axis=1)
-        ctrl, length, hits = ctrl[picks], length[picks], hits[picks]
-        new = np.flatnonzero(~same)
+        length, hits = length[picks], hits[picks]
+        new = np.flatnonzero((pop != parents).any(axis=1))
         if len(new):
-            fresh = self.control_polygons(operators.decode(pop[new], self.k, self.bits))
-            ctrl[new] = fresh
-            length[new], hits[new] = self.evaluate(fresh)
-        return ctrl, length, hits
+            length[new], hits[new] = self.evaluate(self.control_polygons(
+                operators.decode(pop[new], self.k, self.bits)))
+        return length, hits
 
     def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
         """Remark 3: drop interior control points coinciding with an earlier point or the goal."""
