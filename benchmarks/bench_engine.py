@@ -241,16 +241,27 @@ def whole_processes(repeats: int) -> None:
              "--algorithm", "paper", "--seed", "1", "--out", str(out), "--quiet"]
     ref = [sys.executable, str(Path(__file__).resolve()), "--reference-process", paper, "0",
            "255", "1", str(out)]
-    times: dict[str, list[float]] = {"bgtui": [], "reference": []}
-    for _ in range(repeats):
-        for name, cmd in (("bgtui", bgtui), ("reference", ref)):
-            t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, capture_output=True)
-            times[name].append(time.perf_counter() - t0)
-    b, r = statistics.median(times["bgtui"]), statistics.median(times["reference"])
-    print(f"whole process, bgtui --batch (paper, 0 -> 255): median {b * 1000:6.0f} ms")
-    print(f"whole process, numpy reference:                median {r * 1000:6.0f} ms")
-    print(f"ratio (median / median):                       {b / r:6.2f}  (target <= 1.10)")
+    # bytecode as an installed bgtui has it (pip compiles it; PYTHONDONTWRITEBYTECODE=1, set on
+    # some machines, would make every run compile bgtui's 60 modules again), kept out of the tree
+    import os
+    import tempfile
+
+    cache = tempfile.mkdtemp(prefix="bgtui-pyc-")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = cache
+    for label, environ in (("compiled bytecode", env), ("this environment", None)):
+        times: dict[str, list[float]] = {"bgtui": [], "reference": []}
+        for cmd in (bgtui, ref):  # warm-up: the bytecode cache, the file cache
+            subprocess.run(cmd, check=True, capture_output=True, env=environ)
+        for _ in range(repeats):
+            for name, cmd in (("bgtui", bgtui), ("reference", ref)):
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, capture_output=True, env=environ)
+                times[name].append(time.perf_counter() - t0)
+        b, r = statistics.median(times["bgtui"]), statistics.median(times["reference"])
+        print(f"[{label}] whole process, bgtui --batch (paper, 0 -> 255): median "
+              f"{b * 1000:4.0f} ms; numpy reference: {r * 1000:4.0f} ms; ratio {b / r:4.2f} "
+              f"(target <= 1.10)")
     bare = statistics.median(timed(lambda: subprocess.run([sys.executable, "-c", "pass"]),
                                    repeats))
     numpy_only = statistics.median(timed(lambda: subprocess.run(
@@ -260,7 +271,7 @@ def whole_processes(repeats: int) -> None:
     # where bgtui's time goes: imports (self time of each top-level package, -X importtime)
     p = subprocess.run([sys.executable, "-X", "importtime", "-c",
                         "import bgtui.cli, bgtui.batch, bgtui.batch.work, bgtui.batch.writer"],
-                       capture_output=True, text=True, check=True)
+                       capture_output=True, text=True, check=True, env=env)
     by_package: dict[str, int] = {}
     for line in p.stderr.splitlines():
         parts = line.split("|")
@@ -274,6 +285,9 @@ def whole_processes(repeats: int) -> None:
     print("  imports of the batch path (self time, us): " + ", ".join(
         f"{name} {us / 1000:.1f} ms" for name, us in ranked))
     out.unlink(missing_ok=True)
+    import shutil
+
+    shutil.rmtree(cache, ignore_errors=True)
 
 
 def main() -> None:

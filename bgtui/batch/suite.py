@@ -18,7 +18,6 @@ A scenario's map is the one its queries name, next to the scenario file (MovingA
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -38,6 +37,8 @@ def suite_seed(seed: int, run: int, start: int, goal: int, repeat: int) -> int:
     """The seed of run ``run`` (0-based) of the ``repeat``-th (1-based) occurrence of the
     query ``start -> goal`` in a suite planned with ``--seed seed``: the first four bytes of
     BLAKE2b of ``bgtui-seed/{seed}/{run}/{start}-{goal}/{repeat}``, big-endian (0..2^32-1)."""
+    import hashlib  # a single query never needs it (and it costs a few ms to import)
+
     text = f"bgtui-seed/{seed}/{run}/{start}-{goal}/{repeat}".encode()
     return int.from_bytes(hashlib.blake2b(text, digest_size=4).digest(), "big")
 
