@@ -145,22 +145,24 @@ class Obstacles:
         todo = np.flatnonzero(inside & ~own)
         # a finite cap settles every point within its rows: scan them at once
         reach = max(1, min(int(np.ceil(cap / cs)), self.height)) if np.isfinite(cap) else 1
+        done = -1                        # rows |r' - r| <= done are scanned already
         while len(todo):
-            self._scan_rows(todo, reach, c, r, x, y, dist, col, row)
+            self._scan_rows(todo, done, reach, c, r, x, y, dist, col, row)
             settled = dist[todo] <= reach * cs
             todo = todo[~settled]
             if reach >= self.height:
                 break
-            reach = min(4 * reach, self.height)
+            done, reach = reach, min(4 * reach, self.height)
         return dist, col, row
 
-    def _scan_rows(self, todo: np.ndarray, reach: int, c: np.ndarray, r: np.ndarray,
-                   x: np.ndarray, y: np.ndarray, dist: np.ndarray, col: np.ndarray,
-                   row: np.ndarray) -> None:
+    def _scan_rows(self, todo: np.ndarray, done: int, reach: int, c: np.ndarray,
+                   r: np.ndarray, x: np.ndarray, y: np.ndarray, dist: np.ndarray,
+                   col: np.ndarray, row: np.ndarray) -> None:
         """Lower ``dist[todo]`` (and set ``col, row``) to the nearest occupied square among the
-        rows ``r - reach .. r + reach`` of each point, in place."""
+        rows ``done < |r' - r| <= reach`` of each point, in place."""
         cs = self.cs
-        offsets = np.arange(-reach, reach + 1)
+        ring = np.arange(done + 1, reach + 1)
+        offsets = np.concatenate([-ring[::-1], ring[ring > 0]])
         chunk = max(1, (1 << 18) // len(offsets))
         for s in range(0, len(todo), chunk):
             idx = todo[s:s + chunk]

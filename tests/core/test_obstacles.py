@@ -1,0 +1,64 @@
+"""Obstacles.distance: the exact distance to the closed occupied squares and the border, against
+brute force over every square, on random maps (sparse ones send the row scan far)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bgtui.core.geometry.obstacles import Obstacles
+
+
+def brute(occ: np.ndarray, cs: float, pts: np.ndarray) -> np.ndarray:
+    """min over the border and every occupied square [c cs, (c+1) cs] x [r cs, (r+1) cs]."""
+    h, w = occ.shape
+    x, y = pts[:, 0:1], pts[:, 1:2]
+    border = np.minimum(np.minimum(x, w * cs - x), np.minimum(y, h * cs - y))[:, 0]
+    rows, cols = np.nonzero(occ)
+    if not len(rows):
+        return np.maximum(border, 0.0)
+    dx = np.maximum(np.maximum(cols * cs - x, x - (cols + 1) * cs), 0.0)
+    dy = np.maximum(np.maximum(rows * cs - y, y - (rows + 1) * cs), 0.0)
+    return np.maximum(np.minimum(border, np.hypot(dx, dy).min(axis=1)), 0.0)
+
+
+@st.composite
+def maps(draw):
+    h = draw(st.integers(1, 70))
+    w = draw(st.integers(1, 70))
+    density = draw(st.sampled_from([0.0, 0.002, 0.02, 0.2, 0.6]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    occ = rng.random((h, w)) < density
+    cs = draw(st.sampled_from([1.0, 0.05, 10.0]))
+    pts = rng.random((draw(st.integers(1, 60)), 2)) * [w * cs, h * cs]
+    return occ, cs, pts
+
+
+@settings(max_examples=150, deadline=None)
+@given(maps())
+def test_distance_is_the_brute_force_distance(case):
+    occ, cs, pts = case
+    d, col, row = Obstacles(occ, cs).distance(pts)
+    np.testing.assert_allclose(d, brute(occ, cs, pts), rtol=0, atol=1e-9 * cs)
+    sq = col >= 0                        # the square named realises the distance
+    if sq.any():
+        dx = np.maximum(np.maximum(col[sq] * cs - pts[sq, 0], pts[sq, 0] - (col[sq] + 1) * cs),
+                        0.0)
+        dy = np.maximum(np.maximum(row[sq] * cs - pts[sq, 1], pts[sq, 1] - (row[sq] + 1) * cs),
+                        0.0)
+        assert occ[row[sq], col[sq]].all()
+        np.testing.assert_allclose(np.hypot(dx, dy), d[sq], rtol=0, atol=1e-9 * cs)
+
+
+@settings(max_examples=80, deadline=None)
+@given(maps(), st.sampled_from([0.5, 1.0, 3.0, 20.0]))
+def test_a_cap_keeps_every_distance_below_it_exact(case, cap_cells):
+    occ, cs, pts = case
+    cap = cap_cells * cs
+    d = Obstacles(occ, cs).distance(pts, cap=cap)[0]
+    exact = brute(occ, cs, pts)
+    below = exact < cap
+    np.testing.assert_allclose(d[below], exact[below], rtol=0, atol=1e-9 * cs)
+    np.testing.assert_allclose(d[~below], cap, rtol=0, atol=1e-9 * cs)
