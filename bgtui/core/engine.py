@@ -257,19 +257,32 @@ class Planner:
     def result(self) -> "PlanResult":
         """The certified result: of the finished run, or of the best candidate so far when the
         run was stopped early (not polished; certified and measured here)."""
+        steps = self.result_steps()
+        while True:
+            try:
+                next(steps)
+            except StopIteration as stop:
+                return stop.value
+
+    def result_steps(self) -> Generator[Progress, None, "PlanResult"]:
+        """:meth:`result` as a generator: certifying and measuring a stopped run's best takes a
+        while on a long path, so it yields a Progress per step (the caller may give up between
+        them) and returns the result. Raises NoResult if there is no candidate."""
         if self._result is not None:
             return self._result
         if self.best is None or self._algorithm is None:
             raise NoResult("stopped before any path was found")
         gen = self._conclude(self.best.points, cancelled=True)
-        t0 = time.perf_counter()
         while True:
+            t0 = time.perf_counter()
             try:
-                next(gen)
+                progress = next(gen)
             except StopIteration as stop:
                 self._result = stop.value
                 break
-        self._charge(t0)
+            finally:
+                self._charge(t0)
+            yield progress
         self._settle_timings()
         return self._result
 

@@ -60,6 +60,32 @@ def test_a_run_stopped_in_the_ga_keeps_its_best_and_one_stopped_before_has_none(
         early.result()
 
 
+def test_a_stopped_run_is_certified_in_steps_that_can_be_abandoned():
+    """result_steps yields the certify and measure phases one step at a time and returns what
+    result() returns; a caller that gives up between steps leaves no result behind."""
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    planner = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK))
+    for p in planner.run():
+        if p.phase == "GA":
+            break
+    steps = planner.result_steps()
+    first = next(steps)
+    assert first.phase == "certify" and first.best is not None
+    steps.close()                                          # abandoned: nothing concluded
+    phases = [first.phase]
+    steps = planner.result_steps()
+    while True:
+        try:
+            phases.append(next(steps).phase)
+        except StopIteration as stop:
+            r = stop.value
+            break
+    assert set(phases) == {"certify", "measure"} and r.cancelled
+    assert planner.result() is r and r.timings["measure"] > 0
+    assert r.timings["total"] == pytest.approx(sum(v for k, v in r.timings.items()
+                                                   if k != "total"))
+
+
 @pytest.mark.parametrize("cs", [2.0**-40, 2.0**-10, 1.0, 2.0**20, 2.0**660])
 def test_the_geometry_does_not_depend_on_the_unit(cs):
     # powers of two scale exactly, so the engine sees the very same query in cell units
