@@ -1,6 +1,7 @@
 """The body of the planning worker: the same engine loop ``--batch`` drives, one message per
 generation. It runs in a thread; its only link to the UI is ``post`` (``post_message``, the one
-thread-safe call) and ``is_cancelled``, checked between generations.
+thread-safe call) and ``is_cancelled``, checked after every engine step (none takes more than
+a few hundredths of a second), before anything is drawn.
 
 Whatever goes wrong, from building the planner to certifying its result, ends as one
 :class:`~bgtui.tui.messages.RunFailed`: the screen must always learn that the run is over.
@@ -8,6 +9,7 @@ Whatever goes wrong, from building the planner to certifying its result, ends as
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -18,14 +20,19 @@ from bgtui.core.model.problem import PlanError, Problem
 from bgtui.tui import raster
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 
+#: seconds between two drawings of a new best curve during a run
+RASTER_INTERVAL = 0.25
+
 
 @dataclass
 class Ticket:
     """One run as the screen knows it. ``keep_partial`` is cleared when the run is superseded
-    (a new run, a map edit): then a cancelled run does not bother to certify its partial result."""
+    (a new run, a map edit): then a cancelled run does not bother to certify its partial result.
+    ``cancelling`` is set by escape: from then on the screen ignores the run's progress."""
 
     run_id: int
     keep_partial: bool = True
+    cancelling: bool = False
 
 
 def failure_text(exc: BaseException | None, what: str = "planning failed") -> str:
@@ -55,7 +62,9 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
            dots: Callable[[], float] | None) -> None:
     planner = Planner(problem, config)
     grid = problem.grid
-    last: Candidate | None = None
+    last: Candidate | None = None       # the best the engine reported last
+    drawn: Candidate | None = None      # the best that overlay and curvature show
+    drawn_at = -RASTER_INTERVAL
     overlay = curvature = None
 
     def rasterised(path, points) -> raster.Overlay:
@@ -66,12 +75,19 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
 
     for progress in planner.run():
         best = progress.best  # None while the engine prepares
-        if best is not None and best is not last:  # rasterise only when the best changed
-            last = best
-            overlay = rasterised(progress.path, best.points)
-            curvature = raster.curvature_profile(progress.path)
+        last = best or last
+        if is_cancelled():              # checked before any drawing: escape stops at once
+            break
+        if best is not None:
+            now = time.monotonic()
+            # a new best is drawn at most every RASTER_INTERVAL: drawing competes with the
+            # engine and the UI for the interpreter
+            if best is not drawn and (drawn is None or now - drawn_at >= RASTER_INTERVAL):
+                drawn, drawn_at = best, now
+                overlay = rasterised(progress.path, best.points)
+                curvature = raster.curvature_profile(progress.path)
         post(Progress(ticket.run_id, progress, overlay, curvature))
-        if is_cancelled():
+        if is_cancelled():              # and before the engine's next step
             break
     if is_cancelled():
         if not ticket.keep_partial:
@@ -80,7 +96,15 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
             post(RunFailed(ticket.run_id, "cancelled before any path was found",
                            cancelled=True))
             return
-    result = planner.result()
+    concluding = planner.result_steps()    # a stopped run's best is certified here
+    while True:
+        try:
+            next(concluding)
+        except StopIteration as stop:
+            result = stop.value
+            break
+        if not ticket.keep_partial:    # superseded (a new run, an edit) meanwhile
+            return
     samples = result.samples()
     post(RunFinished(ticket.run_id, result, rasterised(result.path, result.control_points),
                      (samples["s"], samples["curvature"])))

@@ -45,18 +45,34 @@ def densify(points: np.ndarray, step: float) -> np.ndarray:
     return np.vstack([out, pts[-1:]])
 
 
+def _by_degree(path: bezier.Path) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The path's pieces grouped by degree: ``(indices, control points (K, d+1, 2))`` per
+    degree, so each group is evaluated in one batched call."""
+    groups: dict[int, list[int]] = {}
+    for i, seg in enumerate(path.segments):
+        groups.setdefault(len(seg), []).append(i)
+    return [(np.array(idx), np.stack([path.segments[i] for i in idx]))
+            for _, idx in sorted(groups.items())]
+
+
 def curve_points(path: bezier.Path, step: float) -> np.ndarray:
     """Points along ``path`` at most ``step`` apart (the path's units)."""
-    chunks = []
-    for seg in path.segments:
-        if len(seg) == 2:
-            chunks.append(seg)
+    chunks: list[np.ndarray | None] = [None] * len(path.segments)
+    for idx, ctrl in _by_degree(path):
+        if ctrl.shape[1] == 2:
+            for i, seg in zip(idx, ctrl):
+                chunks[i] = seg
             continue
-        # |P'(t)| <= n * max |P_(i+1) - P_i|, so this many parameters keeps steps under `step`
-        n = len(seg) - 1
-        reach = n * float(np.max(np.linalg.norm(np.diff(seg, axis=0), axis=1)))
-        count = int(min(_MAX_EVAL, max(2, np.ceil(reach / step) + 1)))
-        chunks.append(bezier.evaluate(seg, np.linspace(0.0, 1.0, count)))
+        # |P'(t)| <= n * max |P_(i+1) - P_i|, so this many parameters keeps steps under
+        # `step`; pieces needing the same number are evaluated together
+        n = ctrl.shape[1] - 1
+        reach = n * np.linalg.norm(np.diff(ctrl, axis=1), axis=2).max(axis=1)
+        need = np.minimum(_MAX_EVAL, np.maximum(2, np.ceil(reach / step) + 1)).astype(np.int64)
+        for size in np.unique(need):
+            these = np.flatnonzero(need == size)
+            pts = bezier.evaluate(ctrl[these], np.linspace(0.0, 1.0, int(size)))
+            for i, p in zip(idx[these], pts):
+                chunks[i] = p
     return densify(np.vstack(chunks), step)
 
 
@@ -196,22 +212,23 @@ def curvature_profile(path: bezier.Path, per_segment: int = 200) -> tuple[np.nda
 
     ``s`` is the cumulative chord length of the samples; curvature is eq. (5), NaN at a cusp.
     The certified figures come from the result (:meth:`PlanResult.samples`) when a run ends.
-    Long paths get fewer samples per piece (at most ~20000 in all), so the worker stays quick.
+    Long paths get fewer samples per piece (at most ~20000 in all), so the worker stays quick;
+    pieces of one degree are evaluated together.
     """
-    per_segment = max(8, min(per_segment, 20000 // max(1, len(path.segments))))
-    s_parts, k_parts = [], []
-    offset = 0.0
+    count = len(path.segments)
+    per_segment = max(8, min(per_segment, 20000 // max(1, count)))
     t = np.linspace(0.0, 1.0, per_segment)
-    for i, seg in enumerate(path.segments):
-        pts = bezier.evaluate(seg, t)
-        k = np.zeros(len(t)) if len(seg) == 2 else bezier.curvature(seg, t)
-        steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        s = offset + np.concatenate([[0.0], np.cumsum(steps)])
-        offset = float(s[-1])
-        if i > 0:
-            s, k = s[1:], k[1:]
-        s_parts.append(s)
-        k_parts.append(k)
-    s = np.concatenate(s_parts)
-    k = np.concatenate(k_parts)
-    return s, np.where(np.isfinite(k), k, np.nan)
+    pts = np.empty((count, per_segment, 2))
+    k = np.zeros((count, per_segment))
+    for idx, ctrl in _by_degree(path):
+        pts[idx] = bezier.evaluate(ctrl, t)
+        if ctrl.shape[1] > 2:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                k[idx] = bezier.curvature(ctrl, t)
+    steps = np.linalg.norm(np.diff(pts, axis=1), axis=2)          # (count, per_segment - 1)
+    s = np.concatenate([np.zeros((count, 1)), np.cumsum(steps, axis=1)], axis=1)
+    s += np.concatenate([[0.0], np.cumsum(s[:-1, -1])])[:, None]   # each piece after the last
+    keep = np.ones((count, per_segment), dtype=bool)
+    keep[1:, 0] = False                                            # a join is sampled once
+    k = k[keep]
+    return s[keep], np.where(np.isfinite(k), k, np.nan)

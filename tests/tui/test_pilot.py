@@ -5,6 +5,7 @@ test_files.py.)"""
 from __future__ import annotations
 
 import json
+import threading
 
 from textual.worker import WorkerState
 
@@ -223,6 +224,36 @@ class TestRun:
             count = len(seen)
             await pilot.pause(0.2)
             assert not any(isinstance(m, Progress) for m in seen[count:])  # the thread stopped
+
+    async def test_a_step_that_ends_after_escape_is_not_shown(self, paper, monkeypatch):
+        """A Progress posted by the step under way when escape was pressed arrives after it:
+        the status keeps saying the run is being cancelled, not a generation. (The worker's
+        certification of the best so far is held back until the test has looked.)"""
+        release = threading.Event()
+        real = planning.Planner.result_steps
+
+        def held(planner):
+            release.wait(10)
+            return (yield from real(planner))
+
+        monkeypatch.setattr(planning.Planner, "result_steps", held)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await start_endless_run(pilot, seen)
+            await settle(pilot, lambda: any(isinstance(m, Progress) and m.progress.best
+                                            is not None for m in seen))
+            late = next(m for m in reversed(seen) if isinstance(m, Progress)
+                        and m.progress.best is not None)
+            app.main.action_cancel()      # what escape does, then the late step at once
+            app.main.post_message(Progress(late.run_id, late.progress, late.overlay,
+                                           late.curvature))
+            await pilot.pause(0.05)
+            try:
+                assert status_text(app).startswith("cancelling")
+            finally:
+                release.set()
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
 
     async def test_map_edit_cancels_the_run(self, paper):
         """Toggling a cell during a run stops it, and its late messages are ignored."""

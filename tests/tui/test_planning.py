@@ -12,6 +12,7 @@ from bgtui.tui.planning import Ticket, drive
 from tui_helpers import paper_doc
 
 CONFIG = PlanConfig.for_algorithm("paper", population=20, generations=5)
+CONFIG_LONG = PlanConfig.for_algorithm("paper", population=20, generations=40)  # new bests
 
 
 def problem(goal=(15, 15)) -> Problem:
@@ -41,6 +42,41 @@ class TestDrive:
         assert [m.progress.phase for m in posted[:-1]][-1] == "GA"
         assert type(posted[-1]) is RunFinished and posted[-1].result.cancelled
         assert posted[-1].result.generations_run == 0
+
+    def test_nothing_is_drawn_or_posted_once_cancelled(self, monkeypatch):
+        """Escape pressed while the engine computes a step: the step that ends is neither
+        drawn nor posted; only the result's own curve is rasterised after the cancel."""
+        drawn: list[int] = []
+        real = planning.raster.overlay
+        posted: list = []
+        monkeypatch.setattr(planning.raster, "overlay",
+                            lambda *a: drawn.append(len(posted)) or real(*a))
+        asked = {"after GA": 0}
+
+        def is_cancelled():
+            if any(m.progress.phase == "GA" for m in posted):
+                asked["after GA"] += 1
+            return asked["after GA"] > 1   # pressed just after the check that follows a post
+
+        drive(problem(), CONFIG_LONG, Ticket(1), posted.append, is_cancelled)
+        gens = [m.progress.generation for m in posted[:-1] if m.progress.phase == "GA"]
+        assert gens == [0] and type(posted[-1]) is RunFinished
+        first_ga = next(i for i, m in enumerate(posted) if m.progress.phase == "GA")
+        assert drawn == [first_ga, len(posted) - 1]   # the first best, then the result
+
+    def test_a_new_best_is_drawn_at_most_every_interval(self, monkeypatch):
+        """With an interval longer than the run, the curve is drawn for the first best and the
+        result only, though the best improves in between; every Progress still carries a
+        curve once there is one."""
+        monkeypatch.setattr(planning, "RASTER_INTERVAL", 1e9)
+        calls: list = []
+        real = planning.raster.overlay
+        monkeypatch.setattr(planning.raster, "overlay", lambda *a: calls.append(1) or real(*a))
+        posted: list = []
+        drive(problem(), CONFIG_LONG, Ticket(1), posted.append, lambda: False)
+        bests = {id(m.progress.best) for m in posted[:-1] if m.progress.best is not None}
+        assert len(bests) > 1 and len(calls) == 2
+        assert all(m.overlay is not None for m in posted[:-1] if m.progress.best is not None)
 
     def test_cancel_before_any_path_says_so(self):
         """Cancelled while the engine still prepares: no result, a message that says why."""

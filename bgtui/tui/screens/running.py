@@ -172,6 +172,7 @@ class RunActions:
             self.grid_view.focus()
             return
         self._ticket.keep_partial = True
+        self._ticket.cancelling = True
         self._worker.cancel()
         self.status.set_run("cancelling: certifying the best path so far...")
 
@@ -223,8 +224,8 @@ class RunActions:
 
     # -- the worker's messages --------------------------------------------------------------------
     def on_progress(self, message: Progress) -> None:
-        if not self._current(message.run_id):
-            return
+        if not self._current(message.run_id) or self._ticket.cancelling:
+            return  # a step that was under way when escape was pressed: the run is over
         p = message.progress
         best = p.best
         if best is None or message.curvature is None:  # the engine is still preparing
