@@ -40,9 +40,7 @@ VALUES = {
     "--generations": (["1", "2"], ["0", "1000001", "1.5"]),
     "--crossover": (["0.5", "1", "-0"], ["2", "nan"]),
     "--mutation": (["0.1", "0", "1e-400"], ["inf"]),
-    # 1e308 is left out: it crashes the default planner (NaN gradients, an IndexError in
-    # core/geometry/obstacles.py), an engine bug reported to its owner
-    "--penalty": (["10", "0", "1e6"], ["-1"]),
+    "--penalty": (["10", "0", "1e6", "1e308"], ["-1"]),
     "--control-points": (["0", "1", "3"], ["257", "-2"]),
     "--samples": (["2", "5"], ["1", "100001"]),
     "--curve": (["bezier", "polyline"], ["spline"]),

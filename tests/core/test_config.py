@@ -23,6 +23,14 @@ def test_nonsense_settings_are_refused_naming_the_option(override, option):
         PlanConfig.for_algorithm("paper", **override)
 
 
+def test_the_default_planner_needs_a_positive_penalty():
+    """In bgtui mode the penalty is the constraints' starting weight, doubled each generation:
+    0 would keep them out of the GA for good (paper mode: 0 is a fitness without a penalty)."""
+    with pytest.raises(ConfigError, match="--penalty must be a number > 0"):
+        PlanConfig.for_algorithm("bgtui", penalty=0.0)
+    assert PlanConfig.for_algorithm("paper", penalty=0.0).penalty == 0.0
+
+
 def test_unknown_algorithm_is_refused():
     with pytest.raises(ConfigError, match="--algorithm"):
         PlanConfig.for_algorithm("astar")
@@ -61,3 +69,29 @@ def test_memory_estimate_grows_with_the_settings_and_flags_the_absurd():
     unlimited = PlanConfig.for_algorithm("bgtui", max_curvature="none")
     assert unlimited.max_curvature is None
     assert smooth.memory_estimate(16, 16) > unlimited.memory_estimate(16, 16)
+
+
+@pytest.mark.parametrize("name, start, goal, kw", [
+    ("maze.map", None, None, {}), ("cluttered64.map", None, None, {"clearance": 2.0})])
+def test_memory_estimate_covers_a_real_plan(name, start, goal, kw):
+    """The estimate is what a run is refused on: it must not be below what a plan takes
+    (traced peak of the whole plan, from its first phase to the measured result)."""
+    import tracemalloc
+    from pathlib import Path
+
+    from bgtui.core.engine import Planner
+    from bgtui.core.model.problem import Problem
+    from bgtui.io.maps import load_document
+
+    doc = load_document(Path(__file__).resolve().parents[2] / "maps" / name)
+    grid = doc.grid
+    free = [(c, r) for r in range(grid.height) for c in range(grid.width)
+            if not grid.occupied[r, c]]
+    config = PlanConfig.for_algorithm("bgtui", **kw)
+    tracemalloc.start()
+    try:
+        Planner(Problem(grid, free[0], free[-1]), config).run_to_end()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert config.memory_estimate(grid.width, grid.height) > peak

@@ -83,6 +83,21 @@ class TestLocalDistance:
         assert d[4] == pytest.approx(4.5)  # the top boundary at y = 30
         assert g[4].tolist() == [0.0, -1.0]
 
+    def test_outside_the_map_is_the_border_distance_however_far(self):
+        """A point outside the map is as deep as it is far from the border, and pushed back
+        in: far out (or in the ring of cells round the map) it once read as clear, or was
+        pushed further out, and an optimiser walked a curve off the map."""
+        pts = np.array([[-9.0, 15.0], [-1000.0, 15.0], [15.0, 31.0], [45.0, 4000.0],
+                        [-5.0, -20.0]])
+        for reach in (1, 2):
+            lc = LocalDistance(self.GRID.occupied, 10.0, reach)
+            d, act, g = lc.active(pts, 0.5)
+            assert d.tolist() == pytest.approx([-9.0, -1000.0, -1.0, -3970.0, -20.0])
+            order = np.argsort(act)
+            assert act[order].tolist() == [0, 1, 2, 3, 4]
+            assert g[order].tolist() == [[1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, -1.0],
+                                         [0.0, 1.0]]
+
     def test_fast_and_general_paths_agree(self):
         rng = np.random.default_rng(0)
         occ = rng.random((12, 9)) < 0.3

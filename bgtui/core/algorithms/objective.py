@@ -12,6 +12,7 @@ points), so value and gradient are exact and cheap; :func:`lbfgs` minimises it.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Generator
 from typing import Callable
@@ -159,6 +160,8 @@ def lbfgs_steps(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.nda
     result is its return value."""
     last = time.perf_counter()
     f, g = fun(x)
+    if not (math.isfinite(f) and np.isfinite(g).all()):
+        return x, f                                   # nothing to descend along
     s_hist: list[np.ndarray] = []
     y_hist: list[np.ndarray] = []
     for it in range(iters):
@@ -190,8 +193,11 @@ def lbfgs_steps(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.nda
         step = 1.0
         for _ in range(30):
             xn = x + step * direction
+            if not np.isfinite(xn).all():                 # an overflowing step: shorter
+                step *= 0.5
+                continue
             fn, gn = fun(xn)
-            if fn <= f + 1e-4 * step * slope:
+            if fn <= f + 1e-4 * step * slope and np.isfinite(gn).all():
                 break
             step *= 0.5
             if time.perf_counter() - last >= tick:       # a long backtrack: report it too

@@ -59,6 +59,10 @@ SEED_SLACK = 1.1
 SEED_CLEARANCE = 0.05
 
 
+#: the GA's constraint weight never exceeds this (it starts at ``--penalty`` and doubles each
+#: generation): beyond it the hinge terms only lose the length's precision
+MAX_WEIGHT = 1e7
+
 #: control points either side of a bend (or a violation) that the optimiser may move
 SPAN = 4
 #: below this share of free points a polish evaluates only the pieces they bend
@@ -214,7 +218,7 @@ class SmoothGA:
         yield Phase("seed", "laying the initial control points")
         self.families = yield from self._families()
         fams = self.families
-        weight = cfg.penalty
+        weight = min(cfg.penalty, MAX_WEIGHT)
         sigma = 0.15
         pop: list[tuple[int, np.ndarray]] = []          # (family, control points)
         while len(pop) < cfg.population:
@@ -239,7 +243,7 @@ class SmoothGA:
         best_key: tuple[int, float, float] | None = None
         for gen in range(cfg.generations + 1):
             if gen > 0:
-                weight = min(weight * self.penalty_growth, 1e7)
+                weight = min(weight * self.penalty_growth, MAX_WEIGHT)
                 children = []
                 for _ in range(cfg.population):
                     a, b = _tournament(scores, rng), _tournament(scores, rng)

@@ -90,7 +90,7 @@ class LocalDistance:
         # only the others need the distances (in open maps, few of them)
         ix = np.flatnonzero((free != 255) | inside_all)
         if not len(ix):
-            return d, ix, np.empty((0, 2))
+            return self._outside(pts, d, ix, np.empty((0, 2)))
         free, inside = free[ix], inside_all[ix]
         lx = pts[ix, 0] - col[ix] * cs
         by = pts[ix, 1] - row[ix] * cs
@@ -132,7 +132,25 @@ class LocalDistance:
                 ai = sub[a_in]
                 depth = np.stack([lx[ai], rx[ai], by[ai], ty[ai]], axis=1)
                 g[a_in] = -self._EDGE_GRAD[np.argmin(depth, axis=1)]
-        return d, act, g
+        return self._outside(pts, d, act, g)
+
+    def _outside(self, pts: np.ndarray, d: np.ndarray, act: np.ndarray,
+                 g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points outside the workspace get their (negative) border distance and the inward
+        normal, however far out they are: the ring of cells round the map would otherwise
+        read them as in a square whose nearest edge is the far one, or as clear."""
+        h, w = self.shape
+        x, y = pts[:, 0], pts[:, 1]
+        width, height = w * self.cs, h * self.cs
+        out = np.flatnonzero((x < 0) | (x > width) | (y < 0) | (y > height))
+        if not len(out):
+            return d, act, g
+        sides = np.stack([x[out], width - x[out], y[out], height - y[out]], axis=1)
+        side = np.argmin(sides, axis=1)
+        d[out] = sides[np.arange(len(out)), side]
+        keep = ~np.isin(act, out)
+        return (d, np.concatenate([act[keep], out]),
+                np.concatenate([g[keep], self._EDGE_GRAD[side]]))
 
     def _general(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distance, capped at the reach, and its gradient, from the row scan of

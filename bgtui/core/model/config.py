@@ -74,8 +74,12 @@ class PlanConfig:
              "a probability in [0, 1]", self.crossover)
         need(is_num(self.mutation) and 0.0 <= self.mutation <= 1.0, "mutation",
              "a probability in [0, 1]", self.mutation)
-        need(is_num(self.penalty) and self.penalty >= 0.0, "penalty", "a number >= 0",
-             self.penalty)
+        if self.algorithm == "bgtui":   # the constraints' starting weight, doubled each step
+            need(is_num(self.penalty) and self.penalty > 0.0, "penalty",
+                 "a number > 0 (the constraints' starting weight)", self.penalty)
+        else:
+            need(is_num(self.penalty) and self.penalty >= 0.0, "penalty", "a number >= 0",
+                 self.penalty)
         low = 0 if self.algorithm == "bgtui" else 1
         need(is_int(self.control_points) and low <= self.control_points <= 256,
              "control-points", f"an integer in {low}..256"
@@ -98,8 +102,10 @@ class PlanConfig:
         Measured with tracemalloc on the paper's map and fitted with headroom, so that settings
         no machine can run are refused before they start (not a tight bound):
 
-        * per-map tables (padded occupancy, clearance and collision look-ups): ~16 bytes per
-          cell of the padded ``2^n`` square;
+        * per-map tables: ~16 bytes per cell of the padded ``2^n`` square (occupancy and the
+          sampled collision look-up) and ~64 per cell of the map itself (the exact distance's
+          row tables, the navigation mesh, the obstacles grown by the robot's radius; measured
+          70-87 MB at peak on a 1024 x 1024 city map, 97 MB on a 1006 x 1674 ROS map);
         * ``paper``: each generation evaluates the whole population at once, about five
           float64 arrays of ``population x (samples + 64)`` (points, the 64 Gauss-Legendre
           velocities, cell indices, hits);
@@ -111,7 +117,8 @@ class PlanConfig:
         side = 1
         while side < max(width, height):
             side *= 2
-        tables = 4_000_000 + 16 * side * side  # numpy's own working set, and per-map tables
+        # numpy's own working set, and per-map tables
+        tables = 4_000_000 + 16 * side * side + 64 * width * height
         if self.algorithm == "paper":
             rows = self.samples + 64
             return tables + 40 * self.population * rows + 8 * rows * (self.control_points + 2)
