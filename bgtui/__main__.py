@@ -1,3 +1,4 @@
 from bgtui.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":       # a worker process importing this module must not run bgtui
+    raise SystemExit(main())

@@ -598,7 +598,9 @@ def curvature_svg(result: Any) -> str:
             refined = float(getattr(result, "max_curvature", math.nan))
             value = refined if math.isfinite(refined) and refined > peak else peak
             text = f"max |curvature| = {_figure(value)}"
-        markers.append(Marker(float(s[i]), float(kap[i]), f"{text} at s = {_figure(s[i])}", RED))
+            peak = value                    # the marker sits at the value its label gives
+        markers.append(Marker(float(s[i]), math.copysign(peak, float(kap[i])),
+                              f"{text} at s = {_figure(s[i])}", RED))
     return line_chart([Series(s, kap, "", BLUE, 1.8)], title="Path curvature",
                       x_label="arc length s", y_label="curvature", guides=guides,
                       markers=markers, y_include=(0.0,))

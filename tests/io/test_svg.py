@@ -293,6 +293,25 @@ def test_curvature_chart_marks_the_maximum_and_the_limit():
         ".//s:path[@class='guide']", NS)
 
 
+def test_the_maximum_marker_sits_at_the_value_its_label_gives(monkeypatch):
+    """The label gives the refined maximum (above every sample's value); the marker is drawn
+    at that value, with the sign of the curvature at the sample nearest it."""
+    path = composite_c2(np.array([[5.0, 5.0], [60.0, 100.0], [155.0, 155.0]]), degree=5)
+    result = fake_result(path, limit=0.1)
+    smp = result.samples()
+    sampled = float(np.abs(smp["curvature"]).max())
+    result.max_curvature = 1.5 * sampled
+    seen = {}
+    real = svg.line_chart
+    monkeypatch.setattr(svg, "line_chart",
+                        lambda *a, **k: seen.setdefault("markers", k["markers"]) and real(*a, **k))
+    svg.curvature_svg(result)
+    (marker,) = seen["markers"]
+    i = int(np.argmax(np.abs(smp["curvature"])))
+    assert marker.y == pytest.approx(np.copysign(1.5 * sampled, smp["curvature"][i]))
+    assert marker.label.startswith(f"max |curvature| = {svg._figure(1.5 * sampled)}")
+
+
 def test_non_finite_curvature_does_not_crash():
     # a cusp: the first two control points coincide, so the speed is zero at t = 0
     cusp = Path.single(np.array([[10.0, 10.0], [10.0, 10.0], [80.0, 120.0], [150.0, 10.0]]))
