@@ -101,12 +101,14 @@ class Change:
         """``doc`` with this change made (``forward``) or taken back."""
         grid = doc.grid
         if self.cells.size:
-            flat = grid.occupied.reshape(-1).copy()
+            occ = grid.occupied.copy()
+            flat = occ.reshape(-1)                 # a view: writes go to occ
             if self.packed:
                 flat ^= np.unpackbits(self.cells, count=flat.size).astype(bool)
             else:
                 flat[self.cells] = ~flat[self.cells]
-            grid = dataclasses.replace(grid, occupied=flat.reshape(grid.occupied.shape))
+            occ.flags.writeable = False            # the new grid takes it without a copy
+            grid = dataclasses.replace(grid, occupied=occ)
         side = 1 if forward else 0
         return dataclasses.replace(doc, grid=grid, start=self.start[side], goal=self.goal[side])
 

@@ -84,3 +84,21 @@ def test_cell_number_round_trip(w, h, data):
     gene = g.gene_of(col, row)
     assert g.gene_to_cell(gene) == (col, row)
     assert tuple(g.gene_centers(np.array([gene]))[0]) == (x, y)
+
+
+def test_a_grid_never_shares_memory_anyone_can_write():
+    """Writeable arrays and read-only views of writeable memory are copied; a read-only array
+    that owns its memory (an edit's fresh copy) is taken as it is, and stays read-only."""
+    base = np.zeros((4, 5), dtype=bool)
+    view = base[:, :]
+    view.flags.writeable = False
+    for given in (base, view, base.astype(np.uint8)):
+        g = Grid(given)
+        base[1, 1] = True
+        assert not g.occupied[1, 1] and not g.occupied.flags.writeable
+        base[1, 1] = False
+    edited = Grid(base).with_cells({(2, 3): True})
+    assert edited.occupied[3, 2] and not edited.occupied.flags.writeable
+    assert Grid(edited.occupied).occupied is edited.occupied       # no second copy
+    with pytest.raises(ValueError):
+        edited.occupied[0, 0] = True

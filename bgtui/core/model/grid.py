@@ -42,7 +42,12 @@ class Grid:
     _side: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        occ = np.array(self.occupied, dtype=bool, copy=True)
+        occ = self.occupied
+        # a read-only bool array that owns its memory is taken as it is (an edit of a big map
+        # would copy it twice otherwise); anything else is copied, so no caller can change it
+        if not (isinstance(occ, np.ndarray) and occ.dtype == bool and occ.base is None
+                and not occ.flags.writeable):
+            occ = np.array(occ, dtype=bool, copy=True)
         if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
             raise MapError("a map needs at least one row and one column")
         if not (np.isfinite(self.cell_size) and self.cell_size > 0):
@@ -88,6 +93,7 @@ class Grid:
         occ = self.occupied.copy()
         for (c, r), v in cells.items():
             occ[r, c] = v
+        occ.flags.writeable = False           # taken by the new grid without a second copy
         return Grid(occ, cell_size=self.cell_size, origin=self.origin, name=self.name)
 
     def with_name(self, name: str) -> "Grid":
