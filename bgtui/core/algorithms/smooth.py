@@ -45,14 +45,22 @@ from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import shortest
 from bgtui.core.records import Candidate, Phase, Step
 
-#: clearance margins (cells), widened in turn while the verdict finds a collision
-MARGINS = (0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
+#: clearance margins (cells), widened in turn where the verdict finds a collision; no wider,
+#: as in a one-cell corridor a robot of 0.2 cell has only 0.3 either side of the middle
+MARGINS = (0.02, 0.05, 0.1, 0.2)
 #: shares of the curvature limit the objective aims at, lowered in turn while the verdict finds
 #: the curvature too high (constraints hold at samples; the curve between them may bend more)
-K_SHARE = (0.99, 0.97, 0.94, 0.9, 0.85, 0.8)
+K_SHARE = (0.99, 0.97, 0.94, 0.9)
 #: L-BFGS iterations of the final polish, and of each local repair after it
 POLISH_ITERS = 100
 REPAIR_ITERS = 100
+#: local repairs after the final polish, at most
+REPAIR_ROUNDS = 11
+#: constraint samples a piece, over the GA's: the final polish twice as many (the verdict looks
+#: between them too), a local repair six times (a few pieces: cheap), so that it closes the
+#: gaps between samples rather than widening margins a narrow corridor does not have
+POLISH_DENSITY = 2
+REPAIR_DENSITY = 6
 #: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
 SEED_SLACK = 1.1
 #: the seed keeps at least this clearance (cells), so its legs do not graze corners
@@ -296,11 +304,11 @@ class SmoothGA:
         pieces = fam.pieces if fam is not None else None
         m_level = np.zeros(n - 3, dtype=np.int64)
         k_level = np.zeros(n - 3, dtype=np.int64)
-        for round_ in range(2 * len(MARGINS)):
+        for round_ in range(1 + REPAIR_ROUNDS):
             yield Phase("polish", f"polishing {n - 3 if pieces is None else len(pieces)} pieces")
-            # twice the GA's constraint samples: the verdict looks between them too
+            density = POLISH_DENSITY if round_ == 0 else REPAIR_DENSITY
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
-                                 pieces, 2 * self.config.samples)
+                                 pieces, density * self.config.samples)
             iters = POLISH_ITERS if round_ == 0 else REPAIR_ITERS
             q = yield from self._polish(obj, layout, q, 1e5, iters, "polish",
                                         "polishing the best path")
