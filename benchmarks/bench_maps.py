@@ -116,7 +116,28 @@ def run_batch(map_path: Path, start, goal, extra: list[str]) -> dict:
             "stderr": stderr.strip().splitlines()[:1], "stdout": stdout}
 
 
+def inputs_in_a_child(map_path: Path, count: int, profile: str):
+    """The map's size, the profile's options and far-apart queries, worked out in a process of
+    their own: a process started by this one reports a peak RSS of at least this one's size at
+    the fork (Linux counts the copied pages), so this one never loads a map itself."""
+    out = subprocess.run([sys.executable, __file__, "--inputs", str(map_path), str(count),
+                          profile], capture_output=True, text=True, check=True).stdout
+    size, extra, queries = json.loads(out)
+    return tuple(size), extra, [(tuple(s), tuple(g)) for s, g in queries]
+
+
+def _print_inputs(map_path: Path, count: int, profile: str) -> None:
+    grid = load_document(map_path).grid
+    extra = robot_profile(map_path, grid.cell_size) if profile == "robot" else []
+    queries = far_queries(map_path, count, clearance_of(extra))
+    print(json.dumps([[grid.width, grid.height], extra, queries]))
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--inputs"]:
+        _print_inputs(Path(argv[1]), int(argv[2]), argv[3])
+        return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=6)
     ap.add_argument("--maps", type=Path, default=SHARED)
@@ -128,10 +149,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{'gap max':>8s} {'wall med':>8s} {'wall max':>8s} {'RSS med':>7s}  "
           "phases (median s): " + " ".join(PHASES))
     for m in maps:
-        grid = load_document(m).grid
         for prof in profiles:
-            extra = robot_profile(m, grid.cell_size) if prof == "robot" else []
-            queries = far_queries(m, args.queries, clearance_of(extra))
+            (width, height), extra, queries = inputs_in_a_child(m, args.queries, prof)
             runs = [run_batch(m, s, g, extra) for s, g in queries]
             docs = [r["doc"] for r in runs if r["doc"] is not None]
             ok = sum(bool(d["feasible"]) for d in docs)
@@ -142,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
             kind = docs[0]["lower_bound_kind"] if docs else "-"
             med = f"{statistics.median(gaps):.2%}" if gaps else "-"
             worst = f"{max(gaps):.2%}" if gaps else "-"
-            print(f"{m.name:22s} {grid.width:>5d}x{grid.height:<5d} {prof:8s} "
+            print(f"{m.name:22s} {width:>5d}x{height:<5d} {prof:8s} "
                   f"{ok:>2d}/{len(runs):<2d} {med:>8s} {worst:>8s} "
                   f"{statistics.median(walls):7.2f}s {max(walls):7.2f}s "
                   f"{statistics.median(r['rss'] for r in runs):6.0f}M  "

@@ -79,6 +79,11 @@ def batch_signals(map_path: Path, start: str, goal: str, count: int, seed: int,
 
 
 def main(argv: list[str] | None = None) -> int:
+    # Started in the background of a non-interactive shell (`nohup ... &`), this process and
+    # every child inherit SIGINT ignored, and a program keeps an ignored SIGINT ignored, as it
+    # should: the batch would then never see the Ctrl+C this measures. Children get SIGINT's
+    # default once this process has a handler (exec resets handlers, not ignores).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--map", type=Path, default=WAREHOUSE)
     ap.add_argument("--start", default=None, help="col,row (default: a far-apart query the "
