@@ -42,7 +42,8 @@ from bgtui.core.algorithms.layout import Layout, near, pieces_moved_by
 from bgtui.core.algorithms.objective import Objective, lbfgs_steps, sample_curvature
 from bgtui.core.context import Context
 from bgtui.core.curves import bezier, spline
-from bgtui.core.geometry import shortest
+from bgtui.core.geometry import collision, shortest
+from bgtui.core.geometry.hulls import hull_lower_bounds
 from bgtui.core.records import Candidate, Phase, Step
 
 #: clearance margins (cells), widened in turn where the verdict finds a collision; no wider,
@@ -342,15 +343,24 @@ class SmoothGA:
         return q
 
     def _dense_violations(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pieces where 24 samples each find the clearance or the curvature violated."""
+        """Pieces that collide (decided exactly, piece by piece, for those that 24 samples
+        find within a tenth of a cell of the clearance and whose hull does not keep it: a
+        curve that grazes a corner between samples is found too, not one verdict at a time)
+        and pieces where 24 samples find the curvature over the limit."""
         ctx = self.ctx
         blocks = spline.local_extraction(len(q))
         idx = np.arange(len(blocks))[:, None] + np.arange(4)[None, :]
         ctrl = blocks @ q[idx]                                      # (K, 4, 2)
         t = np.linspace(0.0, 1.0, 24)
         pts = bezier.evaluate(ctrl, t).reshape(-1, 2)
-        d = ctx.ws.obstacles.distance(pts, cap=ctx.radius + 1.0)[0]
-        bad_c = np.unique(np.flatnonzero(d <= ctx.radius + 1e-9) // len(t))
+        d = ctx.ws.obstacles.distance(pts, cap=ctx.radius + 1.0)[0].reshape(len(ctrl), -1)
+        close = np.flatnonzero(d.min(axis=1) <= ctx.radius + 0.1)
+        if len(close):          # a piece whose control polygon's hull keeps clear is clear
+            lb = hull_lower_bounds(ctx.ws.obstacles, ctrl[close], ctx.radius + 1.0)
+            close = close[lb <= ctx.radius]
+        bad_c = np.array([k for k in close.tolist() if not collision.certify(
+            bezier.Path.single(ctrl[k]), ctx.ws.obstacles, ctx.radius).feasible],
+            dtype=np.int64)
         bad_k = np.empty(0, dtype=np.int64)
         if self.kmax is not None:
             k = np.abs(bezier.curvature(ctrl, t))
