@@ -92,8 +92,8 @@ def test_a_grid_never_shares_memory_anyone_can_write():
     base = np.zeros((4, 5), dtype=bool)
     view = base[:, :]
     view.flags.writeable = False
-    for given in (base, view, base.astype(np.uint8)):
-        g = Grid(given)
+    for array in (base, view, base.astype(np.uint8)):
+        g = Grid(array)
         base[1, 1] = True
         assert not g.occupied[1, 1] and not g.occupied.flags.writeable
         base[1, 1] = False
