@@ -83,10 +83,11 @@ class Writer:
 
     def _write(self, task, outcome) -> dict[str, Any]:
         """The SVGs, then the export: an export that is there says its run is complete."""
-        from bgtui.io import svg
         from bgtui.io.atomic import atomic_write_text
 
         for out, text in zip(task.files.svgs, outcome.svgs):
+            from bgtui.io import svg             # only a run that draws pays its import
+
             try:
                 svg.write_svg(text, str(out.path))
             except OSError as exc:

@@ -14,11 +14,14 @@ the reference of what "visible" means.
 from __future__ import annotations
 
 import math
-from fractions import Fraction
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bgtui.core.model.grid import Grid
+
+if TYPE_CHECKING:
+    from fractions import Fraction  # imported where it is used: only a few queries need it
 
 _INT64_LIMIT = 2**30  # scaled coordinates below this keep every product exact in int64
 
@@ -216,6 +219,8 @@ class Visibility:
 def exact_ends(grid: Grid, start: tuple[float, float],
                 goal: tuple[float, float]) -> list[tuple[Fraction, Fraction]]:
     """Start and goal in cell units, as exact fractions of the given floats."""
+    from fractions import Fraction
+
     cs = Fraction(grid.cell_size)
     return [(Fraction(p[0]) / cs, Fraction(p[1]) / cs) for p in (start, goal)]
 
