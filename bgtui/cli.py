@@ -1,4 +1,5 @@
-"""Command line: ``bgtui [MAP]`` opens the app; ``bgtui --batch MAP ...`` plans headless.
+"""Command line: ``bgtui [MAP]`` opens the app; ``bgtui --batch MAP ...`` plans headless;
+``bgtui serve [MAP]`` serves the app to browsers (:mod:`bgtui.serve`).
 
 The headless CLI is an API. stdout carries data only: one JSON object per line (JSON Lines),
 ``{"type": "run", ...}`` for each plan and ``{"type": "summary", ...}`` per query when
@@ -14,12 +15,16 @@ import argparse
 import math
 import os
 import re
+import shlex
 import sys
 from pathlib import Path as FsPath
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from bgtui import __version__
 from bgtui.exits import CliError, Exit, OneLineParser
+
+if TYPE_CHECKING:
+    from bgtui.io.maps import MapDocument
 
 __all__ = ["CliError", "Exit", "build_parser", "main"]
 
@@ -31,7 +36,14 @@ EPILOG = (
     "and every other one was planned), 5 cannot write output, "
     "6 --strict and a plan not certified feasible; Ctrl+C, SIGHUP and SIGTERM remove any "
     "half-written file and exit 128 + the signal (130, 129, 143); a closed stdout "
-    "(| head) exits 141 quietly.")
+    "(| head) exits 141 quietly. bgtui serve [MAP] serves the app to web browsers "
+    "(bgtui serve --help).")
+
+# Textual's web driver, which textual-serve names in the environment of each app it starts:
+# the app's stdin and stdout are then the server's pipes, not a terminal
+WEB_DRIVER = "textual.drivers.web_driver:WebDriver"
+# what ``bgtui serve`` imports that the bgtui[serve] extra installs
+SERVE_NEEDS = ("textual_serve", "aiohttp", "aiohttp_jinja2", "jinja2")
 
 
 def bundled_map(name: str = "paper_fig2.map") -> FsPath:
@@ -179,6 +191,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             with like_ctrl_c():
                 return int(reproduce_main(argv[1:]))
+        if argv[:1] == ["serve"]:
+            with like_ctrl_c():
+                return _serve(argv[1:])
         args = build_parser().parse_args(argv)
         if not args.batch:
             return _open_app(args)
@@ -219,20 +234,74 @@ def _open_app(args: argparse.Namespace) -> int:
         name = given[0].option_strings[0]
         raise CliError(Exit.USAGE, f"{name} is a --batch option; add --batch to plan headless "
                                    f"(see bgtui --help)")
-    if not all(s is not None and s.isatty() for s in (sys.stdin, sys.stdout)):
+    served = os.environ.get("TEXTUAL_DRIVER") == WEB_DRIVER
+    if not served and not all(s is not None and s.isatty() for s in (sys.stdin, sys.stdout)):
         raise CliError(Exit.USAGE, "the app needs a terminal on stdin and stdout; for a "
                                    "script or a pipe use bgtui --batch")
-    from bgtui.core.model.grid import MapError
-    from bgtui.io.maps import load_document
-
     path = args.map or str(bundled_map())
-    try:
-        doc = load_document(path)
-    except MapError as exc:
-        raise CliError(Exit.INPUT, str(exc))
+    doc = _load_map(path)
     from bgtui.tui.app import make_app
 
     make_app(doc, path).run()
+    return int(Exit.OK)
+
+
+def _load_map(path: str) -> MapDocument:
+    """The map the app opens, or the one-line error (exit 3) the app would refuse it with."""
+    from bgtui.core.model.grid import MapError
+    from bgtui.io.maps import load_document
+
+    try:
+        return load_document(path)
+    except MapError as exc:
+        raise CliError(Exit.INPUT, str(exc))
+
+
+def build_serve_parser() -> argparse.ArgumentParser:
+    p = OneLineParser(
+        prog="bgtui serve",
+        description="Serve the app to web browsers (textual-serve): each browser tab that "
+        "opens the page gets its own app on MAP, as bgtui MAP opens it in a terminal. Needs "
+        "pip install 'bgtui[serve]'.",
+        epilog="Ctrl+C, SIGTERM and SIGHUP stop the server and every app it started "
+        "(exit 130, 143, 129). Anyone who can reach the address can use the app, and "
+        "through it read and write files as you: keep the default 127.0.0.1 (and an SSH "
+        "tunnel) unless the network is yours.")
+    p.add_argument("map", nargs="?", help="map file: MovingAI .map, ROS .yaml, bgtui .json "
+                   "(default: the paper's Fig. 2 map)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to listen on (default 127.0.0.1, this machine only; "
+                   "0.0.0.0 for every network interface)")
+    p.add_argument("--port", type=_int("--port"), default=8000,
+                   help="port to listen on, 1..65535 (default 8000)")
+    return p
+
+
+def _serve(argv: Sequence[str]) -> int:
+    """``bgtui serve``: the map is checked and the extra found before anything listens."""
+    args = build_serve_parser().parse_args(list(argv))
+    if not 1 <= args.port <= 65535:
+        raise CliError(Exit.USAGE, f"--port must be in 1..65535, got {args.port}")
+    if not args.host.strip() or any(c.isspace() or not c.isprintable() for c in args.host):
+        raise CliError(Exit.USAGE, f"--host must be a host name or an address, "
+                                   f"got {args.host!r}")
+    path = args.map or str(bundled_map())
+    _load_map(path)
+    try:
+        from bgtui.serve import AppServer
+    except ImportError as exc:
+        if (exc.name or "").split(".")[0] not in SERVE_NEEDS:
+            raise
+        raise CliError(Exit.USAGE, "bgtui serve needs textual-serve: "
+                                   "pip install 'bgtui[serve]'")
+    # each session runs what `bgtui MAP` runs, with this Python, on the same file whatever
+    # the app's working folder; exec: the shell textual-serve starts becomes the app, so the
+    # process the server stops (or kills) is the app itself
+    command = "exec " + shlex.join([sys.executable, "-m", "bgtui",
+                                    str(FsPath(path).absolute())])
+    name = FsPath(path).name
+    AppServer(command, host=args.host, port=args.port, title=f"bgtui {name}",
+              label=name).run()
     return int(Exit.OK)
 
 
