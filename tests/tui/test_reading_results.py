@@ -11,6 +11,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from bgtui.core import records
 from bgtui.core.model.problem import Problem
@@ -20,7 +22,7 @@ from bgtui.tui.app import make_app
 from bgtui.tui.messages import RunFinished
 from bgtui.tui.screens.running import samples_text
 from bgtui.tui.units import METRES, units_for
-from bgtui.tui.widgets.plots import ConvergencePlot, CurvaturePlot, peak_marker
+from bgtui.tui.widgets.plots import ConvergencePlot, CurvaturePlot, min_max_thin, peak_marker
 from bgtui.tui.widgets.result import result_rows, verdict_text
 from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, set_query, settle,
                          status_text)
@@ -266,3 +268,97 @@ class TestPlots:
             text = plot.render().plain
             assert "max |k| 0.0512 1/u" in text and "arc length (u)" in text
             assert not math.isnan(y_labels(text)[0])
+
+
+class TestThinning:
+    """A long series is drawn from each braille column's lowest and highest point."""
+
+    @settings(max_examples=300, deadline=None)
+    @given(st.lists(st.tuples(st.floats(0, 1e3), st.floats(-1e3, 1e3)), min_size=1,
+                    max_size=400),
+           st.integers(1, 60))
+    def test_every_slice_keeps_its_extremes_in_order(self, pairs, columns):
+        xs = np.sort(np.array([p[0] for p in pairs]))
+        ys = np.array([p[1] for p in pairs])
+        tx, ty = min_max_thin(xs, ys, columns)
+        assert len(tx) <= max(len(xs), 2 * columns + 2)
+        # a subsequence of the series, the first and the last points included
+        idx = [i for i in range(len(xs))]
+        kept = [j for j in idx if any(xs[j] == a and ys[j] == b for a, b in zip(tx, ty))]
+        assert (tx[0], ty[0]) == (xs[0], ys[0]) and (tx[-1], ty[-1]) == (xs[-1], ys[-1])
+        assert np.all(np.diff(tx) >= 0) and len(kept) >= len(tx)
+        if len(tx) == len(xs):
+            return
+        lo, hi = xs[0], xs[-1]
+        span = hi - lo if hi > lo else 1.0
+        slices = np.minimum(((xs - lo) / span * columns).astype(int), columns - 1)
+        kept_slices = np.minimum(((tx - lo) / span * columns).astype(int), columns - 1)
+        for b in np.unique(slices):
+            assert ty[kept_slices == b].min() == ys[slices == b].min()
+            assert ty[kept_slices == b].max() == ys[slices == b].max()
+
+    def test_a_short_series_is_drawn_whole(self):
+        xs, ys = np.arange(10.0), np.arange(10.0) ** 2
+        tx, ty = min_max_thin(xs, ys, 40)
+        assert tx is xs or np.array_equal(tx, xs)
+        assert np.array_equal(ty, ys)
+
+    async def test_a_long_profile_draws_the_same_picture_from_few_points(self, paper,
+                                                                          monkeypatch):
+        """20,000 samples (a long path on a big map) and what is left of them draw the same
+        plot, from a few hundred points."""
+        s = np.linspace(0, 500, 20_000)
+        kappa = 0.09 * np.sin(s / 7) * np.cos(s / 31)
+        app = app_for(paper, PAPER_MAP, size=(120, 34))
+        async with app.run_test() as pilot:
+            plot = app.main.query_one(CurvaturePlot)
+            drawn: list[int] = []
+            original = plot.plt.plot
+
+            def counting(*args, **kw):
+                drawn.append(len(args[0]))
+                return original(*args, **kw)
+
+            monkeypatch.setattr(plot.plt, "plot", counting)
+            plot.show_profile(s, kappa, 0.1, None)
+            await pilot.pause()
+            thinned = plot.render().plain
+            assert drawn and drawn[-1] <= 2 * 2 * plot.size.width + 2
+            monkeypatch.setattr("bgtui.tui.widgets.plots.min_max_thin",
+                                lambda x, y, c: (np.asarray(x), np.asarray(y)))
+            plot.show_profile(s, kappa, 0.1, None)
+            await pilot.pause()
+            assert drawn[-1] == len(s)
+            full = plot.render().plain
+        # the same picture: every braille dot drawn in one is within a dot of one in the other
+        a, b = braille_dots(thinned), braille_dots(full)
+        assert a.sum() > 200 and a.shape == b.shape
+        assert not (a & ~grown(b)).any() and not (b & ~grown(a)).any()
+
+
+def braille_dots(text: str) -> np.ndarray:
+    """The braille dots of a rendered plot as a boolean raster (4 rows, 2 columns a cell)."""
+    lines = text.splitlines()
+    width = max(len(line) for line in lines)
+    dots = np.zeros((4 * len(lines), 2 * width), dtype=bool)
+    # bit of each dot: rows 0-2 of the left column, rows 0-2 of the right, then row 3 of both
+    where = [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1), (3, 0), (3, 1)]
+    for r, line in enumerate(lines):
+        for c, ch in enumerate(line):
+            code = ord(ch) - 0x2800
+            if 0 < code < 256:
+                for bit, (dr, dc) in enumerate(where):
+                    if code >> bit & 1:
+                        dots[4 * r + dr, 2 * c + dc] = True
+    return dots
+
+
+def grown(dots: np.ndarray) -> np.ndarray:
+    """The dots and their eight neighbours."""
+    out = dots.copy()
+    h, w = dots.shape
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            out[max(dr, 0):h + min(dr, 0), max(dc, 0):w + min(dc, 0)] |= \
+                dots[max(-dr, 0):h + min(-dr, 0), max(-dc, 0):w + min(-dc, 0)]
+    return out

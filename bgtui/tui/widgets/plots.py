@@ -7,6 +7,10 @@ along the best path against arc length (Fig. 5), its maximum marked where its va
   spaced 1-2-5 ticks (:func:`bgtui.io.svg.nice_ticks`).
 * Every label carries its unit; titles are shortened to the plot's width so they are never
   dropped, and a plot too small for a legend shows the best so far alone and says so.
+* A series longer than the plot is wide is thinned to the lowest and highest point of each
+  braille column (:func:`min_max_thin`): the same picture, but plotext draws a few hundred
+  segments instead of a whole path's samples (on a 1006x1674 map one curvature plot took
+  ~150 ms of the UI thread, long enough to hold back escape).
 
 Each widget owns its ``self.plt`` (never the global plotext module) and every series has an
 explicit colour and marker, so the series differ without colour too and snapshots are stable.
@@ -48,6 +52,31 @@ def fit_title(width: int, *titles: str) -> str:
         if len(title) <= width - 2:
             return title
     return titles[-1][:max(0, width - 2)]
+
+
+def min_max_thin(xs: np.ndarray, ys: np.ndarray,
+                 columns: int) -> tuple[np.ndarray, np.ndarray]:
+    """The points of the series ``(xs, ys)`` (``xs`` non-decreasing) that a plot ``columns``
+    pixels wide can show: in each of ``columns`` equal slices of the x range, its lowest and
+    highest point, in their order; the first and last points always. Every slice's extremes
+    are kept exactly, so the line drawn through what is left covers the same pixels' range."""
+    xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    n = len(xs)
+    if n <= 2 * columns + 2 or columns < 1:
+        return xs, ys
+    lo, hi = float(xs[0]), float(xs[-1])
+    if not hi > lo:
+        keep = np.unique([0, int(np.argmin(ys)), int(np.argmax(ys)), n - 1])
+        return xs[keep], ys[keep]
+    bucket = np.minimum(((xs - lo) / (hi - lo) * columns).astype(np.int64), columns - 1)
+    picks = [np.array([0, n - 1])]
+    for order in (np.lexsort((ys, bucket)), np.lexsort((-ys, bucket))):
+        # sorted by slice, then by value (stable: the earliest of equal values first): the
+        # first of each slice is its lowest (highest) point
+        first = np.r_[True, bucket[order][1:] != bucket[order][:-1]]
+        picks.append(order[first])
+    keep = np.unique(np.concatenate(picks))
+    return xs[keep], ys[keep]
 
 
 def peak_marker(s: np.ndarray, kappa: np.ndarray,
@@ -144,10 +173,12 @@ class ConvergencePlot(_Plot):
         top = max([hi] + [min(v, hi + 2 * span) for v in means] + [min(means, default=hi)])
         self._ticks("x", 0, max(1, gens[-1]), xcount, integer=True)
         self._ticks("y", min([lo] + means), top, ycount)
+        columns = 2 * max(1, self.size.width)  # braille: two dots a character
         for ys, label, colour, marker in reversed(others):  # the best so far on top
-            self.plt.plot(gens, ys, color=colour, marker=marker, label=label)
-        self.plt.plot(gens, best, color=BEST_COLOUR, marker="braille",
-                      label=None if small else "best so far")
+            self.plt.plot(*_lists(min_max_thin(gens, ys, columns)), color=colour,
+                          marker=marker, label=label)
+        self.plt.plot(*_lists(min_max_thin(gens, best, columns)), color=BEST_COLOUR,
+                      marker="braille", label=None if small else "best so far")
 
 
 class CurvaturePlot(_Plot):
@@ -189,10 +220,15 @@ class CurvaturePlot(_Plot):
                         value if math.isfinite(value) else 0.0) * 1.05 or 1.0
             self._ticks("y", min(-bound if limit else float(ks.min()), 0.0),
                         max(bound if limit else float(ks.max()), 0.0), max(2, height // 4))
-            self.plt.plot(xs.tolist(), ks.tolist(), color=CURVATURE_COLOUR, marker="braille")
+            self.plt.plot(*_lists(min_max_thin(xs, ks, 2 * max(1, width))),
+                          color=CURVATURE_COLOUR, marker="braille")
             if limit is not None and math.isfinite(limit):
                 for y in (limit, -limit):
                     self.plt.hline(y, color=LIMIT_COLOUR)
             if math.isfinite(value):
                 self.plt.scatter([mx], [my], color=MAX_COLOUR, marker="*")
         self.refresh()
+
+
+def _lists(series: tuple[np.ndarray, np.ndarray]) -> tuple[list[float], list[float]]:
+    return series[0].tolist(), series[1].tolist()
