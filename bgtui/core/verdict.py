@@ -48,7 +48,7 @@ class Verdict:
 
 
 #: segments judged per step of :func:`judge_steps`
-CHUNK = 400
+CHUNK = 200
 
 
 def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float | None,
