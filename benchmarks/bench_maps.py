@@ -10,6 +10,12 @@ wall time and peak RSS, the per-phase times from the export's ``planner.timings`
 plans were certified feasible, and the median and worst gap to the lower bound (which says
 whether it is exact or a relaxation). Figures, not assertions: CI machines are too noisy.
 
+The processes run with compiled bytecode, as an installed bgtui has it (pip compiles it on
+install, an editable install writes it at the first import): with PYTHONDONTWRITEBYTECODE=1,
+which some machines set, every process would compile bgtui's modules again. The bytecode goes
+to a temporary PYTHONPYCACHEPREFIX, out of the tree; the first line printed says what
+compiling every time would add to each process.
+
 Profiles: ``default`` is bgtui's defaults (a turning radius of one cell); ``robot`` is a robot
 with a radius and a turning radius: ``--clearance 2 --max-curvature 0.1`` on the 10-unit cells
 of MovingAI maps, the TurtleBot3 Burger (radius 0.105 m, turning radius 0.2 m) on the
@@ -96,7 +102,15 @@ def far_queries(map_path: Path, count: int, radius: float, seed: int = 0
     return out
 
 
-def run_batch(map_path: Path, start, goal, extra: list[str]) -> dict:
+def compiled_env(cache: str) -> dict[str, str]:
+    """This environment, with bytecode written to and read from ``cache``."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = cache
+    return env
+
+
+def run_batch(map_path: Path, start, goal, extra: list[str],
+              env: dict[str, str] | None = None) -> dict:
     """One ``bgtui --batch`` process: wall seconds, peak RSS (MB) and the export."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "p.json"
@@ -104,7 +118,7 @@ def run_batch(map_path: Path, start, goal, extra: list[str]) -> dict:
                f"{start[0]},{start[1]}", "--goal", f"{goal[0]},{goal[1]}", "--out", str(out),
                "--quiet", *extra]
         t0 = time.perf_counter()
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
         stdout, stderr = proc.stdout.read().decode(), proc.stderr.read().decode()
@@ -145,32 +159,55 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     maps = sorted(args.maps.glob("movingai/*.map")) + sorted(args.maps.glob("ros/*/*.yaml"))
     profiles = ("default", "robot") if args.profile == "both" else (args.profile,)
-    print(f"{'map':22s} {'cells':>11s} {'profile':8s} {'ok':>5s} {'gap med':>8s} "
-          f"{'gap max':>8s} {'wall med':>8s} {'wall max':>8s} {'RSS med':>7s}  "
-          "phases (median s): " + " ".join(PHASES))
-    for m in maps:
-        for prof in profiles:
-            (width, height), extra, queries = inputs_in_a_child(m, args.queries, prof)
-            runs = [run_batch(m, s, g, extra) for s, g in queries]
-            docs = [r["doc"] for r in runs if r["doc"] is not None]
-            ok = sum(bool(d["feasible"]) for d in docs)
-            gaps = [d["gap"] for d in docs if d["feasible"] and d["gap"] is not None]
-            walls = [r["wall"] for r in runs]
-            phases = [statistics.median(d["planner"]["timings"].get(p, 0.0) for d in docs)
-                      if docs else math.nan for p in PHASES]
-            kind = docs[0]["lower_bound_kind"] if docs else "-"
-            med = f"{statistics.median(gaps):.2%}" if gaps else "-"
-            worst = f"{max(gaps):.2%}" if gaps else "-"
-            print(f"{m.name:22s} {width:>5d}x{height:<5d} {prof:8s} "
-                  f"{ok:>2d}/{len(runs):<2d} {med:>8s} {worst:>8s} "
-                  f"{statistics.median(walls):7.2f}s {max(walls):7.2f}s "
-                  f"{statistics.median(r['rss'] for r in runs):6.0f}M  "
-                  + " ".join(f"{v:.2f}" for v in phases) + f"   [{kind}]")
-            for r, (s, g) in zip(runs, queries):
-                if r["doc"] is None or not r["doc"]["feasible"]:
-                    why = r["doc"]["certificate"] if r["doc"] else (r["stderr"] or ["?"])[0]
-                    print(f"    {s} -> {g}: exit {r['code']}: {why[:110]}")
+    with tempfile.TemporaryDirectory(prefix="bgtui-pyc-") as cache:
+        env = compiled_env(cache)
+        _overhead(maps[0], env)
+        print(f"{'map':22s} {'cells':>11s} {'profile':8s} {'ok':>5s} {'gap med':>8s} "
+              f"{'gap max':>8s} {'wall med':>8s} {'wall max':>8s} {'RSS med':>7s}  "
+              "phases (median s): " + " ".join(PHASES))
+        for m in maps:
+            for prof in profiles:
+                _one_map(m, prof, args.queries, env)
     return 0
+
+
+def _overhead(map_path: Path, env: dict[str, str]) -> None:
+    """The first map's farthest query as a whole process, with compiled bytecode and as this
+    environment runs it: what compiling at every start costs."""
+    _, _, queries = inputs_in_a_child(map_path, 1, "default")
+    start, goal = queries[0]
+    walls = {}
+    for label, environ in (("compiled", env), ("this environment", None)):
+        run_batch(map_path, start, goal, [], environ)                 # warm-up
+        walls[label] = statistics.median(run_batch(map_path, start, goal, [], environ)["wall"]
+                                         for _ in range(3))
+    print(f"{map_path.name} {start} -> {goal}, whole process: {walls['compiled']:.2f} s with "
+          f"compiled bytecode (as below), {walls['this environment']:.2f} s as this "
+          f"environment runs it (PYTHONDONTWRITEBYTECODE="
+          f"{os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r}; medians of 3)")
+
+
+def _one_map(m: Path, prof: str, count: int, env: dict[str, str]) -> None:
+    (width, height), extra, queries = inputs_in_a_child(m, count, prof)
+    runs = [run_batch(m, s, g, extra, env) for s, g in queries]
+    docs = [r["doc"] for r in runs if r["doc"] is not None]
+    ok = sum(bool(d["feasible"]) for d in docs)
+    gaps = [d["gap"] for d in docs if d["feasible"] and d["gap"] is not None]
+    walls = [r["wall"] for r in runs]
+    phases = [statistics.median(d["planner"]["timings"].get(p, 0.0) for d in docs)
+              if docs else math.nan for p in PHASES]
+    kind = docs[0]["lower_bound_kind"] if docs else "-"
+    med = f"{statistics.median(gaps):.2%}" if gaps else "-"
+    worst = f"{max(gaps):.2%}" if gaps else "-"
+    print(f"{m.name:22s} {width:>5d}x{height:<5d} {prof:8s} "
+          f"{ok:>2d}/{len(runs):<2d} {med:>8s} {worst:>8s} "
+          f"{statistics.median(walls):7.2f}s {max(walls):7.2f}s "
+          f"{statistics.median(r['rss'] for r in runs):6.0f}M  "
+          + " ".join(f"{v:.2f}" for v in phases) + f"   [{kind}]")
+    for r, (s, g) in zip(runs, queries):
+        if r["doc"] is None or not r["doc"]["feasible"]:
+            why = r["doc"]["certificate"] if r["doc"] else (r["stderr"] or ["?"])[0]
+            print(f"    {s} -> {g}: exit {r['code']}: {why[:110]}")
 
 
 if __name__ == "__main__":
