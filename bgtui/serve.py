@@ -13,7 +13,13 @@ with what bgtui needs on top:
 * the page points its websocket and files at the address the browser used, so it works through
   ``--host 0.0.0.0`` or an SSH tunnel (textual-serve would name the address it listens on);
 * a websocket opened by a page from another site is refused: any page a local browser shows
-  could otherwise drive the app, which reads and writes files.
+  could otherwise drive the app, which reads and writes files;
+* a request that names the server by a host name it does not know is refused (DNS
+  rebinding: a site whose name is made to resolve to this machine would otherwise be "the
+  same site" as the page). Known: IP addresses, ``localhost``, this machine's name and the
+  ``--host`` given;
+* the apps' error output, which textual-serve prints, goes to the server's stderr: stdout
+  stays empty.
 
 This module imports textual-serve (and aiohttp) at the top; ``bgtui.cli`` imports it only for
 ``bgtui serve`` and turns its absence into the one-line hint to install the extra.
@@ -24,8 +30,10 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import errno
+import ipaddress
 import re
 import signal
+import socket
 import sys
 from urllib.parse import urlsplit
 
@@ -54,6 +62,7 @@ class AppServer(Server):
         self.console = Console(stderr=True)  # textual-serve's log; stdout stays empty
         self.signum: int | None = None
         self._sessions: dict[AppService, web.WebSocketResponse] = {}
+        self.names = {"localhost", socket.gethostname().lower(), host.lower().strip("[]")}
 
     def run(self) -> None:
         """Serve until Ctrl+C (raises KeyboardInterrupt), SIGTERM or SIGHUP (raises
@@ -64,8 +73,10 @@ class AppServer(Server):
             for sig in _SIGNALS:
                 loop.add_signal_handler(sig, self._stop, sig)
         try:
-            web.run_app(self._make_app(), host=self.host, port=self.port, loop=loop,
-                        handle_signals=False, shutdown_timeout=GRACE, print=self._listening)
+            with contextlib.redirect_stdout(sys.stderr):
+                web.run_app(self._make_app(), host=self.host, port=self.port, loop=loop,
+                            handle_signals=False, shutdown_timeout=GRACE,
+                            print=self._listening)
         except (OSError, UnicodeError) as exc:  # UnicodeError: a host name too long for IDNA
             raise CliError(Exit.USAGE, self._cannot_listen(exc))
         if self.signum == signal.SIGINT:
@@ -107,7 +118,26 @@ class AppServer(Server):
         await asyncio.gather(*(self._end(service, ws)
                                for service, ws in list(self._sessions.items())))
 
+    def known_host(self, request: web.Request) -> bool:
+        """Whether the request names this server by an address or a name it knows."""
+        name = urlsplit(f"//{request.host}").hostname
+        if not name:
+            return False
+        try:
+            ipaddress.ip_address(name)
+            return True
+        except ValueError:
+            return name in self.names or name.endswith(".localhost")
+
+    def _refuse_unknown_host(self, request: web.Request) -> None:
+        if not self.known_host(request):
+            log.warning("refused a request for host %s", request.host)
+            raise web.HTTPForbidden(text=f"bgtui serve does not answer to the name "
+                                         f"{request.host!r}; use an address, localhost, or "
+                                         f"the name given with --host")
+
     async def handle_index(self, request: web.Request) -> web.StreamResponse:
+        self._refuse_unknown_host(request)
         # textual-serve builds the page's URLs from public_url, with no await in between, so
         # setting it per request cannot leak into another request's page
         self.public_url = f"{request.scheme}://{request.host}"
@@ -117,6 +147,7 @@ class AppServer(Server):
         """textual-serve's session (the same messages, the same AppService), with the origin
         checked and the session's app ended however the session ends. AppService keeps the
         app's process to itself (``_process``); bgtui waits on it and kills it if need be."""
+        self._refuse_unknown_host(request)
         origin = request.headers.get("Origin")
         if origin is not None and urlsplit(origin).netloc.lower() != request.host.lower():
             log.warning("refused a websocket from a page of %s", origin)

@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -48,8 +49,9 @@ def serving(tmp_path: Path, *argv: str, cwd: Path | None = None):
     ``apps`` (which may have outlived it) are killed."""
     port = free_port()
     err = open(tmp_path / "serve.err", "w+")
+    out = open(tmp_path / "serve.out", "w+")
     proc = subprocess.Popen([sys.executable, "-m", "bgtui", "serve", *argv, "--port", str(port)],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
+                            stdin=subprocess.DEVNULL, stdout=out, stderr=err,
                             env=env(tmp_path), cwd=cwd or tmp_path)
     apps: list[psutil.Process] = []
     try:
@@ -70,6 +72,7 @@ def serving(tmp_path: Path, *argv: str, cwd: Path | None = None):
                 app.kill()
         proc.wait(10)
         err.close()
+        out.close()
 
 
 def text_of(terminal: bytes) -> str:
@@ -109,11 +112,18 @@ def test_the_page_and_its_websocket_serve_the_app_and_sigterm_ends_every_app(tmp
         assert "<div>bgtui paper_fig2.map</div>" in page
         ws_url = re.search(r'data-session-websocket-url="([^"]+)"', page).group(1)
         assert ws_url == f"ws://127.0.0.1:{port}/ws"
-        # through a tunnel or by another name, the page's URLs are the ones the browser used
+        # through a tunnel or by another address, the page's URLs are the ones the browser used
+        for host in ("localhost:9000", "192.0.2.7:8000", "[::1]:9000"):
+            ask = urllib.request.Request(f"http://127.0.0.1:{port}/", headers={"Host": host})
+            with urllib.request.urlopen(ask, timeout=10) as r:
+                assert f'data-session-websocket-url="ws://{host}/ws"' in r.read().decode()
+        # a name the server does not know is refused: DNS rebinding makes a hostile site's
+        # name resolve here, and its page would then be "the same site" as the app's
         ask = urllib.request.Request(f"http://127.0.0.1:{port}/",
-                                     headers={"Host": "tunnel.example:9000"})
-        with urllib.request.urlopen(ask, timeout=10) as r:
-            assert 'data-session-websocket-url="ws://tunnel.example:9000/ws"' in r.read().decode()
+                                     headers={"Host": f"rebound.example:{port}"})
+        with pytest.raises(urllib.error.HTTPError) as refused_page:
+            urllib.request.urlopen(ask, timeout=10)
+        assert refused_page.value.code == 403
 
         async def browse() -> None:
             async with aiohttp.ClientSession() as http:
@@ -121,6 +131,10 @@ def test_the_page_and_its_websocket_serve_the_app_and_sigterm_ends_every_app(tmp
                 with pytest.raises(aiohttp.WSServerHandshakeError) as refused:
                     await http.ws_connect(ws_url, origin="http://elsewhere.example")
                 assert refused.value.status == 403
+                with pytest.raises(aiohttp.WSServerHandshakeError) as rebound:
+                    await http.ws_connect(ws_url, origin=f"http://rebound.example:{port}",
+                                          headers={"Host": f"rebound.example:{port}"})
+                assert rebound.value.status == 403
                 assert psutil.Process(proc.pid).children() == []
 
                 # as textual.js connects: the page's origin, the terminal's size in the URL
@@ -169,6 +183,9 @@ def test_an_app_that_cannot_start_ends_its_session(tmp_path):
         asyncio.run(browse())
         assert proc.poll() is None  # the server goes on, for the next session
         assert psutil.Process(proc.pid).children() == []
+        # the app's own error reaches the server's stderr; stdout stays empty
+        assert "gone.map: cannot read: no such file" in (tmp_path / "serve.err").read_text()
+        assert (tmp_path / "serve.out").read_text() == ""
 
 
 def test_ctrl_c_stops_the_server_with_130(tmp_path):
