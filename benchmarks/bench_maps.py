@@ -159,6 +159,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     maps = sorted(args.maps.glob("movingai/*.map")) + sorted(args.maps.glob("ros/*/*.yaml"))
     profiles = ("default", "robot") if args.profile == "both" else (args.profile,)
+    if not maps:
+        print(f"bench_maps: no movingai/*.map or ros/*/*.yaml under {args.maps}",
+              file=sys.stderr)
+        return 2
     with tempfile.TemporaryDirectory(prefix="bgtui-pyc-") as cache:
         env = compiled_env(cache)
         _overhead(maps[0], env)
@@ -175,6 +179,8 @@ def _overhead(map_path: Path, env: dict[str, str]) -> None:
     """The first map's farthest query as a whole process, with compiled bytecode and as this
     environment runs it: what compiling at every start costs."""
     _, _, queries = inputs_in_a_child(map_path, 1, "default")
+    if not queries:
+        return
     start, goal = queries[0]
     walls = {}
     for label, environ in (("compiled", env), ("this environment", None)):

@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import shlex
 import shutil
 import statistics
 import subprocess
@@ -47,12 +48,15 @@ def status(text: str) -> str:
     return lines[-2].strip() if len(lines) >= 2 else ""
 
 
-def wait_for(words: tuple[str, ...], seconds: float) -> str | None:
+def wait_for(words: tuple[str, ...], seconds: float, poll: float = 0.002) -> str | None:
+    """The status line once it holds one of ``words``; a capture every ``poll`` seconds at
+    most (each is a tmux process: back to back they would take CPU from the app)."""
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         text = status(screen())
         if any(w in text for w in words):
             return text
+        time.sleep(poll)
     return None
 
 
@@ -80,38 +84,50 @@ def main() -> int:
         (Path(config) / "bgtui").mkdir()
         (Path(config) / "bgtui" / "queries.json").write_text(json.dumps(
             {str(path): {"size": [grid.width, grid.height], "start": start, "goal": goal}}))
-        command = f"XDG_CONFIG_HOME={config} {sys.executable} -m bgtui {path}"
+        command = shlex.join(["env", f"XDG_CONFIG_HOME={config}", sys.executable, "-m",
+                              "bgtui", str(path)])
         print(f"{path.name} ({grid.width}x{grid.height}), {args.start} -> {args.goal}, "
               f"{args.trials} trials")
-        for trial in range(args.trials):
+        try:
+            for trial in range(args.trials):
+                tmux("kill-session", "-t", SESSION)
+                tmux("new-session", "-d", "-s", SESSION, "-x", "120", "-y", "34", command)
+                if wait_for(("ready",), 30) is None:
+                    print(f"  trial {trial}: the app did not open: {status(screen())!r}")
+                    continue
+                time.sleep(0.3)
+                tmux("send-keys", "-t", SESSION, "r")
+                time.sleep(0.2 + 1.4 * rng.random())
+                before = status(screen())
+                t0 = time.monotonic()
+                tmux("send-keys", "-t", SESSION, "Escape")
+                seen = wait_for(STOPPED, 5)
+                t1 = time.monotonic()
+                if seen is None:
+                    print(f"  trial {trial}: not stopped in 5 s; before escape: {before[:70]!r}")
+                    continue
+                to_stop.append(t1 - t0)
+                shown = ""
+                if "cancelling" in seen:   # the best so far, if any, is certified and shown
+                    end = wait_for(("cancelled", "done:"), 10, poll=0.005)
+                    if end is None:
+                        shown = ", best so far not shown within 10 s"
+                    elif "before any path" in end:
+                        shown = ", no path yet"
+                    else:
+                        to_best.append(time.monotonic() - t0)
+                        shown = f", best so far shown after {1000 * to_best[-1]:.0f} ms"
+                print(f"  trial {trial}: stopped after {1000 * (t1 - t0):.0f} ms{shown} "
+                      f"({before.split('  ')[0][:40]})")
+        finally:
             tmux("kill-session", "-t", SESSION)
-            tmux("new-session", "-d", "-s", SESSION, "-x", "120", "-y", "34", command)
-            if wait_for(("ready",), 30) is None:
-                print(f"  trial {trial}: the app did not open: {status(screen())!r}")
-                continue
-            time.sleep(0.3)
-            tmux("send-keys", "-t", SESSION, "r")
-            time.sleep(0.2 + 1.4 * rng.random())
-            before = status(screen())
-            t0 = time.monotonic()
-            tmux("send-keys", "-t", SESSION, "Escape")
-            seen = wait_for(STOPPED, 5)
-            t1 = time.monotonic()
-            if seen is None:
-                print(f"  trial {trial}: not stopped in 5 s; before escape: {before[:70]!r}")
-                continue
-            to_stop.append(t1 - t0)
-            while "cancelling" in status(screen()) and time.monotonic() - t1 < 10:
-                time.sleep(0.005)
-            to_best.append(time.monotonic() - t0)
-            print(f"  trial {trial}: stopped after {1000 * (t1 - t0):.0f} ms, best so far "
-                  f"shown after {1000 * to_best[-1]:.0f} ms ({before.split('  ')[0][:40]})")
-        tmux("kill-session", "-t", SESSION)
     if to_stop:
         print(f"escape -> stopped: median {1000 * statistics.median(to_stop):.0f} ms, worst "
-              f"{1000 * max(to_stop):.0f} ms (n={len(to_stop)}); -> certified best so far "
-              f"shown: median {1000 * statistics.median(to_best):.0f} ms, worst "
-              f"{1000 * max(to_best):.0f} ms")
+              f"{1000 * max(to_stop):.0f} ms (n={len(to_stop)})")
+    if to_best:
+        print(f"escape -> certified best so far shown: median "
+              f"{1000 * statistics.median(to_best):.0f} ms, worst {1000 * max(to_best):.0f} ms "
+              f"(n={len(to_best)})")
     return 0
 
 

@@ -34,7 +34,7 @@ import numpy as np
 from bgtui.core.algorithms import operators
 from bgtui.core.context import Context
 from bgtui.core.curves import bezier
-from bgtui.core.geometry.obstacles import sampled_hits
+from bgtui.core.geometry.obstacles import RasterHits
 from bgtui.core.model.grid import Grid
 from bgtui.core.records import Candidate, Phase, Step
 
@@ -59,6 +59,7 @@ class PaperGA:
         self.bits = self.grid.bits
         self.k = config.control_points
         self.occ = self.grid.padded()
+        self._hits = RasterHits(self.occ, 1.0)  # eq. 8 on the padded square, cell units
         self.start = np.array(ctx.start)
         self.goal = np.array(ctx.goal)
         t = np.linspace(0.0, 1.0, config.samples)
@@ -90,7 +91,7 @@ class PaperGA:
             a, b = ctrl[:, seg], ctrl[:, seg + 1]
             samples = a + (b - a) * frac[None, :, None]
             length = np.linalg.norm(np.diff(ctrl, axis=1), axis=2).sum(axis=1)
-        hits = sampled_hits(samples, self.occ, 1.0)
+        hits = self._hits(samples)
         return length, hits
 
     # -- the loop ---------------------------------------------------------------------------

@@ -34,32 +34,41 @@ if TYPE_CHECKING:
 _HIT_BLOCK = 8192
 
 
-def _raster_hits(points: np.ndarray, raster: np.ndarray, pixel: float) -> np.ndarray:
+class RasterHits:
     """Count points in blocked pixels of a square boolean raster or outside it.
 
     ``raster[i, j]`` covers ``[j pixel, (j+1) pixel) x [i pixel, (i+1) pixel)``; a point lands in
     pixel ``(floor(x / pixel), floor(y / pixel))``. Points outside ``[0, n pixel)^2`` (and NaN
-    coordinates) count as hits. Counts are over the second-to-last axis of ``points``.
+    coordinates) count as hits. Made once per raster (the GA asks every generation), called
+    with points of any leading shape; counts are over the second-to-last axis.
 
     Work goes in blocks of ``_HIT_BLOCK`` points so that the temporaries stay small enough to be
     reused by the allocator instead of being mapped afresh (page faults were half the time).
     """
-    n = raster.shape[0]
-    bordered = np.ones((n + 2, n + 2), dtype=bool)
-    bordered[1:-1, 1:-1] = raster
-    cells = bordered.ravel()
-    flat_pts = points.reshape(-1, 2)
-    hit = np.empty(len(flat_pts), dtype=bool)
-    weights = np.array([1.0, n + 2.0])            # (col, row) -> col + row * (n + 2)
-    for s in range(0, len(flat_pts), _HIT_BLOCK):
-        ij = np.divide(flat_pts[s:s + _HIT_BLOCK], pixel)
-        np.floor(ij, out=ij)
-        np.fmin(ij, float(n), out=ij)             # fmin / fmax send NaN to the border as well
-        np.fmax(ij, -1.0, out=ij)
-        index = ij @ weights
-        index += float(n + 3)                     # (+1, +1) into the bordered raster
-        np.take(cells, index.astype(np.intp), out=hit[s:s + _HIT_BLOCK])
-    return hit.reshape(points.shape[:-1]).sum(axis=-1)
+
+    def __init__(self, raster: np.ndarray, pixel: float) -> None:
+        n = raster.shape[0]
+        bordered = np.ones((n + 2, n + 2), dtype=bool)
+        bordered[1:-1, 1:-1] = raster
+        self.cells = bordered.ravel()
+        self.n = n
+        self.pixel = float(pixel)
+        self.weights = np.array([1.0, n + 2.0])       # (col, row) -> col + row * (n + 2)
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        n, cells, pixel = self.n, self.cells, self.pixel
+        flat_pts = points.reshape(-1, 2)
+        hit = np.empty(len(flat_pts), dtype=bool)
+        for s in range(0, len(flat_pts), _HIT_BLOCK):
+            block = flat_pts[s:s + _HIT_BLOCK]
+            # x / 1.0 is x exactly: the cell-unit GA skips the division
+            ij = np.floor(block) if pixel == 1.0 else np.floor(np.divide(block, pixel))
+            np.fmin(ij, float(n), out=ij)             # fmin / fmax send NaN to the border as well
+            np.fmax(ij, -1.0, out=ij)
+            index = ij @ self.weights
+            index += float(n + 3)                     # (+1, +1) into the bordered raster
+            np.take(cells, index.astype(np.intp), out=hit[s:s + _HIT_BLOCK])
+        return np.count_nonzero(hit.reshape(points.shape[:-1]), axis=-1)
 
 
 def sampled_hits(points: np.ndarray, occ_padded: np.ndarray, cell_size: float) -> np.ndarray:
@@ -77,8 +86,8 @@ def sampled_hits(points: np.ndarray, occ_padded: np.ndarray, cell_size: float) -
     This is a sampled test on cells: it does not see the boundary of a free cell touching an
     occupied one, nor what happens between samples. :func:`certify` is the exact test.
     """
-    return _raster_hits(np.asarray(points, dtype=float), np.asarray(occ_padded, dtype=bool),
-                        float(cell_size))
+    return RasterHits(np.asarray(occ_padded, dtype=bool), cell_size)(
+        np.asarray(points, dtype=float))
 
 
 class Obstacles:
