@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from bgtui.core.geometry import collision
 from bgtui.core.curves.bezier import Path, evaluate
 from bgtui.core.geometry.collision import Certificate, certify
-from bgtui.core.geometry.obstacles import point_clearance, sampled_hits
+from bgtui.core.geometry.obstacles import RasterHits, point_clearance, sampled_hits
 from bgtui.core.model.grid import Grid
 
 GRID = Grid.empty(4, 4).with_cells({(2, 2): True})
@@ -59,6 +59,33 @@ def test_sampled_hits_hand_checked_counts() -> None:
     ])
     assert sampled_hits(pts, occ, 10.0).tolist() == [4, 4]
     assert sampled_hits(pts, occ, 10.0).dtype.kind == "i"
+    hits = RasterHits(occ, 10.0)
+    assert hits(pts).tolist() == [4, 4]
+    assert hits.of_xy(pts[..., 0], pts[..., 1]).tolist() == [4, 4]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 6), st.sampled_from([1.0, 0.5, 10.0]), st.integers(0, 2**32 - 1),
+       st.integers(1, 5), st.integers(1, 40))
+def test_the_sampled_test_counts_alike_from_points_and_from_coordinates(side, pixel, seed,
+                                                                          curves, samples):
+    """``RasterHits(points)`` and ``RasterHits.of_xy(x, y)`` are one test: on random rasters
+    with points inside, outside, on cell edges and NaN, they count alike, and each count is
+    the number of points whose eq. 8 cell is blocked or off the raster."""
+    rng = np.random.default_rng(seed)
+    raster = rng.random((side, side)) < 0.4
+    pts = rng.uniform(-1.0, side + 1.0, (curves, samples, 2)) * pixel
+    pts[rng.random(pts.shape) < 0.2] = rng.integers(-1, side + 2) * pixel  # on edges
+    pts[rng.random(pts.shape) < 0.05] = np.nan
+    hits = RasterHits(raster, pixel)
+    counts = hits(pts)
+    assert counts.tolist() == hits.of_xy(pts[..., 0], pts[..., 1]).tolist()
+    cells = np.floor(pts / pixel)
+    with np.errstate(invalid="ignore"):
+        inside = ((cells >= 0) & (cells < side)).all(axis=-1)
+    expected = [[not inside[c, k] or raster[int(cells[c, k, 1]), int(cells[c, k, 0])]
+                 for k in range(samples)] for c in range(curves)]
+    assert counts.tolist() == [sum(row) for row in expected]
 
 
 def test_sampled_hits_outside_nan_and_batch_shape() -> None:

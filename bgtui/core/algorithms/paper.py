@@ -64,9 +64,11 @@ class PaperGA:
         self.goal = np.array(ctx.goal)
         t = np.linspace(0.0, 1.0, config.samples)
         nodes, self._gl_w = bezier.gauss_nodes()
-        # sample points and Gauss-Legendre velocities from one GEMM: (S + 64, K + 2)
+        # sample points and Gauss-Legendre velocities from one matrix, (S + 64, K + 2), applied
+        # to the x and the y coordinates of the whole population at once
         self._basis = np.vstack([bezier.bernstein(self.k + 1, t),
                                  bezier.derivative_basis(self.k + 1, nodes)])
+        self._basis_t = np.ascontiguousarray(self._basis.T)
         self._s = len(t)
         self._poly = _polyline_params(config.samples, self.k + 1)
 
@@ -83,16 +85,17 @@ class PaperGA:
     def evaluate(self, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Length (P,) and sampled infeasible-point counts (P,) of each individual's path."""
         if self.config.curve == "bezier":
-            both = bezier.apply_basis(self._basis, ctrl)
-            samples, vel = both[:, : self._s], both[:, self._s :]
-            length = np.sqrt(vel[..., 0] ** 2 + vel[..., 1] ** 2) @ self._gl_w
-        else:
-            seg, frac = self._poly
-            a, b = ctrl[:, seg], ctrl[:, seg + 1]
-            samples = a + (b - a) * frac[None, :, None]
-            length = np.linalg.norm(np.diff(ctrl, axis=1), axis=2).sum(axis=1)
-        hits = self._hits(samples)
-        return length, hits
+            # x and y apart: one GEMM each on contiguous rows, no interleaved copy
+            bt, s = self._basis_t, self._s
+            x = np.ascontiguousarray(ctrl[..., 0]) @ bt
+            y = np.ascontiguousarray(ctrl[..., 1]) @ bt
+            length = np.sqrt(x[:, s:] ** 2 + y[:, s:] ** 2) @ self._gl_w
+            return length, self._hits.of_xy(x[:, :s], y[:, :s])
+        seg, frac = self._poly
+        a, b = ctrl[:, seg], ctrl[:, seg + 1]
+        samples = a + (b - a) * frac[None, :, None]
+        length = np.linalg.norm(np.diff(ctrl, axis=1), axis=2).sum(axis=1)
+        return length, self._hits(samples)
 
     # -- the loop ---------------------------------------------------------------------------
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:

@@ -54,19 +54,6 @@ def derivative_basis(n: int, t: np.ndarray) -> np.ndarray:
     return bernstein(n - 1, t) @ diff
 
 
-def apply_basis(basis: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
-    """``basis @ ctrl`` for a batch ``ctrl`` of shape (P, n + 1, 2), as (P, S, 2).
-
-    One GEMM per coordinate, ``(P, n + 1) @ (n + 1, S)``, so the result is contiguous in the
-    layout the callers scan (much faster than einsum or a transposed copy).
-    """
-    bt = basis.T
-    out = np.empty((ctrl.shape[0], basis.shape[0], 2))
-    out[..., 0] = ctrl[..., 0] @ bt
-    out[..., 1] = ctrl[..., 1] @ bt
-    return out
-
-
 def hodograph(ctrl: np.ndarray) -> np.ndarray:
     """Control points of the derivative curve, ``n (P_(i+1) - P_i)``, shape ``(..., n, 2)``."""
     ctrl = np.asarray(ctrl, dtype=float)

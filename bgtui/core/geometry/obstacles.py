@@ -55,6 +55,21 @@ class RasterHits:
         self.pixel = float(pixel)
         self.weights = np.array([1.0, n + 2.0])       # (col, row) -> col + row * (n + 2)
 
+    def of_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The counts for points given as coordinate arrays ``x`` and ``y`` of one shape,
+        over their last axis: the same as calling with the points stacked."""
+        n, pixel = self.n, self.pixel
+        col = np.floor(x) if pixel == 1.0 else np.floor(np.divide(x, pixel))
+        row = np.floor(y) if pixel == 1.0 else np.floor(np.divide(y, pixel))
+        np.fmin(col, float(n), out=col)
+        np.fmax(col, -1.0, out=col)
+        np.fmin(row, float(n), out=row)
+        np.fmax(row, -1.0, out=row)
+        row *= self.weights[1]
+        col += row                                    # col + row * (n + 2), exact in floats
+        col += float(n + 3)
+        return np.count_nonzero(np.take(self.cells, col.astype(np.intp)), axis=-1)
+
     def __call__(self, points: np.ndarray) -> np.ndarray:
         n, cells, pixel = self.n, self.cells, self.pixel
         flat_pts = points.reshape(-1, 2)
