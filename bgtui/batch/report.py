@@ -10,7 +10,6 @@ Text, never markup).
 from __future__ import annotations
 
 import math
-import statistics
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -74,6 +73,8 @@ def _finite(v: float) -> float | None:
 
 def run_statistics(runs: list[Figures]) -> dict[str, Any]:
     """Best, median, mean and standard deviation of length over runs, as GA papers report."""
+    import statistics  # with fractions, decimal and random: only --runs > 1 needs them
+
     lengths = [r.length for r in runs]
     feas = [r.length for r in runs if r.feasible]
     out: dict[str, Any] = {
@@ -158,6 +159,8 @@ class _Tally:
                 self.gaps.append(record["gap"])
 
     def cells(self) -> list[str]:
+        import statistics
+
         planned = self.runs - self.impossible
         rate = f"{self.feasible / planned:.1%}" if planned else "-"
         return [str(self.runs), str(self.impossible), rate, _pct(_quantile(self.gaps, 0.5)),

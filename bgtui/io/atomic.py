@@ -24,7 +24,6 @@ import contextlib
 import errno
 import os
 import stat
-import tempfile
 from pathlib import Path
 
 from bgtui.io.reading import file_kind
@@ -71,9 +70,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         mode = _NEW_FILE_MODE
     tmp_name: str | None = None
     try:
-        with tempfile.NamedTemporaryFile(dir=target.parent, prefix=f".{target.name}.",
-                                         suffix=".tmp", delete=False) as tmp:
-            tmp_name = tmp.name
+        fd, tmp_name = _create_beside(target)
+        with open(fd, "wb") as tmp:
             tmp.write(data)
             tmp.flush()
             os.fsync(tmp.fileno())
@@ -85,6 +83,23 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
                 os.unlink(tmp_name)
         raise
     _fsync_directory(target.parent)
+
+
+_CREATE = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+           | getattr(os, "O_BINARY", 0))
+
+
+def _create_beside(target: Path) -> tuple[int, str]:
+    """A new file beside ``target``, ``.NAME.XXXXXXXX.tmp``, open for writing: created
+    exclusively (never someone else's file) with mode 0o600, as :mod:`tempfile` would, without
+    the ~5 ms that importing it (and shutil, random, bz2, lzma) adds to every batch."""
+    for _ in range(100):
+        name = os.path.join(target.parent, f".{target.name}.{os.urandom(4).hex()}.tmp")
+        try:
+            return os.open(name, _CREATE, 0o600), name
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "no free temporary name", str(target.parent))
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
