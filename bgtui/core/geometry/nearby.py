@@ -65,7 +65,11 @@ class LocalDistance:
     def active(self, pts: np.ndarray,
                below: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Distances (S,), the indices where the distance is below ``below`` (at most the cap),
-        and the gradients (A, 2) at just those points -- the only ones a hinge penalty sees."""
+        and the gradients (A, 2) at just those points -- the only ones a hinge penalty sees.
+
+        A distance below ``below`` is exact; one at or above it may be reported as a lower
+        bound that is itself at least ``below`` (the one-cell reach skips the points farther
+        than ``below`` from their own free cell's edges: nothing outside the cell is nearer)."""
         if self.k == 1:
             return self._eight(pts, below)
         d, g = self._general(pts)
@@ -89,11 +93,20 @@ class LocalDistance:
         # a free cell whose eight neighbours are free is a cell (the cap) from any obstacle:
         # only the others need the distances (in open maps, few of them)
         ix = np.flatnonzero((free != 255) | inside_all)
+        lx = pts[ix, 0] - col[ix] * cs
+        by = pts[ix, 1] - row[ix] * cs
+        if np.ndim(below) or below < cs:
+            # in a free cell, a point at least `below` from every edge of its cell is at least
+            # that far from anything outside the cell: its edge distance is the reported bound
+            # (in narrow corridors most points are so, and the eight candidates are the cost)
+            edge = np.minimum(np.minimum(lx, cs - lx), np.minimum(by, cs - by))
+            far = ~inside_all[ix] & (edge >= (below[ix] if np.ndim(below) else below))
+            d[ix[far]] = edge[far]
+            near = ~far
+            ix, lx, by = ix[near], lx[near], by[near]
         if not len(ix):
             return self._outside(pts, d, ix, np.empty((0, 2)))
         free, inside = free[ix], inside_all[ix]
-        lx = pts[ix, 0] - col[ix] * cs
-        by = pts[ix, 1] - row[ix] * cs
         rx = cs - lx
         ty = cs - by
         lx2, rx2, by2, ty2 = lx * lx, rx * rx, by * by, ty * ty
