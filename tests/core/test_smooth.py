@@ -98,6 +98,30 @@ class TestLocalDistance:
             assert g[order].tolist() == [[1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, -1.0],
                                          [0.0, 1.0]]
 
+    @pytest.mark.parametrize("below", [0.2, 1.5, 4.0, "per point"])
+    def test_active_is_exact_below_the_threshold_and_a_bound_above_it(self, below):
+        """With a threshold the one-cell path skips points far from their own cell's edges:
+        what is below the threshold is exact (against the general path) and active, with its
+        gradient; what is not is reported at or above the threshold and is not active."""
+        rng = np.random.default_rng(1)
+        occ = rng.random((14, 11)) < 0.35
+        fast = LocalDistance(occ, 10.0, 1)
+        pts = rng.uniform(-3, 113, (5000, 2))
+        limit = rng.uniform(0.0, 4.5, len(pts)) if below == "per point" else below
+        d, act, g = fast.active(pts, limit)
+        exact, grad = fast(pts)                      # no threshold: every distance exact
+        lim = np.broadcast_to(limit, d.shape)
+        want = np.flatnonzero(exact < np.minimum(lim, 10.0))
+        assert np.array_equal(np.sort(act), want) and len(want) > 100
+        order = np.argsort(act)
+        assert np.array_equal(d[act], exact[act])
+        assert np.array_equal(g[order], grad[act[order]])
+        rest = np.setdiff1d(np.arange(len(pts)), act)
+        assert np.all(d[rest] >= np.minimum(lim[rest], 10.0))
+        assert np.all(d[rest] <= exact[rest] + 1e-12)  # a lower bound of the true distance
+        skipped = rest[d[rest] < exact[rest] - 1e-12]
+        assert len(skipped) > 30                      # the skip is taken, not only allowed
+
     def test_fast_and_general_paths_agree(self):
         rng = np.random.default_rng(0)
         occ = rng.random((12, 9)) < 0.3
