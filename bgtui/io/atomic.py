@@ -91,8 +91,8 @@ _CREATE = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
 
 def _create_beside(target: Path) -> tuple[int, str]:
     """A new file beside ``target``, ``.NAME.XXXXXXXX.tmp``, open for writing: created
-    exclusively (never someone else's file) with mode 0o600, as :mod:`tempfile` would, without
-    the ~5 ms that importing it (and shutil, random, bz2, lzma) adds to every batch."""
+    exclusively (never someone else's file) with mode 0o600, as :mod:`tempfile` would; a
+    single plan's batch no longer imports tempfile for it."""
     for _ in range(100):
         name = os.path.join(target.parent, f".{target.name}.{os.urandom(4).hex()}.tmp")
         try:
