@@ -30,9 +30,6 @@ from bgtui.core.model.grid import Grid
 if TYPE_CHECKING:
     from bgtui.core.geometry.nearby import LocalDistance
 
-# Points per block in the sampled tests.
-_HIT_BLOCK = 8192
-
 
 class RasterHits:
     """Count points in blocked pixels of a square boolean raster or outside it.
@@ -41,9 +38,6 @@ class RasterHits:
     pixel ``(floor(x / pixel), floor(y / pixel))``. Points outside ``[0, n pixel)^2`` (and NaN
     coordinates) count as hits. Made once per raster (the GA asks every generation), called
     with points of any leading shape; counts are over the second-to-last axis.
-
-    Work goes in blocks of ``_HIT_BLOCK`` points so that the temporaries stay small enough to be
-    reused by the allocator instead of being mapped afresh (page faults were half the time).
     """
 
     def __init__(self, raster: np.ndarray, pixel: float) -> None:
@@ -53,37 +47,26 @@ class RasterHits:
         self.cells = bordered.ravel()
         self.n = n
         self.pixel = float(pixel)
-        self.weights = np.array([1.0, n + 2.0])       # (col, row) -> col + row * (n + 2)
+        self.stride = float(n + 2)                    # (col, row) -> col + row * (n + 2)
 
     def of_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """The counts for points given as coordinate arrays ``x`` and ``y`` of one shape,
         over their last axis: the same as calling with the points stacked."""
         n, pixel = self.n, self.pixel
+        # x / 1.0 is x exactly: the cell-unit GA skips the division
         col = np.floor(x) if pixel == 1.0 else np.floor(np.divide(x, pixel))
         row = np.floor(y) if pixel == 1.0 else np.floor(np.divide(y, pixel))
-        np.fmin(col, float(n), out=col)
+        np.fmin(col, float(n), out=col)               # fmin / fmax send NaN to the border too
         np.fmax(col, -1.0, out=col)
         np.fmin(row, float(n), out=row)
         np.fmax(row, -1.0, out=row)
-        row *= self.weights[1]
+        row *= self.stride
         col += row                                    # col + row * (n + 2), exact in floats
-        col += float(n + 3)
+        col += float(n + 3)                           # (+1, +1) into the bordered raster
         return np.count_nonzero(np.take(self.cells, col.astype(np.intp)), axis=-1)
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
-        n, cells, pixel = self.n, self.cells, self.pixel
-        flat_pts = points.reshape(-1, 2)
-        hit = np.empty(len(flat_pts), dtype=bool)
-        for s in range(0, len(flat_pts), _HIT_BLOCK):
-            block = flat_pts[s:s + _HIT_BLOCK]
-            # x / 1.0 is x exactly: the cell-unit GA skips the division
-            ij = np.floor(block) if pixel == 1.0 else np.floor(np.divide(block, pixel))
-            np.fmin(ij, float(n), out=ij)             # fmin / fmax send NaN to the border as well
-            np.fmax(ij, -1.0, out=ij)
-            index = ij @ self.weights
-            index += float(n + 3)                     # (+1, +1) into the bordered raster
-            np.take(cells, index.astype(np.intp), out=hit[s:s + _HIT_BLOCK])
-        return np.count_nonzero(hit.reshape(points.shape[:-1]), axis=-1)
+        return self.of_xy(points[..., 0], points[..., 1])
 
 
 def sampled_hits(points: np.ndarray, occ_padded: np.ndarray, cell_size: float) -> np.ndarray:
