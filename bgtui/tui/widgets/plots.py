@@ -128,6 +128,12 @@ class _Plot(PlotextPlot):
         (self.plt.xlim if axis == "x" else self.plt.ylim)(start, end)
         return start, end
 
+    def _thinned(self, xs, ys) -> tuple[list[float], list[float]]:
+        """The series as plotext takes it, thinned to what the plot's braille dots (two a
+        character across) can show."""
+        tx, ty = min_max_thin(xs, ys, 2 * max(1, self.size.width))
+        return tx.tolist(), ty.tolist()
+
     def _draw(self, *args) -> None:
         raise NotImplementedError
 
@@ -173,12 +179,10 @@ class ConvergencePlot(_Plot):
         top = max([hi] + [min(v, hi + 2 * span) for v in means] + [min(means, default=hi)])
         self._ticks("x", 0, max(1, gens[-1]), xcount, integer=True)
         self._ticks("y", min([lo] + means), top, ycount)
-        columns = 2 * max(1, self.size.width)  # braille: two dots a character
         for ys, label, colour, marker in reversed(others):  # the best so far on top
-            self.plt.plot(*_lists(min_max_thin(gens, ys, columns)), color=colour,
-                          marker=marker, label=label)
-        self.plt.plot(*_lists(min_max_thin(gens, best, columns)), color=BEST_COLOUR,
-                      marker="braille", label=None if small else "best so far")
+            self.plt.plot(*self._thinned(gens, ys), color=colour, marker=marker, label=label)
+        self.plt.plot(*self._thinned(gens, best), color=BEST_COLOUR, marker="braille",
+                      label=None if small else "best so far")
 
 
 class CurvaturePlot(_Plot):
@@ -220,15 +224,10 @@ class CurvaturePlot(_Plot):
                         value if math.isfinite(value) else 0.0) * 1.05 or 1.0
             self._ticks("y", min(-bound if limit else float(ks.min()), 0.0),
                         max(bound if limit else float(ks.max()), 0.0), max(2, height // 4))
-            self.plt.plot(*_lists(min_max_thin(xs, ks, 2 * max(1, width))),
-                          color=CURVATURE_COLOUR, marker="braille")
+            self.plt.plot(*self._thinned(xs, ks), color=CURVATURE_COLOUR, marker="braille")
             if limit is not None and math.isfinite(limit):
                 for y in (limit, -limit):
                     self.plt.hline(y, color=LIMIT_COLOUR)
             if math.isfinite(value):
                 self.plt.scatter([mx], [my], color=MAX_COLOUR, marker="*")
         self.refresh()
-
-
-def _lists(series: tuple[np.ndarray, np.ndarray]) -> tuple[list[float], list[float]]:
-    return series[0].tolist(), series[1].tolist()
