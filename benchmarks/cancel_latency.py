@@ -109,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {dt * 1000:7.1f} ms  {label}")
     print(f"  median step {statistics.median(s for s, _ in steps) * 1000:.1f} ms")
     runs = batch_signals(args.map, args.start, args.goal, args.signals, args.seed, cli_extra)
+    if not runs:
+        return 0
     lat = [dt for _, dt, _ in runs]
     codes = sorted({c for _, _, c in runs})
     print(f"batch Ctrl+C: {len(runs)} signals at random moments; exit after a median "
