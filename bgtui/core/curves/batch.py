@@ -185,8 +185,8 @@ def integrals(ctrl: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     return total
 
 
-def sample(segments: tuple[np.ndarray, ...], spacing: float,
-           min_per_segment: int = 8) -> dict[str, np.ndarray]:
+def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: int = 8,
+           seg_len: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Samples along the path about ``spacing`` apart: s, x, y, heading, curvature.
 
     Each piece gets ``max(min_per_segment, ceil(length / spacing) + 1)`` parameters nearly
@@ -194,7 +194,8 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float,
     piece after the first dropped (it is the previous piece's last). ``s`` is exact arc length
     (Gauss-Legendre between consecutive samples); curvature is 0 on straight pieces.
     """
-    seg_len = lengths(segments)
+    if seg_len is None:                    # a caller that has the lengths passes them
+        seg_len = lengths(segments)
     offsets = np.concatenate([[0.0], np.cumsum(seg_len)])
     counts = np.maximum(min_per_segment, np.ceil(seg_len / spacing).astype(np.int64) + 1)
     per_piece: list[dict[str, np.ndarray] | None] = [None] * len(segments)

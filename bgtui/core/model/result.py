@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bgtui.core.curves import batch
 from bgtui.core.curves.bezier import Path
 from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.model.config import PlanConfig
@@ -115,15 +116,17 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
     clear_parts, kmax, total = [], 0.0, 0.0
     for first in range(0, len(segs), CHUNK):      # a long path a few hundred pieces a step
         yield f"samples for the export ({first} pieces)"
-        piece = Path(segs[first:first + CHUNK])
-        smp = piece.sample(1.0 / 4.0)
+        chunk = segs[first:first + CHUNK]
+        seg_len = batch.lengths(chunk)
+        smp = batch.sample(chunk, 1.0 / 4.0, seg_len=seg_len)
         cut = slice(1, None) if first else slice(None)       # a join is sampled once
         for k in parts:
             parts[k].append(smp[k][cut] + (total if k == "s" else 0.0))
         yield f"clearance along the path ({first} pieces)"
         clear_parts.append(obstacles.distance(np.column_stack([smp["x"], smp["y"]])[cut])[0])
-        kmax = max(kmax, piece.max_abs_curvature())
-        total += piece.length()
+        # corners (where the curvature is unbounded) are looked for once, below
+        kmax = max(kmax, float(batch.max_abs_curvature(chunk).max(initial=0.0)))
+        total += math.fsum(seg_len.tolist())                  # as Path.length sums them
     samples = {k: np.concatenate(v) for k, v in parts.items()}
     if path_cells.first_corner() is not None:
         kmax = float("inf")
