@@ -25,6 +25,11 @@ from bgtui.core.geometry.nearby import LocalDistance
 #: Gauss-Legendre nodes per piece for the length: the pieces are short and smooth, and the
 #: reported length is computed adaptively on the final curve anyway
 GL_NODES = 8
+#: constraint samples close to their limit enter the Gauss-Newton Hessian as if they had
+#: reached it, so that a step which would push them over is modelled rather than found by
+#: trying: curvature above this share of its limit, distance within this of the clearance
+NEAR_LIMIT = 0.7
+NEAR_CLEARANCE = 0.05
 
 
 class Objective:
@@ -96,21 +101,77 @@ class Objective:
             bad |= excess > 0
         return float(short @ short), k, int(bad.sum())
 
+    def piece_values(self, q: np.ndarray, weight: float, kweight: float) -> np.ndarray:
+        """The objective piece by piece (K,): each evaluated piece's length and the penalties
+        of its samples -- what a line search that judges each stretch of the curve on its own
+        compares (:mod:`bgtui.core.algorithms.newton`)."""
+        _, v, pts, p1, p2 = self._parts(q)
+        k = len(self.pieces)
+        out = (np.hypot(v[:, 0], v[:, 1]) * self.wl).reshape(k, self.nl).sum(axis=1)
+        d, act, _ = self.clear.active(pts, self.threshold)
+        if len(act):
+            short = np.zeros(len(pts))
+            short[act] = self.threshold[act] - d[act]
+            out += weight * (short * short).reshape(k, self.nc).sum(axis=1)
+        if self.kvec is not None:
+            ex = np.maximum(np.abs(sample_curvature(p1, p2)[0]) - self.kvec, 0.0)
+            out += kweight * (ex * ex).reshape(k, self.nc).sum(axis=1)
+        return out
+
+    def value(self, q: np.ndarray, weight: float, kweight: float) -> float:
+        """The objective alone (what a line search compares)."""
+        return float(self.piece_values(q, weight, kweight).sum())
+
     def value_grad(self, q: np.ndarray, weight: float,
                    kweight: float) -> tuple[float, np.ndarray]:
+        f, g, _ = self._evaluate(q, weight, kweight, False)
+        return f, g
+
+    def value_grad_hess(self, q: np.ndarray, weight: float, kweight: float
+                        ) -> tuple[float, np.ndarray, np.ndarray]:
+        """Value, gradient (N, 2) and each evaluated piece's Gauss-Newton Hessian (K, 8, 8)
+        over its four control points (rows ``2 * a + i``: point ``a``, coordinate ``i``).
+
+        The length's Hessian is exact (``(I - t t^T) / |v|`` at each node, positive
+        semi-definite); the hinge terms keep only their Gauss-Newton part (twice the weight
+        times the outer product of the distance's or the curvature's gradient), which leaves
+        out the distance's own curvature and so never understates the clearance term's."""
+        return self._evaluate(q, weight, kweight, True)
+
+    def _evaluate(self, q: np.ndarray, weight: float, kweight: float,
+                  hess: bool) -> tuple[float, np.ndarray, np.ndarray | None]:
         y, v, pts, p1, p2 = self._parts(q)
         pieces, nl, nc = len(y), self.nl, self.nc
         gy = np.zeros_like(y)
         sp = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
         f = float(sp @ self.wl)
         gy[:, :nl] = (v * (self.wl / sp)[:, None]).reshape(pieces, nl, 2)
-        d, act, dg = self.clear.active(pts, self.threshold)
+        # Gauss-Newton: the Hessian is sum over rows of r r^T, one row per sample of each term,
+        # r = (the sample's basis row) x (a 2-vector u): u u^T is the term's 2x2 Hessian there
+        # (the length's (I - t t^T) w / |v| is rank one in the plane: u along the normal)
+        rows = None
+        if hess:
+            rows = np.zeros((pieces, nl + 2 * nc, 2))
+            root = np.sqrt(self.wl / sp)
+            rows[:, :nl] = (np.stack([-v[:, 1], v[:, 0]], axis=1) * (root / sp)[:, None]
+                            ).reshape(pieces, nl, 2)
+        if hess:   # samples near the clearance enter the Hessian too (see NEAR_CLEARANCE)
+            d, act, dg = self.clear.active(pts, self.threshold + NEAR_CLEARANCE)
+            if len(act):
+                uc = np.zeros((pieces * nc, 2))
+                uc[act] = math.sqrt(2.0 * weight) * dg
+                rows[:, nl : nl + nc] = uc.reshape(pieces, nc, 2)
+                on = d[act] < self.threshold[act]
+                act, dg = act[on], dg[on]
+        else:
+            d, act, dg = self.clear.active(pts, self.threshold)
         if len(act):
             short = self.threshold[act] - d[act]
             f += weight * float(short @ short)
             gc = np.zeros((pieces * nc, 2))
             gc[act] = (-2.0 * weight * short)[:, None] * dg
             gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
+        kgrad = None
         if self.kvec is not None:
             kap, cross, s2 = sample_curvature(p1, p2)
             ex = np.maximum(np.abs(kap) - self.kvec, 0.0)
@@ -127,11 +188,35 @@ class Objective:
                 g2[hot] = coef * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
                 gy[:, nl + nc : nl + 2 * nc] = g1.reshape(pieces, nc, 2)
                 gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
+            if hess:
+                # (see NEAR_LIMIT)
+                near = np.flatnonzero(np.abs(kap) > NEAR_LIMIT * self.kvec)
+                if len(near):
+                    c, s, a1, a2 = cross[near], s2[near], p1[near], p2[near]
+                    sg = np.sign(kap[near])[:, None]
+                    s15 = s[:, None] ** 1.5
+                    kgrad = (near, sg * (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
+                                         - 3.0 * (c / s**2.5)[:, None] * a1),
+                             sg * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15)
         gw = self.wt @ gy  # (K, 4, 2)
         g = np.zeros((self.n_ctrl, 2))
         for j in range(4):                 # pieces are distinct, so each column's rows are too
             g[self.idx[:, j]] += gw[:, j]
-        return f, g
+        if not hess:
+            return f, g, None
+        # r = basis row (4) x u (2); a curvature sample's r is the sum of its two rows' parts
+        big = self.w[:, : nl + nc, :, None] * rows[:, : nl + nc, None, :]      # (K, R, 4, 2)
+        big = big.reshape(pieces, nl + nc, 8)
+        if kgrad is not None:
+            near, dk1, dk2 = kgrad
+            w1 = self.w[:, nl + nc : nl + 2 * nc].reshape(-1, 4)[near]
+            w2 = self.w[:, nl + 2 * nc :].reshape(-1, 4)[near]
+            gk = np.zeros((pieces * nc, 8))
+            gk[near] = math.sqrt(2.0 * kweight) * (
+                w1[:, :, None] * dk1[:, None, :] + w2[:, :, None] * dk2[:, None, :]).reshape(-1, 8)
+            big = np.concatenate([big, gk.reshape(pieces, nc, 8)], axis=1)
+        h = big.transpose(0, 2, 1) @ big
+        return f, g, h
 
 
 def sample_curvature(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -20,9 +20,12 @@ points of a smooth curve -- and changes what the measurements said to change:
 * **Local refinement.** Every generation each child takes a few L-BFGS steps on the penalised
   length with the analytic gradient (Lamarckian: the improved genes are kept), and the elite
   keeps the best individual (elitism never worsens the best).
-* **Certification loop.** The best curve is judged exactly (the engine's verdict: collision,
-  clearance and curvature). If it is rejected -- a constraint can be violated between samples
-  -- the margins grow and the curve is re-polished, a few times, before anything is reported.
+* **Certification loop.** The best curve is polished by damped Gauss-Newton on a banded system
+  (:mod:`bgtui.core.algorithms.newton`: linear time in the control points, and converged where
+  L-BFGS would need hundreds of iterations on a long curve), the constraint weight raised in
+  stages, and judged exactly (the engine's verdict: collision, clearance and curvature). If it
+  is rejected -- a constraint can be violated between samples -- the margins grow and the
+  points near the violation are polished again, a few times, before anything is reported.
 * **Headings.** A start (goal) heading pins the second (second-last) control point to the ray
   along it, so the curve leaves (arrives) exactly along it; only the distance along the ray is
   free.
@@ -37,7 +40,7 @@ from collections.abc import Generator, Iterator
 
 import numpy as np
 
-from bgtui.core.algorithms import seeding
+from bgtui.core.algorithms import newton, seeding
 from bgtui.core.algorithms.layout import Layout, near, pieces_moved_by
 from bgtui.core.algorithms.objective import Objective, lbfgs_steps, sample_curvature
 from bgtui.core.context import Context
@@ -52,9 +55,9 @@ MARGINS = (0.02, 0.05, 0.1, 0.2)
 #: shares of the curvature limit the objective aims at, lowered in turn while the verdict finds
 #: the curvature too high (constraints hold at samples; the curve between them may bend more)
 K_SHARE = (0.99, 0.97, 0.94, 0.9)
-#: L-BFGS iterations of the final polish, and of each local repair after it
-POLISH_ITERS = 100
-REPAIR_ITERS = 100
+#: the final polish and each repair: Gauss-Newton tries at rising shares of the weight
+#: (a stiff penalty is reached by continuation: each stage starts where the last converged)
+NEWTON_SCHEDULE = ((1e-3, 20), (1e-1, 6), (1.0, 6))
 #: local repairs after the final polish, at most
 REPAIR_ROUNDS = 11
 #: constraint samples a piece, over the GA's: the final polish twice as many (the verdict looks
@@ -221,6 +224,23 @@ class SmoothGA:
                 return layout.unpack(stop.value[0])
             yield Phase(phase, detail)
 
+    def _newton(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
+                phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
+        """Damped Gauss-Newton (:mod:`bgtui.core.algorithms.newton`) on the free points, with
+        the same weights as :meth:`_polish`; yields ``Phase(phase, detail)`` as it goes."""
+        for share, tries in NEWTON_SCHEDULE:
+            w = weight * share
+            kweight = w / max(obj.kmax or 1.0, 1e-9) ** 2
+            search = newton.gauss_newton_steps(obj, layout, q, w, kweight, tries)
+            while True:
+                try:
+                    next(search)
+                except StopIteration as stop:
+                    q = stop.value
+                    break
+                yield Phase(phase, detail)
+        return q
+
     # -- the GA --------------------------------------------------------------------------------
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
         cfg = self.config
@@ -310,8 +330,7 @@ class SmoothGA:
             density = POLISH_DENSITY if round_ == 0 else REPAIR_DENSITY
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
                                  pieces, density * self.config.samples)
-            iters = POLISH_ITERS if round_ == 0 else REPAIR_ITERS
-            q = yield from self._polish(obj, layout, q, 1e5, iters, "polish",
+            q = yield from self._newton(obj, layout, q, 1e5, "polish",
                                         "polishing the best path")
             yield Phase("polish", "judging the polished path")
             judging = ctx.judge(q)

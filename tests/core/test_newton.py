@@ -1,0 +1,158 @@
+"""The final polish's Gauss-Newton: its Hessian, its banded system and solve, and its steps."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bgtui.core.algorithms import newton
+from bgtui.core.algorithms.layout import Layout
+from bgtui.core.algorithms.objective import Objective
+from bgtui.core.geometry.nearby import LocalDistance
+
+OPEN = np.zeros((16, 16), dtype=bool)
+BLOCKED = OPEN.copy()
+BLOCKED[6:9, 6:9] = True
+
+
+def _curve(n: int, seed: int, wiggle: float = 0.3) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    q = np.column_stack([np.linspace(1.0, 14.0, n), 5.0 + wiggle * rng.normal(size=n)])
+    q[0], q[-1] = (1.0, 5.0), (14.0, 5.0)
+    return q
+
+
+def _dense(obj: Objective, h: np.ndarray) -> np.ndarray:
+    """The (2N, 2N) Hessian over every coordinate, from the piece Hessians."""
+    n = obj.n_ctrl
+    out = np.zeros((2 * n, 2 * n))
+    for kk, k in enumerate(obj.pieces.tolist()):
+        out[2 * k : 2 * k + 8, 2 * k : 2 * k + 8] += h[kk]
+    return out
+
+
+def test_length_hessian_is_the_exact_second_derivative():
+    obj = Objective(12, LocalDistance(OPEN, 1.0, 1), 0.3, None, 8)
+    q = _curve(12, 1)
+    _, g, h = obj.value_grad_hess(q, 0.0, 0.0)
+    eps = 1e-6
+    fd = np.zeros((24, 24))
+    for v in range(24):
+        dq = np.zeros(24)
+        dq[v] = eps
+        gp = obj.value_grad(q + dq.reshape(12, 2), 0.0, 0.0)[1]
+        gm = obj.value_grad(q - dq.reshape(12, 2), 0.0, 0.0)[1]
+        fd[:, v] = ((gp - gm) / (2 * eps)).ravel()
+    assert np.abs(_dense(obj, h) - fd).max() < 1e-6
+    assert np.array_equal(g, obj.value_grad(q, 0.0, 0.0)[1])
+
+
+def test_value_gradient_and_piece_values_agree():
+    obj = Objective(20, LocalDistance(BLOCKED, 1.0, 1), 0.4, 0.8, 8)
+    q = _curve(20, 2, 1.5)
+    f, g, h = obj.value_grad_hess(q, 50.0, 7.0)
+    f2, g2 = obj.value_grad(q, 50.0, 7.0)
+    assert f == f2 and np.array_equal(g, g2)
+    assert obj.value(q, 50.0, 7.0) == pytest.approx(f, rel=1e-12)
+    assert obj.piece_values(q, 50.0, 7.0).shape == (17,)
+    # Gauss-Newton: symmetric and positive semi-definite
+    assert np.allclose(h, h.transpose(0, 2, 1))
+    assert np.linalg.eigvalsh(h).min() > -1e-9
+
+
+@pytest.mark.parametrize("headings", [(None, None), (0.3, None), (None, 1.0), (0.3, 1.0)])
+def test_block_system_is_the_hessian_over_the_layout_variables(headings, monkeypatch):
+    monkeypatch.setattr(newton, "BLOCK", 8)       # several blocks on a short curve
+    n = 40
+    obj = Objective(n, LocalDistance(BLOCKED, 1.0, 1), 0.3, 2.0, 8)
+    q = _curve(n, 3, 1.0)
+    h0, h1 = headings
+    if h0 is not None:                            # as seeded: the point on its ray, ahead
+        q[1] = q[0] + 0.8 * np.array([math.cos(h0), math.sin(h0)])
+    if h1 is not None:
+        q[-2] = q[-1] - 0.8 * np.array([math.cos(h1), math.sin(h1)])
+    layout = Layout(q, *headings)
+    system = newton._System(layout, obj.pieces)
+    _, _, h = obj.value_grad_hess(q, 100.0, 1.0)
+    d, u = system.assemble(h, q)
+    nb, m, _ = d.shape
+    full = np.zeros((nb * m, nb * m))
+    for b in range(nb):
+        full[b * m : (b + 1) * m, b * m : (b + 1) * m] = d[b]
+        if b < nb - 1:
+            full[b * m : (b + 1) * m, (b + 1) * m : (b + 2) * m] = u[b]
+            full[(b + 1) * m : (b + 2) * m, b * m : (b + 1) * m] = u[b].T
+    x0 = layout.pack(q)
+    jac = np.zeros((2 * n, len(x0)))          # d(points) / d(packed variables), numerically
+    for v in range(len(x0)):
+        dx = np.zeros(len(x0))
+        dx[v] = 1e-7
+        jac[:, v] = ((layout.unpack(x0 + dx) - layout.unpack(x0 - dx)) / 2e-7).ravel()
+    want = (jac.T @ _dense(obj, h) @ jac)[np.ix_(system.perm, system.perm)]
+    got = full[: system.nvar, : system.nvar]
+    assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max()
+
+
+@settings(max_examples=40, deadline=None)
+@given(nb=st.integers(1, 6), m=st.integers(1, 7), seed=st.integers(0, 2**32 - 1))
+def test_block_tridiagonal_solve_matches_a_dense_solve(nb, m, seed):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(nb * m, nb * m))
+    band = np.abs(np.subtract.outer(np.arange(nb * m) // m, np.arange(nb * m) // m)) <= 1
+    a = a * band
+    spd = a @ a.T * band + nb * m * np.eye(nb * m)   # symmetric, diagonally dominant
+    d = np.stack([spd[b * m : (b + 1) * m, b * m : (b + 1) * m] for b in range(nb)])
+    u = np.stack([spd[b * m : (b + 1) * m, (b + 1) * m : (b + 2) * m]
+                  for b in range(nb - 1)]) if nb > 1 else np.zeros((0, m, m))
+    r = rng.normal(size=nb * m)
+    x = newton.solve_block_tridiagonal(d, u, r)
+    assert np.allclose(spd @ x, r, atol=1e-9)
+
+
+def _run(gen):
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def test_steps_straighten_a_free_curve_to_the_chord():
+    obj = Objective(30, LocalDistance(OPEN, 1.0, 1), 0.3, None, 8)
+    q = _curve(30, 4, 0.5)
+    out = _run(newton.gauss_newton_steps(obj, Layout(q, None, None), q, 1.0, 1.0, 60))
+    assert obj.length(out) == pytest.approx(13.0, abs=1e-4)
+    assert np.array_equal(out[0], q[0]) and np.array_equal(out[-1], q[-1])
+
+
+@pytest.mark.parametrize("kmax", [None, 1.0])
+def test_steps_never_raise_the_objective_and_push_the_curve_out_of_the_block(kmax):
+    obj = Objective(30, LocalDistance(BLOCKED, 1.0, 1), 0.2, kmax, 8)
+    q = _curve(30, 5, 0.0)
+    q[:, 1] = 9.5 - np.interp(q[:, 0], [1, 7.5, 14], [0, 0.8, 0])  # dips 0.3 into the block
+    layout = Layout(q, None, None)
+    f = [obj.value(q, 1e3, 1e3)]
+    cur = q
+    for tries in (1, 2, 40, 5, 5):
+        cur = _run(newton.gauss_newton_steps(obj, layout, cur, 1e3, 1e3, tries))
+        f.append(obj.value(cur, 1e3, 1e3))
+    assert all(b <= a for a, b in zip(f, f[1:]))
+    before, after = obj.violation(q), obj.violation(cur)
+    assert before[0] > 0.1 and after[0] + after[1] < 1e-3 * (before[0] + before[1])
+    pts = obj._parts(cur)[2]                       # the constraint samples on the curve
+    over = pts[(pts[:, 0] > 6.0) & (pts[:, 0] < 9.0)]
+    assert len(over) and float(over[:, 1].min()) > 9.19   # back over the block's top
+
+
+def test_a_heading_point_stays_on_its_ray():
+    heading = math.radians(30.0)
+    obj = Objective(20, LocalDistance(OPEN, 1.0, 1), 0.3, None, 8)
+    q = _curve(20, 6, 0.4)
+    q[1] = q[0] + 0.8 * np.array([math.cos(heading), math.sin(heading)])
+    out = _run(newton.gauss_newton_steps(obj, Layout(q, heading, None), q, 1.0, 1.0, 30))
+    ray = out[1] - out[0]
+    assert abs(ray[0] * math.sin(heading) - ray[1] * math.cos(heading)) < 1e-12
+    assert ray @ np.array([math.cos(heading), math.sin(heading)]) > 0
+    assert obj.length(out) < obj.length(q)
