@@ -174,6 +174,8 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
     x = layout.pack(q)
     lam = LAMBDA0
     f, g, h = obj.value_grad_hess(q, weight, kweight)
+    yield 0                                            # the set-up was a step's worth of work
+    last = time.perf_counter()
     tries = 0
     while tries < iters:
         if not (math.isfinite(f) and np.isfinite(g).all() and np.isfinite(h).all()):
@@ -210,6 +212,9 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
             break
         done = f - fn < 1e-10 * max(1.0, abs(f))
         x, q = xn, qn
+        if time.perf_counter() - last >= tick:       # a long curve: report before the Hessian
+            yield tries
+            last = time.perf_counter()
         f, g, h = obj.value_grad_hess(q, weight, kweight)
         if done:
             break
