@@ -4,10 +4,11 @@
 
 tmux runs ``bgtui MAP`` in a 120x34 terminal, with the query remembered for the map (in a
 temporary ``$XDG_CONFIG_HOME``, so the user's own remembered queries are untouched); ``r``
-starts a plan and, after a random moment of it (seeded), escape is sent with ``tmux
-send-keys``. The figure is the time from sending escape to the screen (``capture-pane``)
-showing that the run was stopped ("cancelling: ..." or, before any path existed,
-"cancelled ..."), then to the certified best-so-far being shown. Textual holds a lone escape
+starts a plan and, after a random moment of it (seeded; uniform over the middle 90 % of a
+whole run, timed first the same way), escape is sent with ``tmux send-keys``. The figure is
+the time from sending escape to the screen (``capture-pane``) showing that the run was
+stopped ("cancelling: ..." or, before any path existed, "cancelled ..."), then to the
+certified best-so-far being shown. Textual holds a lone escape
 back about 0.1 s (it cannot yet tell it from the start of an escape sequence), and that is in
 the figure, as it is in what the user sees. Needs tmux. Figures, not assertions.
 
@@ -60,6 +61,20 @@ def wait_for(words: tuple[str, ...], seconds: float, poll: float = 0.002) -> str
     return None
 
 
+def _whole_run(command: str) -> float | None:
+    """Seconds from ``r`` to the finished run's status, as the screen shows them."""
+    tmux("kill-session", "-t", SESSION)
+    tmux("new-session", "-d", "-s", SESSION, "-x", "120", "-y", "34", command)
+    if wait_for(("ready",), 30) is None:
+        return None
+    time.sleep(0.3)
+    t0 = time.monotonic()
+    tmux("send-keys", "-t", SESSION, "r")
+    if wait_for(("done:",), 120, poll=0.01) is None:
+        return None
+    return time.monotonic() - t0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--map", type=Path, default=WAREHOUSE)
@@ -89,6 +104,12 @@ def main() -> int:
         print(f"{path.name} ({grid.width}x{grid.height}), {args.start} -> {args.goal}, "
               f"{args.trials} trials")
         try:
+            whole = _whole_run(command)
+            if whole is None:
+                print("escape_latency: a whole run did not finish in 120 s", file=sys.stderr)
+                return 1
+            print(f"a whole run takes {whole:.2f} s on screen; escape lands in "
+                  f"{0.05 * whole:.2f}..{0.95 * whole:.2f} s")
             for trial in range(args.trials):
                 tmux("kill-session", "-t", SESSION)
                 tmux("new-session", "-d", "-s", SESSION, "-x", "120", "-y", "34", command)
@@ -97,14 +118,21 @@ def main() -> int:
                     continue
                 time.sleep(0.3)
                 tmux("send-keys", "-t", SESSION, "r")
-                time.sleep(0.2 + 1.4 * rng.random())
+                time.sleep(whole * (0.05 + 0.9 * rng.random()))
                 before = status(screen())
+                if before.startswith("done:"):
+                    print(f"  trial {trial}: the run had finished before escape")
+                    continue
                 t0 = time.monotonic()
                 tmux("send-keys", "-t", SESSION, "Escape")
-                seen = wait_for(STOPPED, 5)
+                seen = wait_for((*STOPPED, "done:"), 5)
                 t1 = time.monotonic()
                 if seen is None:
                     print(f"  trial {trial}: not stopped in 5 s; before escape: {before[:70]!r}")
+                    continue
+                if seen.startswith("done:"):          # escape came in the run's last moments
+                    print(f"  trial {trial}: the run finished {1000 * (t1 - t0):.0f} ms after "
+                          f"escape, before it took effect ({before.split('  ')[0][:40]})")
                     continue
                 to_stop.append(t1 - t0)
                 shown = ""
