@@ -136,3 +136,30 @@ class TestLocalDistance:
         # depth to the free space itself (the fast one stops at the padding cell's edge)
         assert np.array_equal(d1 <= 0, d2 <= 0)
         assert np.all(d2[d2 < 0] <= d1[d2 < 0] + 1e-12)
+
+
+def test_a_rejected_newton_finish_falls_back_to_lbfgs(monkeypatch):
+    """Should the Gauss-Newton polish leave a curve the verdict rejects after every repair, the
+    finish runs again with L-BFGS from the GA's best, and its certified curve is returned."""
+    from bgtui.core.algorithms import smooth
+
+    calls = {"newton": 0, "lbfgs": 0}
+
+    def stuck(self, obj, layout, q, weight, phase, detail):   # a polish that leaves walls cut
+        calls["newton"] += 1
+        chord = np.linspace(q[0], q[-1], len(q))
+        yield smooth.Phase(phase, detail)
+        return chord
+
+    real_lbfgs = smooth.SmoothGA._lbfgs
+
+    def counted(self, *args):
+        calls["lbfgs"] += 1
+        return (yield from real_lbfgs(self, *args))
+
+    monkeypatch.setattr(smooth.SmoothGA, "_newton", stuck)
+    monkeypatch.setattr(smooth.SmoothGA, "_lbfgs", counted)
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
+    assert calls["newton"] >= 1 and calls["lbfgs"] >= 1
+    assert r.feasible and certify(r.path, PAPER).feasible

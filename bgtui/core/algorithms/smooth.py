@@ -36,7 +36,7 @@ Everything is in cell units (:mod:`bgtui.core.context`).
 from __future__ import annotations
 
 import math
-from collections.abc import Generator, Iterator
+from collections.abc import Callable, Generator, Iterator
 
 import numpy as np
 
@@ -58,6 +58,8 @@ K_SHARE = (0.99, 0.97, 0.94, 0.9)
 #: the final polish and each repair: Gauss-Newton tries at rising shares of the weight
 #: (a stiff penalty is reached by continuation: each stage starts where the last converged)
 NEWTON_SCHEDULE = ((1e-3, 20), (1e-1, 6), (1.0, 6))
+#: L-BFGS iterations a round of the fallback finish (see SmoothGA.finish)
+LBFGS_ITERS = 100
 #: local repairs after the final polish, at most
 REPAIR_ROUNDS = 11
 #: constraint samples a piece, over the GA's: the final polish twice as many (the verdict looks
@@ -313,7 +315,22 @@ class SmoothGA:
         a collision the clearance margin of those pieces grows, where it finds the curvature too
         high they aim lower, and only the points near them are polished again.
 
-        Returns the first accepted curve, or else the one judged last."""
+        The polish is Gauss-Newton; should its curve still be rejected after every repair (it
+        can settle on a near-cusp between constraint samples that the samples never see), the
+        whole finish runs again with L-BFGS from the same best, whose smaller steps take
+        another way. Returns the first accepted curve, or else the one judged last."""
+        q, feasible = yield from self._finish(best, self._newton)
+        if feasible:
+            return q
+        q2, feasible = yield from self._finish(best, self._lbfgs)
+        return q2 if feasible else q
+
+    def _lbfgs(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
+               phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
+        return (yield from self._polish(obj, layout, q, weight, LBFGS_ITERS, phase, detail))
+
+    def _finish(self, best: Candidate, polish: Callable[..., Generator[Phase, None, np.ndarray]]
+                ) -> Generator[Phase, None, tuple[np.ndarray, bool]]:
         ctx = self.ctx
         q = best.points
         n = len(q)
@@ -330,8 +347,7 @@ class SmoothGA:
             density = POLISH_DENSITY if round_ == 0 else REPAIR_DENSITY
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
                                  pieces, density * self.config.samples)
-            q = yield from self._newton(obj, layout, q, 1e5, "polish",
-                                        "polishing the best path")
+            q = yield from polish(obj, layout, q, 1e5, "polish", "polishing the best path")
             yield Phase("polish", "judging the polished path")
             judging = ctx.judge(q)
             while True:
@@ -342,7 +358,7 @@ class SmoothGA:
                     break
                 yield Phase("polish", "judging the polished path")
             if verdict.feasible:
-                return q
+                return q, True
             bad_c, bad_k = self._dense_violations(q)
             if not verdict.collision_free and verdict.collision.segment is not None:
                 bad_c = np.union1d(bad_c, [verdict.collision.segment])
@@ -359,7 +375,7 @@ class SmoothGA:
             free = near(np.concatenate([bad, bad + 3]), n, SPAN)
             layout = Layout(q, ctx.start_heading, ctx.goal_heading, free)
             pieces = pieces_moved_by(layout.free, n)
-        return q
+        return q, False
 
     def _dense_violations(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pieces that collide (decided exactly, piece by piece, for those that 24 samples
