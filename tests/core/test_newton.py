@@ -57,9 +57,65 @@ def test_value_gradient_and_piece_values_agree():
     assert f == f2 and np.array_equal(g, g2)
     assert obj.value(q, 50.0, 7.0) == pytest.approx(f, rel=1e-12)
     assert obj.piece_values(q, 50.0, 7.0).shape == (17,)
-    # Gauss-Newton: symmetric and positive semi-definite
-    assert np.allclose(h, h.transpose(0, 2, 1))
-    assert np.linalg.eigvalsh(h).min() > -1e-9
+
+
+def _residuals(obj: Objective, q: np.ndarray, weight: float, kweight: float) -> np.ndarray:
+    """The hinge terms as residuals r (objective = length + r @ r), from first principles: the
+    distance of each constraint sample and the curvature from its derivatives."""
+    from bgtui.core.algorithms.objective import sample_curvature
+    _, _, pts, p1, p2 = obj._parts(q)
+    d = obj.clear(pts)[0]
+    short = np.maximum(obj.threshold - d, 0.0)
+    kap = sample_curvature(p1, p2)[0]
+    ex = np.maximum(np.abs(kap) - obj.kvec, 0.0)
+    return np.concatenate([math.sqrt(weight) * short, math.sqrt(kweight) * ex])
+
+
+def test_hinge_hessian_is_twice_the_residual_jacobian_squared(monkeypatch):
+    """With only the violated samples in it (no look-ahead to samples near their limit), the
+    Hessian is the length's exact one plus 2 J^T J of the hinge residuals, both taken here by
+    finite differences."""
+    from bgtui.core.algorithms import objective as objective_module
+    monkeypatch.setattr(objective_module, "NEAR_LIMIT", 1.0)
+    monkeypatch.setattr(objective_module, "NEAR_CLEARANCE", 0.0)
+    n = 14
+    obj = Objective(n, LocalDistance(BLOCKED, 1.0, 1), 0.4, 0.02, 8)
+    q = _curve(n, 7, 0.0)
+    q[1:-1, 0] += 0.037          # off the cell lines, where the distance's gradient flips
+    q[:, 1] = 9.6 - np.interp(q[:, 0], [1, 7.5, 14], [0, 1.0, 0])  # into the block and bent
+    weight, kweight = 30.0, 4.0
+    r0 = _residuals(obj, q, weight, kweight)
+    assert (r0[: len(obj.threshold)] > 0).sum() > 3 and (r0[len(obj.threshold):] > 0).sum() > 3
+    eps = 1e-7
+    jac = np.zeros((len(r0), 2 * n))
+    for v in range(2 * n):
+        dq = np.zeros(2 * n)
+        dq[v] = eps
+        jac[:, v] = (_residuals(obj, q + dq.reshape(n, 2), weight, kweight)
+                     - _residuals(obj, q - dq.reshape(n, 2), weight, kweight)) / (2 * eps)
+    length_only = Objective(n, LocalDistance(OPEN, 1.0, 1), 0.0, None, 8)
+    want = _dense(length_only, length_only.value_grad_hess(q, 0.0, 0.0)[2]) + 2 * jac.T @ jac
+    got = _dense(obj, obj.value_grad_hess(q, weight, kweight)[2])
+    assert np.abs(got - want).max() <= 1e-5 * np.abs(want).max()
+
+
+def test_every_accepted_step_lowers_the_objective(monkeypatch):
+    """value_grad_hess is evaluated once at each accepted point: the objective there falls
+    strictly, step after step."""
+    obj = Objective(30, LocalDistance(BLOCKED, 1.0, 1), 0.2, 1.0, 8)
+    q = _curve(30, 5, 0.0)
+    q[:, 1] = 9.5 - np.interp(q[:, 0], [1, 7.5, 14], [0, 0.8, 0])
+    seen = []
+    real = obj.value_grad_hess
+
+    def spy(qq, w, kw):
+        seen.append(obj.value(qq, w, kw))
+        return real(qq, w, kw)
+
+    monkeypatch.setattr(obj, "value_grad_hess", spy)
+    _run(newton.gauss_newton_steps(obj, Layout(q, None, None), q, 1e3, 1e3, 40))
+    assert len(seen) > 5
+    assert all(b < a for a, b in zip(seen, seen[1:]))
 
 
 @pytest.mark.parametrize("headings", [(None, None), (0.3, None), (None, 1.0), (0.3, 1.0)])
@@ -156,3 +212,21 @@ def test_a_heading_point_stays_on_its_ray():
     assert abs(ray[0] * math.sin(heading) - ray[1] * math.cos(heading)) < 1e-12
     assert ray @ np.array([math.cos(heading), math.sin(heading)]) > 0
     assert obj.length(out) < obj.length(q)
+
+
+def test_a_heading_point_outside_the_free_set_does_not_move():
+    """A repair frees only the points near a violation; a heading's point among the others
+    keeps its place (the pieces it would bend are not evaluated), and only the free points
+    are variables."""
+    n = 20
+    heading = math.radians(20.0)
+    q = _curve(n, 8, 0.4)
+    q[1] = q[0] + 0.8 * np.array([math.cos(heading), math.sin(heading)])
+    free = np.zeros(n, dtype=bool)
+    free[8:12] = True
+    layout = Layout(q, heading, None, free)
+    assert layout.h0 is None and len(layout.pack(q)) == 8
+    moved = layout.unpack(layout.pack(q) + 0.1)
+    assert np.array_equal(moved[:8], q[:8]) and np.array_equal(moved[12:], q[12:])
+    with_it = Layout(q, heading, None, np.r_[True, True, free[2:]])
+    assert with_it.h0 is not None and len(with_it.pack(q)) == 9

@@ -15,9 +15,9 @@ import numpy as np
 
 class Layout:
     """Free variables of a control polygon: the points marked free (never the end points), with
-    a heading pinning the second (second-last) point to the ray from the start (goal) along it
-    (its log distance along the ray is the variable). Points not free keep their place in
-    ``base``."""
+    a heading pinning the second (second-last) point, if marked free, to the ray from the start
+    (goal) along it (its log distance along the ray is the variable). Points not free keep
+    their place in ``base``."""
 
     def __init__(self, base: np.ndarray, start_heading: float | None,
                  goal_heading: float | None, free: np.ndarray | None = None) -> None:
@@ -30,6 +30,13 @@ class Layout:
             [math.cos(goal_heading), math.sin(goal_heading)])
         mask = np.ones(self.n, dtype=bool) if free is None else np.asarray(free, dtype=bool).copy()
         mask[0] = mask[-1] = False
+        # a heading's point not marked free stays where it is on its ray (a repair that frees
+        # only the points near a violation must not move it: the pieces it bends are not
+        # evaluated)
+        if not mask[1]:
+            self.h0 = None
+        if not mask[-2]:
+            self.h1 = None
         if self.h0 is not None:
             mask[1] = False
         if self.h1 is not None:

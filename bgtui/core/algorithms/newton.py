@@ -192,10 +192,15 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
                 last = time.perf_counter()
             tries += 1
             dd = d.copy()
-            np.einsum("bii->bi", dd)[...] = dia0 * (1.0 + lam) + PROXIMAL
+            # the damping scales the proximal term too, so a variable the Hessian does not see
+            # (a heading's handle at its bound) also takes shorter steps as lam grows
+            np.einsum("bii->bi", dd)[...] = (dia0 + PROXIMAL) * (1.0 + lam)
             try:
                 step_v = solve_block_tridiagonal(dd, u, rhs)[: system.nvar]
             except np.linalg.LinAlgError:
+                lam *= GROW
+                continue
+            if not np.isfinite(step_v).all():
                 lam *= GROW
                 continue
             step = np.zeros_like(x)
@@ -212,10 +217,10 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
             break
         done = f - fn < 1e-10 * max(1.0, abs(f))
         x, q = xn, qn
+        if done:
+            break
         if time.perf_counter() - last >= tick:       # a long curve: report before the Hessian
             yield tries
             last = time.perf_counter()
         f, g, h = obj.value_grad_hess(q, weight, kweight)
-        if done:
-            break
     return q

@@ -103,8 +103,7 @@ class Objective:
 
     def piece_values(self, q: np.ndarray, weight: float, kweight: float) -> np.ndarray:
         """The objective piece by piece (K,): each evaluated piece's length and the penalties
-        of its samples -- what a line search that judges each stretch of the curve on its own
-        compares (:mod:`bgtui.core.algorithms.newton`)."""
+        of its samples (their sum is :meth:`value`)."""
         _, v, pts, p1, p2 = self._parts(q)
         k = len(self.pieces)
         out = (np.hypot(v[:, 0], v[:, 1]) * self.wl).reshape(k, self.nl).sum(axis=1)
