@@ -230,3 +230,19 @@ def test_a_heading_point_outside_the_free_set_does_not_move():
     assert np.array_equal(moved[:8], q[:8]) and np.array_equal(moved[12:], q[12:])
     with_it = Layout(q, heading, None, np.r_[True, True, free[2:]])
     assert with_it.h0 is not None and len(with_it.pack(q)) == 9
+
+
+@pytest.mark.parametrize("pieces", [[2, 3, 4], [1, 3, 5], [0], list(range(9))])
+def test_a_piece_subsets_gradient_is_the_sum_of_its_pieces(pieces):
+    """Contiguous subsets gather the gradient by slices, others by index: both are the sum of
+    the one-piece objectives' gradients."""
+    n = 12
+    q = _curve(n, 9, 1.2)
+    clear = LocalDistance(BLOCKED, 1.0, 1)
+    obj = Objective(n, clear, 0.4, 0.8, 8, np.array(pieces))
+    f, g = obj.value_grad(q, 40.0, 3.0)
+    parts = [Objective(n, clear, 0.4, 0.8, 8, np.array([k])).value_grad(q, 40.0, 3.0)
+             for k in pieces]
+    assert f == pytest.approx(sum(p[0] for p in parts), rel=1e-12)
+    assert np.allclose(g, sum(p[1] for p in parts), rtol=1e-12, atol=1e-12)
+    assert (obj.first is not None) == (pieces == list(range(pieces[0], pieces[-1] + 1)))

@@ -72,6 +72,9 @@ class Objective:
         self.w = basis[None] @ spline.local_extraction(n_ctrl)[self.pieces]  # (K, S, 4)
         self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
         self.idx = self.pieces[:, None] + np.arange(4)[None, :]
+        # pieces k0 .. k0 + K - 1 (the usual case): the gradient is gathered by slices
+        self.first = (int(self.pieces[0]) if k and np.array_equal(
+            self.pieces, np.arange(self.pieces[0], self.pieces[0] + k)) else None)
         self.wl = np.tile(gl_w / 2.0, k)
         self.nl, self.nc = GL_NODES, per_piece
 
@@ -199,8 +202,12 @@ class Objective:
                              sg * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15)
         gw = self.wt @ gy  # (K, 4, 2)
         g = np.zeros((self.n_ctrl, 2))
+        k0 = self.first
         for j in range(4):                 # pieces are distinct, so each column's rows are too
-            g[self.idx[:, j]] += gw[:, j]
+            if k0 is not None:
+                g[k0 + j : k0 + j + pieces] += gw[:, j]
+            else:
+                g[self.idx[:, j]] += gw[:, j]
         if not hess:
             return f, g, None
         # r = basis row (4) x u (2); a curvature sample's r is the sum of its two rows' parts
