@@ -163,10 +163,10 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
     from ``q``; yields whenever ``tick`` seconds have passed (for progress and cancelling) and
     returns the improved control points.
 
-    A step solves ``(H + lam * diag(H) + PROXIMAL) s = -g`` and is kept only if the objective
-    went down (then ``lam`` falls); otherwise ``lam`` grows and the step is solved again, so
-    each try costs one solve and one evaluation."""
-    last = time.perf_counter()
+    A step solves ``(H + P + lam * (diag(H) + P)) s = -g`` (``P`` the proximal term on the
+    diagonal) and is kept only if the objective went down (then ``lam`` falls); otherwise
+    ``lam`` grows and the step is solved again, so each try costs one solve and one
+    evaluation."""
     layout = layout.rebase(q)
     system = _System(layout, obj.pieces)
     if system.nvar == 0:
