@@ -71,6 +71,8 @@ class Planner:
         self._best_shown: Candidate | None = None
         self._result: "PlanResult | None" = None
         self._verdict: tuple[np.ndarray, Verdict] | None = None
+        self._inner: Iterator[Progress] | None = None  # the one pipeline run() drives
+        self._failed: Exception | None = None           # what ended it, if it raised
 
     # -- what the query asks, in cells --------------------------------------------------------
     def curvature_limit(self) -> tuple[float | None, str]:
@@ -94,7 +96,14 @@ class Planner:
 
     # -- the loop --------------------------------------------------------------------------
     def run(self) -> Iterator[Progress]:
-        inner = self._pipeline()
+        """The plan, a Progress at every step. A planner plans once: a later call goes on
+        from where the last one was left (after :meth:`context`, or a driver that stopped
+        early), yields nothing once the plan is done, and raises again what ended it."""
+        if self._failed is not None:
+            raise self._failed
+        if self._inner is None:
+            self._inner = self._pipeline()
+        inner = self._inner
         while True:
             t0 = time.perf_counter()
             try:
@@ -103,6 +112,10 @@ class Planner:
                 self._charge(t0)
                 self._settle_timings()
                 return
+            except Exception as exc:
+                self._charge(t0)
+                self._failed = exc
+                raise
             except BaseException:
                 self._charge(t0)
                 raise

@@ -152,3 +152,24 @@ def test_an_impossible_robot_is_refused_in_the_first_phase():
 def test_an_unknown_algorithm_is_an_error_not_the_default():
     with pytest.raises(ConfigError, match="--algorithm must be one of"):
         algorithms.lookup("astar")
+
+
+def test_a_planner_plans_once_and_a_later_run_goes_on_from_where_it_was_left():
+    cfg = PlanConfig.for_algorithm("bgtui", seed=2, **QUICK)
+    planner = Planner(Problem(ROOM, (0, 0), (9, 5)), cfg)
+    planner.context()                        # stops as soon as the algorithm's context exists
+    assert planner.history == []
+    first = planner.run_to_end()
+    assert [h.generation for h in planner.history] == [0, 1, 2]     # went on, not again
+    assert list(planner.run()) == []          # done: nothing more to plan
+    assert planner.run_to_end() is first and len(planner.history) == 3
+    fresh = Planner(Problem(ROOM, (0, 0), (9, 5)), cfg).run_to_end()
+    assert np.array_equal(first.control_points, fresh.control_points)
+
+
+def test_what_ended_a_plan_is_raised_again():
+    planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)),
+                      PlanConfig.for_algorithm("bgtui", clearance=6.0))
+    for _ in range(2):
+        with pytest.raises(PlanError, match="radius 6 does not fit"):
+            planner.run_to_end()
