@@ -152,12 +152,11 @@ class Objective:
         # r = (the sample's basis row) x (a 2-vector u): u u^T is the term's 2x2 Hessian there
         # (the length's (I - t t^T) w / |v| is rank one in the plane: u along the normal)
         rows = None
-        if hess:
+        if hess:   # samples near the clearance enter the Hessian too (see NEAR_CLEARANCE)
             rows = np.zeros((pieces, nl + 2 * nc, 2))
             root = np.sqrt(self.wl / sp)
             rows[:, :nl] = (np.stack([-v[:, 1], v[:, 0]], axis=1) * (root / sp)[:, None]
                             ).reshape(pieces, nl, 2)
-        if hess:   # samples near the clearance enter the Hessian too (see NEAR_CLEARANCE)
             d, act, dg = self.clear.active(pts, self.threshold + NEAR_CLEARANCE)
             if len(act):
                 uc = np.zeros((pieces * nc, 2))
@@ -182,24 +181,21 @@ class Objective:
                 e, c, s, a1, a2 = ex[hot], cross[hot], s2[hot], p1[hot], p2[hot]
                 f += kweight * float(e @ e)
                 coef = (2.0 * kweight * e * np.sign(kap[hot]))[:, None]
-                s15 = s[:, None] ** 1.5
+                d1, rot, s15 = _curvature_gradient(a1, a2, c, s)
                 g1 = np.zeros((pieces * nc, 2))
                 g2 = np.zeros((pieces * nc, 2))
-                g1[hot] = coef * (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
-                                  - 3.0 * (c / s**2.5)[:, None] * a1)
-                g2[hot] = coef * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15
+                g1[hot] = coef * d1
+                g2[hot] = coef * rot / s15
                 gy[:, nl + nc : nl + 2 * nc] = g1.reshape(pieces, nc, 2)
                 gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
             if hess:
                 # (see NEAR_LIMIT)
                 near = np.flatnonzero(np.abs(kap) > NEAR_LIMIT * self.kvec)
                 if len(near):
-                    c, s, a1, a2 = cross[near], s2[near], p1[near], p2[near]
+                    d1, rot, s15 = _curvature_gradient(p1[near], p2[near], cross[near],
+                                                       s2[near])
                     sg = np.sign(kap[near])[:, None]
-                    s15 = s[:, None] ** 1.5
-                    kgrad = (near, sg * (np.stack([a2[:, 1], -a2[:, 0]], axis=1) / s15
-                                         - 3.0 * (c / s**2.5)[:, None] * a1),
-                             sg * np.stack([-a1[:, 1], a1[:, 0]], axis=1) / s15)
+                    kgrad = (near, sg * d1, sg * rot / s15)
         gw = self.wt @ gy  # (K, 4, 2)
         g = np.zeros((self.n_ctrl, 2))
         k0 = self.first
@@ -223,6 +219,17 @@ class Objective:
             big = np.concatenate([big, gk.reshape(pieces, nc, 8)], axis=1)
         h = big.transpose(0, 2, 1) @ big
         return f, g, h
+
+
+def _curvature_gradient(p1: np.ndarray, p2: np.ndarray, cross: np.ndarray, s2: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The curvature's gradient at samples: with respect to the first derivative (M, 2); with
+    respect to the second, ``rot / s15`` (the rotated first derivative over the speed cubed),
+    left as its two factors so callers scale it in the order that keeps their rounding."""
+    s15 = s2[:, None] ** 1.5
+    d1 = (np.stack([p2[:, 1], -p2[:, 0]], axis=1) / s15
+          - 3.0 * (cross / s2**2.5)[:, None] * p1)
+    return d1, np.stack([-p1[:, 1], p1[:, 0]], axis=1), s15
 
 
 def sample_curvature(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
