@@ -46,6 +46,20 @@ WEB_DRIVER = "textual.drivers.web_driver:WebDriver"
 SERVE_NEEDS = ("textual_serve", "aiohttp", "aiohttp_jinja2", "jinja2")
 
 
+#: BLAS's thread-count variables. The engine's products are small (a few thousand rows), so
+#: BLAS threads only wait for each other -- and for the other ``--workers`` processes, or
+#: anything else busy on the machine: four maze-128 plans took 20.2 s on ``--workers 2`` with
+#: OpenBLAS's default threads (more than 17.6 s on one worker), 10.0 s with one thread each
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread(environ: "os._Environ[str] | dict[str, str]" = os.environ) -> None:
+    """One BLAS thread unless the user set a count; must run before numpy is imported (the
+    library reads it once, when it loads). Worker processes inherit it."""
+    for name in BLAS_THREADS:
+        environ.setdefault(name, "1")
+
+
 def bundled_map(name: str = "paper_fig2.map") -> FsPath:
     from bgtui.io.bundled import path_of
 
@@ -181,6 +195,7 @@ def _curvature(text: str) -> float | str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run bgtui with ``argv`` (default: the process's arguments); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    one_blas_thread()
     if sys.stderr is None:  # started with stderr closed: messages must not land on stdout
         sys.stderr = open(os.devnull, "w")
     from bgtui.signals import Terminated, like_ctrl_c

@@ -146,6 +146,30 @@ def test_batch_as_a_real_process_imports_no_textual(tmp_path):
     assert json.loads(Path(out).read_text())["format"] == "bgtui.path/1"
 
 
+@pytest.mark.parametrize("preset", [None, "2"])
+def test_bgtui_runs_blas_on_one_thread_unless_told(tmp_path, preset):
+    """BLAS reads its thread count once, when numpy loads: bgtui sets it before that (one
+    thread: the engine's products are small, and threads only contend with --workers), and a
+    count the user set stays."""
+    code = ("import os, sys; sys.argv = ['bgtui'] + sys.argv[1:];"
+            "from bgtui.cli import main; early = 'numpy' in sys.modules; rc = main();"
+            "print('numpy early:', early, {n: os.environ.get(n) for n in "
+            "('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')}, file=sys.stderr);"
+            "raise SystemExit(rc)")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    if preset:
+        env["OPENBLAS_NUM_THREADS"] = preset
+    p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, "--start", "0",
+                        "--goal", "15", "--algorithm", "paper", *FAST,
+                        "--out", str(tmp_path / "p.json")],
+                       capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    want = {"OPENBLAS_NUM_THREADS": preset or "1", "OMP_NUM_THREADS": "1",
+            "MKL_NUM_THREADS": "1"}
+    assert f"numpy early: False {want}" in p.stderr
+
+
 # -- issue 7: the command line as a careless user meets it ------------------------------------
 def bgtui(*argv, **kwargs):
     kwargs.setdefault("stdin", subprocess.DEVNULL)
