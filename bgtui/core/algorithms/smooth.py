@@ -50,11 +50,8 @@ from bgtui.core.geometry.hulls import hull_lower_bounds
 from bgtui.core.records import Candidate, Phase, Step
 
 #: clearance margins (cells), widened in turn where the verdict finds a collision; no wider,
-#: as in a one-cell corridor a robot of 0.2 cell has only 0.3 either side of the middle. The
-#: first is thin because a turning radius binds in a narrow corridor: on maze-128 (one-cell
-#: corridors, radius 0.2 cell, turning radius 1 cell) a first margin of 0.02 left the paths
-#: 3.88 % above the bound, 0.01 3.38 %, at the same time a plan
-MARGINS = (0.01, 0.02, 0.05, 0.1, 0.2)
+#: as in a one-cell corridor a robot of 0.2 cell has only 0.3 either side of the middle
+MARGINS = (0.02, 0.05, 0.1, 0.2)
 #: shares of the curvature limit the objective aims at, lowered in turn while the verdict finds
 #: the curvature too high (constraints hold at samples; the curve between them may bend more)
 K_SHARE = (0.99, 0.97, 0.94, 0.9)
