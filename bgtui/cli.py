@@ -24,6 +24,8 @@ from bgtui import __version__
 from bgtui.exits import CliError, Exit, OneLineParser
 
 if TYPE_CHECKING:
+    from collections.abc import MutableMapping
+
     from bgtui.io.maps import MapDocument
 
 __all__ = ["CliError", "Exit", "build_parser", "main"]
@@ -53,7 +55,7 @@ SERVE_NEEDS = ("textual_serve", "aiohttp", "aiohttp_jinja2", "jinja2")
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def one_blas_thread(environ: "os._Environ[str] | dict[str, str]" = os.environ) -> None:
+def one_blas_thread(environ: "MutableMapping[str, str]" = os.environ) -> None:
     """One BLAS thread unless the user set a count; must run before numpy is imported (the
     library reads it once, when it loads). Worker processes inherit it."""
     for name in BLAS_THREADS:
