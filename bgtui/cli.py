@@ -48,10 +48,13 @@ WEB_DRIVER = "textual.drivers.web_driver:WebDriver"
 SERVE_NEEDS = ("textual_serve", "aiohttp", "aiohttp_jinja2", "jinja2")
 
 
-#: BLAS's thread-count variables. The engine's products are small (a few thousand rows), so
-#: BLAS threads only wait for each other -- and for the other ``--workers`` processes, or
-#: anything else busy on the machine: four maze-128 plans took 20.2 s on ``--workers 2`` with
-#: OpenBLAS's default threads (more than 17.6 s on one worker), 10.0 s with one thread each
+#: BLAS's thread-count variables, set to one for a batch (and reproduce). The engine's
+#: products are small (a few thousand rows), so there BLAS threads only wait for each other --
+#: and for the other ``--workers`` processes, or anything else busy on the machine: four
+#: maze-128 plans took 20.2 s on ``--workers 2`` with OpenBLAS's default threads (more than
+#: 17.6 s on one worker), 10.0 s with one thread each. Not for the app, whose worker thread
+#: shares the process with the UI: one maze-128 plan took 9.1 s on screen with one BLAS
+#: thread, 6.3 s with the default two
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -197,13 +200,13 @@ def _curvature(text: str) -> float | str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run bgtui with ``argv`` (default: the process's arguments); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    one_blas_thread()
     if sys.stderr is None:  # started with stderr closed: messages must not land on stdout
         sys.stderr = open(os.devnull, "w")
     from bgtui.signals import Terminated, like_ctrl_c
 
     try:
         if argv[:1] == ["reproduce"]:
+            one_blas_thread()
             from bgtui.reproduce import main as reproduce_main
 
             with like_ctrl_c():
@@ -214,6 +217,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         if not args.batch:
             return _open_app(args)
+        one_blas_thread()
         from bgtui import batch
 
         with like_ctrl_c():
