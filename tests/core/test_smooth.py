@@ -163,3 +163,39 @@ def test_a_rejected_newton_finish_falls_back_to_lbfgs(monkeypatch):
     r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
     assert calls["newton"] >= 1 and calls["lbfgs"] >= 1
     assert r.feasible and certify(r.path, PAPER).feasible
+
+
+def test_every_generation_is_reported_at_the_last_generations_weight(monkeypatch):
+    """The GA's constraint weight doubles each generation; its objectives (Fig. 4, the
+    history, the result) are all taken at the last generation's weight, so that generations
+    compare. Checked on steps whose best is still infeasible, where weights tell apart."""
+    from bgtui.core.algorithms import smooth
+
+    seen = []
+    real = smooth.SmoothGA.steps
+
+    def spy(self, rng):
+        for item in real(self, rng):
+            if isinstance(item, smooth.Step):
+                viol, length, _ = self.families[self._best_family].score(item.best.points)
+                seen.append((item.best.objective, length, viol))
+            yield item
+
+    monkeypatch.setattr(smooth.SmoothGA, "steps", spy)
+    maze = load_map(path_of("maze.map"))
+    cfg = PlanConfig.for_algorithm("bgtui", seed=0, clearance=2.0, max_curvature=0.1)
+    Planner(Problem(maze, (0, 0), (maze.width - 1, maze.height - 1)), cfg).run_to_end()
+    weight = smooth.reporting_weight(cfg.penalty, smooth.SmoothGA.penalty_growth,
+                                     cfg.generations)
+    assert weight == cfg.penalty * 2.0 ** cfg.generations
+    assert len(seen) == cfg.generations + 1 and seen[0][2] > 0
+    for objective, length, viol in seen:
+        assert objective == pytest.approx(length + weight * viol, rel=1e-12)
+
+
+@pytest.mark.parametrize("penalty, generations, want", [
+    (100.0, 8, 25600.0), (100.0, 1_000_000, 1e7), (1e9, 3, 1e7), (1e-300, 1_000_000, 1e7)])
+def test_the_reporting_weight_is_the_last_generations_capped(penalty, generations, want):
+    from bgtui.core.algorithms.smooth import reporting_weight
+
+    assert reporting_weight(penalty, 2.0, generations) == pytest.approx(want)

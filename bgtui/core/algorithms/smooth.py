@@ -250,6 +250,7 @@ class SmoothGA:
         self.families = yield from self._families()
         fams = self.families
         weight = min(cfg.penalty, MAX_WEIGHT)
+        report = reporting_weight(cfg.penalty, self.penalty_growth, cfg.generations)
         sigma = 0.15
         pop: list[tuple[int, np.ndarray]] = []          # (family, control points)
         while len(pop) < cfg.population:
@@ -300,7 +301,7 @@ class SmoothGA:
                 sigma *= 0.85
             viol = np.array([s[0] for s in scores])
             lengths = np.array([s[1] for s in scores])
-            objective = lengths + weight * viol
+            objective = lengths + report * viol      # (see reporting_weight)
             i = int(min(range(len(pop)), key=lambda j: _rank_key(scores[j])))
             if best_key is None or _rank_key(scores[i]) < best_key:
                 best_key = _rank_key(scores[i])
@@ -404,6 +405,21 @@ class SmoothGA:
 
     def build_path(self, points: np.ndarray) -> bezier.Path:
         return spline.to_path(points)
+
+
+def reporting_weight(penalty: float, growth: float, generations: int) -> float:
+    """The constraint weight of the GA's last generation, at which every generation's
+    objectives are reported (Fig. 4, the history, the result's ``objective``). The weight the
+    GA works with doubles each generation, so objectives taken at it do not compare: on
+    maze-128 the best stayed at its generation-0 value while the population's best and mean
+    doubled, though the violation fell 922 -> 321 over the run."""
+    weight = min(penalty, MAX_WEIGHT)
+    for _ in range(generations):          # as the GA grows it, so the figures are its own
+        grown = min(weight * growth, MAX_WEIGHT)
+        if grown == weight:               # at the cap (within ~1,100 doublings of any start)
+            break
+        weight = grown
+    return weight
 
 
 def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:
