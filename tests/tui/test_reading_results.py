@@ -22,7 +22,8 @@ from bgtui.tui.app import make_app
 from bgtui.tui.messages import RunFinished
 from bgtui.tui.screens.running import samples_text
 from bgtui.tui.units import METRES, units_for
-from bgtui.tui.widgets.plots import ConvergencePlot, CurvaturePlot, min_max_thin, peak_marker
+from bgtui.tui.widgets.plots import (ConvergencePlot, CurvaturePlot, clip_band, min_max_thin,
+                                     peak_marker)
 from bgtui.tui.widgets.result import result_rows, verdict_text
 from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, set_query, settle,
                          status_text)
@@ -268,6 +269,36 @@ class TestPlots:
             text = plot.render().plain
             assert "max |k| 0.0512 1/u" in text and "arc length (u)" in text
             assert not math.isnan(y_labels(text)[0])
+
+
+class TestClipping:
+    """A series is cut to the plot's band before plotext draws it (plotext draws a segment
+    point by point even far outside its limits)."""
+
+    @settings(max_examples=300, deadline=None)
+    @given(st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=30),
+           st.floats(-1e3, 1e3), st.floats(1e-3, 1e3))
+    def test_inside_the_band_the_line_is_drawn_as_it_is_and_outside_stays_outside(
+            self, ys, lo, width):
+        hi = lo + width
+        xs = [float(i) for i in range(len(ys))]
+        cx, cy = clip_band(xs, ys, lo, hi)
+        tol = 1e-9 * (1 + width + abs(lo))
+        assert all(lo - width - tol <= y <= hi + width + tol for y in cy)  # short for plotext
+        assert all(b >= a for a, b in zip(cx, cx[1:]))          # left to right, as drawn
+        probe = np.linspace(0.0, xs[-1], 97)
+        line, drawn = np.interp(probe, xs, ys), np.interp(probe, cx, cy)
+        inside = (line >= lo) & (line <= hi)
+        assert np.allclose(drawn[inside], line[inside], rtol=0, atol=tol)
+        assert np.all(drawn[line > hi + tol] >= hi - tol)
+        assert np.all(drawn[line < lo - tol] <= lo + tol)
+
+    def test_a_far_mean_comes_in_to_one_band_height_and_crosses_where_the_line_does(self):
+        xs, ys = [0.0, 1.0, 2.0], [3.1e11, 2.2e7, 2.0e7]
+        cx, cy = clip_band(xs, ys, 1.9e7, 2.3e7)
+        assert (cx[0], cy[0]) == (0.0, 2.7e7)
+        assert (cx[1], cy[1]) == (pytest.approx(1.0 - 1e6 / (3.1e11 - 2.2e7)), 2.3e7)
+        assert (cx[2:], cy[2:]) == ([1.0, 2.0], [2.2e7, 2.0e7])
 
 
 class TestThinning:

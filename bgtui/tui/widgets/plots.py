@@ -79,6 +79,28 @@ def min_max_thin(xs: np.ndarray, ys: np.ndarray,
     return xs[keep], ys[keep]
 
 
+def clip_band(xs: Sequence[float], ys: Sequence[float], lo: float,
+              hi: float) -> tuple[list[float], list[float]]:
+    """The polyline ``(xs, ys)`` as drawn in the band ``lo <= y <= hi``: where a segment crosses
+    an edge the crossing point is added, and a vertex farther than the band's height outside
+    it moves in to that distance, so what is drawn inside the band is the line itself and
+    what is outside stays outside. plotext draws a segment point by point, also outside its
+    limits: a mean 10^4 plot heights above the view took it ~0.5 s a frame."""
+    reach = hi - lo
+    out_x: list[float] = []
+    out_y: list[float] = []
+    for i, (x, y) in enumerate(zip(xs, ys)):
+        if i and math.isfinite(y) and math.isfinite(ys[i - 1]):
+            px, py = xs[i - 1], ys[i - 1]
+            for t, edge in sorted(((edge - py) / (y - py), edge) for edge in (lo, hi)
+                                  if (py - edge) * (y - edge) < 0):
+                out_x.append(px + t * (x - px))
+                out_y.append(edge)
+        out_x.append(x)
+        out_y.append(min(max(y, lo - reach), hi + reach) if math.isfinite(y) else y)
+    return out_x, out_y
+
+
 def peak_marker(s: np.ndarray, kappa: np.ndarray,
                 peak: float | None) -> tuple[float, float, float]:
     """Where Fig. 5's max marker goes and the value its label gives: at the sample of largest
@@ -178,11 +200,12 @@ class ConvergencePlot(_Plot):
         # label a series with no point in view)
         top = max([hi] + [min(v, hi + 2 * span) for v in means] + [min(means, default=hi)])
         self._ticks("x", 0, max(1, gens[-1]), xcount, integer=True)
-        self._ticks("y", min([lo] + means), top, ycount)
+        bottom, ceiling = self._ticks("y", min([lo] + means), top, ycount)
         for ys, label, colour, marker in reversed(others):  # the best so far on top
-            self.plt.plot(*self._thinned(gens, ys), color=colour, marker=marker, label=label)
-        self.plt.plot(*self._thinned(gens, best), color=BEST_COLOUR, marker="braille",
-                      label=None if small else "best so far")
+            self.plt.plot(*clip_band(*self._thinned(gens, ys), bottom, ceiling), color=colour,
+                          marker=marker, label=label)
+        self.plt.plot(*clip_band(*self._thinned(gens, best), bottom, ceiling),
+                      color=BEST_COLOUR, marker="braille", label=None if small else "best so far")
 
 
 class CurvaturePlot(_Plot):
