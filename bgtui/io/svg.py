@@ -350,7 +350,9 @@ def _tick_label(v: float, step: float) -> str:
 
 @dataclass(frozen=True)
 class Series:
-    """One line of a chart; non-finite points are skipped and break the line."""
+    """One line of a chart; non-finite points are skipped and break the line. A series that
+    does not ``bound`` the axes is cut off at the plot's edge where it goes farther than twice
+    the other series' range above or below them (its lowest point always shows)."""
 
     x: Sequence[float]
     y: Sequence[float]
@@ -359,6 +361,7 @@ class Series:
     width: float = 2.0
     opacity: float = 1.0
     dash: str = ""
+    bound: bool = True
 
 
 @dataclass(frozen=True)
@@ -382,6 +385,10 @@ class Marker:
     color: str = "#000"
 
 
+#: the plot area's clip path, for the series that do not bound the axes
+CLIP_ID = "bgtui-plot-area"
+
+
 def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
                y_label: str = "", guides: Sequence[Guide] = (), markers: Sequence[Marker] = (),
                x_include: Sequence[float] = (), y_include: Sequence[float] = (),
@@ -396,12 +403,19 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
     xs: list[float] = [float(v) for v in x_include if math.isfinite(v)]
     ys: list[float] = [float(v) for v in y_include if math.isfinite(v)]
     has_data = False
+    loose: list[float] = []
     for s in series:
         x, y = _xy(s)
         ok = _finite(x) & _finite(y)
         xs += x[ok].tolist()
-        ys += y[ok].tolist()
+        (ys if s.bound else loose).extend(y[ok].tolist())
         has_data = has_data or bool(ok.any())
+    if loose and ys:        # within twice the bounding series' range, the lowest point always
+        lo, hi = min(ys), max(ys)
+        span = max(hi - lo, 1e-9 * max(1.0, abs(hi)))
+        ys += [min(loose), min(max(loose), hi + 2 * span), max(min(loose), lo - 2 * span)]
+    else:
+        ys += loose
     xs += [m.x for m in markers if math.isfinite(m.x) and math.isfinite(m.y)]
     ys += [m.y for m in markers if math.isfinite(m.x) and math.isfinite(m.y)]
     xs += [g.value for g in guides if g.axis == "x" and math.isfinite(g.value)]
@@ -464,6 +478,9 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
             out.append(f'<text x="{_fmt(lx)}" y="{_fmt(ly)}" text-anchor="{anchor}" '
                        f'font-size="11" fill="{g.color}" {FONT}>{escape(g.label)}</text>')
 
+    if not all(s.bound for s in series):
+        out.append(f'<clipPath id="{CLIP_ID}"><rect x="{_fmt(left)}" y="{_fmt(top)}" '
+                   f'width="{_fmt(pw)}" height="{_fmt(ph)}"/></clipPath>')
     for s in series:
         x, y = _xy(s)
         n = len(x)
@@ -488,7 +505,8 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
                 d.append("M" + " ".join(f"{_fmt(sx(a))},{_fmt(sy(b))}"
                                         for a, b in zip(x[i:j], y[i:j], strict=True)))
             i = j
-        out.append('<g class="series">')
+        out.append('<g class="series">' if s.bound else
+                   f'<g class="series" clip-path="url(#{CLIP_ID})">')
         if d:
             out.append(f'<path d="{"".join(d)}" fill="none" {style} stroke-linejoin="round"/>')
         out.extend(dots)
@@ -540,7 +558,8 @@ def _xy(s: Series) -> tuple[np.ndarray, np.ndarray]:
 def convergence_svg(result: Any) -> str:
     """Fig. 4: the best objective so far per generation, and the population's mean objective as
     a lighter second line; the generation at which the final best was first reached is marked.
-    """
+    A mean far above the best (a first generation of wild guesses) is cut off at the top, as
+    in the app, so that it does not flatten the best."""
     rows = tuple(result.history)
     gens = [float(r.generation) for r in rows]
     best = [float(r.best) for r in rows]
@@ -556,7 +575,7 @@ def convergence_svg(result: Any) -> str:
     one = (min(gens), min(gens) + 1.0) if len(gens) == 1 else ()  # a lone generation: 0..1
     return line_chart(
         [Series(gens, best, "best objective", RED, 2.0),
-         Series(gens, mean, "population mean", BLUE, 1.5, opacity=0.45)],
+         Series(gens, mean, "population mean", BLUE, 1.5, opacity=0.45, bound=False)],
         title="Optimum objective function value per generation", x_label="generation",
         y_label="objective (length + penalty)", markers=markers, x_integer=True,
         x_include=one)

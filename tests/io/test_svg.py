@@ -275,6 +275,23 @@ def test_convergence_chart_puts_best_below_mean():
     assert "generation" in labels and "best objective" in labels and "population mean" in labels
 
 
+def test_a_far_mean_is_cut_off_and_does_not_flatten_the_best():
+    """maze-128's first generation: a mean 10^4 times the best. The best keeps the plot's
+    height; the mean is drawn clipped to the plot area."""
+    rows = [HistoryRow(0, 2.1e7, 2.1e7, 3.1e11, 0.0)] + [
+        HistoryRow(g, 2.1e7 * 0.9 ** g, 2.1e7 * 0.9 ** g, 2.2e7 * 0.9 ** g, 0.0)
+        for g in range(1, 9)]
+    root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC), history=tuple(rows))))
+    groups = root.findall(".//s:g[@class='series']", NS)
+    assert "clip-path" not in groups[0].attrib
+    assert groups[1].attrib["clip-path"] == f"url(#{svg.CLIP_ID})"
+    clip = root.find(f".//s:clipPath[@id='{svg.CLIP_ID}']/s:rect", NS)
+    axes = root.find(".//s:rect[@class='axes']", NS)
+    assert all(clip.attrib[k] == axes.attrib[k] for k in ("x", "y", "width", "height"))
+    best = np.array(numbers(groups[0].find("s:path", NS).attrib["d"])).reshape(-1, 2)[:, 1]
+    assert np.ptp(best) >= float(axes.attrib["height"]) / 5   # was under 0.1 px: flat
+
+
 def test_empty_history_draws_empty_axes():
     root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC), history=())))
     assert "no data" in [t.text for t in root.iter(f"{{{svg.SVG_NS}}}text")]
