@@ -271,6 +271,33 @@ class TestPlots:
             assert not math.isnan(y_labels(text)[0])
 
 
+    @pytest.mark.parametrize("width", range(14, 61, 3))
+    async def test_fig5_shows_the_longest_title_plotext_has_room_for(self, width):
+        """plotext centres a title on the canvas and drops one that runs past the plot's edge:
+        at 60x20 a peak of 0.0999 (a digit more than 0.142) left Fig. 5 with no title. The
+        title shown is the longest candidate plotext draws; every longer one it drops."""
+        from textual.app import App
+
+        class One(App):
+            def compose(self):
+                yield CurvaturePlot()
+
+        app = One()
+        async with app.run_test(size=(width, 9)) as pilot:
+            plot = app.query_one(CurvaturePlot)
+            s = np.linspace(0, 9000, 3000)
+            plot.show_profile(s, 0.099 * np.sin(s / 30), 0.1, 0.0999)
+            await pilot.pause()
+            first = plot.render().plain.splitlines()[0]
+            titles = ["Fig. 5: curvature max |k| 0.0999 1/u", "Fig. 5 max |k| 0.0999 1/u",
+                      "Fig. 5 curvature (1/u)", "Fig. 5"]
+            shown = next((t for t in titles if f" {t} " in f" {first} "), first.strip())
+            assert shown in titles or (shown and "Fig. 5".startswith(shown))  # cut when tiny
+            for longer in titles[: titles.index(shown)] if shown in titles else titles:
+                plot.plt.title(longer)
+                assert longer not in plot.render().plain.splitlines()[0]
+
+
 class TestClipping:
     """A series is cut to the plot's band before plotext draws it (plotext draws a segment
     point by point even far outside its limits)."""

@@ -46,12 +46,24 @@ def tick_labels(ticks: Sequence[float], step: float) -> list[str]:
     return [f"{t:.{decimals}f}" for t in ticks]
 
 
-def fit_title(width: int, *titles: str) -> str:
-    """The first of ``titles`` (longest first) that fits ``width`` columns."""
+def fit_title(width: int, left: int, *titles: str) -> str:
+    """The first of ``titles`` (longest first) that plotext shows on a framed plot ``width``
+    columns wide whose canvas starts at column ``left`` (the y labels and the axis): it centres
+    a title on the canvas, not on the plot, and drops one that would run past the plot's edge
+    (at 60x20 Fig. 5 lost its title when the curvature gained a digit)."""
+    centre = left + max(0, width - left - 1) // 2
+
+    def shown(title: str) -> bool:
+        start = centre - len(title) // 2
+        return start >= 0 and start + len(title) <= width
+
     for title in titles:
-        if len(title) <= width - 2:
+        if shown(title):
             return title
-    return titles[-1][:max(0, width - 2)]
+    last = titles[-1]
+    while last and not shown(last):
+        last = last[:-1]
+    return last
 
 
 def min_max_thin(xs: np.ndarray, ys: np.ndarray,
@@ -127,12 +139,16 @@ class _Plot(PlotextPlot):
     def on_resize(self) -> None:
         self._draw(*self._args)  # titles and ticks follow the size
 
-    def _frame(self, title: str, xlabel: str) -> None:
+    def _frame(self, xlabel: str) -> None:
         plt = self.plt
         plt.clear_figure()
-        plt.title(title)
         plt.xlabel(xlabel)
         plt.frame(True)
+        self._left = 1  # the canvas's first column: the y axis, after any y labels
+
+    def _title(self, *titles: str) -> None:
+        """The first of ``titles`` that plotext will show (set after the y ticks)."""
+        self.plt.title(fit_title(self.size.width, self._left, *titles))
 
     def _ticks(self, axis: str, lo: float, hi: float, count: int,
                integer: bool = False) -> tuple[float, float]:
@@ -146,6 +162,8 @@ class _Plot(PlotextPlot):
             start, end = lo, hi
             ticks = [t for t in ticks if lo - 1e-9 <= t <= hi + 1e-9]
         labels = tick_labels(ticks, step)
+        if axis == "y":
+            self._left = max(map(len, labels), default=0) + 1
         (self.plt.xticks if axis == "x" else self.plt.yticks)(ticks, labels)
         (self.plt.xlim if axis == "x" else self.plt.ylim)(start, end)
         return start, end
@@ -175,11 +193,10 @@ class ConvergencePlot(_Plot):
         last = f" {history[-1].best:.2f}" if history else ""
         small = height < LEGEND_LINES
         what = "best so far" if small else "objective"
-        title = fit_title(width, f"Fig. 4: {what}{last}", f"Fig. 4 {what}{last}",
-                          f"Fig. 4{last}", "Fig. 4")
-        self._frame(title, "generation")
+        self._frame("generation")
         if history:
             self._series(history, small, max(4, width // 10), max(2, height // 4))
+        self._title(f"Fig. 4: {what}{last}", f"Fig. 4 {what}{last}", f"Fig. 4{last}", "Fig. 4")
         self.refresh()
 
     def _series(self, history: tuple[HistoryRow, ...], small: bool, xcount: int,
@@ -238,9 +255,7 @@ class CurvaturePlot(_Plot):
             mx, my, value = peak_marker(xs, ks, peak)
             shown = (f" max |k| {value:.3g} {u.curvature}" if math.isfinite(value)
                      else " max |k| inf (cusp)")
-        title = fit_title(width, f"Fig. 5: curvature{shown}", f"Fig. 5{shown}",
-                          f"Fig. 5 curvature ({u.curvature})", "Fig. 5")
-        self._frame(title, f"arc length ({u.length})")
+        self._frame(f"arc length ({u.length})")
         if points is not None:
             self._ticks("x", 0.0, max(float(xs[-1]), 1e-9), max(4, width // 10))
             bound = max(float(np.max(np.abs(ks))), limit or 0.0,
@@ -253,4 +268,6 @@ class CurvaturePlot(_Plot):
                     self.plt.hline(y, color=LIMIT_COLOUR)
             if math.isfinite(value):
                 self.plt.scatter([mx], [my], color=MAX_COLOUR, marker="*")
+        self._title(f"Fig. 5: curvature{shown}", f"Fig. 5{shown}",
+                    f"Fig. 5 curvature ({u.curvature})", "Fig. 5")
         self.refresh()
