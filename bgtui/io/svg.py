@@ -305,6 +305,17 @@ def plan_svg(result: Any, *, hull: bool = True, title: str | None = None) -> str
 
 
 # -- charts -----------------------------------------------------------------------------------
+def loose_extent(lo: float, hi: float, loose: Sequence[float]) -> tuple[float, float]:
+    """The y range for series spanning ``[lo, hi]`` and a series ``loose`` that may be cut off
+    at the top (Fig. 4's mean, 10^4 times the best in a first generation of wild guesses): the
+    axis reaches at most twice the range above ``hi``, and always the loose series' lowest
+    point (so that some of it shows). ``loose`` holds finite values."""
+    if not loose:
+        return lo, hi
+    span = max(hi - lo, 1e-9 * max(1.0, abs(hi)))
+    return min(lo, min(loose)), max(hi, min(max(loose), hi + 2 * span), min(loose))
+
+
 def nice_ticks(lo: float, hi: float, count: int = 6, integer: bool = False
                ) -> tuple[float, float, float, list[float]]:
     """Axis ``(start, end, step, ticks)`` covering ``[lo, hi]`` with a 1, 2 or 5 x 10^k step
@@ -351,8 +362,7 @@ def _tick_label(v: float, step: float) -> str:
 @dataclass(frozen=True)
 class Series:
     """One line of a chart; non-finite points are skipped and break the line. A series that
-    does not ``bound`` the axes is cut off at the plot's edge where it goes farther than twice
-    the other series' range above or below them (its lowest point always shows)."""
+    does not ``bound`` the axes is cut off at the plot's top edge as :func:`loose_extent` says."""
 
     x: Sequence[float]
     y: Sequence[float]
@@ -410,10 +420,8 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
         xs += x[ok].tolist()
         (ys if s.bound else loose).extend(y[ok].tolist())
         has_data = has_data or bool(ok.any())
-    if loose and ys:        # within twice the bounding series' range, the lowest point always
-        lo, hi = min(ys), max(ys)
-        span = max(hi - lo, 1e-9 * max(1.0, abs(hi)))
-        ys += [min(loose), min(max(loose), hi + 2 * span), max(min(loose), lo - 2 * span)]
+    if loose and ys:
+        ys += list(loose_extent(min(ys), max(ys), loose))
     else:
         ys += loose
     xs += [m.x for m in markers if math.isfinite(m.x) and math.isfinite(m.y)]

@@ -26,7 +26,7 @@ from rich.text import Text
 from textual_plotext import PlotextPlot
 
 from bgtui.core.records import HistoryRow
-from bgtui.io.svg import nice_ticks
+from bgtui.io.svg import loose_extent, nice_ticks
 from bgtui.tui.units import MAP_UNITS, Units
 
 BEST_COLOUR = (230, 57, 70)  # the paper draws the optimum in red
@@ -210,14 +210,12 @@ class ConvergencePlot(_Plot):
         core = [v for v in best + [v for s in others[:1] for v in s[0]] if math.isfinite(v)]
         if not core:
             return
-        lo, hi = min(core), max(core)
         means = [v for s in others[1:] for v in s[0] if math.isfinite(v)]
-        span = max(hi - lo, 1e-9 * max(1.0, abs(hi)))
         # a far mean is cut off at the top, but its lowest point always shows (plotext cannot
         # label a series with no point in view)
-        top = max([hi] + [min(v, hi + 2 * span) for v in means] + [min(means, default=hi)])
+        low, top = loose_extent(min(core), max(core), means)
         self._ticks("x", 0, max(1, gens[-1]), xcount, integer=True)
-        bottom, ceiling = self._ticks("y", min([lo] + means), top, ycount)
+        bottom, ceiling = self._ticks("y", low, top, ycount)
         for ys, label, colour, marker in reversed(others):  # the best so far on top
             self.plt.plot(*clip_band(*self._thinned(gens, ys), bottom, ceiling), color=colour,
                           marker=marker, label=label)
