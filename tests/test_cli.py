@@ -11,6 +11,7 @@ import pytest
 from bgtui.cli import Exit, main
 from bgtui.io.bundled import path_of
 
+ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(path_of("paper_fig2.map"))
 FAST = ["--population", "20", "--generations", "5"]
 
@@ -182,6 +183,35 @@ def test_only_a_batch_sets_blas_threads():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip().endswith("[None, None, None]")
+
+
+@pytest.mark.parametrize("module", ["bgtui.cli", "bgtui.signals"])
+def test_ctrl_c_while_bgtui_loads_is_one_line(module):
+    """Ctrl+C while the command is still importing bgtui (~20 ms of argparse, typing, ...)
+    was a KeyboardInterrupt traceback out of an import: the entry point catches it and exits
+    130 with the same line as Ctrl+C later on. The interrupt is raised by an import hook the
+    moment ``module`` starts loading, so the test does not depend on timing."""
+    code = ("import sys\n"
+            "class Hook:\n"
+            "    def find_spec(self, name, path=None, target=None):\n"
+            f"        if name == {module!r}:\n"
+            "            raise KeyboardInterrupt\n"
+            "sys.meta_path.insert(0, Hook())\n"
+            "from bgtui.launch import main\n"
+            "raise SystemExit(main())\n")
+    p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, "--start", "0",
+                        "--goal", "15"], capture_output=True, text=True, timeout=60)
+    assert (p.returncode, p.stderr, p.stdout) == (Exit.INTERRUPTED, "bgtui: interrupted\n", "")
+
+
+def test_the_command_and_python_m_start_at_the_launcher():
+    """The installed ``bgtui`` script and ``python -m bgtui`` both enter through
+    :func:`bgtui.launch.main`, which is where the loading-time Ctrl+C is caught."""
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts == {"bgtui": "bgtui.launch:main"}
+    assert "from bgtui.launch import main" in (ROOT / "bgtui" / "__main__.py").read_text()
 
 
 # -- issue 7: the command line as a careless user meets it ------------------------------------
