@@ -40,7 +40,7 @@ from collections.abc import Callable, Generator, Iterator
 
 import numpy as np
 
-from bgtui.core.algorithms import newton, seeding
+from bgtui.core.algorithms import departure, newton, seeding
 from bgtui.core.algorithms.layout import Layout, near, pieces_moved_by
 from bgtui.core.algorithms.objective import Objective, lbfgs_steps, sample_curvature
 from bgtui.core.context import Context
@@ -69,6 +69,8 @@ POLISH_DENSITY = 2
 REPAIR_DENSITY = 6
 #: seed turning radius over the limit's: the B-spline bends ~3 % harder than its polygon
 SEED_SLACK = 1.1
+#: turning radii (cells) a heading's departure may take without a curvature limit
+DEPARTURE_RADII = (1.0, 0.5, 0.25, 0.1)
 #: the seed keeps at least this clearance (cells), so its legs do not graze corners
 SEED_CLEARANCE = 0.05
 
@@ -192,11 +194,35 @@ class SmoothGA:
         else:
             rho = SEED_SLACK / self.kmax if self.kmax is not None else 1.0
             keep = ctx.radius + 2 * MARGINS[0] if grown > 0 else 0.0
-            base = seeding.polygon_along(seeding.turning_path(waypoints, rho, *headings,
-                                                              grown=grown, keep=keep))
+            if headings == (None, None):
+                pieces = seeding.turning_path(waypoints, rho, grown=grown, keep=keep)
+            else:
+                pieces = departure.headed_path(waypoints, rho, *headings, self._radii(),
+                                               self._clear_test(waypoints), grown, keep,
+                                               widest=self.kmax is not None)
+            base = seeding.polygon_along(pieces)
         if cfg.control_points:
             base = seeding.resample(base, cfg.control_points + 2)
         return base
+
+    def _radii(self) -> tuple[float, ...]:
+        """Turning radii a heading's departure (arrival) may take, widest first: the seed's,
+        then the limit's own; without a limit, tighter and tighter."""
+        if self.kmax is None:
+            return DEPARTURE_RADII
+        return (SEED_SLACK / self.kmax, 1.0 / self.kmax)
+
+    def _clear_test(self, waypoints: np.ndarray) -> Callable[[np.ndarray], bool]:
+        """Whether points keep the seed's clearance (the robot's radius and twice the first
+        margin, at least SEED_CLEARANCE), or what the start and goal themselves have if less."""
+        obstacles = self.ctx.ws.obstacles
+        want = max(self.ctx.radius + 2 * MARGINS[0], SEED_CLEARANCE)
+        ends = obstacles.distance(np.asarray(waypoints, dtype=float)[[0, -1]], cap=want + 1.0)[0]
+        need = min(want, 0.999 * float(ends.min()))
+
+        def clear(pts: np.ndarray) -> bool:
+            return bool((obstacles.distance(pts, cap=need + 1.0)[0] >= need).all())
+        return clear
 
     # -- objective -----------------------------------------------------------------------------
     def objective(self, n: int, margin: float | np.ndarray, share: float | np.ndarray,

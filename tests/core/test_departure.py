@@ -1,0 +1,113 @@
+"""Leaving a start heading and reaching a goal heading: arc-line-arc paths of a turning radius,
+kept only where they are clear, and the plans they seed."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from bgtui.core.algorithms import departure
+from bgtui.core.engine import Planner
+from bgtui.core.geometry.obstacles import Obstacles
+from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.grid import Grid
+from bgtui.core.model.problem import Problem
+from tests.core.test_seeding import _direction, check_g1
+
+coord = st.floats(-5.0, 5.0, allow_nan=False)
+angle = st.floats(-4.0, 4.0, allow_nan=False)
+
+
+def _ends(pieces):
+    first, last = pieces[0], pieces[-1]
+    return (first[1] if first[0] == "line" else first[2],
+            last[2] if last[0] == "line" else last[3])
+
+
+@given(coord, coord, angle, coord, coord, angle, st.floats(0.1, 3.0))
+def test_every_word_goes_from_pose_to_pose_within_the_radius(x0, y0, h0, x1, y1, h1, rho):
+    p0, p1 = np.array([x0, y0]), np.array([x1, y1])
+    for length, pieces in departure.csc(p0, h0, p1, h1, rho):
+        check_g1(pieces)
+        a, b = _ends(pieces)
+        assert np.allclose(a, p0, atol=1e-9) and np.allclose(b, p1, atol=1e-9)
+        assert np.allclose(_direction(pieces[0], False), [math.cos(h0), math.sin(h0)], atol=1e-7)
+        assert np.allclose(_direction(pieces[-1], True), [math.cos(h1), math.sin(h1)], atol=1e-7)
+        for p in pieces:
+            if p[0] == "arc":
+                assert np.hypot(*(p[2] - p[1])) == pytest.approx(rho, rel=1e-9)
+                assert np.hypot(*(p[3] - p[1])) == pytest.approx(rho, rel=1e-9)
+        pts = departure.sample(pieces, 1e-3)
+        assert np.hypot(*np.diff(pts, axis=0).T).max() <= 1e-3 + 1e-12
+        # the samples' polyline is made of chords: shorter, by at most (step / rho)^2 / 24
+        chords = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+        assert length * (1 - (1e-3 / rho) ** 2 / 20) - 1e-9 <= chords <= length + 1e-9
+
+
+def test_hand_checked_words():
+    o = np.zeros(2)
+    # a U-turn onto the parallel line 2 radii over: half a circle, pi * rho
+    best = min(departure.csc(o, 0.0, np.array([0.0, 2.0]), math.pi, 1.0), key=lambda w: w[0])
+    assert best[0] == pytest.approx(math.pi) and [p[0] for p in best[1]] == ["arc"]
+    # straight ahead: the segment itself, for every word
+    words = departure.csc(o, 0.0, np.array([4.0, 0.0]), 0.0, 1.0)
+    assert len(words) == 4 and all(w[0] == pytest.approx(4.0) for w in words)
+    # a quarter turn left onto a line: the quarter circle, then the rest of the line
+    best = min(departure.csc(o, 0.0, np.array([1.0, 3.0]), math.pi / 2, 1.0),
+               key=lambda w: w[0])
+    assert best[0] == pytest.approx(math.pi / 2 + 2.0)
+    assert [p[0] for p in best[1]] == ["arc", "line"]
+
+
+def _grid(rows: list[str]) -> Grid:
+    """Rows top first, '#' occupied."""
+    return Grid(np.array([[c == "#" for c in r] for r in reversed(rows)]), cell_size=10.0)
+
+
+# start (1, 1) facing 100 degrees (up, a little left) under a wall; the route goes right
+WALL_ABOVE = _grid(["..........", "..........", "..........", ".##.......", "..........",
+                    ".........."])
+
+
+def test_a_departure_facing_a_wall_turns_away_clear_of_it():
+    obstacles = Obstacles(WALL_ABOVE.occupied, 1.0)
+    w = np.array([[1.5, 1.5], [8.5, 1.5]])
+
+    def clear(pts):
+        return bool((obstacles.distance(pts)[0] >= 0.05).all())
+
+    heading = math.radians(100)
+    got = departure.leave(w, heading, (0.55, 0.5), clear)
+    assert got is not None
+    pieces, rest = got
+    check_g1(pieces)
+    assert clear(departure.sample(pieces))
+    assert np.allclose(_direction(pieces[0], False), [math.cos(heading), math.sin(heading)])
+    a, b = _ends(pieces)
+    assert np.allclose(a, w[0]) and np.allclose(b, rest[0]) and np.allclose(rest[-1], w[-1])
+    assert np.allclose(_direction(pieces[-1], True), [1.0, 0.0])    # along the route's leg
+    # the old seed's circle through the start (radius 0.55, turning right) runs into the wall
+    old = departure.csc(w[0], heading, w[-1], 0.0, 0.55)
+    assert not all(clear(departure.sample(p)) for _, p in old if p[0][4] == -1)
+
+
+def test_no_clear_way_is_none():
+    obstacles = Obstacles(WALL_ABOVE.occupied, 1.0)
+    # facing straight up at the wall half a cell away: no circle of one cell turns away
+    got = departure.leave(np.array([[1.5, 1.5], [8.5, 1.5]]), math.pi / 2, (1.0,),
+                          lambda pts: bool((obstacles.distance(pts)[0] > 0).all()))
+    assert got is None
+
+
+def test_a_plan_facing_a_wall_is_certified():
+    """With a turning radius of half a cell, the old seed's circle ran into the wall and all
+    three seeds ended NOT FEASIBLE; the departure turns away from it."""
+    prob = Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.radians(100))
+    for seed in range(2):
+        r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=seed, max_curvature=0.2)
+                    ).run_to_end()
+        assert r.feasible and r.max_curvature <= 0.2
+        d0 = r.path.segments[0][1] - r.path.segments[0][0]
+        assert math.atan2(d0[1], d0[0]) == pytest.approx(math.radians(100), abs=1e-9)
