@@ -76,28 +76,28 @@ def test_a_departure_facing_a_wall_turns_away_clear_of_it():
     w = np.array([[1.5, 1.5], [8.5, 1.5]])
 
     def clear(pts):
-        return bool((obstacles.distance(pts)[0] >= 0.05).all())
+        return obstacles.distance(pts)[0] >= 0.05
 
     heading = math.radians(100)
     got = departure.leave(w, heading, (0.55, 0.5), clear)
     assert got is not None
     pieces, rest = got
     check_g1(pieces)
-    assert clear(departure.sample(pieces))
+    assert clear(departure.sample(pieces)).all()
     assert np.allclose(_direction(pieces[0], False), [math.cos(heading), math.sin(heading)])
     a, b = _ends(pieces)
     assert np.allclose(a, w[0]) and np.allclose(b, rest[0]) and np.allclose(rest[-1], w[-1])
     assert np.allclose(_direction(pieces[-1], True), [1.0, 0.0])    # along the route's leg
     # the old seed's circle through the start (radius 0.55, turning right) runs into the wall
     old = departure.csc(w[0], heading, w[-1], 0.0, 0.55)
-    assert not all(clear(departure.sample(p)) for _, p in old if p[0][4] == -1)
+    assert not any(clear(departure.sample(p)).all() for _, p in old if p[0][4] == -1)
 
 
 def test_no_clear_way_is_none():
     obstacles = Obstacles(WALL_ABOVE.occupied, 1.0)
     # facing straight up at the wall half a cell away: no circle of one cell turns away
     got = departure.leave(np.array([[1.5, 1.5], [8.5, 1.5]]), math.pi / 2, (1.0,),
-                          lambda pts: bool((obstacles.distance(pts)[0] > 0).all()))
+                          lambda pts: obstacles.distance(pts)[0] > 0)
     assert got is None
 
 
@@ -111,3 +111,42 @@ def test_a_plan_facing_a_wall_is_certified():
         assert r.feasible and r.max_curvature <= 0.2
         d0 = r.path.segments[0][1] - r.path.segments[0][0]
         assert math.atan2(d0[1], d0[0]) == pytest.approx(math.radians(100), abs=1e-9)
+
+
+def test_batched_samples_are_the_samples():
+    rng = np.random.default_rng(3)
+    cands = [pieces for _ in range(20)
+             for _, pieces in departure.csc(rng.uniform(-3, 3, 2), rng.uniform(-4, 4),
+                                            rng.uniform(-3, 3, 2), rng.uniform(-4, 4),
+                                            rng.uniform(0.2, 2.0))]
+    table = departure._piece_table(cands)
+    pts, owner = departure._sample_table(table, np.arange(len(cands)), 0.05)
+    for k, pieces in enumerate(cands):
+        mine = pts[owner == k]
+        one = np.concatenate([departure.sample([p], 0.05) for p in pieces])
+        assert np.allclose(mine, one, atol=1e-12)
+    # a candidate is clear exactly when all its own samples are
+    x_ok = lambda p: p[:, 0] < 1.0  # noqa: E731
+    want = [bool(x_ok(departure.sample(c)).all()) for c in cands]
+    assert departure.all_clear(x_ok, cands).tolist() == want and 0 < sum(want) < len(want)
+
+
+# a 16 x 16 random map (rows top first) where the start, (0, 4) facing 137 degrees, has walls
+# too near for any arc-line-arc path of one cell's turning radius onto the shortest path
+POCKET = _grid([".....#.#........", "#..........##.##", "..##....#..##...", "..#.......###...",
+                "..........#..#..", "................", "..#.......#.....", "...#.....#...#..",
+                "....#....#.#....", ".#..............", "......#.........", "....#......#....",
+                ".###..#.........", "#.......##......", "...#........#.#.", "..#..#.......#.."])
+
+
+def test_a_start_with_no_direct_way_out_is_left_by_a_manoeuvre(monkeypatch):
+    """No arc-line-arc departure is clear, so the search over short manoeuvres finds one; with
+    that search turned off the plan was NOT FEASIBLE (the curve ran through walls)."""
+    prob = Problem(POCKET, (0, 4), (14, 0), start_heading=2.395928931220878)
+    plans = []
+    for poses in (departure.EXPLORE_POSES, 0):
+        monkeypatch.setattr(departure, "EXPLORE_POSES", poses)
+        plans.append(Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end())
+    found, without = plans
+    assert found.feasible and found.max_curvature <= 0.1
+    assert not without.feasible

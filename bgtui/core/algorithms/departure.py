@@ -4,15 +4,19 @@ A pinned start heading can point at a wall half a cell away, or away from where 
 The seed used to put one circle through the start, tangent to the heading, on the side the
 shortest path turns to, whatever lay on it; the optimiser then started inside a wall. On random
 16-32 cell maps (10-30 % occupied), 45 of 82 plans with a random heading were certified with
-that seed and 57 with this one, none lost (all 33 plans without a heading were certified).
+that seed, 57 with the arc-line-arc departures below, and 64 with the search over manoeuvres
+too; none was lost (all 33 plans without a heading were certified either way).
 
 Here the seed leaves the start along its heading by a *Dubins* path of a chosen turning radius
 (an arc, a straight leg, an arc: the four words LSL, RSR, LSR, RSL) and joins the shortest path
 at one of several stations along it, moving along that path's leg there. Every candidate is
 sampled and kept only if it keeps the wanted clearance; the shortest survivor (its own length
 plus the shortest path's rest) wins. The goal is the same problem run backwards. A radius for
-which nothing is clear gives way to the next one in the caller's list; if none is, the caller
-keeps its old seed.
+which nothing is clear gives way to the next one in the caller's list. If none is (walls too
+near the heading for any of them), a bounded best-first search over short manoeuvres (arcs of
+the tightest radius either way, straight legs) looks for a pose from which one is
+(:func:`_explore`); if that fails too, the caller keeps its old seed. Candidates are checked in
+batches, a coarse look first: the search's worst case on those maps was 0.37 s.
 
 Geometry is in cell units; pieces are :mod:`bgtui.core.algorithms.seeding`'s ``("line", a, b)``
 and ``("arc", centre, a, b, sigma)``.
@@ -31,11 +35,15 @@ from bgtui.core.algorithms.seeding import _arc_angle, _circle_to_circle, turning
 STATIONS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
 #: the four words: the directions of the first and the last arc (+1 counter-clockwise)
 WORDS = ((1, 1), (-1, -1), (1, -1), (-1, 1))
-#: cells between collision samples along a candidate
+#: poses the search over manoeuvres may reach (see _explore)
+EXPLORE_POSES = 400
+#: cells between collision samples along a candidate (a first look: COARSE_STEP)
 SAMPLE_STEP = 0.05
+COARSE_STEP = 0.3
 
 Pieces = list[tuple]
-Clear = Callable[[np.ndarray], bool]
+#: for points (M, 2): whether each keeps the wanted clearance, (M,) bool
+Clear = Callable[[np.ndarray], np.ndarray]
 
 
 def _left(h: float) -> np.ndarray:
@@ -95,6 +103,57 @@ def sample(pieces: Pieces, step: float = SAMPLE_STEP) -> np.ndarray:
     return np.concatenate(out) if out else np.empty((0, 2))
 
 
+def all_clear(clear: Clear, candidates: Sequence[Pieces]) -> np.ndarray:
+    """Whether each candidate's samples are all clear: first a few samples of every
+    candidate (most that collide do so there), then the full sampling of the rest, each pass
+    in one call of ``clear``."""
+    out = np.zeros(len(candidates), dtype=bool)
+    live = np.arange(len(candidates))
+    table = _piece_table(candidates)
+    for step in (COARSE_STEP, SAMPLE_STEP):
+        if not len(live):
+            break
+        pts, owner = _sample_table(table, live, step)
+        bad = ~np.asarray(clear(pts), dtype=bool)
+        live = np.setdiff1d(live, owner[bad])
+    out[live] = True
+    return out
+
+
+def _piece_table(candidates: Sequence[Pieces]) -> np.ndarray:
+    """One row per piece of every candidate: owner, arc (0/1), then a line's ends
+    (ax, ay, bx, by) or an arc's centre, radius, start angle and signed sweep."""
+    rows = []
+    for k, pieces in enumerate(candidates):
+        for p in pieces:
+            if p[0] == "line":
+                rows.append((k, 0.0, p[1][0], p[1][1], p[2][0], p[2][1], 0.0))
+            else:
+                _, c, a, b, sigma = p
+                rows.append((k, 1.0, c[0], c[1], float(np.hypot(*(a - c))),
+                             math.atan2(a[1] - c[1], a[0] - c[0]),
+                             sigma * _arc_angle(c, a, b, sigma)))
+    return np.array(rows, dtype=float).reshape(-1, 7)
+
+
+def _sample_table(table: np.ndarray, owners: np.ndarray, step: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Points at most ``step`` apart along the pieces of candidates ``owners``, and the
+    candidate each belongs to."""
+    t = table[np.isin(table[:, 0].astype(np.int64), owners)]
+    arc = t[:, 1] > 0
+    length = np.where(arc, t[:, 4] * np.abs(t[:, 6]), np.hypot(t[:, 4] - t[:, 2],
+                                                               t[:, 5] - t[:, 3]))
+    n = np.maximum(np.ceil(length / step), 1).astype(np.int64)
+    row = np.repeat(np.arange(len(t)), n + 1)
+    frac = (np.arange(len(row)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)) / n[row]
+    r = t[row]
+    ang = r[:, 5] + frac * r[:, 6]
+    x = np.where(r[:, 1] > 0, r[:, 2] + r[:, 4] * np.cos(ang), r[:, 2] + frac * (r[:, 4] - r[:, 2]))
+    y = np.where(r[:, 1] > 0, r[:, 3] + r[:, 4] * np.sin(ang), r[:, 3] + frac * (r[:, 5] - r[:, 3]))
+    return np.stack([x, y], axis=1), r[:, 0].astype(np.int64)
+
+
 def reverse(pieces: Pieces) -> Pieces:
     """The same pieces travelled the other way."""
     out: Pieces = []
@@ -144,16 +203,78 @@ def leave(w: np.ndarray, heading: float, radii: Sequence[float], clear: Clear,
     for rho in radii:
         if widest:
             best = None
-        for rest, i, p, h in _stations(w, rho, share * total):
-            for length, pieces in csc(w[0], heading, p, h, rho):
-                if best is not None and length + rest >= best[0]:
-                    continue
-                if clear(sample(pieces)):
-                    tail = np.vstack([p[None], w[i + 1:]])
-                    best = (length + rest, pieces, tail)
+        cands = [(length + rest, pieces, i, p) for rest, i, p, h in _stations(w, rho, share * total)
+                 for length, pieces in csc(w[0], heading, p, h, rho)]
+        cands = [c for c in cands if best is None or c[0] < best[0]]
+        for (cost, pieces, i, p), ok in zip(cands, all_clear(clear, [c[1] for c in cands])):
+            if ok and (best is None or cost < best[0]):
+                best = (cost, pieces, np.vstack([p[None], w[i + 1:]]))
         if widest and best is not None:
             return best[1], best[2]
+    if best is None and radii:
+        best = _explore(w, heading, radii[-1], clear, share * total)
     return None if best is None else (best[1], best[2])
+
+
+def _motion(p: np.ndarray, h: float, turn: int, rho: float, step: float
+            ) -> tuple[tuple, np.ndarray, float]:
+    """One manoeuvre from pose (p, h): an arc of ``step`` turning ``turn`` (+1 left, -1
+    right) at radius ``rho``, or a straight leg (0). Returns (piece, end point, end heading)."""
+    if turn == 0:
+        q = p + step * np.array([math.cos(h), math.sin(h)])
+        return ("line", p, q), q, h
+    c = p + turn * rho * _left(h)
+    a = math.atan2(p[1] - c[1], p[0] - c[0]) + turn * step / rho
+    q = c + rho * np.array([math.cos(a), math.sin(a)])
+    return ("arc", c, p, q, turn), q, h + turn * step / rho
+
+
+def _explore(w: np.ndarray, heading: float, rho: float, clear: Clear, upto: float
+             ) -> tuple[float, Pieces, np.ndarray] | None:
+    """When no arc-line-arc path from the start is clear: a best-first search over short
+    manoeuvres (arcs of radius ``rho`` either way and straight legs, each a twelfth of a turn
+    long), trying from every pose it reaches the arc-line-arc paths onto the stations of
+    ``w``. At most EXPLORE_POSES poses; (cost, pieces, rest of ``w``) or None."""
+    import heapq
+
+    step = rho * math.pi / 6
+    stations = _stations(w, rho, upto)
+    if not stations:
+        return None
+
+    def estimate(p: np.ndarray) -> float:
+        return min(float(np.hypot(*(q - p))) + rest for rest, _, q, _ in stations)
+
+    start = np.asarray(w[0], dtype=float)
+    best: tuple[float, Pieces, np.ndarray] | None = None
+    heap = [(estimate(start), 0.0, 0, start, heading, ())]
+    seen: set[tuple[int, int, int]] = set()
+    tie = 0
+    for _ in range(EXPLORE_POSES):
+        if not heap:
+            break
+        f, g, _, p, h, path = heapq.heappop(heap)
+        if best is not None and f >= best[0]:
+            break
+        key = (round(p[0] / (0.5 * step)), round(p[1] / (0.5 * step)),
+               round((h % (2 * math.pi)) / (math.pi / 12)) % 24)
+        if key in seen:
+            continue
+        seen.add(key)
+        shots = [(g + length + rest, pieces, i, q) for rest, i, q, hq in stations
+                 for length, pieces in csc(p, h, q, hq, rho)
+                 if best is None or g + length + rest < best[0]]
+        moves = [_motion(p, h, turn, rho, step) for turn in (0, 1, -1)]
+        ok = all_clear(clear, [c[1] for c in shots] + [[m[0]] for m in moves])
+        for (cost, pieces, i, q), good in zip(shots, ok):
+            if good and (best is None or cost < best[0]):
+                best = (cost, list(path) + pieces, np.vstack([q[None], w[i + 1:]]))
+        for (piece, q, hq), good in zip(moves, ok[len(shots):]):
+            if good:
+                tie += 1
+                heapq.heappush(heap, (g + step + estimate(q), g + step, tie, q, hq,
+                                      path + (piece,)))
+    return best
 
 
 def direct(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, radii: Sequence[float],
@@ -164,8 +285,8 @@ def direct(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, radii: Sequence
     for rho in radii:
         if widest:
             found = []
-        found += [(length, pieces) for length, pieces in csc(p0, h0, p1, h1, rho)
-                  if clear(sample(pieces))]
+        words = csc(p0, h0, p1, h1, rho)
+        found += [w for w, ok in zip(words, all_clear(clear, [w[1] for w in words])) if ok]
         if widest and found:
             break
     return min(found, key=lambda lp: lp[0]) if found else None

@@ -212,7 +212,7 @@ class SmoothGA:
             return DEPARTURE_RADII
         return (SEED_SLACK / self.kmax, 1.0 / self.kmax)
 
-    def _clear_test(self, waypoints: np.ndarray) -> Callable[[np.ndarray], bool]:
+    def _clear_test(self, waypoints: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         """Whether points keep the seed's clearance (the robot's radius and twice the first
         margin, at least SEED_CLEARANCE), or what the start and goal themselves have if less."""
         obstacles = self.ctx.ws.obstacles
@@ -220,8 +220,8 @@ class SmoothGA:
         ends = obstacles.distance(np.asarray(waypoints, dtype=float)[[0, -1]], cap=want + 1.0)[0]
         need = min(want, 0.999 * float(ends.min()))
 
-        def clear(pts: np.ndarray) -> bool:
-            return bool((obstacles.distance(pts, cap=need + 1.0)[0] >= need).all())
+        def clear(pts: np.ndarray) -> np.ndarray:
+            return obstacles.distance(pts, cap=need + 1.0)[0] >= need
         return clear
 
     # -- objective -----------------------------------------------------------------------------
