@@ -94,6 +94,34 @@ class Planner:
             k, src = 1.0 / radius, "1 / clearance: the radius of the shortest path's arcs"
         return k, src
 
+    def _headings_possible(self, occupied: np.ndarray, start: tuple[float, float],
+                           goal: tuple[float, float]) -> None:
+        """Raise PlanError if a heading faces walls too near for the turning radius the query
+        sets (:func:`reach.heading_blocked`: a proof, not a failed search). The goal is the
+        same question backwards: a curve arriving along a heading, run in reverse, leaves
+        along the opposite one with the same curvature."""
+        cfg, problem = self.config, self.problem
+        if cfg.max_curvature is None:
+            return
+        k = 1.0 if cfg.max_curvature == CELL else float(cfg.max_curvature) * self.cs
+        far = math.dist(start, goal)
+        for what, p, h in (("start", start, problem.start_heading),
+                           ("goal", goal, problem.goal_heading)):
+            if h is None:
+                continue
+            back = what == "goal"
+            s = reach.heading_blocked(occupied, p, h + math.pi if back else h, 1.0 / k, far)
+            if s is not None:
+                cs, (ox, oy) = self.cs, problem.grid.origin
+                at = f"({p[0] * cs + ox:.4g}, {p[1] * cs + oy:.4g})"
+                side, verb, when = (("behind", "arrive", "before") if back
+                                    else ("ahead of", "leave", "after"))
+                raise PlanError(
+                    f"the {what} {at} has occupied cells too near {side} it to {verb} along "
+                    f"its heading of {math.degrees(h):.4g} deg: turning no tighter than a "
+                    f"radius of {cs / k:.4g}, every such path is inside them {s * cs:.3g} "
+                    f"{when} the {what}")
+
     # -- the loop --------------------------------------------------------------------------
     def run(self) -> Iterator[Progress]:
         """The plan, a Progress at every step. A planner plans once: a later call goes on
@@ -158,6 +186,7 @@ class Planner:
         radius = cfg.clearance / cs
         for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):
             yield self._progress(f"checking {step}")
+        self._headings_possible(ws.occ, start, goal)
         # the lower bound for the query actually asked
         self.phase = "lower bound"
         yield self._progress("searching the shortest path")

@@ -13,7 +13,7 @@ from bgtui.core.engine import Planner
 from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.grid import Grid
-from bgtui.core.model.problem import Problem
+from bgtui.core.model.problem import PlanError, Problem
 from tests.core.test_seeding import _direction, check_g1
 
 coord = st.floats(-5.0, 5.0, allow_nan=False)
@@ -150,3 +150,21 @@ def test_a_start_with_no_direct_way_out_is_left_by_a_manoeuvre(monkeypatch):
     found, without = plans
     assert found.feasible and found.max_curvature <= 0.1
     assert not without.feasible
+
+
+def test_a_heading_into_a_wall_too_near_to_turn_is_refused_in_the_first_phase():
+    """Facing straight up at the wall half a cell away with the default turning radius of one
+    cell, every path is inside the wall before it can turn (a proof: reach.heading_blocked):
+    the query is refused before any search, the goal's heading likewise backwards."""
+    for prob in (Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2),
+                 Problem(WALL_ABOVE, (8, 1), (1, 1), goal_heading=-math.pi / 2)):
+        planner = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0))
+        with pytest.raises(PlanError, match=r"too near (ahead of|behind) it to (leave|arrive) "
+                                            r"along its heading of (90|-90) deg: turning no "
+                                            r"tighter than a radius of 10"):
+            for p in planner.run():
+                assert p.phase == "reach"
+    # without a turning limit the same robot turns on the spot
+    r = Planner(Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2),
+                PlanConfig.for_algorithm("bgtui", seed=0, max_curvature="none")).run_to_end()
+    assert r.feasible

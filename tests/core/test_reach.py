@@ -69,3 +69,79 @@ def test_a_huge_radius_is_answered_at_once_on_a_big_map():
         for _ in reach.check(ws, (0.5, 1.5), (999.5, 998.5), 1000.0):
             pass
     assert time.perf_counter() - t0 < 5.0   # generous: the benchmark quotes the real figure
+
+
+# -- a heading that faces walls too near to turn away from ------------------------------------
+import math  # noqa: E402
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def _curve(p, heading, rho, turns, step):
+    """Points of a curve of curvature at most 1 / rho: arcs of length ``step``, each with
+    curvature ``turns[i] / rho`` (|turns[i]| <= 1), every 1/20 of a piece; (points, arc
+    lengths)."""
+    pts, ss = [np.array(p, dtype=float)], [0.0]
+    x, h, s = np.array(p, dtype=float), heading, 0.0
+    for k in turns:
+        for _ in range(20):
+            dl = step / 20
+            if abs(k) < 1e-6:                    # (a straight step: r would lose digits)
+                x = x + dl * np.array([math.cos(h), math.sin(h)])
+            else:
+                r = rho / k                       # signed radius
+                x = x + r * np.array([math.sin(h + dl / r) - math.sin(h),
+                                      math.cos(h) - math.cos(h + dl / r)])
+                h += dl / r
+            s += dl
+            pts.append(x.copy())
+            ss.append(s)
+    return np.array(pts), np.array(ss)
+
+
+@settings(max_examples=60)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=8, max_size=8), st.floats(-4.0, 4.0),
+       st.floats(0.2, 3.0))
+def test_a_curve_of_bounded_curvature_stays_in_the_rectangle(turns, heading, rho):
+    """The bound heading_blocked rests on: after a length s <= pi rho / 2 the point is at
+    rho sin(s / rho) .. s along the heading and within rho (1 - cos(s / rho)) of its line."""
+    step = 0.5 * math.pi * rho / len(turns)
+    pts, ss = _curve((0.0, 0.0), heading, rho, turns, step)
+    u = np.array([math.cos(heading), math.sin(heading)])
+    x, y = pts @ u, pts @ np.array([-u[1], u[0]])
+    eps = 1e-9 * rho
+    assert (x >= rho * np.sin(ss / rho) - eps).all() and (x <= ss + eps).all()
+    assert (np.abs(y) <= rho * (1 - np.cos(ss / rho)) + eps).all()
+
+
+# start (1, 1) under a wall two cells wide, the rows top first
+WALL = Grid.from_rows(["......", "......", ".@@...", "......", "......"]).occupied
+
+
+def test_facing_a_wall_half_a_cell_away_with_a_turn_of_one_cell_is_blocked():
+    s = reach.heading_blocked(WALL, (1.5, 1.5), math.pi / 2, 1.0, 10.0)
+    assert s is not None and 0.5 < s <= math.pi / 2
+    # half a cell: the tightest arc reaches the wall's corner, and closed squares include it
+    assert reach.heading_blocked(WALL, (1.5, 1.5), math.pi / 2, 0.5, 10.0) is not None
+    # and every curve that bends no tighter is inside the wall by then
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        pts, ss = _curve((1.5, 1.5), math.pi / 2, 1.0, rng.uniform(-1, 1, 8), s / 8)
+        x, y = pts[-1]
+        assert WALL[int(math.floor(y)), int(math.floor(x))]
+
+
+@pytest.mark.parametrize("p, heading, rho, within", [
+    ((1.5, 1.5), math.pi / 2, 0.45, 10.0),   # under half a cell: it turns away below the wall
+    ((1.5, 1.5), 0.0, 1.0, 10.0),            # facing along the wall, not at it
+    ((1.5, 1.5), math.pi / 2, 1.0, 0.4),     # the goal is nearer than the wall
+    ((4.5, 3.5), math.pi / 2, 1.0, 10.0),    # the map's top border a cell and a half away
+])
+def test_what_is_not_shown_blocked(p, heading, rho, within):
+    assert reach.heading_blocked(WALL, p, heading, rho, within) is None
+
+
+def test_the_map_border_blocks_like_a_wall():
+    # the top border half a cell ahead, a turning radius of one cell
+    assert reach.heading_blocked(WALL, (4.5, 4.5), math.pi / 2, 1.0, 10.0) is not None

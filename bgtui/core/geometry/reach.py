@@ -14,6 +14,7 @@ is too narrow and where, in the map's units (``unit`` per cell).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Generator
 
 import numpy as np
@@ -120,3 +121,46 @@ def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]) -> Poin
             ca = np.clip(cb, pa[:2], pa[2:])
             spot = (float((ca[0] + cb[0]) / 2), float((ca[1] + cb[1]) / 2))
     return spot
+
+
+def heading_blocked(occupied: np.ndarray, p: Point, heading: float, rho: float,
+                    within: float, tries: int = 48) -> float | None:
+    """An arc length ``s`` at which every curve that leaves ``p`` along ``heading`` and never
+    turns tighter than radius ``rho`` is inside occupied cells (or off the map); None if no
+    ``s`` up to ``min(pi rho / 2, within)`` is shown to be.
+
+    The proof: in the frame of the start (x along the heading), a curve of curvature at most
+    ``1 / rho`` has turned by at most ``t / rho`` after a length ``t``. Up to ``s <= pi rho / 2``
+    that gives ``rho sin(s / rho) <= x(s) <= s`` and ``|y(s)| <= rho (1 - cos(s / rho))``: the
+    point at length ``s`` lies in that rectangle. If the rectangle lies inside closed occupied
+    squares -- every cell whose interior meets the rectangle's interior is occupied or off the
+    map -- so does the point, and any path longer than ``s`` (every path to a goal farther than
+    ``s``) collides there.
+    """
+    h, w = occupied.shape
+    u = np.array([math.cos(heading), math.sin(heading)])
+    v = np.array([-u[1], u[0]])
+    top = min(0.5 * math.pi * rho, within)
+    for s in np.linspace(top / tries, top, tries):
+        x0, half_y = rho * math.sin(s / rho), rho * (1.0 - math.cos(s / rho))
+        if s - x0 <= 1e-12 or half_y <= 1e-12:
+            continue
+        centre = np.asarray(p, dtype=float) + 0.5 * (x0 + s) * u
+        ax, ay = 0.5 * (s - x0), half_y                  # half extents along u and v
+        ext = ax * np.abs(u) + ay * np.abs(v)            # the rectangle's half extents on x, y
+        c0, c1 = math.floor(centre[0] - ext[0]), math.floor(centre[0] + ext[0])
+        r0, r1 = math.floor(centre[1] - ext[1]), math.floor(centre[1] + ext[1])
+        cols, rows = np.meshgrid(np.arange(c0, c1 + 1), np.arange(r0, r1 + 1))
+        cols, rows = cols.ravel(), rows.ravel()
+        d = np.stack([cols + 0.5, rows + 0.5], axis=1) - centre   # cell centre - rectangle's
+        # separating axes: x and y (the cells'), u and v (the rectangle's); open interiors meet
+        # when every projection overlaps strictly
+        meet = (np.abs(d[:, 0]) < 0.5 + ext[0]) & (np.abs(d[:, 1]) < 0.5 + ext[1])
+        cell_u = 0.5 * (abs(u[0]) + abs(u[1]))
+        meet &= np.abs(d @ u) < cell_u + ax
+        meet &= np.abs(d @ v) < cell_u + ay
+        cols, rows = cols[meet], rows[meet]
+        inside = (cols >= 0) & (cols < w) & (rows >= 0) & (rows < h)
+        if not inside.any() or occupied[rows[inside], cols[inside]].all():
+            return float(s)
+    return None
