@@ -61,6 +61,15 @@ def test_hand_checked_words():
     assert [p[0] for p in best[1]] == ["arc", "line"]
 
 
+def _answer(gen):
+    """Run a generator to its end; its return value."""
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
 def _grid(rows: list[str]) -> Grid:
     """Rows top first, '#' occupied."""
     return Grid(np.array([[c == "#" for c in r] for r in reversed(rows)]), cell_size=10.0)
@@ -79,7 +88,7 @@ def test_a_departure_facing_a_wall_turns_away_clear_of_it():
         return obstacles.distance(pts)[0] >= 0.05
 
     heading = math.radians(100)
-    got = departure.leave(w, heading, (0.55, 0.5), clear)
+    got = _answer(departure.leave(w, heading, (0.55, 0.5), clear))
     assert got is not None
     pieces, rest = got
     check_g1(pieces)
@@ -96,8 +105,8 @@ def test_a_departure_facing_a_wall_turns_away_clear_of_it():
 def test_no_clear_way_is_none():
     obstacles = Obstacles(WALL_ABOVE.occupied, 1.0)
     # facing straight up at the wall half a cell away: no circle of one cell turns away
-    got = departure.leave(np.array([[1.5, 1.5], [8.5, 1.5]]), math.pi / 2, (1.0,),
-                          lambda pts: obstacles.distance(pts)[0] > 0)
+    got = _answer(departure.leave(np.array([[1.5, 1.5], [8.5, 1.5]]), math.pi / 2, (1.0,),
+                                  lambda pts: obstacles.distance(pts)[0] > 0))
     assert got is None
 
 
@@ -168,3 +177,23 @@ def test_a_heading_into_a_wall_too_near_to_turn_is_refused_in_the_first_phase():
     r = Planner(Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2),
                 PlanConfig.for_algorithm("bgtui", seed=0, max_curvature="none")).run_to_end()
     assert r.feasible
+
+
+def test_the_search_for_a_way_out_can_be_stopped():
+    """The search over manoeuvres yields every YIELD_POSES poses (the engine passes each on as
+    progress, where escape and Ctrl+C take effect), and so does the planner's seed phase."""
+    obstacles = Obstacles(POCKET.occupied, 1.0)
+    w = np.array([[0.5, 4.5], [14.5, 0.5]])
+    search = departure.headed_path(w, 1.1, 2.395928931220878, None, (1.1, 1.0),
+                                   lambda pts: obstacles.distance(pts)[0] >= 0.05)
+    ticks = 0
+    while True:
+        try:
+            next(search)
+            ticks += 1
+        except StopIteration:
+            break
+    assert ticks >= 3
+    prob = Problem(POCKET, (0, 4), (14, 0), start_heading=2.395928931220878)
+    phases = [p.detail for p in Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run()]
+    assert phases.count("a way out along the heading") >= 3

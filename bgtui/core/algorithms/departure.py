@@ -25,7 +25,7 @@ and ``("arc", centre, a, b, sigma)``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Generator, Sequence
 
 import numpy as np
 
@@ -37,6 +37,8 @@ STATIONS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
 WORDS = ((1, 1), (-1, -1), (1, -1), (-1, 1))
 #: poses the search over manoeuvres may reach (see _explore)
 EXPLORE_POSES = 400
+#: the search yields (to be stopped) every this many poses
+YIELD_POSES = 25
 #: cells between collision samples along a candidate (a first look: COARSE_STEP)
 SAMPLE_STEP = 0.05
 COARSE_STEP = 0.3
@@ -189,16 +191,19 @@ def _stations(w: np.ndarray, rho: float, upto: float) -> list[tuple[float, int, 
 
 
 def leave(w: np.ndarray, heading: float, radii: Sequence[float], clear: Clear,
-          share: float = 1.0, widest: bool = True) -> tuple[Pieces, np.ndarray] | None:
+          share: float = 1.0, widest: bool = True
+          ) -> Generator[None, None, tuple[Pieces, np.ndarray] | None]:
     """The best clear departure from ``w[0]`` along ``heading`` onto polyline ``w`` (joined
     within its first ``share`` of length): (the departure's pieces, the rest of the polyline
     from the join), or None when no radius of ``radii`` has a clear candidate. ``widest``: the
     first radius with a clear candidate wins (a turning limit: the widest turn is the easiest
-    to keep); otherwise the shortest candidate of any radius (no limit: tighter is shorter)."""
+    to keep); otherwise the shortest candidate of any radius (no limit: tighter is shorter).
+    A generator, as :func:`_explore`; the answer is its return value."""
     seg = np.hypot(*np.diff(w, axis=0).T)
     total = float(seg.sum())
     if total <= 1e-12:
         return None
+    yield None
     best: tuple[float, Pieces, np.ndarray] | None = None
     for rho in radii:
         if widest:
@@ -212,7 +217,7 @@ def leave(w: np.ndarray, heading: float, radii: Sequence[float], clear: Clear,
         if widest and best is not None:
             return best[1], best[2]
     if best is None and radii:
-        best = _explore(w, heading, radii[-1], clear, share * total)
+        best = yield from _explore(w, heading, radii[-1], clear, share * total)
     return None if best is None else (best[1], best[2])
 
 
@@ -230,11 +235,13 @@ def _motion(p: np.ndarray, h: float, turn: int, rho: float, step: float
 
 
 def _explore(w: np.ndarray, heading: float, rho: float, clear: Clear, upto: float
-             ) -> tuple[float, Pieces, np.ndarray] | None:
+             ) -> Generator[None, None, tuple[float, Pieces, np.ndarray] | None]:
     """When no arc-line-arc path from the start is clear: a best-first search over short
     manoeuvres (arcs of radius ``rho`` either way and straight legs, each a twelfth of a turn
     long), trying from every pose it reaches the arc-line-arc paths onto the stations of
-    ``w``. At most EXPLORE_POSES poses; (cost, pieces, rest of ``w``) or None."""
+    ``w``. At most EXPLORE_POSES poses; (cost, pieces, rest of ``w``) or None. A generator
+    (it yields every YIELD_POSES poses, so the search can be stopped); the answer is its
+    return value."""
     import heapq
 
     step = rho * math.pi / 6
@@ -250,7 +257,9 @@ def _explore(w: np.ndarray, heading: float, rho: float, clear: Clear, upto: floa
     heap = [(estimate(start), 0.0, 0, start, heading, ())]
     seen: set[tuple[int, int, int]] = set()
     tie = 0
-    for _ in range(EXPLORE_POSES):
+    for count in range(EXPLORE_POSES):
+        if count and count % YIELD_POSES == 0:
+            yield None
         if not heap:
             break
         f, g, _, p, h, path = heapq.heappop(heap)
@@ -294,25 +303,27 @@ def direct(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, radii: Sequence
 
 def headed_path(w: np.ndarray, rho: float, start_heading: float | None,
                 goal_heading: float | None, radii: Sequence[float], clear: Clear,
-                grown: float = 0.0, keep: float = 0.0, widest: bool = True) -> Pieces:
+                grown: float = 0.0, keep: float = 0.0, widest: bool = True
+                ) -> Generator[None, None, Pieces]:
     """:func:`~bgtui.core.algorithms.seeding.turning_path` with clear departures and arrivals:
     the headings are met by :func:`leave` (the goal's backwards), the shortest path between
     by turning_path at radius ``rho``. A heading with no clear candidate is left to
     turning_path's circle, as before; with both headings, one arc-line-arc path from start to
-    goal is taken instead when it is clear and shorter."""
+    goal is taken instead when it is clear and shorter. A generator, as :func:`leave`."""
     w = np.asarray(w, dtype=float)
     head: Pieces = []
     tail: Pieces = []
     mid = w
     pending_start, pending_goal = start_heading, goal_heading
     if start_heading is not None:
-        got = leave(mid, start_heading, radii, clear, 0.5 if goal_heading is not None else 1.0,
-                    widest)
+        got = yield from leave(mid, start_heading, radii, clear,
+                               0.5 if goal_heading is not None else 1.0, widest)
         if got is not None:
             head, mid = got
             pending_start = None
     if goal_heading is not None:
-        got = leave(mid[::-1].copy(), goal_heading + math.pi, radii, clear, widest=widest)
+        got = yield from leave(mid[::-1].copy(), goal_heading + math.pi, radii, clear,
+                               widest=widest)
         if got is not None:
             back, rest = got
             tail, mid = reverse(back), rest[::-1].copy()

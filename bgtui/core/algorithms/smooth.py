@@ -164,16 +164,19 @@ class SmoothGA:
         tight = yield from self._conservative(radius)
         fams: list[Family] = []
         if tight is not None:
-            fams.append(Family(self, self._polygon(np.array(tight.points), radius)))
+            base = yield from self._polygon(np.array(tight.points), radius)
+            fams.append(Family(self, base))
         if self.kmax is not None and (not fams or fams[0].bends_too_hard):
             for r in (ctx.radius + 0.3, ctx.radius + 0.15):
                 wide = yield from self._conservative(r)
                 if wide is not None:
-                    fams.append(Family(self, self._polygon(np.array(wide.points), r)))
+                    base = yield from self._polygon(np.array(wide.points), r)
+                    fams.append(Family(self, base))
                     break
         bound = ctx.bound
         if tight is None or tight.length > 1.01 * bound.length + 2 * radius:
-            fams.append(Family(self, self._polygon(np.array(bound.points, dtype=float))))
+            base = yield from self._polygon(np.array(bound.points, dtype=float))
+            fams.append(Family(self, base))
         return fams
 
     def _conservative(self, radius: float) -> Generator[Phase, None, shortest.ShortestPath | None]:
@@ -186,7 +189,10 @@ class SmoothGA:
             except StopIteration as stop:
                 return stop.value
 
-    def _polygon(self, waypoints: np.ndarray, grown: float = 0.0) -> np.ndarray:
+    def _polygon(self, waypoints: np.ndarray, grown: float = 0.0
+                 ) -> Generator[Phase, None, np.ndarray]:
+        """The seed polygon along ``waypoints`` (a generator: a heading's way out may take a
+        search, which yields so that it can be stopped)."""
         ctx, cfg = self.ctx, self.config
         headings = (ctx.start_heading, ctx.goal_heading)
         if self.kmax is None and headings == (None, None):
@@ -197,9 +203,16 @@ class SmoothGA:
             if headings == (None, None):
                 pieces = seeding.turning_path(waypoints, rho, grown=grown, keep=keep)
             else:
-                pieces = departure.headed_path(waypoints, rho, *headings, self._radii(),
+                search = departure.headed_path(waypoints, rho, *headings, self._radii(),
                                                self._clear_test(waypoints), grown, keep,
                                                widest=self.kmax is not None)
+                while True:
+                    try:
+                        next(search)
+                    except StopIteration as stop:
+                        pieces = stop.value
+                        break
+                    yield Phase("seed", "a way out along the heading")
             base = seeding.polygon_along(pieces)
         if cfg.control_points:
             base = seeding.resample(base, cfg.control_points + 2)
