@@ -14,6 +14,7 @@ from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem
+from tests.core.test_newton import _run
 from tests.core.test_seeding import _direction, check_g1
 
 coord = st.floats(-5.0, 5.0, allow_nan=False)
@@ -61,15 +62,6 @@ def test_hand_checked_words():
     assert [p[0] for p in best[1]] == ["arc", "line"]
 
 
-def _answer(gen):
-    """Run a generator to its end; its return value."""
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
-
-
 def _grid(rows: list[str]) -> Grid:
     """Rows top first, '#' occupied."""
     return Grid(np.array([[c == "#" for c in r] for r in reversed(rows)]), cell_size=10.0)
@@ -88,7 +80,7 @@ def test_a_departure_facing_a_wall_turns_away_clear_of_it():
         return obstacles.distance(pts)[0] >= 0.05
 
     heading = math.radians(100)
-    got = _answer(departure.leave(w, heading, (0.55, 0.5), clear))
+    got = _run(departure.leave(w, heading, (0.55, 0.5), clear))
     assert got is not None
     pieces, rest = got
     check_g1(pieces)
@@ -105,7 +97,7 @@ def test_a_departure_facing_a_wall_turns_away_clear_of_it():
 def test_no_clear_way_is_none():
     obstacles = Obstacles(WALL_ABOVE.occupied, 1.0)
     # facing straight up at the wall half a cell away: no circle of one cell turns away
-    got = _answer(departure.leave(np.array([[1.5, 1.5], [8.5, 1.5]]), math.pi / 2, (1.0,),
+    got = _run(departure.leave(np.array([[1.5, 1.5], [8.5, 1.5]]), math.pi / 2, (1.0,),
                                   lambda pts: obstacles.distance(pts)[0] > 0))
     assert got is None
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Generator, Iterator
+from typing import TypeVar
 
 import numpy as np
 
@@ -48,6 +49,8 @@ from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import collision, shortest
 from bgtui.core.geometry.hulls import hull_lower_bounds
 from bgtui.core.records import Candidate, Phase, Step
+
+T = TypeVar("T")
 
 #: clearance margins (cells), widened in turn where the verdict finds a collision; no wider,
 #: as in a one-cell corridor a robot of 0.2 cell has only 0.3 either side of the middle
@@ -206,13 +209,7 @@ class SmoothGA:
                 search = departure.headed_path(waypoints, rho, *headings, self._radii(),
                                                self._clear_test(waypoints), grown, keep,
                                                widest=self.kmax is not None)
-                while True:
-                    try:
-                        next(search)
-                    except StopIteration as stop:
-                        pieces = stop.value
-                        break
-                    yield Phase("seed", "a way out along the heading")
+                pieces = yield from _relay(search, "seed", "a way out along the heading")
             base = seeding.polygon_along(pieces)
         if cfg.control_points:
             base = seeding.resample(base, cfg.control_points + 2)
@@ -389,14 +386,7 @@ class SmoothGA:
                                  pieces, density * self.config.samples)
             q = yield from polish(obj, layout, q, 1e5, "polish", "polishing the best path")
             yield Phase("polish", "judging the polished path")
-            judging = ctx.judge(q)
-            while True:
-                try:
-                    next(judging)
-                except StopIteration as stop:
-                    verdict = stop.value
-                    break
-                yield Phase("polish", "judging the polished path")
+            verdict = yield from _relay(ctx.judge(q), "polish", "judging the polished path")
             if verdict.feasible:
                 return q, True
             bad_c, bad_k = self._dense_violations(q)
@@ -459,6 +449,18 @@ def reporting_weight(penalty: float, growth: float, generations: int) -> float:
             break
         weight = grown
     return weight
+
+
+def _relay(gen: Generator[object, None, T], phase: str, detail: str
+           ) -> Generator[Phase, None, T]:
+    """Run ``gen`` to its end, yielding ``Phase(phase, detail)`` for each of its steps (so the
+    driver can report and stop it); its return value."""
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+        yield Phase(phase, detail)
 
 
 def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:
