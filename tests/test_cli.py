@@ -214,6 +214,18 @@ def test_the_command_and_python_m_start_at_the_launcher():
     assert "from bgtui.launch import main" in (ROOT / "bgtui" / "__main__.py").read_text()
 
 
+def test_the_paper_algorithm_with_a_heading_is_refused(tmp_path, capsys):
+    """Its one Bezier curve through cell centres cannot be pinned to a heading: the export
+    said ``feasible`` with the heading recorded while the curve left at 35 deg, not 45."""
+    out = tmp_path / "p.json"
+    code, _, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15", "--algorithm",
+                       "paper", "--start-heading", "45", "--out", str(out))
+    assert code == Exit.USAGE and not out.exists()
+    assert err.strip() == ("bgtui: error: --start-heading needs --algorithm bgtui: the paper's "
+                           "GA cannot leave or arrive along a heading (its curve would ignore "
+                           "it)")
+
+
 # -- issue 7: the command line as a careless user meets it ------------------------------------
 def bgtui(*argv, **kwargs):
     kwargs.setdefault("stdin", subprocess.DEVNULL)

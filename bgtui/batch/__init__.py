@@ -94,6 +94,14 @@ def _check_arguments(args: argparse.Namespace) -> None:
     if suite and (args.start_heading is not None or args.goal_heading is not None):
         raise CliError(Exit.USAGE, "--start-heading and --goal-heading go with --start and "
                                    "--goal, not with --scen")
+    from bgtui.core import algorithms
+    from bgtui.core.model.config import DEFAULT_ALGORITHM, ConfigError
+
+    try:
+        algorithms.check_headings(args.algorithm or DEFAULT_ALGORITHM, args.start_heading,
+                                  args.goal_heading)
+    except ConfigError as exc:
+        raise CliError(Exit.USAGE, str(exc))
 
 
 def _is_suite(args: argparse.Namespace) -> bool:

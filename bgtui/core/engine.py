@@ -58,6 +58,7 @@ class Planner:
         self.problem = problem
         self.config = config
         self._make = algorithms.lookup(config.algorithm)
+        algorithms.check_headings(config.algorithm, problem.start_heading, problem.goal_heading)
         self.cs = problem.grid.cell_size
         self.history: list[HistoryRow] = []
         self.best: Candidate | None = None

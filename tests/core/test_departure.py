@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from bgtui.core.algorithms import departure
 from bgtui.core.engine import Planner
 from bgtui.core.geometry.obstacles import Obstacles
-from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.config import ConfigError, PlanConfig
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem
 from tests.core.test_newton import _run
@@ -189,3 +189,9 @@ def test_the_search_for_a_way_out_can_be_stopped():
     prob = Problem(POCKET, (0, 4), (14, 0), start_heading=2.395928931220878)
     phases = [p.detail for p in Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run()]
     assert phases.count("a way out along the heading") >= 3
+
+
+def test_a_planner_that_cannot_keep_a_heading_is_not_given_one():
+    prob = Problem(WALL_ABOVE, (1, 1), (8, 1), goal_heading=0.0)
+    with pytest.raises(ConfigError, match="--goal-heading needs --algorithm bgtui"):
+        Planner(prob, PlanConfig.for_algorithm("paper"))

@@ -23,6 +23,20 @@ def _bgtui(ctx: Context) -> Algorithm:
 
 REGISTRY: dict[str, Callable[[Context], Algorithm]] = {"paper": _paper, "bgtui": _bgtui}
 assert tuple(sorted(REGISTRY)) == tuple(sorted(ALGORITHMS))
+#: the planners that can leave and arrive along a heading (the paper's one Bezier curve through
+#: cell-centre control points has no point to pin to a heading's ray)
+WITH_HEADINGS = frozenset({"bgtui"})
+
+
+def check_headings(name: str, start_heading: float | None, goal_heading: float | None) -> None:
+    """ConfigError if the query has a heading that planner ``name`` cannot keep."""
+    if name in WITH_HEADINGS or (start_heading is None and goal_heading is None):
+        return
+    given = [w for w, h in (("--start-heading", start_heading),
+                            ("--goal-heading", goal_heading)) if h is not None]
+    raise ConfigError(f"{' and '.join(given)} {'needs' if len(given) == 1 else 'need'} "
+                      f"--algorithm bgtui: the paper's GA cannot leave or arrive along a "
+                      f"heading (its curve would ignore it)")
 
 
 def lookup(name: str) -> Callable[[Context], Algorithm]:
