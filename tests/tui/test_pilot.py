@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import threading
 
+import pytest
 from textual.worker import WorkerState
 
 from bgtui.io.maps import load_document
@@ -167,6 +168,35 @@ class TestParams:
             app.main.params.set_value("algorithm", "paper")
             await pilot.pause()
             assert app.main.params.config() == PlanConfig.for_algorithm("paper")
+
+
+    async def test_a_heading_typed_in_its_field_is_kept_by_the_plan(self, paper):
+        """A start heading typed in the app (degrees, map frame) goes with the query: the
+        curve leaves exactly along it; with the paper's algorithm the field shows the engine's
+        refusal and r does not plan."""
+        import math
+
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, {"generations": 3})            # the default planner, quickly
+            app.main.params.set_value("start_heading", "100")
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: app.main.result is not None)
+            r = app.main.result
+            assert r.feasible and r.problem.start_heading == math.radians(100)
+            seg = r.path.segments[0]
+            d = seg[1] - seg[0]
+            assert math.atan2(d[1], d[0]) == pytest.approx(math.radians(100), abs=1e-9)
+            app.main.params.set_value("algorithm", "paper")
+            await pilot.pause()
+            error = app.main.query_one("#error-start_heading")
+            assert "--start-heading needs --algorithm bgtui" in str(error.render())
+            await pilot.press("r")
+            assert any("--start-heading needs --algorithm bgtui" in n
+                       for n in notes(seen, "error"))
+            assert not app.main.running and app.main.result is r
 
 
 class TestRun:

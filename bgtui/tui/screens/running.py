@@ -77,11 +77,13 @@ class RunActions:
             return
         try:
             config = self.params.config()
+            headings = self.params.headings()
         except ConfigError as exc:
             self.show_pane("plan")
             self.notify(str(exc), severity="error", title="check the settings")
             return
-        problem = Problem(doc.grid, doc.start, doc.goal)
+        problem = Problem(doc.grid, doc.start, doc.goal, start_heading=headings[0],
+                          goal_heading=headings[1])
         try:
             problem.validate()
         except PlanError as exc:

@@ -25,14 +25,15 @@ from textual.binding import Binding
 from textual.containers import Horizontal, VerticalScroll
 from textual.widgets import Input, Label, Select, Static
 
+from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
 
 
 @dataclass(frozen=True)
 class Field:
-    name: str  # PlanConfig attribute
+    name: str  # PlanConfig attribute, or for "deg" the Problem's (a heading)
     label: str
-    kind: str  # "int", "float", "float?" (empty = none), "choice"
+    kind: str  # "int", "float", "float?" (empty = none), "choice", "deg" (empty = none)
     choices: tuple[str, ...] = ()
 
     @property
@@ -53,11 +54,15 @@ FIELDS: tuple[Field, ...] = (
     Field("seed", "seed", "int"),
     Field("max_curvature", "max curv.", "float?"),
     Field("clearance", "clearance", "float"),
+    Field("start_heading", "start hdg °", "deg"),
+    Field("goal_heading", "goal hdg °", "deg"),
 )
+#: the query's fields (degrees, map frame), not the planner's settings
+HEADINGS = ("start_heading", "goal_heading")
 _BY_NAME = {f.name: f for f in FIELDS}
 # what a map's size or units decide (see the module docstring)
 MAP_SETTINGS = ("population", "generations", "samples", "control_points", "clearance",
-                "max_curvature")
+                "max_curvature", *HEADINGS)
 
 
 def label_of(f: Field, length_unit: str) -> str:
@@ -79,7 +84,7 @@ def parse(field: Field, text: str) -> Any:
             return int(text)
         except ValueError:
             raise ConfigError(f"{field.option} must be an integer, got {text!r}") from None
-    if field.kind in ("float", "float?"):
+    if field.kind in ("float", "float?", "deg"):
         if field.kind == "float?" and text.lower() in ("none", "-", "off"):
             return "none"                  # lifts the limit (empty keeps the default)
         if field.kind == "float?" and text.lower() == "cell":
@@ -128,7 +133,7 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         self.errors: dict[str, str] = {}
 
     def compose(self) -> ComposeResult:
-        defaults = PlanConfig.for_algorithm(DEFAULT_ALGORITHM)
+        defaults = _Defaults(PlanConfig.for_algorithm(DEFAULT_ALGORITHM))
         for f in FIELDS:
             with Horizontal(classes="param-row"):
                 yield Label(label_of(f, self._unit), classes="param-label",
@@ -204,8 +209,20 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         if self.errors:
             name = next(f.name for f in FIELDS if f.name in self.errors)
             raise ConfigError(self.errors[name])
-        overrides = {f.name: self.raw(f.name) for f in FIELDS if f.name != "algorithm"}
+        overrides = {f.name: self.raw(f.name) for f in FIELDS
+                     if f.name != "algorithm" and f.name not in HEADINGS}
         return PlanConfig.for_algorithm(self.algorithm, **overrides)
+
+    def headings(self) -> tuple[float | None, float | None]:
+        """The start and goal headings, radians in the map frame (None where empty); as
+        :meth:`config`, ConfigError if a field is bad."""
+        self.check_all()
+        for name in HEADINGS:
+            if name in self.errors:
+                raise ConfigError(self.errors[name])
+        start, goal = (self.raw(name) for name in HEADINGS)
+        return (None if start is None else math.radians(start),
+                None if goal is None else math.radians(goal))
 
     # -- checking -------------------------------------------------------------------------------
     def check(self, name: str) -> str:
@@ -214,7 +231,10 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         error = ""
         try:
             value = self.raw(name)
-            if name != "algorithm":
+            if name in HEADINGS:        # the engine's rule: which planners keep a heading
+                algorithms.check_headings(self.algorithm, *(
+                    value if n == name else None for n in HEADINGS))
+            elif name != "algorithm":
                 PlanConfig.for_algorithm(self.algorithm, **{name: value})
         except ConfigError as exc:
             error = str(exc)
@@ -239,7 +259,7 @@ class ParamsPanel(VerticalScroll, can_focus=False):
 
     def on_select_changed(self, event: Select.Changed) -> None:
         if event.select.id == "param-algorithm":
-            defaults = PlanConfig.for_algorithm(self.algorithm)
+            defaults = _Defaults(PlanConfig.for_algorithm(self.algorithm))
             for f in FIELDS:
                 if f.name == "algorithm":
                     continue
@@ -251,6 +271,16 @@ class ParamsPanel(VerticalScroll, can_focus=False):
             self.check_all()
         elif event.select.id and event.select.id.startswith("param-"):
             self.check(event.select.id.removeprefix("param-"))
+
+
+class _Defaults:
+    """An algorithm's defaults for every field: its PlanConfig's, and no heading."""
+
+    def __init__(self, config: PlanConfig) -> None:
+        self._config = config
+
+    def __getattr__(self, name: str) -> Any:
+        return None if name in HEADINGS else getattr(self._config, name)
 
 
 def _shown(value: Any) -> str:
