@@ -111,17 +111,19 @@ class Planner:
             if h is None:
                 continue
             back = what == "goal"
-            s = reach.heading_blocked(occupied, p, h + math.pi if back else h, 1.0 / k, far)
-            if s is not None:
+            found = reach.heading_blocked(occupied, p, h + math.pi if back else h, 1.0 / k, far)
+            if found is not None:
+                s, blocker = found
                 cs, (ox, oy) = self.cs, problem.grid.origin
                 at = f"({p[0] * cs + ox:.4g}, {p[1] * cs + oy:.4g})"
                 side, verb, when = (("behind", "arrive", "before") if back
                                     else ("ahead of", "leave", "after"))
+                pronoun = "it" if blocker == "the map border" else "them"
                 raise PlanError(
-                    f"the {what} {at} has occupied cells too near {side} it to {verb} along "
-                    f"its heading of {math.degrees(h):.4g} deg: turning no tighter than a "
-                    f"radius of {cs / k:.4g}, every such path is inside them {s * cs:.3g} "
-                    f"{when} the {what}")
+                    f"the {what} {at} has {blocker} too near {side} it to {verb} along its "
+                    f"heading of {math.degrees(h):.4g} deg: turning no tighter than a radius "
+                    f"of {cs / k:.4g}, every such path meets {pronoun} {s * cs:.3g} {when} "
+                    f"the {what}")
 
     # -- the loop --------------------------------------------------------------------------
     def run(self) -> Iterator[Progress]:

@@ -160,9 +160,10 @@ def test_a_heading_into_a_wall_too_near_to_turn_is_refused_in_the_first_phase():
     for prob in (Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2),
                  Problem(WALL_ABOVE, (8, 1), (1, 1), goal_heading=-math.pi / 2)):
         planner = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0))
-        with pytest.raises(PlanError, match=r"too near (ahead of|behind) it to (leave|arrive) "
-                                            r"along its heading of (90|-90) deg: turning no "
-                                            r"tighter than a radius of 10"):
+        with pytest.raises(PlanError, match=r"has occupied cells too near (ahead of|behind) it "
+                                            r"to (leave|arrive) along its heading of (90|-90) "
+                                            r"deg: turning no tighter than a radius of 10, "
+                                            r"every such path meets them"):
             for p in planner.run():
                 assert p.phase == "reach"
     # without a turning limit the same robot turns on the spot

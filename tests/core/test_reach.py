@@ -120,8 +120,8 @@ WALL = Grid.from_rows(["......", "......", ".@@...", "......", "......"]).occupi
 
 
 def test_facing_a_wall_half_a_cell_away_with_a_turn_of_one_cell_is_blocked():
-    s = reach.heading_blocked(WALL, (1.5, 1.5), math.pi / 2, 1.0, 10.0)
-    assert s is not None and 0.5 < s <= math.pi / 2
+    s, what = reach.heading_blocked(WALL, (1.5, 1.5), math.pi / 2, 1.0, 10.0)
+    assert 0.5 < s <= math.pi / 2 and what == "occupied cells"
     # half a cell: the tightest arc reaches the wall's corner, and closed squares include it
     assert reach.heading_blocked(WALL, (1.5, 1.5), math.pi / 2, 0.5, 10.0) is not None
     # and every curve that bends no tighter is inside the wall by then
@@ -144,4 +144,9 @@ def test_what_is_not_shown_blocked(p, heading, rho, within):
 
 def test_the_map_border_blocks_like_a_wall():
     # the top border half a cell ahead, a turning radius of one cell
-    assert reach.heading_blocked(WALL, (4.5, 4.5), math.pi / 2, 1.0, 10.0) is not None
+    assert reach.heading_blocked(WALL, (4.5, 4.5), math.pi / 2, 1.0, 10.0)[1] == "the map border"
+    # into the corner: the border and the wall's cell both
+    rows = ["@.....", "......"]
+    corner = Grid.from_rows(rows).occupied
+    found = reach.heading_blocked(corner, (1.5, 1.5), 3 * math.pi / 4, 1.0, 10.0)
+    assert found is not None and found[1] == "occupied cells and the map border"

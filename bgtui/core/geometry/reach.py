@@ -124,10 +124,11 @@ def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]) -> Poin
 
 
 def heading_blocked(occupied: np.ndarray, p: Point, heading: float, rho: float,
-                    within: float, tries: int = 48) -> float | None:
+                    within: float, tries: int = 48) -> tuple[float, str] | None:
     """An arc length ``s`` at which every curve that leaves ``p`` along ``heading`` and never
-    turns tighter than radius ``rho`` is inside occupied cells (or off the map); None if no
-    ``s`` up to ``min(pi rho / 2, within)`` is shown to be.
+    turns tighter than radius ``rho`` is inside occupied cells (or off the map), and what
+    blocks it (``"occupied cells"``, ``"the map border"`` or both); None if no ``s`` up to
+    ``min(pi rho / 2, within)`` is shown to be.
 
     The proof: in the frame of the start (x along the heading), a curve of curvature at most
     ``1 / rho`` has turned by at most ``t / rho`` after a length ``t``. Up to ``s <= pi rho / 2``
@@ -162,5 +163,7 @@ def heading_blocked(occupied: np.ndarray, p: Point, heading: float, rho: float,
         cols, rows = cols[meet], rows[meet]
         inside = (cols >= 0) & (cols < w) & (rows >= 0) & (rows < h)
         if not inside.any() or occupied[rows[inside], cols[inside]].all():
-            return float(s)
+            what = [name for name, there in (("occupied cells", inside.any()),
+                                             ("the map border", not inside.all())) if there]
+            return float(s), " and ".join(what)
     return None
