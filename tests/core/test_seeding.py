@@ -85,3 +85,21 @@ def test_resample_keeps_the_ends_and_spaces_points_evenly():
     q = seeding.resample(np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 3.0]]), 7)
     assert len(q) == 7 and np.array_equal(q[0], [0.0, 0.0]) and np.array_equal(q[-1], [3.0, 3.0])
     assert np.allclose(np.hypot(*np.diff(q, axis=0).T), 1.0)
+
+
+def test_corners_too_close_for_their_circles_turn_sharply_and_the_rest_keep_arcs():
+    """A fine staircase (steps of 0.2 with circles that must keep 1.0 from each corner) has no
+    room for any circle: those corners turn sharply at their waypoints, and the big corner
+    after them keeps its arc. The whole path used to fall back to the bare polyline."""
+    stairs = [[10.0, 0.3], [10.3, 0.3], [10.3, 0.6], [10.6, 0.6]]     # right, up, right, up
+    w = np.array([[0.0, 0.0], [10.0, 0.0], *stairs, [10.6, 10.0], [0.0, 10.0]])
+    pieces = seeding.turning_path(w, 2.0, grown=0.1, keep=1.0)
+    for p, q in zip(pieces, pieces[1:]):                 # joined end to start
+        end = p[2] if p[0] == "line" else p[3]
+        start = q[1] if q[0] == "line" else q[2]
+        assert np.allclose(end, start, atol=1e-9)
+    assert np.allclose(pieces[0][1], w[0]) and np.allclose(pieces[-1][2], w[-1])
+    arcs = [p for p in pieces if p[0] == "arc"]
+    assert arcs                                          # the corner at (10.6, 10) at least
+    ends = [tuple(np.round(p[2] if p[0] == "line" else p[3], 9)) for p in pieces]
+    assert sum(tuple(pt) in ends for pt in stairs) >= 2  # sharp at waypoints of the stairs

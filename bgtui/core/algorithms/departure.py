@@ -171,10 +171,16 @@ def reverse(pieces: Pieces) -> Pieces:
 def _stations(w: np.ndarray, rho: float, upto: float) -> list[tuple[float, int, np.ndarray,
                                                                       float]]:
     """(arc length, index of the leg, point, leg direction) at STATIONS x rho along polyline
-    ``w``, up to ``upto`` of its length; the last point always."""
+    ``w``, up to ``upto`` of its length; the last point always. A station leaves room before
+    the leg's end for the next corner's turn at radius rho (its tangent length,
+    ``rho tan(turn / 2)``): joined nearer, the seed would turn there on a kink."""
     seg = np.hypot(*np.diff(w, axis=0).T)
     cum = np.r_[0.0, np.cumsum(seg)]
     total = float(cum[-1])
+    d = np.diff(w, axis=0)
+    turn = np.zeros(len(w))
+    turn[1:-1] = np.abs(np.arctan2(d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0],
+                                   np.einsum("ij,ij->i", d[:-1], d[1:])))
     out = []
     for s in sorted({min(k * rho, upto) for k in STATIONS} | {upto}):
         if s <= 0:
@@ -184,9 +190,11 @@ def _stations(w: np.ndarray, rho: float, upto: float) -> list[tuple[float, int, 
             i += 1
         if seg[i] <= 1e-12:
             continue
+        if cum[i + 1] - s < rho * math.tan(min(turn[i + 1], 3.0) / 2) - 1e-12:
+            continue
         t = (s - cum[i]) / seg[i]
-        d = (w[i + 1] - w[i]) / seg[i]
-        out.append((total - s, i, w[i] + t * (w[i + 1] - w[i]), math.atan2(d[1], d[0])))
+        u = (w[i + 1] - w[i]) / seg[i]
+        out.append((total - s, i, w[i] + t * (w[i + 1] - w[i]), math.atan2(u[1], u[0])))
     return out
 
 
@@ -331,6 +339,11 @@ def headed_path(w: np.ndarray, rho: float, start_heading: float | None,
     body: Pieces = []
     if float(np.hypot(*np.diff(mid, axis=0).T).sum()) > 1e-9:
         body = turning_path(mid, rho, pending_start, pending_goal, grown=grown, keep=keep)
+        if (pending_start is not None or pending_goal is not None) and len(mid) > 2 and all(
+                p[0] == "line" for p in body):
+            # the heading's circle would not join: turning_path gave up on every corner and
+            # left the bare polyline; keep the turns and leave that heading to the optimiser
+            body = turning_path(mid, rho, grown=grown, keep=keep)
     pieces = head + body + tail
     if start_heading is not None and goal_heading is not None:
         straight = direct(w[0], start_heading, w[-1], goal_heading, radii, clear, widest)

@@ -158,19 +158,25 @@ class _Circle:
 
     def __init__(self, anchor: Point, toward: Point, sigma: int, radius: float,
                  max_sweep: float, pin_in: Point | None = None,
-                 pin_out: Point | None = None, keep: float = 0.0) -> None:
+                 pin_out: Point | None = None, keep: float = 0.0,
+                 sharp: Point | None = None) -> None:
         # centre = anchor + (r - keep) * toward: the circle passes keep beyond the anchor
         self.anchor, self.toward, self.keep = anchor, toward, keep
         self.sigma, self.r, self.max_sweep = sigma, max(radius, keep), max_sweep
         self.pin_in, self.pin_out = pin_in, pin_out
+        # where the path turns if no circle fits here at all (radius 0): the waypoint itself
+        self.sharp = anchor if sharp is None else sharp
 
     @property
     def c(self) -> Point:
         return self.anchor + (self.r - self.keep) * self.toward
 
     def shrink(self) -> None:
+        """Halve the radius's spare over ``keep``; once none is left, no circle: the path
+        turns sharply at :attr:`sharp` (corners of a fine staircase, closer together than
+        circles of ``keep`` allow, would otherwise fail the whole path)."""
         spare = self.r - self.keep
-        self.r = self.keep + (spare * 0.5 if spare > 1e-3 else 0.0)
+        self.r = self.keep + spare * 0.5 if spare > 1e-3 else 0.0
 
 
 def _elements(w: np.ndarray, corners: list[tuple[int, int, float]], r: float,
@@ -186,7 +192,8 @@ def _elements(w: np.ndarray, corners: list[tuple[int, int, float]], r: float,
     for i, sigma, turn in corners:
         n_in = _unit(_unit(w[i + 1] - w[i]) - _unit(w[i] - w[i - 1]))
         corner = w[i] + grown * np.sign(n_in)             # the obstacle's own corner
-        elems.append(_Circle(corner, n_in, sigma, r, turn + math.pi / 2, keep=keep))
+        elems.append(_Circle(corner, n_in, sigma, r, turn + math.pi / 2, keep=keep,
+                             sharp=w[i]))
     if goal_heading is not None:
         h = np.array([math.cos(goal_heading), math.sin(goal_heading)])
         behind = _unit(goal - (w[corners[-1][0]] if corners else start))
@@ -203,7 +210,7 @@ def _assemble(start: Point, goal: Point, elems: list[_Circle]
     Each joint depends only on its two neighbours, so all of them are tried in one pass and
     every failure is reported at once (shrinking them all costs a few passes, not one per
     failure)."""
-    nodes: list[Point | _Circle] = [start, *(e if e.r > 0 else e.anchor for e in elems), goal]
+    nodes: list[Point | _Circle] = [start, *(e if e.r > 0 else e.sharp for e in elems), goal]
     joints: list[tuple[Point, Point] | None] = []    # (leave the node before, enter the next)
     for a, b in zip(nodes, nodes[1:]):
         if isinstance(a, _Circle) and isinstance(b, _Circle):
