@@ -1,5 +1,7 @@
 """Planner settings: the paper's defaults, validation naming the option, JSON round trip."""
 
+import math
+
 import pytest
 
 from bgtui.core.model.config import ConfigError, PlanConfig
@@ -29,6 +31,26 @@ def test_the_default_planner_needs_a_positive_penalty():
     with pytest.raises(ConfigError, match="--penalty must be a number > 0"):
         PlanConfig.for_algorithm("bgtui", penalty=0.0)
     assert PlanConfig.for_algorithm("paper", penalty=0.0).penalty == 0.0
+
+
+def test_the_papers_penalty_stays_where_its_fitness_is_finite():
+    """fitness = 1 / (length + penalty x hits): at --penalty 1e308 the objective overflowed to
+    inf (numpy printed two RuntimeWarnings) and the GA compared infinities."""
+    import warnings
+
+    from bgtui.core.engine import Planner
+    from bgtui.core.model.problem import Problem
+    from bgtui.io.bundled import path_of
+    from bgtui.io.maps import load_map
+
+    with pytest.raises(ConfigError, match=r"--penalty must be a number in \[0, 1e\+12\]"):
+        PlanConfig.for_algorithm("paper", penalty=1e308)
+    grid = load_map(path_of("paper_fig2.map"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cfg = PlanConfig.for_algorithm("paper", penalty=1e12, generations=20, seed=1)
+        r = Planner(Problem(grid, grid.cell(0), grid.cell(15)), cfg).run_to_end()
+    assert all(math.isfinite(h.best) and math.isfinite(h.mean) for h in r.history)
 
 
 def test_unknown_algorithm_is_refused():

@@ -13,6 +13,9 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 ALGORITHMS = ("paper", "bgtui")
+#: the paper GA's largest --penalty: far above any length, and penalty x hits stays finite
+#: (at 1e308 the objective overflowed to inf and numpy printed warnings)
+PAPER_PENALTY_MAX = 1e12
 CELL = "cell"  # max_curvature: one turning radius of one cell (1 / cell_size)
 CURVES = ("bezier", "polyline")
 DEFAULT_ALGORITHM = "bgtui"
@@ -77,9 +80,9 @@ class PlanConfig:
         if self.algorithm == "bgtui":   # the constraints' starting weight, doubled each step
             need(is_num(self.penalty) and self.penalty > 0.0, "penalty",
                  "a number > 0 (the constraints' starting weight)", self.penalty)
-        else:
-            need(is_num(self.penalty) and self.penalty >= 0.0, "penalty", "a number >= 0",
-                 self.penalty)
+        else:   # the paper's fitness is 1 / (length + penalty x hits): more only overflows
+            need(is_num(self.penalty) and 0.0 <= self.penalty <= PAPER_PENALTY_MAX, "penalty",
+                 f"a number in [0, {PAPER_PENALTY_MAX:g}]", self.penalty)
         low = 0 if self.algorithm == "bgtui" else 1
         need(is_int(self.control_points) and low <= self.control_points <= 256,
              "control-points", f"an integer in {low}..256"
