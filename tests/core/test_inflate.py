@@ -120,3 +120,20 @@ def test_the_workspace_bound_switches_to_the_relaxation_on_many_corners():
     small = Workspace(np.zeros((5, 5), dtype=bool))
     exact = shortest.run(shortest.lower_bound_path(small, (0.5, 0.5), (4.5, 4.5), 0.3))
     assert exact.exact and exact.length == pytest.approx(math.hypot(4, 4))
+
+
+def test_a_cone_through_collinear_corners_keeps_the_vertex_to_turn_at():
+    """Found by the property test above: on this room's relaxed lattice the corners of a
+    45-degree staircase are collinear, the cone from one passed exactly through the next, and
+    rounding cut the interval just short of that vertex, so the path could not turn there and
+    Polyanya said no path, although the exact one (13.404) exists."""
+    occ = np.array([[0, 0, 0, 0, 0, 0, 1, 0], [1, 0, 1, 1, 0, 1, 0, 0],
+                    [0, 0, 1, 0, 1, 1, 1, 1], [0, 0, 0, 0, 0, 0, 1, 0],
+                    [0, 0, 0, 1, 0, 1, 0, 0], [0, 0, 0, 0, 1, 0, 0, 0],
+                    [0, 0, 0, 0, 0, 1, 0, 0], [0, 0, 0, 0, 0, 0, 0, 0],
+                    [0, 0, 0, 0, 0, 0, 0, 0]], dtype=bool)
+    lat = inflate.relaxed(occ, 0.2)
+    lo = shortest_path(build_mesh(lat.free, lat.xs, lat.ys), (7.5, 3.5), (0.5, 0.5))
+    exact = tangent.shortest_clearance(occ, (7.5, 3.5), (0.5, 0.5), 0.2)
+    assert lo is not None and exact is not None
+    assert exact[0] - 0.05 < lo.length <= exact[0] + 1e-7

@@ -38,6 +38,8 @@ from bgtui.core.geometry.mesh import RectMesh
 
 _GOAL = -2
 _EPS = 1e-12
+#: a cone boundary this close (relative) to a vertex passes through it
+_SNAP = 1e-9
 
 
 @dataclass(frozen=True)
@@ -212,13 +214,16 @@ def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
         k = (yf - ry) / (y - ry)
         xl = rx + (xa - rx) * k
         xr = rx + (xb - rx) * k
+        tol = _SNAP * (1.0 + abs(xl) + abs(xr))
         for ea_i, eb_i, nb in far:
             ea, eb = xs[ea_i], xs[eb_i]
-            if eb <= xl or ea >= xr:
+            if eb < xl - tol or ea > xr + tol:
                 continue
-            lo, lo_i = (ea, ea_i) if ea >= xl else (xl, -1)
-            hi, hi_i = (eb, eb_i) if eb <= xr else (xr, -1)
-            if hi > lo:
+            # a cone edge through a vertex (collinear corners, common on a 45-degree
+            # staircase) keeps the vertex as the interval's end, so the path can turn there
+            lo, lo_i = (ea, ea_i) if ea >= xl - tol else (xl, -1)
+            hi, hi_i = (eb, eb_i) if eb <= xr + tol else (xr, -1)
+            if hi > lo or (hi == lo and (lo_i >= 0 or hi_i >= 0)):
                 push(g, rx, ry, rv, rec, far_j, lo, hi, lo_i, hi_i, nb, d)
         if ia >= 0 and corner[j * nx + ia]:
             va = j * nx + ia
