@@ -114,7 +114,7 @@ def test_a_plan_facing_a_wall_is_certified():
         assert math.atan2(d0[1], d0[0]) == pytest.approx(math.radians(100), abs=1e-9)
 
 
-def test_batched_samples_are_the_samples():
+def test_a_batch_samples_each_candidate_as_alone():
     rng = np.random.default_rng(3)
     cands = [pieces for _ in range(20)
              for _, pieces in departure.csc(rng.uniform(-3, 3, 2), rng.uniform(-4, 4),
@@ -123,9 +123,12 @@ def test_batched_samples_are_the_samples():
     table = departure._piece_table(cands)
     pts, owner = departure._sample_table(table, np.arange(len(cands)), 0.05)
     for k, pieces in enumerate(cands):
-        mine = pts[owner == k]
-        one = np.concatenate([departure.sample([p], 0.05) for p in pieces])
-        assert np.allclose(mine, one, atol=1e-12)
+        assert np.array_equal(pts[owner == k], departure.sample(pieces, 0.05))
+    some = np.array([1, 4, 5])                          # and a subset, as the coarse pass sends
+    pts, owner = departure._sample_table(table, some, 0.05)
+    assert set(owner.tolist()) == set(some.tolist())
+    for k in some:
+        assert np.array_equal(pts[owner == k], departure.sample(cands[k], 0.05))
     # a candidate is clear exactly when all its own samples are
     x_ok = lambda p: p[:, 0] < 1.0  # noqa: E731
     want = [bool(x_ok(departure.sample(c)).all()) for c in cands]

@@ -24,6 +24,7 @@ and ``("arc", centre, a, b, sigma)``.
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Callable, Generator, Sequence
 
@@ -87,22 +88,8 @@ def csc(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, rho: float
 
 
 def sample(pieces: Pieces, step: float = SAMPLE_STEP) -> np.ndarray:
-    """Points along the pieces, at most ``step`` apart, both ends included."""
-    out = []
-    for p in pieces:
-        if p[0] == "line":
-            a, b = p[1], p[2]
-            n = max(int(math.ceil(float(np.hypot(*(b - a))) / step)), 1)
-            t = np.linspace(0.0, 1.0, n + 1)[:, None]
-            out.append(a + t * (b - a))
-        else:
-            _, c, a, b, sigma = p
-            r = float(np.hypot(*(a - c)))
-            swept = _arc_angle(c, a, b, sigma)
-            n = max(int(math.ceil(swept * r / step)), 1)
-            ang = math.atan2(a[1] - c[1], a[0] - c[0]) + sigma * swept * np.linspace(0, 1, n + 1)
-            out.append(c + r * np.stack([np.cos(ang), np.sin(ang)], axis=1))
-    return np.concatenate(out) if out else np.empty((0, 2))
+    """Points along the pieces, at most ``step`` apart, both ends of each piece included."""
+    return _sample_table(_piece_table([pieces]), np.zeros(1, dtype=np.int64), step)[0]
 
 
 def all_clear(clear: Clear, candidates: Sequence[Pieces]) -> np.ndarray:
@@ -143,10 +130,7 @@ def _sample_table(table: np.ndarray, owners: np.ndarray, step: float
     """Points at most ``step`` apart along the pieces of candidates ``owners``, and the
     candidate each belongs to."""
     t = table[np.isin(table[:, 0].astype(np.int64), owners)]
-    arc = t[:, 1] > 0
-    length = np.where(arc, t[:, 4] * np.abs(t[:, 6]), np.hypot(t[:, 4] - t[:, 2],
-                                                               t[:, 5] - t[:, 3]))
-    n = np.maximum(np.ceil(length / step), 1).astype(np.int64)
+    n = np.maximum(np.ceil(_lengths(t) / step), 1).astype(np.int64)
     row = np.repeat(np.arange(len(t)), n + 1)
     frac = (np.arange(len(row)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)) / n[row]
     r = t[row]
@@ -154,6 +138,12 @@ def _sample_table(table: np.ndarray, owners: np.ndarray, step: float
     x = np.where(r[:, 1] > 0, r[:, 2] + r[:, 4] * np.cos(ang), r[:, 2] + frac * (r[:, 4] - r[:, 2]))
     y = np.where(r[:, 1] > 0, r[:, 3] + r[:, 4] * np.sin(ang), r[:, 3] + frac * (r[:, 5] - r[:, 3]))
     return np.stack([x, y], axis=1), r[:, 0].astype(np.int64)
+
+
+def _lengths(table: np.ndarray) -> np.ndarray:
+    """Each piece's length, from its row of :func:`_piece_table`."""
+    return np.where(table[:, 1] > 0, table[:, 4] * np.abs(table[:, 6]),
+                    np.hypot(table[:, 4] - table[:, 2], table[:, 5] - table[:, 3]))
 
 
 def reverse(pieces: Pieces) -> Pieces:
@@ -250,8 +240,6 @@ def _explore(w: np.ndarray, heading: float, rho: float, clear: Clear, upto: floa
     ``w``. At most EXPLORE_POSES poses; (cost, pieces, rest of ``w``) or None. A generator
     (it yields every YIELD_POSES poses, so the search can be stopped); the answer is its
     return value."""
-    import heapq
-
     step = rho * math.pi / 6
     stations = _stations(w, rho, upto)
     if not stations:
@@ -354,11 +342,4 @@ def headed_path(w: np.ndarray, rho: float, start_heading: float | None,
 
 
 def _length(pieces: Pieces) -> float:
-    total = 0.0
-    for p in pieces:
-        if p[0] == "line":
-            total += float(np.hypot(*(p[2] - p[1])))
-        else:
-            _, c, a, b, sigma = p
-            total += float(np.hypot(*(a - c))) * _arc_angle(c, a, b, sigma)
-    return total
+    return float(_lengths(_piece_table([pieces])).sum())
