@@ -84,16 +84,20 @@ class Planner:
         sharper bend would be a defect of the optimiser, not something the query needs.
         """
         cfg = self.config
-        if cfg.max_curvature == CELL:
-            k, src = 1.0, "default: a turning radius of one cell"
-        elif cfg.max_curvature is None:
-            k, src = None, "none"
-        else:
-            k, src = float(cfg.max_curvature) * self.cs, "--max-curvature"
+        k = self._set_limit()
+        src = ("default: a turning radius of one cell" if cfg.max_curvature == CELL
+               else "none" if k is None else "--max-curvature")
         radius = cfg.clearance / self.cs
         if radius > 0 and cfg.algorithm != "paper" and (k is None or 1.0 / radius < k):
             k, src = 1.0 / radius, "1 / clearance: the radius of the shortest path's arcs"
         return k, src
+
+    def _set_limit(self) -> float | None:
+        """The curvature limit the settings ask for (1/cell), before any the clearance adds."""
+        cfg = self.config
+        if cfg.max_curvature is None:
+            return None
+        return 1.0 if cfg.max_curvature == CELL else float(cfg.max_curvature) * self.cs
 
     def _headings_possible(self, occupied: np.ndarray, start: tuple[float, float],
                            goal: tuple[float, float]) -> None:
@@ -101,10 +105,10 @@ class Planner:
         sets (:func:`reach.heading_blocked`: a proof, not a failed search). The goal is the
         same question backwards: a curve arriving along a heading, run in reverse, leaves
         along the opposite one with the same curvature."""
-        cfg, problem = self.config, self.problem
-        if cfg.max_curvature is None:
+        problem = self.problem
+        k = self._set_limit()
+        if k is None:
             return
-        k = 1.0 if cfg.max_curvature == CELL else float(cfg.max_curvature) * self.cs
         far = math.dist(start, goal)
         for what, p, h in (("start", start, problem.start_heading),
                            ("goal", goal, problem.goal_heading)):

@@ -133,16 +133,16 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         self.errors: dict[str, str] = {}
 
     def compose(self) -> ComposeResult:
-        defaults = _Defaults(PlanConfig.for_algorithm(DEFAULT_ALGORITHM))
+        defaults = PlanConfig.for_algorithm(DEFAULT_ALGORITHM)
         for f in FIELDS:
             with Horizontal(classes="param-row"):
                 yield Label(label_of(f, self._unit), classes="param-label",
                             id=f"label-{f.name}")
                 if f.kind == "choice":
-                    yield Select([(c, c) for c in f.choices], value=getattr(defaults, f.name),
+                    yield Select([(c, c) for c in f.choices], value=_default(defaults, f.name),
                                  allow_blank=False, compact=True, id=f"param-{f.name}")
                 else:
-                    inp = Input(placeholder=_shown(getattr(defaults, f.name)), compact=True,
+                    inp = Input(placeholder=_shown(_default(defaults, f.name)), compact=True,
                                 id=f"param-{f.name}", select_on_focus=False)
                     inp.cursor_blink = self._cursor_blink
                     yield inp
@@ -259,28 +259,23 @@ class ParamsPanel(VerticalScroll, can_focus=False):
 
     def on_select_changed(self, event: Select.Changed) -> None:
         if event.select.id == "param-algorithm":
-            defaults = _Defaults(PlanConfig.for_algorithm(self.algorithm))
+            defaults = PlanConfig.for_algorithm(self.algorithm)
             for f in FIELDS:
                 if f.name == "algorithm":
                     continue
                 widget = self.query_one(f"#param-{f.name}")
                 if isinstance(widget, Select):
-                    widget.value = getattr(defaults, f.name)  # e.g. the algorithm's curve
+                    widget.value = _default(defaults, f.name)  # e.g. the algorithm's curve
                 else:
-                    widget.placeholder = _shown(getattr(defaults, f.name))
+                    widget.placeholder = _shown(_default(defaults, f.name))
             self.check_all()
         elif event.select.id and event.select.id.startswith("param-"):
             self.check(event.select.id.removeprefix("param-"))
 
 
-class _Defaults:
-    """An algorithm's defaults for every field: its PlanConfig's, and no heading."""
-
-    def __init__(self, config: PlanConfig) -> None:
-        self._config = config
-
-    def __getattr__(self, name: str) -> Any:
-        return None if name in HEADINGS else getattr(self._config, name)
+def _default(config: PlanConfig, name: str) -> Any:
+    """A field's default: the algorithm's setting, or no heading."""
+    return None if name in HEADINGS else getattr(config, name)
 
 
 def _shown(value: Any) -> str:
