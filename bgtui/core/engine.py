@@ -99,12 +99,15 @@ class Planner:
             return None
         return 1.0 if cfg.max_curvature == CELL else float(cfg.max_curvature) * self.cs
 
-    def _headings_possible(self, occupied: np.ndarray, start: tuple[float, float],
-                           goal: tuple[float, float]) -> None:
+    def _headings_possible(self, ws: Workspace, start: tuple[float, float],
+                           goal: tuple[float, float], radius: float
+                           ) -> Generator[str, None, None]:
         """Raise PlanError if a heading faces walls too near for the turning radius the query
-        sets (:func:`reach.heading_blocked`: a proof, not a failed search). The goal is the
-        same question backwards: a curve arriving along a heading, run in reverse, leaves
-        along the opposite one with the same curvature."""
+        sets and the robot's radius (:func:`reach.heading_blocked`: a proof, not a failed
+        search). The goal is the same question backwards: a curve arriving along a heading,
+        run in reverse, leaves along the opposite one with the same curvature. A generator:
+        it yields ``"start"`` or ``"goal"`` before each proof it tries (a few hundredths of a
+        second each on a big map)."""
         problem = self.problem
         k = self._set_limit()
         if k is None:
@@ -114,8 +117,10 @@ class Planner:
                            ("goal", goal, problem.goal_heading)):
             if h is None:
                 continue
+            yield what
             back = what == "goal"
-            found = reach.heading_blocked(occupied, p, h + math.pi if back else h, 1.0 / k, far)
+            found = reach.heading_blocked(ws.occ, p, h + math.pi if back else h, 1.0 / k, far,
+                                          clearance=radius, obstacles=ws.obstacles)
             if found is not None:
                 s, blocker = found
                 cs, (ox, oy) = self.cs, problem.grid.origin
@@ -123,10 +128,12 @@ class Planner:
                 side, verb, when = (("behind", "arrive", "before") if back
                                     else ("ahead of", "leave", "after"))
                 pronoun = "it" if blocker == "the map border" else "them"
+                meets = (f"meets {pronoun}" if radius == 0 else
+                         f"comes within the robot's radius {radius * cs:.4g} of {pronoun}")
                 raise PlanError(
                     f"the {what} {at} has {blocker} too near {side} it to {verb} along its "
                     f"heading of {math.degrees(h):.4g} deg: turning no tighter than a radius "
-                    f"of {cs / k:.4g}, every such path meets {pronoun} {s * cs:.3g} {when} "
+                    f"of {cs / k:.4g}, every such path {meets} {s * cs:.3g} {when} "
                     f"the {what}")
 
     # -- the loop --------------------------------------------------------------------------
@@ -193,7 +200,8 @@ class Planner:
         radius = cfg.clearance / cs
         for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):
             yield self._progress(f"checking {step}")
-        self._headings_possible(ws.occ, start, goal)
+        for what in self._headings_possible(ws, start, goal, radius):
+            yield self._progress(f"checking the {what}'s heading")
         # the lower bound for the query actually asked
         self.phase = "lower bound"
         yield self._progress("searching the shortest path")

@@ -175,6 +175,24 @@ def test_a_heading_into_a_wall_too_near_to_turn_is_refused_in_the_first_phase():
     assert r.feasible
 
 
+def test_a_robot_too_wide_to_turn_away_from_a_wall_is_refused_in_the_first_phase():
+    """A turning radius of 0.45 cell lets the centre turn away half a cell under the wall, but
+    only 0.05 cell from it: a robot of radius 0.3 cell cannot, and the proof says so at once
+    (the plan used to polish and end NOT FEASIBLE); one of radius 0.02 cell is planned."""
+    prob = Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2)
+    tight = {"max_curvature": 1 / 4.5}
+    planner = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, clearance=3.0, **tight))
+    with pytest.raises(PlanError, match=r"the start \(15, 15\) has occupied cells too near "
+                                        r"ahead of it to leave along its heading of 90 deg: "
+                                        r"turning no tighter than a radius of 4.5, every such "
+                                        r"path comes within the robot's radius 3 of them "):
+        for p in planner.run():
+            assert p.phase == "reach"
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, clearance=0.2, **tight)
+                ).run_to_end()
+    assert r.feasible and r.max_curvature <= 1 / 4.5 + 1e-9
+
+
 def test_the_search_for_a_way_out_can_be_stopped():
     """The search over manoeuvres yields every YIELD_POSES poses (the engine passes each on as
     progress, where escape and Ctrl+C take effect), and so does the planner's seed phase."""

@@ -150,3 +150,60 @@ def test_the_map_border_blocks_like_a_wall():
     corner = Grid.from_rows(rows).occupied
     found = reach.heading_blocked(corner, (1.5, 1.5), 3 * math.pi / 4, 1.0, 10.0)
     assert found is not None and found[1] == "occupied cells and the map border"
+
+
+def test_a_robot_too_wide_to_turn_away_below_a_wall_is_blocked():
+    # half a cell under the wall, a turning radius of 0.45: the centre can turn away below
+    # the wall (see test_what_is_not_shown_blocked), but only 0.05 from it
+    ws = Workspace(WALL)
+    p, up, rho = (1.5, 1.5), math.pi / 2, 0.45
+    assert reach.heading_blocked(WALL, p, up, rho, 10.0, clearance=0.02,
+                                 obstacles=ws.obstacles) is None
+    found = reach.heading_blocked(WALL, p, up, rho, 10.0, clearance=0.3, obstacles=ws.obstacles)
+    assert found is not None and found[1] == "occupied cells"
+    s = found[0]
+    # the centre has moved at least 0.2 towards the wall by then, whichever way it turned
+    assert rho * math.sin(s / rho) >= 0.2 - 1e-9 and s <= math.pi * rho / 2
+    # and every curve that bends no tighter is within 0.3 of the wall at that length
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        pts, _ = _curve(p, up, rho, rng.uniform(-1, 1, 8), s / 8)
+        assert ws.obstacles.distance(pts[-1:])[0][0] <= 0.3
+    # without the obstacles to measure the clearance, only the cells count
+    assert reach.heading_blocked(WALL, p, up, rho, 10.0, clearance=0.3) is None
+
+
+def test_the_clearance_makes_the_border_block_sooner():
+    ws = Workspace(WALL)
+    # 1.5 cells under the top border, facing it with a turning radius of one cell: the
+    # centre alone turns away in time (test_what_is_not_shown_blocked), a disk of 0.6 does not
+    p = (4.5, 3.5)
+    found = reach.heading_blocked(WALL, p, math.pi / 2, 1.0, 10.0, clearance=0.6,
+                                  obstacles=ws.obstacles)
+    assert found is not None and found[1] == "the map border"
+    assert reach.heading_blocked(WALL, p, math.pi / 2, 1.0, 10.0, clearance=0.2,
+                                 obstacles=ws.obstacles) is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 2 * math.pi), st.floats(0.3, 3.0),
+       st.floats(0.05, 1.0))
+def test_a_heading_shown_blocked_for_a_disk_is(seed, heading, rho, radius):
+    """Soundness on random rooms: where the proof says every curve comes within the radius
+    of an obstacle at length s, random curves of bounded curvature all do."""
+    rng = np.random.default_rng(seed)
+    occ = rng.random((10, 10)) < 0.25
+    ws = Workspace(occ)
+    free = np.argwhere(~occ)
+    r, c = free[rng.integers(len(free))]
+    p = (c + rng.uniform(0.2, 0.8), r + rng.uniform(0.2, 0.8))
+    if ws.obstacles.distance(np.array([p]))[0][0] <= radius:
+        return
+    found = reach.heading_blocked(occ, p, heading, rho, 100.0, clearance=radius,
+                                  obstacles=ws.obstacles)
+    if found is None:
+        return
+    s = found[0]
+    ends = np.array([_curve(p, heading, rho, rng.uniform(-1, 1, 6), s / 6)[0][-1]
+                     for _ in range(100)])
+    assert (ws.obstacles.distance(ends)[0] <= radius + 1e-9).all()

@@ -19,6 +19,7 @@ from collections.abc import Generator
 
 import numpy as np
 
+from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.problem import PlanError
 
@@ -124,11 +125,13 @@ def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]) -> Poin
 
 
 def heading_blocked(occupied: np.ndarray, p: Point, heading: float, rho: float,
-                    within: float, tries: int = 48) -> tuple[float, str] | None:
+                    within: float, tries: int = 48, clearance: float = 0.0,
+                    obstacles: Obstacles | None = None) -> tuple[float, str] | None:
     """An arc length ``s`` at which every curve that leaves ``p`` along ``heading`` and never
-    turns tighter than radius ``rho`` is inside occupied cells (or off the map), and what
-    blocks it (``"occupied cells"``, ``"the map border"`` or both); None if no ``s`` up to
-    ``min(pi rho / 2, within)`` is shown to be.
+    turns tighter than radius ``rho`` is inside occupied cells (or off the map), or -- with a
+    ``clearance`` R > 0 and the ``obstacles`` to measure it -- not farther than R from them,
+    and what blocks it (``"occupied cells"``, ``"the map border"`` or both); None if no ``s``
+    up to ``min(pi rho / 2, within)`` is shown to be.
 
     The proof: in the frame of the start (x along the heading), a curve of curvature at most
     ``1 / rho`` has turned by at most ``t / rho`` after a length ``t``. Up to ``s <= pi rho / 2``
@@ -136,7 +139,8 @@ def heading_blocked(occupied: np.ndarray, p: Point, heading: float, rho: float,
     point at length ``s`` lies in that rectangle. If the rectangle lies inside closed occupied
     squares -- every cell whose interior meets the rectangle's interior is occupied or off the
     map -- so does the point, and any path longer than ``s`` (every path to a goal farther than
-    ``s``) collides there.
+    ``s``) collides there. With a clearance, it is enough that every point of the rectangle is
+    within R of them (:func:`_within`): the robot's disk would touch them there.
     """
     h, w = occupied.shape
     u = np.array([math.cos(heading), math.sin(heading)])
@@ -166,4 +170,50 @@ def heading_blocked(occupied: np.ndarray, p: Point, heading: float, rho: float,
             what = [name for name, there in (("occupied cells", inside.any()),
                                              ("the map border", not inside.all())) if there]
             return float(s), " and ".join(what)
+        if clearance > 0 and obstacles is not None:
+            near = _within(obstacles, centre, u, v, ax, ay, clearance)
+            if near is not None:
+                return float(s), near
+    return None
+
+
+def _within(obstacles: Obstacles, centre: np.ndarray, u: np.ndarray, v: np.ndarray,
+            ax: float, ay: float, radius: float, budget: int = 4096, depth: int = 4
+            ) -> str | None:
+    """What every point of the rectangle ``centre +- ax u +- ay v`` is within ``radius`` of
+    (``"occupied cells"``, ``"the map border"`` or both), or None if that is not shown.
+
+    Exact distances at the centres of sub-rectangles, and the distance is 1-Lipschitz: a
+    sub-rectangle whose centre is at most ``radius`` minus its half-diagonal away is within
+    ``radius`` everywhere; one whose centre is farther than ``radius`` is a point that is not
+    (no proof); the others are split in four, ``depth`` times at most, ``budget`` centres at
+    most in all.
+    """
+    step = 0.5 * radius
+    nx, ny = max(1, math.ceil(2 * ax / step)), max(1, math.ceil(2 * ay / step))
+    if nx * ny > budget:
+        return None
+    gx = (np.arange(nx) + 0.5) / nx * 2 - 1
+    gy = (np.arange(ny) + 0.5) / ny * 2 - 1
+    a, b = (m.ravel() for m in np.meshgrid(gx * ax, gy * ay))
+    hx, hy = ax / nx, ay / ny                      # the sub-rectangles' half sides
+    blockers: set[str] = set()
+    spent = 0
+    for _ in range(depth + 1):
+        spent += len(a)
+        pts = centre + a[:, None] * u + b[:, None] * v
+        d, col, _row = obstacles.distance(pts, cap=2 * radius)
+        half = math.hypot(hx, hy)
+        if (d > radius).any():
+            return None
+        sure = d + half <= radius
+        blockers.update("the map border" if c < 0 else "occupied cells" for c in set(col[sure]))
+        a, b = a[~sure], b[~sure]
+        if not len(a):
+            return " and ".join(w for w in ("occupied cells", "the map border") if w in blockers)
+        if spent + 4 * len(a) > budget:
+            return None
+        hx, hy = hx / 2, hy / 2
+        a = np.concatenate([a - hx, a + hx, a - hx, a + hx])
+        b = np.concatenate([b - hy, b - hy, b + hy, b + hy])
     return None
