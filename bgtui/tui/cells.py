@@ -3,14 +3,16 @@
 Glyphs tell the cells apart without colour (NO_COLOR):
 
 * detail view: free ``·`` (one dot at a cell's top-left), occupied ``█`` (the whole cell),
-  start ``S`` and goal ``G`` (their cell in their colour), the cursor ``[`` before the cell's
-  key glyph, its cell in reverse video; the curve in braille dots, control points ``o``, the
+  start ``S`` and goal ``G`` (their cell in their colour; with a heading, the arrow of its
+  nearest eighth after the letter: ``S→``, ``G↖``), the cursor ``[`` before the cell's key
+  glyph, its cell in reverse video; the curve in braille dots, control points ``o``, the
   convex hull as dashed braille; where the curve crosses an occupied cell it is in reverse video.
 * overview: occupied blocks as braille dots; the curve's characters in reverse video (its dots
   are the holes), so it stands out from the walls' dots without colour, and underlined too
   where it crosses an occupied dot; ``S`` and ``G`` in the character that holds them, the
   cursor's character in reverse video. Control points are not drawn there: at a block of
-  cells a dot, nearly every character of the curve would hold one and hide it.
+  cells a dot, nearly every character of the curve would hold one and hide it; nor are the
+  headings' arrows (the letter fills the character).
 
 Every function is vectorised over the line: one code point and one style number a character.
 """
@@ -19,6 +21,8 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+
+import math
 
 import numpy as np
 
@@ -44,6 +48,17 @@ class Scene:
     cursor: Cell
     hull: bool  # draw the control points' convex hull
     marks: bool  # draw the control points
+    start_heading: float | None = None  # radians, map frame (None: none set)
+    goal_heading: float | None = None
+
+
+#: the eight arrows, counter-clockwise from the map's x axis (east)
+ARROWS = "→↗↑↖←↙↓↘"
+
+
+def arrow(heading: float) -> str:
+    """The arrow nearest ``heading`` (radians, counter-clockwise from the x axis)."""
+    return ARROWS[round(heading / (math.pi / 4)) % 8]
 
 
 def _ink(codes: np.ndarray, styles: np.ndarray, blocked: np.ndarray, scene: Scene,
@@ -87,13 +102,16 @@ def detail_line(occupied: np.ndarray, z: int, line: int, c0: int, c1: int,
     codes = np.where(occ, ord(BLOCKED), np.where(dot, ord(FREE), ord(" "))).astype(np.uint32)
     styles = np.where(occ, OCCUPIED_S, FREE_S).astype(np.uint8)
     bits = _ink(codes, styles, occ, scene, line, a, b)
-    for cell, key, sid in ((scene.start, "S", START_S), (scene.goal, "G", GOAL_S)):
+    for cell, key, sid, heading in ((scene.start, "S", START_S, scene.start_heading),
+                                    (scene.goal, "G", GOAL_S, scene.goal_heading)):
         if cell is not None and cell[1] == row and c0 <= cell[0] < c1:
             j = k * (cell[0] - c0)
             part = bits[j:j + k]
             codes[j:j + k] = np.where(part > 0, BRAILLE + part, ord(" "))
             if sub == 0:
                 codes[j] = ord(key)
+                if heading is not None:
+                    codes[j + 1] = ord(arrow(heading))
             styles[j:j + k] = sid
     col, crow = scene.cursor
     if crow == row and c0 <= col < c1:

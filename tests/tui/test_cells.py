@@ -47,6 +47,32 @@ class TestDetail:
         assert text(codes) == "[S· G "
         assert styles[0] == cells.CURSOR_S and styles[4] == cells.GOAL_S
 
+    def test_headings_are_arrows_after_the_letters(self):
+        """A heading is the arrow of its nearest eighth in the character after S or G (in the
+        cell's style); at zoom 2 only on the cell's first line; the cursor's ``[S`` hides it."""
+        import math
+
+        occ = np.zeros((1, 3), bool)
+        ends = dict(start=(0, 0), goal=(2, 0))
+        codes, styles = cells.detail_line(occ, 1, 0, 0, 3, scene(
+            **ends, start_heading=math.radians(100), goal_heading=math.radians(-140)))
+        assert text(codes) == "S↑· G↙" and styles[1] == cells.START_S
+        assert styles[5] == cells.GOAL_S
+        first, _ = cells.detail_line(occ, 2, 0, 0, 3, scene(**ends, start_heading=0.0))
+        second, _ = cells.detail_line(occ, 2, 1, 0, 3, scene(**ends, start_heading=0.0))
+        assert text(first) == "S→  ·   G   " and text(second) == " " * 12
+        codes, _ = cells.detail_line(occ, 1, 0, 0, 3, scene(**ends, cursor=(0, 0),
+                                                            start_heading=0.0))
+        assert text(codes) == "[S· G "
+
+    @pytest.mark.parametrize("deg, want", [(0, "→"), (22, "→"), (23, "↗"), (90, "↑"),
+                                           (135, "↖"), (180, "←"), (-180, "←"), (-90, "↓"),
+                                           (-46, "↘"), (359, "→"), (720 + 45, "↗")])
+    def test_the_arrow_of_a_heading(self, deg, want):
+        import math
+
+        assert cells.arrow(math.radians(deg)) == want
+
     def test_curve_over_a_wall_is_marked_blocked(self):
         """Where the curve crosses an occupied cell its style is the blocked one."""
         g = Grid.from_rows([".@."])

@@ -186,6 +186,11 @@ class TestParams:
             await settle(pilot, lambda: app.main.result is not None)
             r = app.main.result
             assert r.feasible and r.problem.start_heading == math.radians(100)
+            # the map draws it: the arrow after the start's S, none after the goal's G
+            assert app.main.grid_view.headings == (math.radians(100), None)
+            view = app.main.grid_view
+            shown = "".join(view.render_line(y).text for y in range(view.size.height))
+            assert "S↑" in shown and not any(f"G{a}" in shown for a in "→↗↑↖←↙↓↘")
             seg = r.path.segments[0]
             d = seg[1] - seg[0]
             assert math.atan2(d[1], d[0]) == pytest.approx(math.radians(100), abs=1e-9)

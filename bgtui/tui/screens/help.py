@@ -46,6 +46,7 @@ GLYPHS: tuple[tuple[str, str], ...] = (
     ("· ", "free cell"),
     ("██", "occupied cell"),
     ("S  G", "start, goal"),
+    ("S→ G↖", "their headings, to the nearest eighth (the settings' start hdg and goal hdg)"),
     ("[·", "the cursor (in reverse video), before the cell's glyph"),
     ("⠉⠒", "the planned curve (braille dots: 4 x 4 per cell at zoom 1); in reverse video "
            "where it crosses an occupied cell"),

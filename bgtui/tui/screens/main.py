@@ -224,6 +224,9 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
     def on_grid_view_cursor_moved(self, message: GridView.CursorMoved) -> None:
         self._show_cursor()
 
+    def on_params_panel_headings_changed(self, message: ParamsPanel.HeadingsChanged) -> None:
+        self.grid_view.set_headings(message.start, message.goal)
+
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         """Keys that would type into the focused field are not offered in the footer; Stop
         only while there is something to stop."""

@@ -113,6 +113,7 @@ class GridView(GridInput, ScrollView, can_focus=True):
         self._overlay = Overlay.empty(doc.grid)
         self._show_hull = False
         self._show_marks = True
+        self._headings: tuple[float | None, float | None] = (None, None)
         self._cursor: Cell = doc.start or (0, 0)
         self._styles: list[Style] | None = None
         self._last_drag: Cell | None = None
@@ -161,6 +162,16 @@ class GridView(GridInput, ScrollView, can_focus=True):
         if value != self._show_marks:
             self._show_marks = value
             self._refresh_lines(self._layers().marks.span)
+
+    @property
+    def headings(self) -> tuple[float | None, float | None]:
+        return self._headings
+
+    def set_headings(self, start: float | None, goal: float | None) -> None:
+        """Draw the start's and the goal's heading (radians, None: none) as arrows."""
+        if (start, goal) != self._headings:
+            self._headings = (start, goal)
+            self.refresh_cells({c for c in (self._start, self._goal) if c is not None})
 
     def set_document(self, doc: MapDocument, flipped: np.ndarray | None = None) -> None:
         """Show ``doc``; repaints only the cells that changed (all of them for a new size).
@@ -364,7 +375,7 @@ class GridView(GridInput, ScrollView, can_focus=True):
         if line >= vh or width <= 0:
             return Strip.blank(width, self.rich_style)
         scene = Scene(self._layers(), self._start, self._goal, self._cursor, self._show_hull,
-                      self._show_marks)
+                      self._show_marks, *self._headings)
         zoom = self._zoom
         if zoom.detail:
             k = 2 * zoom.n

@@ -23,6 +23,7 @@ from typing import Any
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, VerticalScroll
+from textual.message import Message
 from textual.widgets import Input, Label, Select, Static
 
 from bgtui.core import algorithms
@@ -253,9 +254,31 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         for f in FIELDS:
             self.check(f.name)
 
+    class HeadingsChanged(Message):
+        """A heading field was edited: the start's and the goal's heading as typed (radians,
+        None where empty or not a number), for the map to draw."""
+
+        def __init__(self, start: float | None, goal: float | None) -> None:
+            super().__init__()
+            self.start, self.goal = start, goal
+
+    def typed_headings(self) -> tuple[float | None, float | None]:
+        """The headings as typed (radians; None where empty or not a number), whatever the
+        algorithm makes of them."""
+        def one(name: str) -> float | None:
+            try:
+                value = self.raw(name)
+            except ConfigError:
+                return None
+            return None if value is None else math.radians(value)
+        return one(HEADINGS[0]), one(HEADINGS[1])
+
     def on_input_changed(self, event: Input.Changed) -> None:
         if event.input.id and event.input.id.startswith("param-"):
-            self.check(event.input.id.removeprefix("param-"))
+            name = event.input.id.removeprefix("param-")
+            self.check(name)
+            if name in HEADINGS:
+                self.post_message(self.HeadingsChanged(*self.typed_headings()))
 
     def on_select_changed(self, event: Select.Changed) -> None:
         if event.select.id == "param-algorithm":
