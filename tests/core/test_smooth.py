@@ -138,18 +138,19 @@ class TestLocalDistance:
         assert np.all(d2[d2 < 0] <= d1[d2 < 0] + 1e-12)
 
 
-def test_a_rejected_newton_finish_falls_back_to_lbfgs(monkeypatch):
-    """Should the Gauss-Newton polish leave a curve the verdict rejects after every repair, the
-    finish runs again with L-BFGS from the GA's best, and its certified curve is returned."""
+def _stuck(monkeypatch, lbfgs_too: bool = False):
+    """Gauss-Newton replaced by a polish that returns the chord (it cuts the walls), L-BFGS
+    too if ``lbfgs_too``, else counted; the calls made."""
     from bgtui.core.algorithms import smooth
 
     calls = {"newton": 0, "lbfgs": 0}
 
-    def stuck(self, obj, layout, q, weight, phase, detail):   # a polish that leaves walls cut
-        calls["newton"] += 1
-        chord = np.linspace(q[0], q[-1], len(q))
-        yield smooth.Phase(phase, detail)
-        return chord
+    def chord(which):
+        def polish(self, obj, layout, q, weight, phase, detail):
+            calls[which] += 1
+            yield smooth.Phase(phase, detail)
+            return np.linspace(q[0], q[-1], len(q))
+        return polish
 
     real_lbfgs = smooth.SmoothGA._lbfgs
 
@@ -157,12 +158,39 @@ def test_a_rejected_newton_finish_falls_back_to_lbfgs(monkeypatch):
         calls["lbfgs"] += 1
         return (yield from real_lbfgs(self, *args))
 
-    monkeypatch.setattr(smooth.SmoothGA, "_newton", stuck)
-    monkeypatch.setattr(smooth.SmoothGA, "_lbfgs", counted)
+    monkeypatch.setattr(smooth.SmoothGA, "_newton", chord("newton"))
+    monkeypatch.setattr(smooth.SmoothGA, "_lbfgs", chord("lbfgs") if lbfgs_too else counted)
+    return calls
+
+
+def test_a_rejected_newton_finish_falls_back_to_lbfgs(monkeypatch):
+    """Should the Gauss-Newton polish leave a curve the verdict rejects after every repair, the
+    finish runs again with L-BFGS from the GA's best, and its certified curve is returned."""
+    from bgtui.core.algorithms import smooth
+
+    calls = _stuck(monkeypatch)
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
     r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
-    assert calls["newton"] >= 1 and calls["lbfgs"] >= 1
+    assert calls["newton"] == 1 + smooth.REPAIR_ROUNDS and calls["lbfgs"] >= 1
     assert r.feasible and certify(r.path, PAPER).feasible
+
+
+@pytest.mark.parametrize("seen", [True, False])
+def test_the_fallback_gets_a_few_repairs_for_a_defect_the_samples_see(monkeypatch, seen):
+    """Where the samples see what is wrong (the chord through the walls), the repairs aimed at
+    it already: the L-BFGS fallback gets SEEN_ROUNDS repairs, not all (its full run on a
+    hopeless heading took 24 s); a defect they do not see (a near-cusp between them, modelled
+    by telling the finish so) gets every round."""
+    from bgtui.core.algorithms import smooth
+
+    calls = _stuck(monkeypatch, lbfgs_too=True)
+    if not seen:
+        monkeypatch.setattr(smooth.SmoothGA, "_samples_see_defects", lambda self, q: False)
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
+    assert calls["newton"] == 1 + smooth.REPAIR_ROUNDS
+    assert calls["lbfgs"] == 1 + (smooth.SEEN_ROUNDS if seen else smooth.REPAIR_ROUNDS)
+    assert not r.feasible and "enters occupied cell" in r.certificate
 
 
 def test_every_generation_is_reported_at_the_last_generations_weight(monkeypatch):

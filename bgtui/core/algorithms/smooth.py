@@ -65,6 +65,8 @@ NEWTON_SCHEDULE = ((1e-3, 20), (1e-1, 6), (1.0, 6))
 LBFGS_ITERS = 100
 #: local repairs after the final polish, at most
 REPAIR_ROUNDS = 11
+#: ... in the L-BFGS fallback when the samples see the defect (see SmoothGA.finish)
+SEEN_ROUNDS = 2
 #: constraint samples a piece, over the GA's: the final polish twice as many (the verdict looks
 #: between them too), a local repair six times (a few pieces: cheap), so that it closes the
 #: gaps between samples rather than widening margins a narrow corridor does not have
@@ -352,22 +354,33 @@ class SmoothGA:
         a collision the clearance margin of those pieces grows, where it finds the curvature too
         high they aim lower, and only the points near them are polished again.
 
-        The polish is Gauss-Newton; should its curve still be rejected after every repair (it
-        can settle on a near-cusp between constraint samples that the samples never see), the
-        whole finish runs again with L-BFGS from the same best, whose smaller steps take
-        another way. Returns the first accepted curve, or else the one judged last."""
+        The polish is Gauss-Newton; should its curve still be rejected after every repair
+        (it can settle on a near-cusp between constraint samples that the samples never see,
+        or stall on a curvature excess at a heading's end), the whole finish runs again with
+        L-BFGS from the same best, whose smaller steps take another way. Where the samples do
+        see what is wrong, the repairs have aimed at it already, and the fallback gets
+        :data:`SEEN_ROUNDS` repairs, not all: its rescues there come at once, while its full
+        run on a hopeless heading took 24 s on a 128 x 128 maze. Returns the first accepted
+        curve, or else the Gauss-Newton one."""
         q, feasible = yield from self._finish(best, self._newton)
         if feasible:
             return q
-        q2, feasible = yield from self._finish(best, self._lbfgs)
+        rounds = SEEN_ROUNDS if self._samples_see_defects(q) else REPAIR_ROUNDS
+        q2, feasible = yield from self._finish(best, self._lbfgs, rounds)
         return q2 if feasible else q
+
+    def _samples_see_defects(self, q: np.ndarray) -> bool:
+        """Whether :meth:`_dense_violations` finds a collision or a curvature excess on the
+        curve of ``q``."""
+        bad_c, bad_k = self._dense_violations(q)
+        return bool(len(bad_c) or len(bad_k))
 
     def _lbfgs(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
                phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
         return (yield from self._polish(obj, layout, q, weight, LBFGS_ITERS, phase, detail))
 
-    def _finish(self, best: Candidate, polish: Callable[..., Generator[Phase, None, np.ndarray]]
-                ) -> Generator[Phase, None, tuple[np.ndarray, bool]]:
+    def _finish(self, best: Candidate, polish: Callable[..., Generator[Phase, None, np.ndarray]],
+                rounds: int = REPAIR_ROUNDS) -> Generator[Phase, None, tuple[np.ndarray, bool]]:
         ctx = self.ctx
         q = best.points
         n = len(q)
@@ -379,7 +392,7 @@ class SmoothGA:
         pieces = fam.pieces if fam is not None else None
         m_level = np.zeros(n - 3, dtype=np.int64)
         k_level = np.zeros(n - 3, dtype=np.int64)
-        for round_ in range(1 + REPAIR_ROUNDS):
+        for round_ in range(1 + rounds):
             yield Phase("polish", f"polishing {n - 3 if pieces is None else len(pieces)} pieces")
             density = POLISH_DENSITY if round_ == 0 else REPAIR_DENSITY
             obj = self.objective(n, np.take(MARGINS, m_level), np.take(K_SHARE, k_level),
