@@ -65,8 +65,9 @@ NEWTON_SCHEDULE = ((1e-3, 20), (1e-1, 6), (1.0, 6))
 LBFGS_ITERS = 100
 #: local repairs after the final polish, at most
 REPAIR_ROUNDS = 11
-#: ... in the L-BFGS fallback when the samples see the defect (see SmoothGA.finish)
-SEEN_ROUNDS = 2
+#: ... in the L-BFGS fallback when the samples see the defect: its first polish only (see
+#: SmoothGA.finish)
+SEEN_ROUNDS = 0
 #: constraint samples a piece, over the GA's: the final polish twice as many (the verdict looks
 #: between them too), a local repair six times (a few pieces: cheap), so that it closes the
 #: gaps between samples rather than widening margins a narrow corridor does not have
@@ -359,9 +360,10 @@ class SmoothGA:
         or stall on a curvature excess at a heading's end), the whole finish runs again with
         L-BFGS from the same best, whose smaller steps take another way. Where the samples do
         see what is wrong, the repairs have aimed at it already, and the fallback gets
-        :data:`SEEN_ROUNDS` repairs, not all: its rescues there come at once, while its full
-        run on a hopeless heading took 24 s on a 128 x 128 maze. Returns the first accepted
-        curve, or else the Gauss-Newton one."""
+        :data:`SEEN_ROUNDS` repairs, not all: of 16 such fallbacks measured (320 random maps,
+        the shared maps' heading queries) one rescued its plan, with its first polish, while
+        the full run on a hopeless heading took 24 s on a 128 x 128 maze. Returns the first
+        accepted curve, or else the Gauss-Newton one."""
         q, feasible = yield from self._finish(best, self._newton)
         if feasible:
             return q
