@@ -33,6 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 WAREHOUSE = ROOT.parent / "shared" / "maps" / "ros" / "nav2" / "warehouse.yaml"
 SESSION = "bgtui-escape-latency"
+KEEPER = SESSION + "-keeper"
 STOPPED = ("cancelling", "cancelled")
 
 
@@ -61,10 +62,18 @@ def wait_for(words: tuple[str, ...], seconds: float, poll: float = 0.002) -> str
     return None
 
 
-def _whole_run(command: str) -> float | None:
-    """Seconds from ``r`` to the finished run's status, as the screen shows them."""
+def fresh_session(command: str) -> None:
+    """The app in a new session of its own. An idle session (KEEPER) keeps the tmux server up:
+    killing the last session stops the server, and a session created meanwhile can die with
+    it (one trial in 12 'did not open' that way)."""
+    tmux("new-session", "-d", "-s", KEEPER, "sleep 86400")
     tmux("kill-session", "-t", SESSION)
     tmux("new-session", "-d", "-s", SESSION, "-x", "120", "-y", "34", command)
+
+
+def _whole_run(command: str) -> float | None:
+    """Seconds from ``r`` to the finished run's status, as the screen shows them."""
+    fresh_session(command)
     if wait_for(("ready",), 30) is None:
         return None
     time.sleep(0.3)
@@ -111,8 +120,7 @@ def main() -> int:
             print(f"a whole run takes {whole:.2f} s on screen; escape lands in "
                   f"{0.05 * whole:.2f}..{0.95 * whole:.2f} s")
             for trial in range(args.trials):
-                tmux("kill-session", "-t", SESSION)
-                tmux("new-session", "-d", "-s", SESSION, "-x", "120", "-y", "34", command)
+                fresh_session(command)
                 if wait_for(("ready",), 30) is None:
                     print(f"  trial {trial}: the app did not open: {status(screen())!r}")
                     continue
@@ -149,6 +157,7 @@ def main() -> int:
                       f"({before.split('  ')[0][:40]})")
         finally:
             tmux("kill-session", "-t", SESSION)
+            tmux("kill-session", "-t", KEEPER)
     if to_stop:
         print(f"escape -> stopped: median {1000 * statistics.median(to_stop):.0f} ms, worst "
               f"{1000 * max(to_stop):.0f} ms (n={len(to_stop)})")
