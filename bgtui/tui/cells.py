@@ -20,9 +20,8 @@ Every function is vectorised over the line: one code point and one style number 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 

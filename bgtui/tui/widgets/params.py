@@ -221,9 +221,7 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         for name in HEADINGS:
             if name in self.errors:
                 raise ConfigError(self.errors[name])
-        start, goal = (self.raw(name) for name in HEADINGS)
-        return (None if start is None else math.radians(start),
-                None if goal is None else math.radians(goal))
+        return self.typed_headings()
 
     # -- checking -------------------------------------------------------------------------------
     def check(self, name: str) -> str:
