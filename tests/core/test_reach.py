@@ -207,3 +207,35 @@ def test_a_heading_shown_blocked_for_a_disk_is(seed, heading, rho, radius):
     ends = np.array([_curve(p, heading, rho, rng.uniform(-1, 1, 6), s / 6)[0][-1]
                      for _ in range(100)])
     assert (ws.obstacles.distance(ends)[0] <= radius + 1e-9).all()
+
+
+class TestWithin:
+    """reach._within: is every point of a rectangle within a radius of obstacles?"""
+
+    ws = Workspace(WALL)          # cells (1, 2) and (2, 2) occupied: the square [1, 3] x [2, 3]
+    u, v = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+
+    def within(self, centre, ax, ay, radius, **kw):
+        return reach._within(self.ws.obstacles, np.array(centre, dtype=float), self.u, self.v,
+                             ax, ay, radius, **kw)
+
+    def test_inside_the_wall_and_near_it(self):
+        assert self.within((2.0, 2.5), 0.5, 0.2, 0.1) == "occupied cells"
+        # 0.40 .. 0.45 under the wall: within 0.5 everywhere, not within 0.42
+        assert self.within((1.5, 1.575), 0.3, 0.025, 0.5) == "occupied cells"
+        assert self.within((1.5, 1.575), 0.3, 0.025, 0.42) is None
+
+    def test_an_ambiguous_piece_is_split_until_it_is_shown(self):
+        # at the first level the half-diagonal (0.10) over the centre's 0.425 exceeds 0.5:
+        # only a split shows it, so with no split there is no proof
+        assert self.within((1.5, 1.575), 0.3, 0.025, 0.5, depth=0) is None
+        assert self.within((1.5, 1.575), 0.3, 0.025, 0.5, depth=1) == "occupied cells"
+
+    def test_the_border(self):
+        # the map is 6 x 5 cells: its top border is y = 5
+        assert self.within((4.5, 4.8), 0.3, 0.05, 0.3) == "the map border"
+        assert self.within((4.5, 4.5), 0.3, 0.05, 0.3) is None
+
+    def test_too_many_pieces_is_no_proof(self):
+        # a whole cell at a radius of a thousandth would need a million centres
+        assert self.within((2.0, 2.5), 0.5, 0.5, 0.001) is None
