@@ -360,9 +360,9 @@ class SmoothGA:
         or stall on a curvature excess at a heading's end), the whole finish runs again with
         L-BFGS from the same best, whose smaller steps take another way. Where the samples do
         see what is wrong, the repairs have aimed at it already, and the fallback gets
-        :data:`SEEN_ROUNDS` repairs, not all: of 16 such fallbacks measured (320 random maps,
-        the shared maps' heading queries) one rescued its plan, with its first polish, while
-        the full run on a hopeless heading took 24 s on a 128 x 128 maze. Returns the first
+        :data:`SEEN_ROUNDS` repairs, not all: of 20 such fallbacks measured (14 in 320 random
+        maps' plans, 6 in the shared maps' heading queries) one rescued its plan, with its
+        first polish, while the full run on a hopeless heading took 24 s on a 128 x 128 maze. Returns the first
         accepted curve, or else the Gauss-Newton one."""
         q, feasible = yield from self._finish(best, self._newton)
         if feasible:
