@@ -362,8 +362,8 @@ class SmoothGA:
         see what is wrong, the repairs have aimed at it already, and the fallback gets
         :data:`SEEN_ROUNDS` repairs, not all: of 20 such fallbacks measured (14 in 320 random
         maps' plans, 6 in the shared maps' heading queries) one rescued its plan, with its
-        first polish, while the full run on a hopeless heading took 24 s on a 128 x 128 maze. Returns the first
-        accepted curve, or else the Gauss-Newton one."""
+        first polish, while the full run on a hopeless heading took 24 s on a 128 x 128 maze.
+        Returns the first accepted curve, or else the Gauss-Newton one."""
         q, feasible = yield from self._finish(best, self._newton)
         if feasible:
             return q
