@@ -176,7 +176,7 @@ def test_a_rejected_newton_finish_falls_back_to_lbfgs(monkeypatch):
 
 
 @pytest.mark.parametrize("seen", [True, False])
-def test_the_fallback_gets_a_few_repairs_for_a_defect_the_samples_see(monkeypatch, seen):
+def test_the_fallback_is_its_first_polish_for_a_defect_the_samples_see(monkeypatch, seen):
     """Where the samples see what is wrong (the chord through the walls), the repairs aimed at
     it already: the L-BFGS fallback gets SEEN_ROUNDS repairs (none: its first polish only),
     not all (its full run on a hopeless heading took 24 s); a defect they do not see (a
