@@ -156,19 +156,23 @@ def test_a_start_with_no_direct_way_out_is_left_by_a_manoeuvre(monkeypatch):
     assert not without.feasible
 
 
+def _refused_in_reach(planner: Planner, message: str) -> None:
+    """The plan ends in the reach phase with a PlanError matching ``message``."""
+    with pytest.raises(PlanError, match=message):
+        for p in planner.run():
+            assert p.phase == "reach"
+
+
 def test_a_heading_into_a_wall_too_near_to_turn_is_refused_in_the_first_phase():
     """Facing straight up at the wall half a cell away with the default turning radius of one
     cell, every path is inside the wall before it can turn (a proof: reach.heading_blocked):
     the query is refused before any search, the goal's heading likewise backwards."""
     for prob in (Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2),
                  Problem(WALL_ABOVE, (8, 1), (1, 1), goal_heading=-math.pi / 2)):
-        planner = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0))
-        with pytest.raises(PlanError, match=r"has occupied cells too near (ahead of|behind) it "
-                                            r"to (leave|arrive) along its heading of (90|-90) "
-                                            r"deg: turning no tighter than a radius of 10, "
-                                            r"every such path meets them"):
-            for p in planner.run():
-                assert p.phase == "reach"
+        _refused_in_reach(Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)),
+                          r"has occupied cells too near (ahead of|behind) it to (leave|arrive) "
+                          r"along its heading of (90|-90) deg: turning no tighter than a "
+                          r"radius of 10, every such path meets them")
     # without a turning limit the same robot turns on the spot
     r = Planner(Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2),
                 PlanConfig.for_algorithm("bgtui", seed=0, max_curvature="none")).run_to_end()
@@ -181,13 +185,11 @@ def test_a_robot_too_wide_to_turn_away_from_a_wall_is_refused_in_the_first_phase
     (the plan used to polish and end NOT FEASIBLE); one of radius 0.02 cell is planned."""
     prob = Problem(WALL_ABOVE, (1, 1), (8, 1), start_heading=math.pi / 2)
     tight = {"max_curvature": 1 / 4.5}
-    planner = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, clearance=3.0, **tight))
-    with pytest.raises(PlanError, match=r"the start \(15, 15\) has occupied cells too near "
-                                        r"ahead of it to leave along its heading of 90 deg: "
-                                        r"turning no tighter than a radius of 4.5, every such "
-                                        r"path comes within the robot's radius 3 of them "):
-        for p in planner.run():
-            assert p.phase == "reach"
+    _refused_in_reach(Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, clearance=3.0,
+                                                            **tight)),
+                      r"the start \(15, 15\) has occupied cells too near ahead of it to leave "
+                      r"along its heading of 90 deg: turning no tighter than a radius of 4.5, "
+                      r"every such path comes within the robot's radius 3 of them ")
     r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, clearance=0.2, **tight)
                 ).run_to_end()
     assert r.feasible and r.max_curvature <= 1 / 4.5 + 1e-9
