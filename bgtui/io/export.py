@@ -144,6 +144,11 @@ def dumps(result: PlanResult) -> str:
     return _format(to_document(result), 0) + "\n"
 
 
+#: one encoder for every flat value (``json.dumps`` with an option builds a new one per call,
+#: which was most of the time of a 2,000-piece export)
+_FLAT = json.JSONEncoder(allow_nan=False).encode
+
+
 def _format(obj: Any, level: int) -> str:
     flat = lambda v: not isinstance(v, (dict, list))  # noqa: E731
     if isinstance(obj, dict) and obj and not all(flat(v) for v in obj.values()):
@@ -154,7 +159,7 @@ def _format(obj: Any, level: int) -> str:
         pad = "  " * (level + 1)
         items = [pad + _format(v, level + 1) for v in obj]
         return "[\n" + ",\n".join(items) + "\n" + "  " * level + "]"
-    return json.dumps(obj, allow_nan=False)
+    return _FLAT(obj)
 
 
 def write(result: PlanResult, path: str) -> None:
