@@ -70,8 +70,11 @@ def load_ros_document(yaml_path: str | os.PathLike[str]) -> MapDocument:
     occupied = occupancy(raster, settings["mode"], settings["negate"],
                          settings["occupied_thresh"], settings["free_thresh"])
     origin = settings["origin"]
-    grid = Grid(occupied[::-1], cell_size=settings["resolution"], origin=(origin[0], origin[1]),
-                name=yaml_path.stem)
+    try:
+        grid = Grid(occupied[::-1], cell_size=settings["resolution"],
+                    origin=(origin[0], origin[1]), name=yaml_path.stem)
+    except MapError as exc:       # the resolution or origin the YAML gives: name the YAML
+        raise MapError(f"{yaml_path}: {exc}") from None
     return MapDocument(grid, sources=(str(yaml_path), str(image)))
 
 

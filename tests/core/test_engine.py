@@ -10,7 +10,7 @@ from bgtui.core import algorithms
 from bgtui.core.curves import bezier
 from bgtui.core.engine import NoResult, Planner
 from bgtui.core.model.config import ConfigError, PlanConfig
-from bgtui.core.model.grid import Grid
+from bgtui.core.model.grid import MAX_CELL, MIN_CELL, Grid
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
@@ -86,7 +86,7 @@ def test_a_stopped_run_is_certified_in_steps_that_can_be_abandoned():
                                                    if k != "total"))
 
 
-@pytest.mark.parametrize("cs", [2.0**-40, 2.0**-10, 1.0, 2.0**20, 2.0**660])
+@pytest.mark.parametrize("cs", [2.0**-29, 2.0**-10, 1.0, 2.0**20, 2.0**29])  # MIN..MAX_CELL
 def test_the_geometry_does_not_depend_on_the_unit(cs):
     # powers of two scale exactly, so the engine sees the very same query in cell units
     grid = Grid(ROOM.occupied, cell_size=cs)
@@ -98,7 +98,7 @@ def test_the_geometry_does_not_depend_on_the_unit(cs):
     assert r.lower_bound / cs == pytest.approx(ref.lower_bound / 10.0, rel=1e-12)
 
 
-@pytest.mark.parametrize("cs", [1e-12, 1e200])
+@pytest.mark.parametrize("cs", [MIN_CELL, MAX_CELL])
 def test_extreme_cell_sizes_plan_like_any_other(cs):
     r = plan(Grid(ROOM.occupied, cell_size=cs), clearance=0.2 * cs)
     ref = plan(ROOM, clearance=2.0)

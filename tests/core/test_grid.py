@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bgtui.core.model.grid import Grid, MapError
+from bgtui.core.model.grid import MAX_CELL, MIN_CELL, ORIGIN_CELLS, Grid, MapError
 
 
 def test_paper_numbers_cell_0_and_255_centres():
@@ -71,6 +71,22 @@ def test_parse_cell_accepts_numbers_and_col_row():
 def test_bad_cell_size_is_refused():
     with pytest.raises(MapError, match="cell size"):
         Grid(np.zeros((2, 2), bool), cell_size=0)
+
+
+@pytest.mark.parametrize("cs", [1e-200, MIN_CELL / 2, MAX_CELL * 2, 1e308])
+def test_a_cell_size_whose_figures_would_overflow_is_refused(cs):
+    with pytest.raises(MapError, match=r"cell size must be between 1e-09 and 1e\+09 map units"):
+        Grid(np.zeros((2, 2), bool), cell_size=cs)
+
+
+@pytest.mark.parametrize("cs", [MIN_CELL, 0.05, MAX_CELL])
+def test_an_origin_is_allowed_up_to_a_billion_cells_out(cs):
+    far = ORIGIN_CELLS * cs
+    assert Grid(np.zeros((2, 2), bool), cell_size=cs, origin=(-far, far)).origin == (-far, far)
+    with pytest.raises(MapError, match="cannot be told apart"):
+        Grid(np.zeros((2, 2), bool), cell_size=cs, origin=(0.0, far * 1.001))
+    with pytest.raises(MapError, match="cannot be told apart"):
+        Grid(np.zeros((2, 2), bool), cell_size=cs, origin=(-1e308, 0.0))
 
 
 @given(st.integers(1, 70), st.integers(1, 70), st.data())

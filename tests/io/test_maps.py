@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bgtui.core.model.grid import Grid, MapError
+from bgtui.core.model.grid import MAX_CELL, MIN_CELL, ORIGIN_CELLS, Grid, MapError
 from bgtui.io import atomic, maps
 from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
 from bgtui.io.ros import read_ros_yaml
@@ -339,8 +339,7 @@ def test_atomic_write_keeps_mode_and_cleans_up_on_interrupt(tmp_path, monkeypatc
 
 
 # -- property tests ---------------------------------------------------------------------------
-finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
-positive = st.floats(min_value=1e-9, max_value=1e9, allow_nan=False, exclude_min=False)
+positive = st.floats(min_value=MIN_CELL, max_value=MAX_CELL, allow_nan=False)
 
 
 @st.composite
@@ -351,7 +350,9 @@ def grids(draw, with_geometry: bool = True, with_name: bool = True):
     occ = np.array(cells, dtype=bool).reshape(h, w)
     if not with_geometry:
         return Grid(occ, name=draw(st.text(max_size=10)) if with_name else "")
-    return Grid(occ, cell_size=draw(positive), origin=(draw(finite), draw(finite)),
+    cs = draw(positive)
+    far = st.floats(-ORIGIN_CELLS * cs, ORIGIN_CELLS * cs)      # the furthest a Grid allows
+    return Grid(occ, cell_size=cs, origin=(draw(far), draw(far)),
                 name=draw(st.text(max_size=10)) if with_name else "")
 
 

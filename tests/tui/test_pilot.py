@@ -10,6 +10,7 @@ import threading
 import pytest
 from textual.worker import WorkerState
 
+from bgtui.core.model.grid import MIN_CELL
 from bgtui.io.maps import load_document
 from bgtui.tui import planning
 from bgtui.tui.screens import running
@@ -396,11 +397,11 @@ class TestRunFailures:
             assert not notes(seen, "error") and app.main.result is None
 
     async def test_a_tiny_cell_size_never_leaves_the_status_on_planning(self, tmp_path):
-        """The real engine on a map with cell size 1e-12: the run ends, as a result or as a
-        message, and the status line says which."""
+        """The real engine on a map of the smallest cell size a map may have: the run ends, as
+        a result or as a message, and the status line says which."""
         path = tmp_path / "tiny.json"
         path.write_text(json.dumps({"format": "bgtui.map/1", "width": 4, "height": 2,
-                                    "cell_size": 1e-12, "rows": ["..@.", "...."],
+                                    "cell_size": MIN_CELL, "rows": ["..@.", "...."],
                                     "start": [0, 0], "goal": [3, 1]}))
         seen: list = []
         app = app_for(load_document(path), str(path))

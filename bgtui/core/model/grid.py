@@ -27,6 +27,17 @@ class MapError(ValueError):
     """A map or a query on it that cannot be used; the message is one line for the user."""
 
 
+#: cell sizes (map units) a map may have, nanometres to a million km in metres: far beyond
+#: them a map's figures per unit overflow a float (at a ROS resolution of 1e-300 the export's
+#: smoothness, per unit squared, was infinite and the export failed)
+MIN_CELL = 1e-9
+MAX_CELL = 1e9
+#: an origin at most this many cells from 0: a float keeps ~16 digits, so points of a map
+#: placed farther out lose their sub-cell places when the origin is added (at 1e308 a whole
+#: path collapsed to one point and was still reported as 30 long)
+ORIGIN_CELLS = 1e9
+
+
 @dataclass(frozen=True, eq=False)
 class Grid:
     """An occupancy grid. ``occupied[row, col]`` is True for a blocked cell; row 0 is the bottom.
@@ -52,9 +63,15 @@ class Grid:
             raise MapError("a map needs at least one row and one column")
         if not (np.isfinite(self.cell_size) and self.cell_size > 0):
             raise MapError(f"cell size must be a positive number, got {self.cell_size!r}")
+        if not MIN_CELL <= self.cell_size <= MAX_CELL:
+            raise MapError(f"cell size must be between {MIN_CELL:g} and {MAX_CELL:g} map units, "
+                           f"got {self.cell_size!r}")
         ox, oy = (float(v) for v in self.origin)
         if not (np.isfinite(ox) and np.isfinite(oy)):
             raise MapError("map origin must be finite")
+        if max(abs(ox), abs(oy)) > ORIGIN_CELLS * self.cell_size:
+            raise MapError(f"map origin ({ox!r}, {oy!r}) is more than {ORIGIN_CELLS:g} cells of "
+                           f"{self.cell_size!r} from 0: points there cannot be told apart")
         occ.flags.writeable = False
         object.__setattr__(self, "occupied", occ)
         object.__setattr__(self, "cell_size", float(self.cell_size))
