@@ -196,6 +196,28 @@ class TestFiles:
         assert doc.start == (0, 0) and doc.goal == (15, 15)
         assert doc.grid.occupied.tolist() == paper.grid.occupied.tolist()
 
+    async def test_save_asks_before_replacing_another_file_but_not_its_own(self, paper_copy):
+        """w onto another existing map asks (enter again); onto the map's own file it saves."""
+        other = FsPath(paper_copy).with_name("corridor.map")
+        other.write_text("type octile\nheight 1\nwidth 2\nmap\n..\n")
+        before = other.read_bytes()
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "w")
+            app.screen.query_one("#prompt-input").value = str(other)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert app.screen.error == (
+                f"{other} exists: enter again to replace it, or change the name")
+            assert other.read_bytes() == before and app.main.editor.dirty
+            app.screen.query_one("#prompt-input").value = str(paper_copy)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert not isinstance(app.screen, PromptDialog) and not app.main.editor.dirty
+            edited = app.main.editor.grid
+        assert other.read_bytes() == before
+        assert load_document(paper_copy).grid == edited
+
     async def test_failed_write_keeps_the_prompt_with_the_error(self, paper, tmp_path):
         """Saving into a folder that does not exist says why in the prompt, which stays open
         for another name; the edits stay unsaved."""
@@ -266,6 +288,72 @@ class TestExport:
         for name in ("paper_fig2.path.svg", "paper_fig2.path.convergence.svg",
                      "paper_fig2.path.curvature.svg"):
             assert (folder / name).read_text().lstrip().startswith("<")
+
+    async def _planned(self, pilot, app) -> None:
+        configure(pilot, SMALL_RUN)
+        await set_query(pilot)
+        await pilot.press("r")
+        await app.workers.wait_for_complete()
+        await settle(pilot, lambda: app.main.result is not None)
+
+    async def _enter(self, pilot, app, path) -> str:
+        """``path`` typed into the open prompt and enter; the prompt's error ('' if closed)."""
+        app.screen.query_one("#prompt-input").value = str(path)
+        await pilot.press("enter")
+        await pilot.pause()
+        return app.screen.error if isinstance(app.screen, PromptDialog) else ""
+
+    @pytest.mark.parametrize("key", ["e", "v"])
+    async def test_an_export_never_replaces_the_open_maps_file(self, paper_copy, key):
+        """e or v onto the map's own file (or a symlink to it) is refused in the prompt, however
+        often enter is pressed; the map is untouched."""
+        before = FsPath(paper_copy).read_bytes()
+        link = FsPath(paper_copy).with_name("link.map")
+        link.symlink_to(paper_copy)
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await self._planned(pilot, app)
+            await pilot.press(key)
+            for target in (paper_copy, paper_copy, link):
+                error = await self._enter(pilot, app, target)
+                assert "would overwrite the open map's file" in error
+                assert error.startswith(str(target))
+        assert FsPath(paper_copy).read_bytes() == before
+
+    async def test_an_export_asks_before_replacing_a_file(self, paper_copy):
+        """An existing file is replaced only on a second enter with the same name; a new name
+        in between asks again."""
+        folder = FsPath(paper_copy).parent
+        mine, other = folder / "notes.txt", folder / "other.txt"
+        mine.write_text("mine")
+        other.write_text("other")
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await self._planned(pilot, app)
+            await pilot.press("e")
+            assert await self._enter(pilot, app, mine) == (
+                f"{mine} exists: enter again to replace it, or change the name")
+            assert "exists" in await self._enter(pilot, app, other)
+            assert "exists" in await self._enter(pilot, app, mine)
+            assert mine.read_text() == "mine" and other.read_text() == "other"
+            assert await self._enter(pilot, app, mine) == ""
+            assert not isinstance(app.screen, PromptDialog)
+        assert json.loads(mine.read_text())["format"] == "bgtui.path/1"
+        assert other.read_text() == "other"
+
+    async def test_an_svg_export_asks_when_any_of_its_three_files_exists(self, paper_copy):
+        folder = FsPath(paper_copy).parent
+        plot = folder / "pic.curvature.svg"
+        plot.write_text("keep")
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await self._planned(pilot, app)
+            await pilot.press("v")
+            assert await self._enter(pilot, app, folder / "pic.svg") == (
+                f"{plot} exists: enter again to replace it, or change the name")
+            assert not (folder / "pic.svg").exists() and plot.read_text() == "keep"
+            assert await self._enter(pilot, app, folder / "pic.svg") == ""
+        assert plot.read_text().lstrip().startswith("<")
 
     async def test_export_before_a_run_says_so(self, paper):
         """e with no result yet is a warning, not a prompt."""

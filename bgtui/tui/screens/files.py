@@ -22,7 +22,11 @@ does not load, a file that cannot be written) is a notification; nothing the use
   back when it is opened again, so they are never lost and never a reason to ask about saving.
 * Open is a dialog (:mod:`bgtui.tui.screens.open_dialog`): the unsaved-edits question comes
   once the chosen map has loaded, and a map that fails keeps the dialog open with the error.
-* Saves and exports are prompts that stay open with the error when a write fails.
+* Saves and exports are prompts that stay open with the error when a write fails. Neither
+  replaces a file without asking: a target that exists (other than the map's own file, for a
+  save) is written only after a second enter on the same name (:class:`Overwrite`), and an
+  export onto one of the open map's files (the map, a ROS map's YAML or image) is refused, as
+  a batch refuses an output that is one of its inputs.
 """
 
 from __future__ import annotations
@@ -35,8 +39,10 @@ from typing import TYPE_CHECKING, Callable
 from textual import work
 
 from bgtui.core.model.grid import Grid, MapError
+from bgtui.io.atomic import target_kind
 from bgtui.io.bundled import maps_dir
 from bgtui.io.maps import MapDocument, load_document, save_document
+from bgtui.io.outputs import Checker, Output, OutputError
 from bgtui.tui.editor import placeable
 from bgtui.tui.planning import failure_text
 from bgtui.tui.threads import in_daemon_thread
@@ -65,6 +71,31 @@ def is_bundled(path: str | os.PathLike[str]) -> bool:
         return FsPath(path).resolve().parent == maps_dir().resolve()
     except (OSError, RuntimeError):
         return False
+
+
+class Overwrite:
+    """One prompt's guard against replacing files: :meth:`check` returns None when the targets
+    may be written, else the line the prompt shows. ``protected`` files are refused outright;
+    existing files (a device such as /dev/null aside) need the same names entered twice."""
+
+    def __init__(self, protected: list[tuple[str, str]]) -> None:
+        self._protected = protected
+        self._confirmed: tuple[str, ...] | None = None
+
+    def check(self, targets: list[str], role: str) -> str | None:
+        checker = Checker(self._protected)
+        for target in targets:
+            try:
+                checker.clash(Output(FsPath(target), role))
+            except OutputError as exc:
+                return str(exc)
+        existing = [t for t in targets if target_kind(t) not in ("new", "device")]
+        key = tuple(os.path.realpath(t) for t in targets)
+        if not existing or self._confirmed == key:
+            return None
+        self._confirmed = key
+        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+        return f"{existing[0]}{more} exists: enter again to replace it, or change the name"
 
 
 class FileActions:
@@ -130,6 +161,12 @@ class FileActions:
         path = self.editor.path
         return None if path is None or is_bundled(path) else FsPath(path)
 
+    def _map_files(self) -> list[tuple[str, str]]:
+        """The open map's files (its path, a ROS map's YAML and image), as (path, role)."""
+        files = [self.editor.path] if self.editor.path else []
+        files += [p for p in self.editor.doc.sources if p not in files]
+        return [(p, "the open map's file") for p in files]
+
     def _default_save_path(self) -> str:
         own = self._own_file()
         if own is not None and own.suffix.lower() in (".json", ".map"):
@@ -159,10 +196,17 @@ class FileActions:
         self._ask_save()
 
     def _ask_save(self, then: Callable[[], None] | None = None) -> None:
+        guard = Overwrite([])
+        own = self.editor.path
+
         def save(path: str) -> str | None:
             if is_bundled(path):
                 return (f"{FsPath(path).name} is one of bgtui's bundled maps: save yours "
                         f"under another name or folder")
+            if own is None or os.path.realpath(path) != os.path.realpath(own):
+                refused = guard.check([path], "the save")      # another file: ask first
+                if refused:
+                    return refused
             doc = self.editor.doc
             try:
                 save_document(doc, path)
@@ -286,9 +330,14 @@ class FileActions:
         if result is None:
             return
 
+        guard = Overwrite(self._map_files())
+
         def write(path: str) -> str | None:
             from bgtui.io import export
 
+            refused = guard.check([path], "the export")
+            if refused:
+                return refused
             try:
                 export.write(result, path)
             except OSError as exc:
@@ -303,12 +352,17 @@ class FileActions:
         if result is None:
             return
 
+        guard = Overwrite(self._map_files())
+
         def write(path: str) -> str | None:
             from bgtui.io import svg
 
             base = path[:-4] if path.lower().endswith(".svg") else path
             files = [(path, svg.plan_svg), (f"{base}.convergence.svg", svg.convergence_svg),
                      (f"{base}.curvature.svg", svg.curvature_svg)]
+            refused = guard.check([t for t, _ in files], "the SVG export")
+            if refused:
+                return refused
             for target, make in files:
                 try:
                     svg.write_svg(make(result), target)
