@@ -117,3 +117,32 @@ def test_memory_estimate_covers_a_real_plan(name, start, goal, kw):
     finally:
         tracemalloc.stop()
     assert config.memory_estimate(grid.width, grid.height) > peak
+
+
+def test_only_the_paper_pays_for_the_padded_square():
+    """A long thin map: bgtui never builds the 2^n square (a 2 x 40000 map's is 65536 cells a
+    side), so its estimate stays with the map's own cells; the paper's GA builds it."""
+    smooth = PlanConfig.for_algorithm("bgtui").memory_estimate(2, 40_000)
+    assert smooth < 2**30
+    assert PlanConfig.for_algorithm("paper").memory_estimate(2, 40_000) > 16 * 2**30
+
+
+def test_memory_estimate_covers_a_plan_on_a_long_thin_map():
+    import tracemalloc
+
+    import numpy as np
+
+    from bgtui.core.engine import Planner
+    from bgtui.core.model.grid import Grid
+    from bgtui.core.model.problem import Problem
+
+    grid = Grid(np.zeros((3000, 2), dtype=bool))
+    config = PlanConfig.for_algorithm("bgtui")
+    tracemalloc.start()
+    try:
+        result = Planner(Problem(grid, (0, 0), (1, 2999)), config).run_to_end()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert result.feasible
+    assert config.memory_estimate(grid.width, grid.height) > peak

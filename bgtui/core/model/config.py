@@ -105,13 +105,14 @@ class PlanConfig:
         Measured with tracemalloc on the paper's map and fitted with headroom, so that settings
         no machine can run are refused before they start (not a tight bound):
 
-        * per-map tables: ~16 bytes per cell of the padded ``2^n`` square (occupancy and the
-          sampled collision look-up) and ~64 per cell of the map itself (the exact distance's
-          row tables, the navigation mesh, the obstacles grown by the robot's radius; measured
-          70-87 MB at peak on a 1024 x 1024 city map, 97 MB on a 1006 x 1674 ROS map);
-        * ``paper``: each generation evaluates the whole population at once, about five
-          float64 arrays of ``population x (samples + 64)`` (points, the 64 Gauss-Legendre
-          velocities, cell indices, hits);
+        * per-map tables: ~64 bytes per cell of the map (the exact distance's row tables, the
+          navigation mesh, the obstacles grown by the robot's radius; measured 70-87 MB at peak
+          on a 1024 x 1024 city map, 97 MB on a 1006 x 1674 ROS map);
+        * ``paper``: ~16 bytes per cell of the padded ``2^n`` square, which only it builds
+          (occupancy and the sampled collision look-up: a 2 x 40000 map is a 65536-cell
+          square, 64 GiB, while bgtui planned it in 176 MB); and each generation evaluates the
+          whole population at once, about five float64 arrays of ``population x (samples +
+          64)`` (points, the 64 Gauss-Legendre velocities, cell indices, hits);
         * ``bgtui``: the constraint basis and its work arrays, about 14 float64 per piece and
           sample (``16 + 3 * samples`` rows a piece, ``+ 2 * samples`` with a curvature limit),
           plus the population's control polygons. With ``control_points`` 0 the pieces follow
@@ -121,10 +122,11 @@ class PlanConfig:
         while side < max(width, height):
             side *= 2
         # numpy's own working set, and per-map tables
-        tables = 4_000_000 + 16 * side * side + 64 * width * height
+        tables = 4_000_000 + 64 * width * height
         if self.algorithm == "paper":
             rows = self.samples + 64
-            return tables + 40 * self.population * rows + 8 * rows * (self.control_points + 2)
+            return (tables + 16 * side * side + 40 * self.population * rows
+                    + 8 * rows * (self.control_points + 2))
         pieces = self.control_points + 1 if self.control_points else 2 * (width + height)
         rows = 16 + (5 if self.max_curvature is not None else 3) * self.samples
         return tables + 112 * pieces * rows + 64 * self.population * (pieces + 3)
