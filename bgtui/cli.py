@@ -191,9 +191,12 @@ def _cell(option: str):
 
 
 def _curvature(text: str) -> float | str:
-    """--max-curvature: a number, or 'none' (no limit)."""
-    if text.strip().lower() == "none":
-        return "none"
+    """--max-curvature: a number, 'none' (no limit) or 'cell' (one turn per cell)."""
+    from bgtui.core.model.config import CELL
+
+    word = text.strip().lower()
+    if word in ("none", CELL):
+        return word
     return _float("--max-curvature")(text)
 
 

@@ -1,6 +1,7 @@
 """The headless CLI as an API: exit codes, stdout is JSON Lines, errors are one line."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -286,3 +287,39 @@ def test_numbers_are_ascii_digits(tmp_path, capsys):
         assert code == Exit.USAGE
         assert err.startswith(f"bgtui: error: {option} must be a")
         assert f"got {value!r}" in err and len(err.splitlines()) == 1
+
+
+def test_max_curvature_cell_is_the_word_its_error_offers(tmp_path, capsys):
+    """The error for a bad --max-curvature offers 'cell'; 'cell' is then taken: one turning
+    radius of one cell, the default's limit (0.1 on the paper map's 10-unit cells)."""
+    code, _, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                       "--max-curvature", "0", "--out", str(tmp_path / "x.json"))
+    assert code == Exit.USAGE and "'none' or 'cell'" in err
+    out = tmp_path / "c.json"
+    code, _, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                     "--max-curvature", "Cell", *FAST, "--out", str(out))
+    doc = json.loads(out.read_text())
+    assert code == Exit.OK and doc["curvature_limit"] == pytest.approx(0.1)
+
+
+def test_a_turning_radius_whose_inverse_overflows_says_so(tmp_path, capsys):
+    code, out, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                         "--min-turn-radius", "1e-320", "--out", str(tmp_path / "x.json"))
+    assert code == Exit.USAGE and out == ""
+    assert err == ("bgtui: error: --min-turn-radius 1e-320 is too small: its curvature limit, "
+                   "1/R, is beyond a float\n")
+
+
+def test_a_heading_of_2_to_the_63_degrees_is_8_degrees(tmp_path, capsys):
+    """2^63 = 8 (mod 360): the curve leaves along 8 deg, as with --start-heading 8."""
+    paths = []
+    for heading in ("9223372036854775808", "8"):
+        out = tmp_path / f"{len(paths)}.json"
+        code, _, err = run(capsys, "--batch", str(path_of("empty16.map")), "--start", "0,0",
+                           "--goal", "15,15", "--start-heading", heading, *FAST,
+                           "--out", str(out))
+        assert code == Exit.OK, err
+        paths.append(json.loads(out.read_text())["control_points"])
+    assert paths[0] == paths[1]
+    (x0, y0), (x1, y1) = paths[0][:2]
+    assert math.degrees(math.atan2(y1 - y0, x1 - x0)) == pytest.approx(8.0)

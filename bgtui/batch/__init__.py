@@ -122,6 +122,9 @@ def _config(args: argparse.Namespace, seed: int):
             raise CliError(Exit.USAGE, f"--min-turn-radius must be a number > 0, got "
                                        f"{args.turn_radius!r}")
         kmax = 1.0 / args.turn_radius
+        if not math.isfinite(kmax):
+            raise CliError(Exit.USAGE, f"--min-turn-radius {args.turn_radius!r} is too small: "
+                                       f"its curvature limit, 1/R, is beyond a float")
     if args.robot_radius is not None:
         if clearance is not None:
             raise CliError(Exit.USAGE, "give --clearance or --robot-radius, not both")
@@ -146,7 +149,7 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     from bgtui.batch.suite import Task, load_map
     from bgtui.batch.work import Job
     from bgtui.core.model.config import SEED_MAX
-    from bgtui.core.model.problem import PlanError, Problem
+    from bgtui.core.model.problem import PlanError, Problem, heading_radians
     from bgtui.io.outputs import OutputError, check, lay_out, safe_stem
 
     if 0 <= seed <= SEED_MAX < seed + args.runs - 1:
@@ -155,7 +158,7 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     configs = [_config(args, s) for s in range(seed, seed + args.runs)]
     doc = load_map(args.map)
     grid = doc.grid
-    heads = [None if h is None else math.radians(h)
+    heads = [None if h is None else heading_radians(h)
              for h in (args.start_heading, args.goal_heading)]
     try:
         prob = Problem.parse(grid, args.start, args.goal, *heads)

@@ -45,6 +45,10 @@ if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
 
 
+#: a turning radius over this many times the map's diagonal cannot turn within the map
+STRAIGHT_ONLY = 1000.0
+
+
 class NoResult(RuntimeError):
     """The run was stopped before any candidate path existed."""
 
@@ -98,6 +102,28 @@ class Planner:
         if cfg.max_curvature is None:
             return None
         return 1.0 if cfg.max_curvature == CELL else float(cfg.max_curvature) * self.cs
+
+    def _can_turn(self) -> None:
+        """PlanError if the turning radius the settings ask for is over :data:`STRAIGHT_ONLY`
+        map diagonals: inside the map such a robot turns by less than a thousandth of a radian
+        (a curve of curvature <= 1/rho that stays in a map of diagonal D is at most ~D long),
+        so it can only drive straight across, and curves held to so tiny a limit are a
+        numerical question, not a planning one (at 1e-30 the curvature penalty, scaled by
+        1/K^2, threw the control points off to a million map units and the samples of that
+        curve filled the memory)."""
+        k = self._set_limit()
+        grid = self.problem.grid
+        diagonal = math.hypot(grid.width, grid.height)              # cells
+        if k is None or k * diagonal * STRAIGHT_ONLY >= 1.0:
+            return
+        cs = self.cs
+        turn = math.degrees(diagonal * k * 1.00001)
+        rho = 1.0 / k * cs
+        rho_text = f"{rho:.4g}" if math.isfinite(rho) else f"1/{k / cs:.4g}"
+        raise PlanError(f"a turning radius of {rho_text} is more than "
+                        f"{STRAIGHT_ONLY:g} times the map's diagonal ({diagonal * cs:.4g}): "
+                        f"such a robot turns at most {turn:.2g} deg inside the map, so it can "
+                        f"only drive straight across it; bgtui plans robots that turn")
 
     def _headings_possible(self, ws: Workspace, start: tuple[float, float],
                            goal: tuple[float, float], radius: float
@@ -200,6 +226,7 @@ class Planner:
         radius = cfg.clearance / cs
         for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):
             yield self._progress(f"checking {step}")
+        self._can_turn()
         for what in self._headings_possible(ws, start, goal, radius):
             yield self._progress(f"checking the {what}'s heading")
         # the lower bound for the query actually asked

@@ -149,6 +149,28 @@ def test_an_impossible_robot_is_refused_in_the_first_phase():
             assert p.phase == "reach"
 
 
+@pytest.mark.parametrize("algorithm", ["bgtui", "paper"])
+@pytest.mark.parametrize("kmax", [1e-30, 1e-320])
+def test_a_robot_that_cannot_turn_within_the_map_is_refused_in_the_first_phase(algorithm,
+                                                                             kmax):
+    """ROOM's diagonal is 116.6 units: a turning radius over 1000 of them is refused before any
+    search (at 1e-30 the plan's samples filled the memory)."""
+    planner = Planner(Problem(ROOM, (0, 0), (9, 5)),
+                      PlanConfig.for_algorithm(algorithm, **QUICK, max_curvature=kmax))
+    with pytest.raises(PlanError, match=r"is more than 1000 times the map's diagonal \(116.6\):"
+                                        r" such a robot turns at most .* deg inside the map"):
+        for p in planner.run():
+            assert p.phase == "reach"
+
+
+def test_a_turning_radius_just_under_a_thousand_diagonals_is_planned():
+    diagonal = math.hypot(100.0, 60.0)
+    r = plan(max_curvature=1.0 / (999.0 * diagonal))
+    assert r.curvature_limit == pytest.approx(1.0 / (999.0 * diagonal))
+    with pytest.raises(PlanError, match="1000 times"):
+        plan(max_curvature=1.0 / (1001.0 * diagonal))
+
+
 def test_an_unknown_algorithm_is_an_error_not_the_default():
     with pytest.raises(ConfigError, match="--algorithm must be one of"):
         algorithms.lookup("astar")

@@ -3,9 +3,11 @@
 import math
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from bgtui.core.model.grid import Grid
-from bgtui.core.model.problem import PlanError, Problem
+from bgtui.core.model.problem import PlanError, Problem, heading_radians
 
 WALLED = Grid.from_rows([
     "..@..",
@@ -50,3 +52,22 @@ def test_parse_names_the_argument():
     p = Problem.parse(WALLED, "0", "1,2")
     assert (p.start, p.goal) == ((0, 0), (1, 2))
     p.validate()
+
+
+def test_a_huge_heading_is_the_heading_it_is_mod_360():
+    assert heading_radians(2.0**63) == pytest.approx(math.radians(8.0), abs=1e-15)
+    assert heading_radians(36000008.0) == pytest.approx(math.radians(8.0), abs=1e-15)
+    assert heading_radians(-370.0) == pytest.approx(math.radians(-10.0), abs=1e-15)
+    assert heading_radians(1e300) == pytest.approx(math.radians(math.fmod(1e300, 360.0)))
+
+
+@given(st.integers(-(2**53), 2**53), st.integers(0, 900))
+def test_whole_degrees_reduce_exactly(k, shift):
+    """Any whole number of degrees that a float holds exactly (k 2^shift, |k| <= 2^53) is
+    its residue mod 360, worked out in integers."""
+    n = k << shift
+    d = float(n)
+    assert int(d) == n
+    residue = (abs(n) % 360) * (1 if n >= 0 else -1)              # fmod's sign: the dividend's
+    assert heading_radians(d) == pytest.approx(math.radians(residue), abs=1e-12)
+    assert -2 * math.pi < heading_radians(d) < 2 * math.pi

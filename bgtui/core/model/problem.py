@@ -23,6 +23,13 @@ class PlanError(ValueError):
 Point = tuple[float, float]
 
 
+def heading_radians(degrees: float) -> float:
+    """A heading given in degrees, in radians: reduced to (-360, 360) in degrees first, where
+    ``fmod`` is exact, so 2^63 deg is the 8 deg it is (converted first, 2^63 deg became radians
+    that had lost every turn's digits, and a map arrow and the planner disagreed)."""
+    return math.radians(math.fmod(degrees, 360.0))
+
+
 @dataclass(frozen=True)
 class Problem:
     """``start``/``goal`` are (col, row) cells. ``start_point``/``goal_point``, when given, are

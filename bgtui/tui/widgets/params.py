@@ -28,6 +28,7 @@ from textual.widgets import Input, Label, Select, Static
 
 from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
+from bgtui.core.model.problem import heading_radians
 
 
 @dataclass(frozen=True)
@@ -268,7 +269,7 @@ class ParamsPanel(VerticalScroll, can_focus=False):
                 value = self.raw(name)
             except ConfigError:
                 return None
-            return None if value is None else math.radians(value)
+            return None if value is None else heading_radians(value)
         return one(HEADINGS[0]), one(HEADINGS[1])
 
     def on_input_changed(self, event: Input.Changed) -> None:
