@@ -343,21 +343,23 @@ def test_seed_states_its_real_range(tmp_path, capsys):
 
 
 def test_strict_quiet_still_says_why(tmp_path, capsys):
-    code, out, err = run(capsys, "--batch", EMPTY, "--start", "0", "--goal", "255", *FAST,
-                         "--max-curvature", "0.000001", "--strict", "--quiet",
+    # (a limit of 1e-4 on the paper map: a turning radius of 44 map diagonals, which the
+    # paper's curve round the walls cannot keep, and a collision-free one at this seed)
+    code, out, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15", *FAST,
+                         "--max-curvature", "0.0001", "--strict", "--quiet",
                          "--out", tmp_path / "p.json")
     assert code == Exit.INFEASIBLE and json.loads(out)["feasible"] is False
     assert re.fullmatch(r"bgtui: --strict: 1 of 1 plans not certified feasible; first "
-                        r"0 -> 255 seed 0: max \|curvature\| [0-9.]+ is over the limit 1e-06",
+                        r"0 -> 15 seed 0: max \|curvature\| [0-9.]+ is over the limit 0.0001",
                         one_line(err))
 
 
 def test_a_curvature_failure_never_reads_clear(tmp_path, capsys):
-    code, _, err = run(capsys, "--batch", EMPTY, "--start", "0", "--goal", "255", *FAST,
-                       "--max-curvature", "0.000001", "--out", tmp_path / "p.json")
+    code, _, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15", *FAST,
+                       "--max-curvature", "0.0001", "--out", tmp_path / "p.json")
     assert code == Exit.OK
     line = one_line(err)
-    assert re.search(r"NOT feasible \(max \|curvature\| [0-9.]+ is over the limit 1e-06\);",
+    assert re.search(r"NOT feasible \(max \|curvature\| [0-9.]+ is over the limit 0.0001\);",
                      line)
     assert "clear" not in line
 
@@ -430,3 +432,11 @@ def test_a_movingai_batch_imports_neither_pyyaml_nor_pillow(tmp_path):
                         "--out", str(tmp_path / "p.json")], capture_output=True, text=True,
                        timeout=TIMEOUT)
     assert p.returncode == 0 and p.stderr.strip() == "[]"
+
+
+def test_an_empty_svg_name_is_a_usage_error(tmp_path, capsys):
+    code, out, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15", *FAST,
+                         "--out", tmp_path / "p.json", "--svg", "")
+    assert code == Exit.USAGE and out == ""
+    assert err == "bgtui: error: --svg needs a file name (or FOLDER/), got an empty one\n"
+    assert list(tmp_path.iterdir()) == []
