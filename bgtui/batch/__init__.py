@@ -76,6 +76,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise CliError(Exit.USAGE, "--batch needs a MAP file (or --scen FILE, or a folder)")
     if not args.out:
         raise CliError(Exit.USAGE, "--batch needs --out FILE (or --out FOLDER/)")
+    if args.svg == "":
+        raise CliError(Exit.USAGE, "--svg needs a file name (or FOLDER/), got an empty one")
     if not 1 <= args.runs <= RUNS_MAX:
         raise CliError(Exit.USAGE, f"--runs must be an integer in 1..{RUNS_MAX} (each run "
                                    f"writes its own export), got {args.runs}")
@@ -244,14 +246,6 @@ def _stdout_open() -> bool:
     return True
 
 
-def physical_memory() -> int | None:
-    """Bytes of RAM on this machine, or None where the platform does not say."""
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
 def _workers(args: argparse.Namespace, total: int) -> int:
     """Plans at once on this machine: 1 with a remote --dask scheduler or a single task."""
     if args.dask not in (None, "local"):
@@ -261,6 +255,8 @@ def _workers(args: argparse.Namespace, total: int) -> int:
 
 def _check_memory(config, grids, runs: int, workers: int) -> None:
     """Refuse settings whose estimated peak memory exceeds this machine's RAM."""
+    from bgtui.core.model.config import gib as _gib, physical_memory
+
     grid = max(grids, key=lambda g: config.memory_estimate(g.width, g.height))
     need = config.memory_estimate(grid.width, grid.height) * workers + FIGURES_BYTES * runs
     have = physical_memory()
@@ -271,10 +267,6 @@ def _check_memory(config, grids, runs: int, workers: int) -> None:
                                    f"{config.population} --samples {config.samples} on a "
                                    f"{grid.width}x{grid.height} map), more than this "
                                    f"machine's {_gib(have)}; lower --population or --samples")
-
-
-def _gib(n: int) -> str:
-    return f"{n / 2**30:,.0f} GiB" if n >= 10 * 2**30 else f"{n / 2**30:.1f} GiB"
 
 
 # -- planning and writing ---------------------------------------------------------------------

@@ -365,6 +365,27 @@ class TestRunFailures:
             assert expected in app.main.result_panel.plain
             assert app.main.query_one("#side-tabs").active == "result"
 
+    async def test_settings_this_machine_has_no_memory_for_are_refused_before_a_run(
+            self, paper, monkeypatch):
+        """As --batch does: the estimate against the machine's RAM, checked before r starts
+        anything (a paper GA of population 100000 and 6000 samples needs ~23 GiB)."""
+        monkeypatch.setattr(running, "physical_memory", lambda: 16 * 2**30)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, {"algorithm": "paper", "population": 100000, "samples": 6000})
+            await set_query(pilot)
+            await pilot.press("r")
+            await pilot.pause()
+            assert not app.main.running and app.main.result is None
+            (error,) = notes(seen, "error")
+            assert error == ("these settings need about 23 GiB of memory (paper, population "
+                             "100000, samples 6000 on a 16x16 map), more than this machine's "
+                             "16 GiB: lower the population or the samples")
+            configure(pilot, {"population": 200, "samples": 100})
+            await pilot.press("r")
+            await settle(pilot, lambda: app.main.running or app.main.result is not None)
+
     async def test_a_worker_that_dies_is_a_message(self, paper, monkeypatch):
         """Even an error outside the engine loop (here the worker body itself) is shown."""
 

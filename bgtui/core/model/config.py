@@ -9,6 +9,7 @@ sampled point, eight control points. Every field can be overridden; ``validate``
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
@@ -24,6 +25,20 @@ SEED_MAX = 2**63 - 1  # numpy's generator takes any integer >= 0; exports keep i
 
 class ConfigError(ValueError):
     """A setting out of range; the message is one line naming the option."""
+
+
+def physical_memory() -> int | None:
+    """Bytes of RAM on this machine, or None where the platform does not say: what a plan's
+    :meth:`PlanConfig.memory_estimate` is held to, by ``--batch`` and by the app alike."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def gib(n: int) -> str:
+    """Bytes as GiB, for a message."""
+    return f"{n / 2**30:,.0f} GiB" if n >= 10 * 2**30 else f"{n / 2**30:.1f} GiB"
 
 
 @dataclass(frozen=True)

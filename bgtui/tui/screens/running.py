@@ -24,7 +24,7 @@ from textual import work
 from textual.timer import Timer
 from textual.worker import Worker, WorkerState, get_current_worker
 
-from bgtui.core.model.config import ConfigError, PlanConfig
+from bgtui.core.model.config import ConfigError, PlanConfig, gib, physical_memory
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.planning import Ticket, drive, failure_text
@@ -45,6 +45,18 @@ def samples_text(algorithm: str, hits: int) -> str:
     what = "in walls" if algorithm == "paper" else "over a limit"
     return f"{hits} sample{'s' if hits != 1 else ''} {what}"
 
+
+def memory_refusal(config: PlanConfig, grid) -> str:
+    """'' when the settings' estimated memory fits this machine, else why not (as ``--batch``
+    refuses them up front: a paper GA of population 100000 and 6000 samples grew 600 MB a
+    second in the app, past what escape could stop)."""
+    need = config.memory_estimate(grid.width, grid.height)
+    have = physical_memory()
+    if have is None or need <= have:
+        return ""
+    return (f"these settings need about {gib(need)} of memory ({config.algorithm}, population "
+            f"{config.population}, samples {config.samples} on a {grid.width}x{grid.height} "
+            f"map), more than this machine's {gib(have)}: lower the population or the samples")
 
 class RunActions:
     _ticket: Ticket | None = None
@@ -91,6 +103,11 @@ class RunActions:
             return
         except Exception as exc:  # whatever a check raises is a message, never a crash
             self.notify(failure_text(exc), severity="error", title="cannot plan")
+            return
+        too_big = memory_refusal(config, doc.grid)
+        if too_big:
+            self.show_pane("plan")
+            self.notify(too_big, severity="error", title="check the settings")
             return
         self.start_run(problem, config)
 
