@@ -28,7 +28,8 @@ from pathlib import Path
 
 from bgtui.io.reading import file_kind
 
-__all__ = ["NotRegularFileError", "atomic_write_bytes", "atomic_write_text", "target_kind"]
+__all__ = ["NotRegularFileError", "atomic_write_bytes", "atomic_write_text", "creatable",
+           "target_kind", "write_target"]
 
 _NEW_FILE_MODE = 0o644
 
@@ -53,6 +54,25 @@ def target_kind(path: str | os.PathLike[str]) -> str:
     return file_kind(mode)
 
 
+def write_target(path: str | os.PathLike[str]) -> Path:
+    """The file a write to ``path`` replaces: a symbolic link's target (the link stays)."""
+    return Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
+
+
+def creatable(folder: str | os.PathLike[str]) -> OSError | None:
+    """Whether a write could create its temporary file in ``folder``: tried, as the write
+    will (then closed and removed), since permission bits do not tell -- root may create
+    nothing in /proc or /sys although access() says it may. None, or the OSError it got."""
+    try:
+        fd, name = _create_beside(Path(folder) / "probe")
+    except OSError as exc:
+        return exc
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
+    return None
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Replace ``path`` with ``data`` atomically (see the module docstring)."""
     kind = target_kind(path)
@@ -63,7 +83,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     if kind not in ("new", "file"):
         raise NotRegularFileError(errno.EINVAL, f"it is {kind}, not a regular file; "
                                                 f"refusing to replace it")
-    target = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
+    target = write_target(path)
     try:
         mode = stat.S_IMODE(target.stat().st_mode)
     except FileNotFoundError:

@@ -15,7 +15,10 @@ map's name is made safe as a file name first (a JSON map's ``name`` could hold `
 * an output that exists and is neither a regular file nor a character device (a FIFO would
   block, a directory cannot be replaced); a character device such as ``/dev/null`` is written
   into directly (see :mod:`bgtui.io.atomic`) and may be named more than once;
-* an output whose folder is missing, not a folder, or not writable.
+* an output whose folder is missing, not a folder, or not writable -- the folder of the file
+  a write would replace, so a symbolic link's target's (a dangling link into a missing folder
+  is refused too), and writable as found by creating and removing a temporary file there, as
+  the write will (root may create nothing in /proc or /sys, whatever the permission bits say).
 
 :func:`create_folders` makes the output folders, the only thing written before planning.
 """
@@ -28,7 +31,7 @@ import re
 from collections.abc import Collection, Sequence
 from pathlib import Path
 
-from bgtui.io.atomic import target_kind
+from bgtui.io.atomic import creatable, target_kind, write_target
 
 __all__ = ["Checker", "Layout", "Namer", "Output", "OutputError", "PlanFiles", "check",
            "check_folders", "create_folders", "export_names", "lay_out", "plan_files",
@@ -216,6 +219,10 @@ def _check_folder(folder: Path, option: str) -> None:
         if not os.access(folder, os.W_OK | os.X_OK):
             raise OutputError(f"{folder}: cannot write into the {option} folder: "
                               f"permission denied")
+        failed = creatable(folder)
+        if failed is not None:
+            raise OutputError(f"{folder}: cannot write into the {option} folder: "
+                              f"{failed.strerror or failed}")
         return
     ancestor = folder.parent
     while not ancestor.exists() and ancestor != ancestor.parent:
@@ -235,9 +242,11 @@ def _check_file(output: Output, checked_parent: bool) -> None:
     if kind not in ("new", "file", "device"):
         raise OutputError(f"{output.path}: {output.role} is {kind}, not a regular file; bgtui "
                           f"writes regular files and character devices such as /dev/null only")
-    if checked_parent or kind == "device":
+    if kind == "device":
         return
-    parent = output.path.parent
+    parent = write_target(output.path).parent
+    if checked_parent and parent == output.path.parent:
+        return
     if not parent.exists():
         raise OutputError(f"{output.path}: cannot write {output.role}: no such folder "
                           f"{parent}")
@@ -247,6 +256,10 @@ def _check_file(output: Output, checked_parent: bool) -> None:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{output.path}: cannot write {output.role}: permission denied in "
                           f"{parent}")
+    failed = creatable(parent)
+    if failed is not None:
+        raise OutputError(f"{output.path}: cannot write {output.role}: cannot create a file in "
+                          f"{parent}: {failed.strerror or failed}")
 
 
 def _kind(path: Path) -> str:

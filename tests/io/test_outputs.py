@@ -105,6 +105,32 @@ def test_fifos_and_folders_and_missing_folders_are_refused_up_front(tmp_path):
         check(lay_out(str(tmp_path / "runs"), None, "m", [(0, 1, 0), (0, 1, 1)]), [])
 
 
+def test_a_dangling_link_is_checked_where_the_write_would_go(tmp_path):
+    """A write follows a symbolic link, so the link's target's folder is the one checked: a
+    link into a missing folder is refused before planning, not after it."""
+    (tmp_path / "dangling.json").symlink_to(tmp_path / "gone" / "x.json")
+    with pytest.raises(OutputError, match=r"dangling\.json: cannot write --out: no such folder "
+                                          r".*gone$"):
+        check(lay_out(str(tmp_path / "dangling.json"), None, "m", [(0, 1, 0)]), [])
+    (tmp_path / "gone").mkdir()
+    check(lay_out(str(tmp_path / "dangling.json"), None, "m", [(0, 1, 0)]), [])
+
+
+def test_a_folder_that_takes_no_new_file_is_refused_whatever_its_permission_bits():
+    """Linux's /proc: its permission bits let root write, yet no file can be created there:
+    the check creates (and removes) a temporary file, as the write would."""
+    with pytest.raises(OutputError, match=r"^/proc/x\.json: cannot write --out: "):
+        check(lay_out("/proc/x.json", None, "m", [(0, 1, 0)]), [])
+    with pytest.raises(OutputError, match=r"^/proc: cannot write into the --out folder: "):
+        check(lay_out("/proc/", None, "m", [(0, 1, 0), (0, 1, 1)]), [])
+
+
+def test_the_write_check_leaves_nothing_behind(tmp_path):
+    check(lay_out(str(tmp_path / "p.json"), str(tmp_path / "p.svg"), "m", [(0, 1, 0)]), [])
+    check(lay_out(str(tmp_path / "runs") + "/", None, "m", [(0, 1, 0), (0, 1, 1)]), [])
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_folders_are_created_only_when_asked(tmp_path):
     layout = lay_out(str(tmp_path / "a" / "b") + "/", None, "m", [(0, 1, 0)])
     check(layout, [])
