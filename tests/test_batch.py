@@ -203,6 +203,31 @@ def test_sigterm_and_sighup_end_a_run_like_ctrl_c(tmp_path, signum, code):
     assert list((tmp_path / "runs").iterdir()) == []
 
 
+@pytest.mark.parametrize("signum, code", [(signal.SIGHUP, Exit.HANGUP),
+                                          (signal.SIGTERM, Exit.TERMINATED),
+                                          (signal.SIGINT, Exit.INTERRUPTED)])
+def test_a_signal_to_the_whole_group_of_a_pooled_batch_is_one_line(tmp_path, signum, code):
+    """A closing terminal hangs up on every process of its group: the batch, its workers,
+    the forkserver and multiprocessing's resource tracker. Only the batch answers; it stops
+    the rest and says one line (a hung-up resource tracker printed a traceback per queue)."""
+    p = subprocess.Popen(
+        [sys.executable, "-m", "bgtui", "--batch", PAPER, *QUERY, "--algorithm", "paper",
+         "--generations", "1000000", "--population", "200", "--runs", "4", "--workers", "2",
+         "--out", str(tmp_path / "runs")],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+    deadline = time.monotonic() + TIMEOUT
+    while not (tmp_path / "runs").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.5)                                 # the pool is up and its workers planning
+    os.killpg(p.pid, signum)
+    out, err = p.communicate(timeout=TIMEOUT)
+    assert p.returncode == code
+    name = signal.Signals(signum).name
+    expected = "bgtui: interrupted" if signum == signal.SIGINT else f"bgtui: interrupted by {name}"
+    assert err == expected + "\n" and out == ""
+
+
 def test_a_signal_during_the_export_write_removes_the_temp_file(tmp_path, capsys, monkeypatch):
     from bgtui.io import atomic
 

@@ -136,20 +136,33 @@ class PoolRunner:
         if ctx.get_start_method() == "forkserver":
             ctx.set_forkserver_preload(["bgtui.batch.work"])
         self.window = IN_FLIGHT * workers
-        self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker,
-                                        initargs=(dict(maps),))
         # Start the pool now, with stderr pointed at the null device: the forkserver and so
         # every worker inherit it. A worker has nothing to say there (what it does, and any
         # error, comes back with its result), but one still starting when an interrupted
-        # batch goes away would print a traceback over the batch's one-line message.
+        # batch goes away would print a traceback over the batch's one-line message. And
+        # with SIGHUP blocked: the helpers (multiprocessing's resource tracker, the
+        # forkserver, the workers) keep the mask, so a terminal that closes hangs up on the
+        # batch alone, which stops them as it does on Ctrl+C; hung up on too, the resource
+        # tracker died and its relaunch printed a KeyError traceback for every queue. The
+        # batch's own SIGHUP waits meanwhile and is handled when the mask is restored.
         saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+        hup = {signal.SIGHUP} if hasattr(signal, "SIGHUP") else set()
+        blocked = (signal.pthread_sigmask(signal.SIG_BLOCK, hup)
+                   if hup and hasattr(signal, "pthread_sigmask") else None)
         try:
             os.dup2(null, 2)
+            from multiprocessing import resource_tracker
+
+            resource_tracker.ensure_running()
+            self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker,
+                                            initargs=(dict(maps),))
             self.pool.submit(_ready).result()
         finally:
             os.dup2(saved, 2)
             os.close(saved)
             os.close(null)
+            if blocked is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
     def submit(self, job: Job) -> Handle:
         from concurrent.futures.process import BrokenProcessPool
@@ -180,7 +193,10 @@ class PoolRunner:
             child.terminate()
         for child in children:
             child.join(timeout=5)
-        self.pool.shutdown(wait=False, cancel_futures=True)
+        # wait for the pool's own thread, which sees its workers gone at once: left running,
+        # it was still at interpreter exit, whose wake-up of it wrote to a closed pipe and
+        # printed an OSError traceback after the batch's one line
+        self.pool.shutdown(wait=True, cancel_futures=True)
 
 
 # -- a Dask cluster -------------------------------------------------------------------------------
