@@ -227,3 +227,13 @@ def test_the_reporting_weight_is_the_last_generations_capped(penalty, generation
     from bgtui.core.algorithms.smooth import reporting_weight
 
     assert reporting_weight(penalty, 2.0, generations) == pytest.approx(want)
+
+
+def test_the_first_polish_of_the_population_yields_after_every_individual():
+    """A polish yields only once its own 0.05 s tick has passed, so quick ones yield nothing:
+    the population's first polish says so after each individual, or 200 of them on a 256 x
+    256 map ran 1.5 s that escape could not stop."""
+    planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(255)),
+                      PlanConfig.for_algorithm("bgtui", population=12, generations=1))
+    details = [p.detail for p in planner.run() if p.phase == "seed"]
+    assert details.count("first polish of the population") >= 1 + 12

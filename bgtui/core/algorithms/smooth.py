@@ -304,12 +304,16 @@ class SmoothGA:
             pop.append((f, noisy))
         yield Phase("seed", "first polish of the population")
         polished = []
+        scores = []
         for f, q in pop:
             q = yield from self._polish(fams[f].obj, fams[f].layout, q, weight, 15, "seed",
                                         "first polish of the population")
             polished.append((f, q))
+            scores.append(fams[f].score(q))
+            # a polish yields only once its own 0.05 s tick has passed, so a population of
+            # quick polishes would not yield at all (200 on a 256 x 256 map: 1.5 s unstoppable)
+            yield Phase("seed", "first polish of the population")
         pop = polished
-        scores = [fams[f].score(q) for f, q in pop]
         best: Candidate | None = None
         best_key: tuple[int, float, float] | None = None
         for gen in range(cfg.generations + 1):
