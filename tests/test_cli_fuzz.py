@@ -11,6 +11,7 @@ import contextlib
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -134,7 +135,12 @@ def check_outcome(folder: Path, files: dict[str, bytes], inputs: set[str], code:
         if not line.startswith("bgtui "):  # --version prints on stdout
             json.loads(line)  # stdout of --batch is data only
     if code not in (Exit.OK, Exit.INFEASIBLE):
-        assert err.splitlines()[-1].startswith("bgtui: error: "), err
+        last = err.splitlines()[-1]
+        # an impossible query found while planning (say a turning radius over 1000 map
+        # diagonals: --max-curvature 1e-9) is the summary's count, with the first one's reason
+        assert last.startswith("bgtui: error: ") or (
+            code == Exit.QUERY and re.match(r"bgtui: \d+ of \d+ runs were impossible queries; "
+                                            r"first ", last)), err
     for name in inputs & set(files):  # no input is ever overwritten
         assert (folder / name).read_bytes() == files[name], name
     assert not list(folder.rglob("*.tmp")), "a temporary file was left behind"

@@ -146,3 +146,10 @@ def test_memory_estimate_covers_a_plan_on_a_long_thin_map():
         tracemalloc.stop()
     assert result.feasible
     assert config.memory_estimate(grid.width, grid.height) > peak
+
+
+def test_a_polyline_is_the_paper_gas_alone():
+    assert PlanConfig.for_algorithm("paper", curve="polyline").curve == "polyline"
+    with pytest.raises(ConfigError, match=r"--curve must be bezier with --algorithm bgtui "
+                                          r"\(polyline is the paper GA's non-smooth comparison\)"):
+        PlanConfig.for_algorithm("bgtui", curve="polyline")

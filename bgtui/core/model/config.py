@@ -103,6 +103,11 @@ class PlanConfig:
              "control-points", f"an integer in {low}..256"
              + (" (0 = fitted to the map)" if low == 0 else ""), self.control_points)
         need(self.curve in CURVES, "curve", "one of " + ", ".join(CURVES), self.curve)
+        # the polyline is the paper's non-smooth comparison (Table I); bgtui's curve is its
+        # B-spline, always (a polyline asked of it was silently a B-spline)
+        need(self.algorithm == "paper" or self.curve == "bezier", "curve",
+             "bezier with --algorithm bgtui (polyline is the paper GA's non-smooth comparison)",
+             self.curve)
         need(is_int(self.samples) and 2 <= self.samples <= 100_000, "samples",
              "an integer in 2..100000", self.samples)
         need(is_int(self.seed) and 0 <= self.seed <= SEED_MAX, "seed",
