@@ -178,14 +178,16 @@ def _cell(option: str):
     def conv(text: str) -> str:
         if text.strip().startswith("@"):
             parts = text.strip()[1:].split(",")
-            if len(parts) != 2 or not all(FLOAT.fullmatch(v.strip()) for v in parts):
+            if (len(parts) != 2 or not all(FLOAT.fullmatch(v.strip()) for v in parts)
+                    or not all(math.isfinite(float(v)) for v in parts)):   # 1e309 is inf
                 raise argparse.ArgumentTypeError(
-                    f"{option} @x,y must be two numbers, got {text!r}")
+                    f"{option} @x,y must be two finite numbers, got {text!r}")
             return text
         parts = text.split(",")
         if len(parts) > 2 or not all(INT.fullmatch(part.strip()) for part in parts):
             raise argparse.ArgumentTypeError(
-                f"{option} must be a cell number, col,row (ASCII digits) or @x,y, got {text!r}")
+                f"{option} must be a cell number, col,row (at most 18 ASCII digits each) or "
+                f"@x,y, got {text!r}")
         return text
     return conv
 

@@ -339,8 +339,13 @@ def test_a_closed_stdout_is_found_before_planning(tmp_path, how):
 
 
 @pytest.mark.parametrize("cell, code, words", [
-    ("a,b", Exit.USAGE, "--start must be a cell number, col,row (ASCII digits) or @x,y, got 'a,b'"),
-    ("1,", Exit.USAGE, "--start must be a cell number, col,row (ASCII digits) or @x,y, got '1,'"),
+    ("a,b", Exit.USAGE, "--start must be a cell number, col,row (at most 18 ASCII digits "
+                        "each) or @x,y, got 'a,b'"),
+    ("1,", Exit.USAGE, "--start must be a cell number, col,row (at most 18 ASCII digits each) "
+                       "or @x,y, got '1,'"),
+    ("9" * 19, Exit.USAGE, "at most 18 ASCII digits each"),
+    ("@inf,5", Exit.USAGE, "--start @x,y must be two finite numbers, got '@inf,5'"),
+    ("@1e309,5", Exit.USAGE, "--start @x,y must be two finite numbers, got '@1e309,5'"),
     ("1_0", Exit.USAGE, "got '1_0'"),
     ("\u0663", Exit.USAGE, "got '\u0663'"),
     ("1,2,3", Exit.USAGE, "got '1,2,3'"),
