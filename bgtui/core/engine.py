@@ -150,7 +150,7 @@ class Planner:
             if found is not None:
                 s, blocker = found
                 cs, (ox, oy) = self.cs, problem.grid.origin
-                at = f"({p[0] * cs + ox:.4g}, {p[1] * cs + oy:.4g})"
+                at = f"({p[0] * cs + ox:.6g}, {p[1] * cs + oy:.6g})"
                 side, verb, when = (("behind", "arrive", "before") if back
                                     else ("ahead of", "leave", "after"))
                 pronoun = "it" if blocker == "the map border" else "them"

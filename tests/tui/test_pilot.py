@@ -361,7 +361,7 @@ class TestRunFailures:
             await settle(pilot, lambda: not app.main.running)
             expected = "planning failed: ValueError: attempt to get argmax of an empty sequence"
             assert expected in notes(seen, "error")
-            assert status_text(app) == "planning failed: see the Result tab"
+            assert status_text(app) == "planning failed: see the Result panel"
             assert expected in app.main.result_panel.plain
             assert app.main.query_one("#side-tabs").active == "result"
 
@@ -400,7 +400,7 @@ class TestRunFailures:
             await pilot.press("r")
             await settle(pilot, lambda: not app.main.running)
             assert "planning failed: RuntimeError: the worker broke" in notes(seen, "error")
-            assert status_text(app) == "planning failed: see the Result tab"
+            assert status_text(app) == "planning failed: see the Result panel"
 
     async def test_a_run_cancelled_before_any_path_says_so(self, paper):
         """A run that ends cancelled with nothing to show (drive posts that when escape comes
@@ -429,7 +429,7 @@ class TestRunFailures:
         async with app.run_test(message_hook=seen.append) as pilot:
             await pilot.press("r")
             await settle(pilot, lambda: not app.main.running, timeout=30)
-            assert status_text(app).startswith(("done:", "planning failed: see the Result tab"))
+            assert status_text(app).startswith(("done:", "planning failed: see the Result panel"))
             assert app.main.result is not None or notes(seen, "error")
 
 

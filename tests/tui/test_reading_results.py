@@ -64,8 +64,8 @@ class TestStatusLine:
             assert ga and all(re.match(r"gen \d+/8  best \d+\.\d\d u, "
                                        r"(samples clear|\d+ samples? in walls)$", t) for t in ga)
             final = status_text(app)
-            assert final == (f"done: gen 8, length {done.result.length:.2f} u, "
-                             f"{verdict_text(done.result)}")
+            assert final == (f"done: {verdict_text(done.result)}, length "
+                             f"{done.result.length:.2f} u, gen 8")
 
     async def test_the_clock_ticks_during_a_long_engine_step(self, paper, monkeypatch):
         """A step that takes long (a lower bound on a big map) still shows the time moving:

@@ -30,6 +30,11 @@ def _fmt(v: float) -> str:
     return f"{v:.4g}"
 
 
+def _at(v: float) -> str:
+    """A coordinate: six digits, so a point on a big map reads as itself (10235, not 1.024e+04)."""
+    return f"{v:.6g}"
+
+
 def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float = 1.0,
           origin: Point = (0.0, 0.0)) -> Generator[str, None, None]:
     """Raise PlanError if no path with clearance ``radius`` can join start and goal.
@@ -37,7 +42,7 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
     A generator yielding a short description before each step that may take a while.
     """
     def where(p: Point) -> str:
-        return f"({_fmt(p[0] * unit + origin[0])}, {_fmt(p[1] * unit + origin[1])})"
+        return f"({_at(p[0] * unit + origin[0])}, {_at(p[1] * unit + origin[1])})"
 
     ends = np.array([start, goal], dtype=float)
     dist, col, row = ws.obstacles.distance(ends)

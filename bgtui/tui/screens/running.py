@@ -278,8 +278,9 @@ class RunActions:
         self._stale = False
         self._show_finished()
         state = "cancelled" if result.cancelled else "done"
-        self.status.set_run(f"{state}: gen {result.generations_run}, length "
-                            f"{self.units.of_length(result.length)}, {verdict_text(result)}")
+        # the verdict first: a narrow status line cuts its end, and the verdict is the news
+        self.status.set_run(f"{state}: {verdict_text(result)}, length "
+                            f"{self.units.of_length(result.length)}, gen {result.generations_run}")
         self.show_pane("result")
         if result.cancelled:
             self.notify(f"cancelled at generation {result.generations_run}: "
@@ -295,7 +296,7 @@ class RunActions:
             self.status.set_run(message.error)
             self.notify(message.error, timeout=4)
             return
-        self.status.set_run("planning failed: see the Result tab")
+        self.status.set_run("planning failed: see the Result panel")
         self.result_panel.show_hint(message.error)
         self.show_pane("result")
         self.notify(message.error, severity="error", title="cannot plan")
