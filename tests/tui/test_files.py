@@ -355,6 +355,29 @@ class TestExport:
             assert await self._enter(pilot, app, folder / "pic.svg") == ""
         assert plot.read_text().lstrip().startswith("<")
 
+    @pytest.mark.parametrize("key", ["e", "v"])
+    async def test_no_export_after_the_walls_changed_until_planned_again(self, paper_copy, key):
+        """An export's `feasible` is a certificate for the walls it was planned on: after a
+        wall is painted it is refused (a warning, no prompt); undoing the edit, or moving the
+        goal (the export keeps its own), makes it exportable again."""
+        seen: list = []
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await self._planned(pilot, app)
+            app.main.grid_view.move_cursor(3, 3)
+            await pilot.press("space")                       # a cell toggled: the walls differ
+            await pilot.press(key)
+            assert not isinstance(app.screen, PromptDialog)
+            assert notes(seen, "warning")[-1] == (
+                "the map was edited since this plan, and its certificate is for the map "
+                "before: plan again (r), or undo the edits, to export it")
+            await pilot.press("u")                           # undo: the walls as planned
+            app.main.grid_view.move_cursor(14, 15)
+            app.main.action_set_goal()
+            await pilot.pause()
+            await pilot.press(key)
+            assert isinstance(app.screen, PromptDialog)
+
     async def test_export_before_a_run_says_so(self, paper):
         """e with no result yet is a warning, not a prompt."""
         seen: list = []

@@ -2,7 +2,7 @@
 
 A mixin of :class:`~bgtui.tui.screens.main.MainScreen`, kept apart so the screen's own module
 reads as layout, editing and planning. It relies on the screen's ``editor``, ``result``,
-``status``, ``_stale``, ``_cursor_blink`` and ``_replace_document``. Every failure (a map that
+``status``, ``_cursor_blink`` and ``_replace_document``. Every failure (a map that
 does not load, a file that cannot be written) is a notification; nothing the user made is lost.
 
 * A map is read off the event loop, in a daemon thread (:mod:`bgtui.tui.threads`), so a file
@@ -22,6 +22,10 @@ does not load, a file that cannot be written) is a notification; nothing the use
   back when it is opened again, so they are never lost and never a reason to ask about saving.
 * Open is a dialog (:mod:`bgtui.tui.screens.open_dialog`): the unsaved-edits question comes
   once the chosen map has loaded, and a map that fails keeps the dialog open with the error.
+* An export is of a plan for the walls it was planned on: once they are edited, ``e`` and
+  ``v`` refuse (a warning) until the map is planned again or the edits are undone, since the
+  export's ``feasible`` certifies the curve against those walls (a moved start or goal is no
+  reason: the export carries its own).
 * Saves and exports are prompts that stay open with the error when a write fails. Neither
   replaces a file without asking: a target that exists (other than the map's own file, for a
   save) is written only after a second enter on the same name (:class:`Overwrite`), and an
@@ -322,12 +326,23 @@ class FileActions:
             self.notify("nothing to export yet: plan first (r)", severity="warning")
         return self.result
 
-    def _stale_note(self) -> str:
-        return " (for the map before your last edits)" if self._stale else ""
+    def _walls_changed(self) -> str:
+        """'' when the result was planned on the map as it is now (walls, cell size, origin;
+        the start and goal are the export's own), else why it may not be exported: an
+        export's ``feasible`` is a certificate for the walls it was planned on."""
+        planned, now = self.result.problem.grid, self.editor.grid
+        if dataclasses.replace(planned, name=now.name) == now:
+            return ""
+        return ("the map was edited since this plan, and its certificate is for the map "
+                "before: plan again (r), or undo the edits, to export it")
 
     def action_export(self) -> None:
         result = self._need_result()
         if result is None:
+            return
+        changed = self._walls_changed()
+        if changed:
+            self.notify(changed, severity="warning", title="cannot export")
             return
 
         guard = Overwrite(self._map_files())
@@ -342,7 +357,7 @@ class FileActions:
                 export.write(result, path)
             except OSError as exc:
                 return f"{path}: cannot write: {exc.strerror or exc}"
-            self.notify(f"exported {path}{self._stale_note()}")
+            self.notify(f"exported {path}")
             return None
 
         self._prompt("Export the path as JSON", str(self._beside_map(".path.json")), write)
@@ -350,6 +365,10 @@ class FileActions:
     def action_export_svg(self) -> None:
         result = self._need_result()
         if result is None:
+            return
+        changed = self._walls_changed()
+        if changed:
+            self.notify(changed, severity="warning", title="cannot export")
             return
 
         guard = Overwrite(self._map_files())
@@ -368,7 +387,7 @@ class FileActions:
                     svg.write_svg(make(result), target)
                 except OSError as exc:
                     return f"{target}: cannot write: {exc.strerror or exc}"
-            self.notify("exported " + ", ".join(t for t, _ in files) + self._stale_note())
+            self.notify("exported " + ", ".join(t for t, _ in files))
             return None
 
         self._prompt("Export SVG pictures (map + path; convergence and curvature beside it)",
