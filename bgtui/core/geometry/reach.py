@@ -35,6 +35,16 @@ def _at(v: float) -> str:
     return f"{v:.6g}"
 
 
+def _relay(gen: Generator[None, None, object], what: str) -> Generator[str, None, object]:
+    """Run ``gen`` to its end, yielding ``what`` for each of its steps; its return value."""
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+        yield what
+
+
 def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float = 1.0,
           origin: Point = (0.0, 0.0)) -> Generator[str, None, None]:
     """Raise PlanError if no path with clearance ``radius`` can join start and goal.
@@ -54,7 +64,9 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
             raise PlanError(f"the {what} {where(p)} is {_fmt(d * unit)} from {near}; a robot "
                             f"of radius {_fmt(radius * unit)} does not fit there")
     yield "free space"
-    if not ws.connected(ws.mesh(), start, goal):
+    mesh = yield from _relay(ws.mesh_steps(), "free space")
+    yield "free space"                      # (the flood fill next: a few hundredths of a second)
+    if not ws.connected(mesh, start, goal):
         raise PlanError(f"the goal {where(goal)} is unreachable from the start {where(start)}: "
                         f"no free connection between them")
     if radius <= 0:

@@ -35,6 +35,13 @@ class Workspace:
             self._mesh = build_mesh(~self.occ)
         return self._mesh
 
+    def mesh_steps(self) -> Generator[None, None, RectMesh]:
+        """:meth:`mesh` as a generator that yields between the stages of building it (a
+        4-million-cell map takes a tenth of a second or two)."""
+        if self._mesh is None:
+            self._mesh = yield from build_mesh_steps(~self.occ)
+        return self._mesh
+
     def grown(self, how: str, radius: float, keep: bool = True
               ) -> tuple[inflate.Lattice, RectMesh]:
         """The lattice and mesh of the obstacles grown by ``radius`` cells, ``how`` being
