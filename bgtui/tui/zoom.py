@@ -106,14 +106,16 @@ def fit_overview(width: int, height: int, room: tuple[int, int]) -> Zoom:
         level += 1
 
 
-def step(zoom: Zoom, direction: int, width: int, height: int) -> Zoom:
+def step(zoom: Zoom, direction: int, width: int, height: int,
+         room: tuple[int, int] = (1, 1)) -> Zoom:
     """One zoom in (``direction`` 1) or out (-1); the overview ends at the level where the whole
-    map is one character, the detail view at :data:`ZMAX`."""
+    map fits ``room`` (smaller would only shrink it: the warehouse map went down to a 4 x 4 box
+    that had no room for its title), the detail view at :data:`ZMAX`."""
     if zoom.detail:
         if direction > 0:
             return Zoom.of_detail(zoom.n + 1)
         return Zoom.of_detail(zoom.n - 1) if zoom.n > 1 else Zoom.of_overview(0)
     if direction > 0:
         return Zoom.of_overview(zoom.n - 1) if zoom.n > 0 else Zoom.of_detail(1)
-    top = fit_overview(width, height, (1, 1)).n
-    return Zoom.of_overview(min(top, zoom.n + 1))
+    top = fit_overview(width, height, room).n
+    return Zoom.of_overview(max(zoom.n, min(top, zoom.n + 1)))

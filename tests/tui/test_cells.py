@@ -193,3 +193,16 @@ class TestZoom:
         for _ in range(10):
             z = zoom.step(z, 1, 64, 64)
         assert z == Zoom.of_detail(zoom.ZMAX)
+
+
+def test_zooming_out_stops_where_the_whole_map_fits_the_room():
+    """The overview's last level out is the one that fits the room, not one character."""
+    room = (40, 20)
+    fit = zoom.fit_overview(1006, 1674, room)
+    z = Zoom.of_detail(1)
+    for _ in range(30):
+        z = zoom.step(z, -1, 1006, 1674, room)
+    assert z == fit
+    w, h = z.virtual_size(1006, 1674)
+    assert w <= room[0] and h <= room[1]
+    assert zoom.step(zoom.Zoom.of_overview(fit.n + 3), -1, 1006, 1674, room).n == fit.n + 3

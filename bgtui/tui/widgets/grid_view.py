@@ -250,7 +250,7 @@ class GridView(GridInput, ScrollView, can_focus=True):
     def zoom_step(self, direction: int) -> None:
         g = self._grid
         self._auto = False
-        self._apply_zoom(zooms.step(self._zoom, direction, g.width, g.height))
+        self._apply_zoom(zooms.step(self._zoom, direction, g.width, g.height, self._room))
 
     def frame_for(self, zoom: Zoom | None = None) -> tuple[int, int]:
         """Columns and lines the view takes at ``zoom`` (default: the zoom that fits the room),
