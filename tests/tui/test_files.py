@@ -236,6 +236,22 @@ class TestFiles:
             await pilot.pause()
             assert not isinstance(app.screen, PromptDialog) and not app.main.editor.dirty
 
+    @pytest.mark.parametrize("typed", ["1e3", "-1", "abc", "1_0", "\u0663"])
+    async def test_a_new_maps_size_is_refused_as_typed(self, paper, typed):
+        """What is typed stays in the field and is named in the error (an integer field
+        dropped the letters: 1e3 became a 13-wide map)."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("n")
+            app.screen.query_one("#new-width").value = ""
+            await pilot.press(*typed)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert app.screen.query_one("#new-width").value == typed
+            error = str(app.screen.query_one("#new-error").render())
+            assert error == f"width must be a whole number, got {typed!r}"
+            assert app.main.editor.grid.width == 16
+
     async def test_new_map_of_a_chosen_size(self, paper):
         """n asks for the size and replaces the map with an empty one."""
         app = app_for(paper)

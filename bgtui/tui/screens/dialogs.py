@@ -114,7 +114,9 @@ class NewMapDialog(ModalScreen[tuple[int, int] | None]):
             for name, value in zip(("width", "height"), self._initial):
                 with Horizontal(classes="dialog-row"):
                     yield Label(f"{name} (cells)", classes="dialog-label")
-                    inp = Input(str(value), id=f"new-{name}", compact=True, type="integer")
+                    # a text field: an integer one drops what is not a digit as it is typed
+                    # (1e3 became 13), where the user should see what they typed refused
+                    inp = Input(str(value), id=f"new-{name}", compact=True)
                     inp.cursor_blink = self._cursor_blink
                     yield inp
             yield Static("", id="new-error", classes="dialog-error", markup=False)
@@ -127,10 +129,9 @@ class NewMapDialog(ModalScreen[tuple[int, int] | None]):
         out = []
         for name in ("width", "height"):
             text = self.query_one(f"#new-{name}", Input).value.strip()
-            try:
-                value = int(text)
-            except ValueError:
+            if not (text.isascii() and text.isdigit()):    # int() also takes 1_0 and "٣"
                 return f"{name} must be a whole number, got {text!r}"
+            value = int(text)
             if not 1 <= value <= MAX_SIDE:
                 return f"{name} must be between 1 and {MAX_SIDE}, got {value}"
             out.append(value)
