@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from bgtui.core.model.grid import Grid, MapError
 
@@ -26,10 +27,26 @@ class MapDocument:
     goal: Cell | None = None
     warnings: tuple[str, ...] = dataclasses.field(default=(), compare=False)
     sources: tuple[str, ...] = dataclasses.field(default=(), compare=False)
+    #: the query's headings, degrees in the map frame as the user gave them (None: none)
+    start_heading: float | None = None
+    goal_heading: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", check_cell(self.grid, self.start, "start"))
         object.__setattr__(self, "goal", check_cell(self.grid, self.goal, "goal"))
+        for name in ("start_heading", "goal_heading"):
+            value = getattr(self, name)
+            if value is not None:
+                if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                        or not math.isfinite(value):
+                    raise MapError(f"{name} must be a finite number of degrees or null, got "
+                                   f"{value!r}")
+                object.__setattr__(self, name, float(value))
+
+    @property
+    def query(self) -> tuple[Cell | None, Cell | None, float | None, float | None]:
+        """Start, goal and their headings: what a file that keeps a query keeps."""
+        return self.start, self.goal, self.start_heading, self.goal_heading
 
 
 def check_cell(grid: Grid, cell: Cell | None, what: str) -> Cell | None:

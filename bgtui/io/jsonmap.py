@@ -1,11 +1,15 @@
 """bgtui's own JSON map (``.json``), the one format that also stores a planning query::
 
     {"format": "bgtui.map/1", "name": str, "width": int, "height": int, "cell_size": float,
-     "origin": [x, y], "rows": [str, ...], "start": [col, row] | null, "goal": [col, row] | null}
+     "origin": [x, y], "rows": [str, ...], "start": [col, row] | null, "goal": [col, row] | null,
+     "start_heading": degrees | null, "goal_heading": degrees | null}
 
 ``rows`` are listed top row first, ``.`` free and ``@`` blocked. ``format``, ``width``,
 ``height`` and ``rows`` are required; a missing ``name`` is empty (the file stem when loaded from
-a file), ``cell_size`` and ``origin`` default to the Grid defaults, ``start``/``goal`` to null.
+a file), ``cell_size`` and ``origin`` default to the Grid defaults, ``start``/``goal`` and the
+headings to null. A heading (degrees, map frame) needs its end: a ``start_heading`` without a
+``start`` is an error. The writer writes a heading's key only when it has one, so a map without
+headings is written as before.
 Unknown keys are errors, so a typo is not silently dropped. :func:`write_json_map` is
 deterministic (2-space indentation, fixed key order, one row per line, trailing newline, floats
 written with ``repr`` so they read back exactly).
@@ -23,7 +27,8 @@ from bgtui.io.values import is_finite
 __all__ = ["JSON_FORMAT", "read_json_document", "read_json_map", "write_json_map"]
 
 JSON_FORMAT = "bgtui.map/1"
-_KEYS = ("format", "name", "width", "height", "cell_size", "origin", "rows", "start", "goal")
+_KEYS = ("format", "name", "width", "height", "cell_size", "origin", "rows", "start", "goal",
+         "start_heading", "goal_heading")
 _REQUIRED = ("format", "width", "height", "rows")
 
 
@@ -90,13 +95,27 @@ def read_json_document(text: str, name: str = "") -> MapDocument:
                 and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
             raise MapError(f"{key} must be [col, row] or null, got {value!r}")
         ends.append(None if value is None else (value[0], value[1]))
-    return MapDocument(grid, ends[0], ends[1])
+    heads = []
+    for key, end in (("start_heading", ends[0]), ("goal_heading", ends[1])):
+        value = data.get(key)
+        if value is not None and not is_finite(value):
+            raise MapError(f"{key} must be a number of degrees or null, got {value!r}")
+        if value is not None and end is None:
+            raise MapError(f"{key} is given but {key.split('_')[0]} is null")
+        heads.append(None if value is None else float(value))
+    return MapDocument(grid, ends[0], ends[1], start_heading=heads[0], goal_heading=heads[1])
 
 
-def write_json_map(grid: Grid, start: Cell | None = None, goal: Cell | None = None) -> str:
+def write_json_map(grid: Grid, start: Cell | None = None, goal: Cell | None = None,
+                   start_heading: float | None = None, goal_heading: float | None = None) -> str:
     """The bgtui JSON text of ``grid`` and an optional query; deterministic, exact round trip."""
     start = check_cell(grid, start, "start")
     goal = check_cell(grid, goal, "goal")
+    heads = {"start_heading": start_heading, "goal_heading": goal_heading}
+    for key, end in (("start_heading", start), ("goal_heading", goal)):
+        if heads[key] is not None and (end is None or not is_finite(heads[key])):
+            raise MapError(f"{key} {heads[key]!r} needs a finite value and its "
+                           f"{key.split('_')[0]}")
     rows = ",\n".join(f"    {json.dumps(r)}" for r in grid.to_rows(free=".", blocked="@"))
     values = {
         "format": json.dumps(JSON_FORMAT),
@@ -108,6 +127,7 @@ def write_json_map(grid: Grid, start: Cell | None = None, goal: Cell | None = No
         "rows": f"[\n{rows}\n  ]",
         "start": json.dumps(None if start is None else list(start)),
         "goal": json.dumps(None if goal is None else list(goal)),
+        **{key: json.dumps(float(v)) for key, v in heads.items() if v is not None},
     }
-    body = ",\n".join(f"  {json.dumps(key)}: {values[key]}" for key in _KEYS)
+    body = ",\n".join(f"  {json.dumps(key)}: {values[key]}" for key in _KEYS if key in values)
     return "{\n" + body + "\n}\n"

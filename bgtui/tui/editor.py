@@ -7,9 +7,10 @@ Plain Python (no Textual), so the rules are easy to test:
 * the document is *dirty* when it differs from the last one saved or opened, so undoing back
   to the saved map makes it clean again. Which cells differ is kept as a packed bit mask,
   updated by each change's own cells, so asking costs nothing on a 5000 x 5000 map. The start
-  and goal count only when the map's file can hold them (bgtui JSON, and a new map, which is
-  saved as JSON): on a MovingAI ``.map`` or a ROS map they are a query, not an edit, and ask no
-  save question (the app remembers them for the file instead, :mod:`bgtui.tui.userstate`).
+  and goal, and their headings, count only when the map's file can hold them (bgtui JSON, and
+  a new map, which is saved as JSON): on a MovingAI ``.map`` or a ROS map they are a query, not
+  an edit, and ask no save question (the app remembers them for the file instead,
+  :mod:`bgtui.tui.userstate`). Headings are set from the settings' fields, not undo steps.
 
 Documents are immutable (:class:`~bgtui.io.maps.MapDocument`); the history keeps no copies of
 them, only what each edit changed (:class:`Change`): the cells it flipped and the start and goal
@@ -142,7 +143,16 @@ class MapEditor:
             return False
         if self._differing:
             return True
-        return self.keeps_query and (doc.start, doc.goal) != (saved.start, saved.goal)
+        return self.keeps_query and doc.query != saved.query
+
+    def set_headings(self, start: float | None, goal: float | None) -> bool:
+        """The query's headings (degrees, None: none), as typed in the settings; whether they
+        changed. Not an undo step: a field the user types in undoes itself."""
+        doc = self.doc
+        if (doc.start_heading, doc.goal_heading) == (start, goal):
+            return False
+        self.doc = dataclasses.replace(doc, start_heading=start, goal_heading=goal)
+        return True
 
     def _track(self, change: Change) -> None:
         """Count the cells that differ from the saved map after ``change`` flips its cells."""
@@ -344,4 +354,7 @@ def placeable(doc: MapDocument) -> tuple[MapDocument, list[str]]:
         ends[which] = cell
     if not notes:
         return doc, notes
-    return dataclasses.replace(doc, start=ends["start"], goal=ends["goal"]), notes
+    return dataclasses.replace(      # a heading goes with its end
+        doc, start=ends["start"], goal=ends["goal"],
+        start_heading=doc.start_heading if ends["start"] is not None else None,
+        goal_heading=doc.goal_heading if ends["goal"] is not None else None), notes

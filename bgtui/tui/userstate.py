@@ -3,9 +3,10 @@
 ``$XDG_CONFIG_HOME/bgtui/`` (``~/.config/bgtui/`` when the variable is unset or not absolute):
 
 * ``config.json`` -- ``{"theme": "textual-light"}``: the theme chosen last (ctrl+p, Theme);
-* ``queries.json`` -- the start and goal last set on each map file whose format cannot hold
-  them (a MovingAI ``.map``, a ROS ``.yaml``), keyed by the file's resolved path, with the map's
-  size so a query is never put on a different map; the most recent :data:`QUERIES_KEPT`.
+* ``queries.json`` -- the start and goal (and their headings, in degrees) last set on each map
+  file whose format cannot hold them (a MovingAI ``.map``, a ROS ``.yaml``), keyed by the file's
+  resolved path, with the map's size so a query is never put on a different map; the most
+  recent :data:`QUERIES_KEPT`.
 
 A start and goal are a query, not an edit of the map: on such a file setting them asks no save
 question, and they are back the next time the file is opened. Files are written atomically
@@ -16,6 +17,7 @@ file that is not what it should be is ignored with a one-line note the app shows
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,6 +93,23 @@ def _cell(value: Any) -> Cell | None:
     return None
 
 
+def _degrees(value: Any) -> float | None:
+    if isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and math.isfinite(value):
+        return float(value)
+    return None
+
+
+@dataclass(frozen=True)
+class Recalled:
+    """A remembered query: cells, and headings in degrees (None where there is none)."""
+
+    start: Cell | None
+    goal: Cell | None
+    start_heading: float | None = None
+    goal_heading: float | None = None
+
+
 @dataclass
 class Queries:
     """The remembered queries (see the module docstring); ``note`` is '' or one line about
@@ -104,21 +123,29 @@ class Queries:
         data, note = _read("queries.json")
         return cls({k: v for k, v in data.items() if isinstance(v, dict)}, note)
 
-    def recall(self, path: str | os.PathLike[str],
-               size: tuple[int, int]) -> tuple[Cell | None, Cell | None] | None:
-        """The start and goal remembered for ``path``, if they were set on a map of ``size``."""
+    def recall(self, path: str | os.PathLike[str], size: tuple[int, int]) -> Recalled | None:
+        """The query remembered for ``path``, if it was set on a map of ``size`` (a heading
+        only with its end)."""
         entry = self.entries.get(_key(path))
         if entry is None or _cell(entry.get("size")) != size:
             return None
-        return _cell(entry.get("start")), _cell(entry.get("goal"))
+        start, goal = _cell(entry.get("start")), _cell(entry.get("goal"))
+        return Recalled(start, goal,
+                        _degrees(entry.get("start_heading")) if start else None,
+                        _degrees(entry.get("goal_heading")) if goal else None)
 
     def remember(self, path: str | os.PathLike[str], size: tuple[int, int],
-                 start: Cell | None, goal: Cell | None) -> str:
-        """Keep this query for ``path`` (forget it when both are None); returns a note if the
-        file could not be written, else ''."""
+                 start: Cell | None, goal: Cell | None, start_heading: float | None = None,
+                 goal_heading: float | None = None) -> str:
+        """Keep this query for ``path`` (forget it when both ends are None); returns a note if
+        the file could not be written, else ''."""
         key = _key(path)
         entry = {"size": list(size), "start": list(start) if start else None,
                  "goal": list(goal) if goal else None}
+        for name, value, end in (("start_heading", start_heading, start),
+                                 ("goal_heading", goal_heading, goal)):
+            if value is not None and end is not None:
+                entry[name] = float(value)
         if self.entries.get(key) == entry:
             return ""
         fresh = Queries.load()  # another bgtui may have written since: keep its queries too

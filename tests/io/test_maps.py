@@ -239,6 +239,11 @@ def test_json_defaults_and_name_fallback():
     ({"start": [2, 0]}, "start (2, 0) is outside the 2x2 map"),
     ({"goal": [0, 1.5]}, "goal must be [col, row] or null"),
     ({"colour": "red"}, "unknown key 'colour'"),
+    ({"start_heading": 45}, "start_heading is given but start is null"),
+    ({"goal": [1, 1], "goal_heading": "east"}, "goal_heading must be a number of degrees or "
+                                               "null, got 'east'"),
+    ({"start": [0, 0], "start_heading": True}, "start_heading must be a number of degrees"),
+    ({"start": [0, 0], "start_heading": 1e400}, "start_heading must be a number of degrees"),
 ])
 def test_json_validation(change, message):
     data = {"format": "bgtui.map/1", "name": "", "width": 2, "height": 2, "cell_size": 1.0,
@@ -365,10 +370,23 @@ def test_movingai_round_trip(g):
 def test_json_round_trip(g, data):
     cell = st.tuples(st.integers(0, g.width - 1), st.integers(0, g.height - 1))
     start, goal = data.draw(st.none() | cell), data.draw(st.none() | cell)
-    text = write_json_map(g, start, goal)
+    degrees = st.none() | st.floats(allow_nan=False, allow_infinity=False)
+    heads = [data.draw(degrees) if end is not None else None for end in (start, goal)]
+    text = write_json_map(g, start, goal, *heads)
     assert read_json_map(text) == g
-    assert read_json_document(text) == MapDocument(g, start, goal)
-    assert write_json_map(read_json_map(text), start, goal) == text
+    doc = read_json_document(text)
+    assert doc == MapDocument(g, start, goal, start_heading=heads[0], goal_heading=heads[1])
+    assert write_json_map(read_json_map(text), start, goal, *heads) == text
+    # a map without headings is written as it always was: no heading keys at all
+    assert ("_heading" in text) == any(h is not None for h in heads)
+
+
+def test_a_heading_is_written_only_with_its_end():
+    g = Grid.from_rows(["..", ".."])
+    with pytest.raises(MapError, match="start_heading 45.0 needs a finite value and its start"):
+        write_json_map(g, None, (1, 1), 45.0)
+    text = write_json_map(g, (0, 0), (1, 1), 45.0, -0.5)
+    assert '"start_heading": 45.0,\n  "goal_heading": -0.5\n}' in text
 
 
 @settings(max_examples=50, deadline=None)

@@ -131,3 +131,83 @@ class TestQueriesOnAMovingAIMap:
         async with app.run_test(message_hook=seen.append) as pilot:
             await pilot.pause()
             assert any("queries.json: not valid JSON" in n for n in notes(seen, "warning"))
+
+
+class TestHeadingsAreTheQuerys:
+    """A heading typed in the settings belongs to the query, as the start and goal do: kept in
+    a JSON map (which it makes unsaved), remembered for a file that cannot hold it."""
+
+    async def test_a_heading_on_a_map_file_is_back_when_it_is_opened_again(self, paper_copy,
+                                                                           config_home):
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("s")
+            app.main.grid_view.move_cursor(15, 15)
+            await pilot.press("g")
+            app.main.params.set_value("start_heading", "45")
+            app.main.params.set_value("goal_heading", "-90.5")
+            await pilot.pause()
+            assert not app.main.editor.dirty                 # a query, not an edit
+        entry = next(iter(json.loads((config_home / "queries.json").read_text()).values()))
+        assert (entry["start_heading"], entry["goal_heading"]) == (45.0, -90.5)
+        again = app_for(load_document(paper_copy), paper_copy)
+        async with again.run_test() as pilot:
+            await pilot.pause()
+            params = again.main.params
+            assert (params.raw("start_heading"), params.raw("goal_heading")) == (45.0, -90.5)
+            assert again.main.grid_view.headings[0] is not None
+            doc = again.main.editor.doc
+            assert (doc.start_heading, doc.goal_heading) == (45.0, -90.5)
+
+    async def test_a_heading_is_part_of_a_json_map(self, tmp_path):
+        path = tmp_path / "q.json"
+        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
+                                    "rows": ["....."] * 3, "start": [1, 0], "goal": [4, 2]}))
+        app = app_for(load_document(path), str(path))
+        async with app.run_test() as pilot:
+            app.main.params.set_value("start_heading", "30")
+            await pilot.pause()
+            assert app.main.editor.dirty and "*" in app.main.grid_view.border_title
+            await pilot.press("w")
+            await pilot.press("enter")
+            await pilot.pause()
+            assert not app.main.editor.dirty
+        assert json.loads(path.read_text())["start_heading"] == 30.0
+        doc = load_document(path)
+        assert (doc.start_heading, doc.goal_heading) == (30.0, None)
+        again = app_for(doc, str(path))
+        async with again.run_test() as pilot:
+            await pilot.pause()
+            assert again.main.params.raw("start_heading") == 30.0
+            assert not again.main.editor.dirty
+
+    async def test_a_heading_typed_before_its_end_joins_it_when_it_is_placed(self, tmp_path):
+        path = tmp_path / "q.json"
+        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
+                                    "rows": ["....."] * 3}))
+        app = app_for(load_document(path), str(path))
+        async with app.run_test() as pilot:
+            app.main.params.set_value("start_heading", "90")
+            await pilot.pause()
+            assert app.main.editor.doc.start_heading is None      # no start yet
+            await pilot.press("s")
+            await pilot.pause()
+            assert app.main.editor.doc.start_heading == 90.0
+            await pilot.press("u")                                 # the start taken back
+            await pilot.pause()
+            assert app.main.editor.doc.start_heading is None
+
+
+def test_queries_keep_a_heading_only_with_its_end_and_read_back_only_numbers(config_home):
+    from bgtui.tui.userstate import Queries, Recalled
+
+    q = Queries.load()
+    assert q.remember("/m.map", (4, 4), (0, 0), None, 45.0, 90.0) == ""
+    assert Queries.load().recall("/m.map", (4, 4)) == Recalled((0, 0), None, 45.0, None)
+    data = json.loads((config_home / "queries.json").read_text())
+    key = next(iter(data))
+    assert "goal_heading" not in data[key]
+    for bad in ("east", True, None, [1]):
+        data[key]["start_heading"] = bad
+        (config_home / "queries.json").write_text(json.dumps(data))
+        assert Queries.load().recall("/m.map", (4, 4)) == Recalled((0, 0), None, None, None)

@@ -52,6 +52,7 @@ class EditActions:
         query_before = (self.grid_view._start, self.grid_view._goal)
         self.grid_view.set_document(doc, self.editor.last_flipped)
         if (doc.start, doc.goal) != query_before:
+            self._sync_headings()          # a heading typed before its end was placed
             self.remember_query()
         self._update_title()
         self._show_cursor()

@@ -136,7 +136,9 @@ class FileActions:
         g = doc.grid
         recalled = self.queries.recall(path, (g.width, g.height))
         if recalled is not None:
-            placed, _ = placeable(dataclasses.replace(doc, start=recalled[0], goal=recalled[1]))
+            placed, _ = placeable(dataclasses.replace(
+                doc, start=recalled.start, goal=recalled.goal,
+                start_heading=recalled.start_heading, goal_heading=recalled.goal_heading))
             if placed.start is not None or placed.goal is not None:
                 return placed, "start and goal as you last set them on this map"
         if is_bundled(path):
@@ -148,13 +150,14 @@ class FileActions:
         return doc, ""
 
     def remember_query(self) -> None:
-        """Keep the start and goal for the map's file, when the file cannot hold them."""
+        """Keep the start and goal (and headings) for the map's file, when the file cannot
+        hold them."""
         editor = self.editor
         if editor.path is None or editor.keeps_query:
             return
         doc = editor.doc
         note = self.queries.remember(editor.path, (doc.grid.width, doc.grid.height),
-                                     doc.start, doc.goal)
+                                     doc.start, doc.goal, doc.start_heading, doc.goal_heading)
         if note:
             self.notify(note, severity="warning", title="start and goal not remembered")
 

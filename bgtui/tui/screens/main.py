@@ -24,6 +24,7 @@ from textual.notifications import Notification
 from textual.screen import Screen
 from textual.widgets import Input, Select, Tab, Tabs
 
+from bgtui.core.model.config import ConfigError
 from bgtui.io.maps import MapDocument
 from bgtui.tui.editor import MapEditor
 from bgtui.tui.screens.editing import EditActions
@@ -121,6 +122,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         self.query_one(CurvaturePlot).units = self.units
         self._layout_for(self.app.size.width, self.app.size.height)
         self._show_panes()
+        self._show_headings(self.editor.doc)
         self._update_title()
         self._show_cursor()
         self.status.set_run(self._ready_text(self._query_source))
@@ -226,6 +228,31 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
 
     def on_params_panel_headings_changed(self, message: ParamsPanel.HeadingsChanged) -> None:
         self.grid_view.set_headings(message.start, message.goal)
+        self._sync_headings()
+
+    def _sync_headings(self) -> None:
+        """The headings typed in the settings become the query's (degrees; one only with its
+        end, and a field that is not a number yet leaves its heading as it was): kept in a
+        JSON map, which they make unsaved, or remembered for a file that cannot hold them."""
+        doc = self.editor.doc
+        typed = []
+        for name, end, now in (("start_heading", doc.start, doc.start_heading),
+                               ("goal_heading", doc.goal, doc.goal_heading)):
+            try:
+                value = self.params.raw(name)
+            except ConfigError:
+                value = now
+            typed.append(value if end is not None else None)
+        if self.editor.set_headings(*typed):
+            self._update_title()
+            self.remember_query()
+
+    def _show_headings(self, doc: MapDocument) -> None:
+        """The settings' heading fields show the query's (an opened map's own)."""
+        for name, value in (("start_heading", doc.start_heading),
+                            ("goal_heading", doc.goal_heading)):
+            text = None if value is None else repr(float(value)).removesuffix(".0")
+            self.params.set_value(name, text)
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         """Keys that would type into the focused field are not offered in the footer; Stop
@@ -287,3 +314,4 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
                 self.notify("settings back to their defaults for this "
                             f"{g.width}x{g.height} map: " + ", ".join(reset),
                             title="settings", timeout=8)
+        self._show_headings(doc)

@@ -8,7 +8,8 @@ message -- ``--population must be an integer in 2..100000, got 1`` -- is shown u
 Lengths and curvatures are in the map's unit, named beside the field. What belongs to one map --
 the population, generations, samples and control points chosen for its size, a clearance or a
 curvature limit in its units -- is not carried over to a map of another size: those fields go
-back to their defaults (:meth:`ParamsPanel.reset_map_settings`) and the app says which.
+back to their defaults (:meth:`ParamsPanel.reset_map_settings`) and the app says which. The
+headings are the query's, like the start and goal: a map brings its own (the app sets them).
 
 The focused field is marked (its label in the accent colour, bold, and its box tinted), and
 escape or enter goes back to the map; the footer says so while a field has the focus.
@@ -64,7 +65,7 @@ HEADINGS = ("start_heading", "goal_heading")
 _BY_NAME = {f.name: f for f in FIELDS}
 # what a map's size or units decide (see the module docstring)
 MAP_SETTINGS = ("population", "generations", "samples", "control_points", "clearance",
-                "max_curvature", *HEADINGS)
+                "max_curvature")
 
 
 def label_of(f: Field, length_unit: str) -> str:
