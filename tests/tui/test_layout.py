@@ -124,6 +124,19 @@ class TestBigMaps:
             await pilot.press("z")
             assert view.zoom.detail and view.cursor_visible
 
+    async def test_no_zoom_makes_the_map_wider_than_its_column(self):
+        """At a zoom that scrolls both ways the map took one column more than its column
+        holds, and its right border slid under the side panel."""
+        app = app_for(large_doc(1024), size=(120, 34))
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            column = app.main.query_one("#map-column").region
+            for key in ("minus", "minus", "plus", "plus", "plus", "plus"):
+                await pilot.press(key)
+                await pilot.pause()
+                view = app.main.grid_view.region
+                assert view.right <= column.right, (key, app.main.grid_view.zoom)
+
     async def test_zooming_never_resizes_the_side_panel(self):
         """z and +/- change the map's size inside its column, not the column: the side panel
         and its plots keep their size (a plot redraw costs some 15 ms a key)."""

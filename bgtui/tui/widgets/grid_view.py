@@ -254,12 +254,20 @@ class GridView(GridInput, ScrollView, can_focus=True):
 
     def frame_for(self, zoom: Zoom | None = None) -> tuple[int, int]:
         """Columns and lines the view takes at ``zoom`` (default: the zoom that fits the room),
-        border and scroll bars included: whole cells, at most the room."""
-        zoom = zoom or self._fitting()
+        border and scroll bars included: whole cells, at most the room -- and never wider than
+        at the zoom that fits, which is the map column's width (MainScreen._fit_map_column):
+        a zoom that scrolls both ways took a column more and slid its right border under the
+        side panel."""
+        fit = self._fitting()
+        cols, lines = self._room
+        if zoom is not None and zoom != fit:
+            cols = min(cols, self._frame(fit, cols, lines)[0] - self.styles.gutter.totals[0])
+        return self._frame(zoom or fit, cols, lines)
+
+    def _frame(self, zoom: Zoom, cols: int, lines: int) -> tuple[int, int]:
         g = self._grid
         vw, vh = zoom.virtual_size(g.width, g.height)
         ux, uy = zoom.cell_chars
-        cols, lines = self._room
         need_v = vh > lines
         need_h = vw > cols - need_v
         need_v = vh > lines - need_h
