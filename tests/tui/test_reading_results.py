@@ -59,13 +59,20 @@ class TestStatusLine:
                 original(text, clock)
 
             status.set_run = spy
-            done = await finished(pilot, seen)
+            # generations enough that the UI handles some of them: a newer Progress replaces
+            # a queued one, so an 8-generation paper GA on a busy machine could show none
+            configure(pilot, {**SMALL_RUN, "generations": 400})
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            await settle(pilot, lambda: app.main.settled)
+            done = next(m for m in seen if isinstance(m, RunFinished))
             ga = [t for t in texts if t.startswith("gen ")]
-            assert ga and all(re.match(r"gen \d+/8  best \d+\.\d\d u, "
+            assert ga and all(re.match(r"gen \d+/400  best \d+\.\d\d u, "
                                        r"(samples clear|\d+ samples? in walls)$", t) for t in ga)
             final = status_text(app)
             assert final == (f"done: {verdict_text(done.result)}, length "
-                             f"{done.result.length:.2f} u, gen 8")
+                             f"{done.result.length:.2f} u, gen 400")
 
     async def test_the_clock_ticks_during_a_long_engine_step(self, paper, monkeypatch):
         """A step that takes long (a lower bound on a big map) still shows the time moving:
