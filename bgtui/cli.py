@@ -132,11 +132,13 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--penalty", type=_float("--penalty"), help="penalty per infeasible sample")
     g.add_argument("--control-points", type=_int("--control-points"), dest="control_points")
     g.add_argument("--samples", type=_int("--samples"), help="sampled points per curve")
-    g.add_argument("--curve", choices=("bezier", "polyline"), default=None)
+    g.add_argument("--curve", choices=("bezier", "polyline"), default=None,
+                   help="polyline: the paper GA's non-smooth comparison (Table I); "
+                   "--algorithm paper only")
     g.add_argument("--max-curvature", type=_curvature, dest="max_curvature", metavar="K",
                    help="the robot's curvature limit, 1/map unit (1 / its minimum turning "
-                   "radius); 'none' lifts it. Default for bgtui: a turning radius of one "
-                   "cell (1 / cell size), for paper: none")
+                   "radius); 'none' lifts it, 'cell' is a turning radius of one cell (1 / "
+                   "cell size), bgtui's default; for paper the default is none")
     g.add_argument("--min-turn-radius", type=_float("--min-turn-radius"), dest="turn_radius",
                    metavar="R", help="the same limit given as the minimum turning radius")
     g.add_argument("--clearance", type=_float("--clearance"), metavar="R",
