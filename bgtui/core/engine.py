@@ -221,7 +221,8 @@ class Planner:
         # reach: can a robot of this radius get there at all?
         self.phase = "reach"
         yield self._progress("checking start and goal")
-        ws = Workspace(problem.grid.occupied)
+        ws = yield from self._ticks("reach", Workspace.build_steps(problem.grid.occupied),
+                                    "checking start and goal")
         start, goal = problem.ends_in_cells()
         radius = cfg.clearance / cs
         for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):

@@ -62,3 +62,38 @@ def test_a_cap_keeps_every_distance_below_it_exact(case, cap_cells):
     below = exact < cap
     np.testing.assert_allclose(d[below], exact[below], rtol=0, atol=1e-9 * cs)
     np.testing.assert_allclose(d[~below], cap, rtol=0, atol=1e-9 * cs)
+
+
+def test_the_model_built_in_steps_is_the_model_and_yields_per_band_of_rows(monkeypatch):
+    """Built in bands of rows (so Ctrl+C and escape act on a big map), the row tables and the
+    edge squares are those of one pass."""
+    from bgtui.core.geometry import obstacles as module
+    from bgtui.core.geometry.workspace import Workspace
+
+    monkeypatch.setattr(module, "BUILD_ROWS", 7)
+    occ = np.random.default_rng(5).random((50, 23)) < 0.3
+    gen = Obstacles.build_steps(occ, 2.0)
+    steps = 0
+    while True:
+        try:
+            next(gen)
+            steps += 1
+        except StopIteration as stop:
+            built = stop.value
+            break
+    assert steps == 8                                     # ceil(50 / 7)
+    whole = Obstacles(occ, 2.0)
+    for name in ("left", "right", "edge_keys"):
+        assert np.array_equal(getattr(built, name), getattr(whole, name)), name
+    assert (built.cs, built.extent) == (whole.cs, whole.extent)
+    pts = np.random.default_rng(6).uniform(-2, 50, (500, 2))
+    assert np.array_equal(built.distance(pts)[0], whole.distance(pts)[0])
+    gen = Workspace.build_steps(occ)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            ws = stop.value
+            break
+    assert ws.occ is ws.obstacles.occ and np.array_equal(ws.occ, occ)
+    assert not ws.occ.flags.writeable

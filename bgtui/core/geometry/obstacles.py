@@ -20,6 +20,7 @@ so touching an occupied square or the border is a collision, and the clearance o
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -88,6 +89,10 @@ def sampled_hits(points: np.ndarray, occ_padded: np.ndarray, cell_size: float) -
         np.asarray(points, dtype=float))
 
 
+#: rows a step of :meth:`Obstacles.build_steps` takes (256 rows of 8000 cells: ~50 ms)
+BUILD_ROWS = 256
+
+
 class Obstacles:
     """Precomputed look-ups for distances to ``O`` on one grid.
 
@@ -102,14 +107,35 @@ class Obstacles:
     """
 
     def __init__(self, occupied: np.ndarray, cell_size: float = 1.0) -> None:
+        for _ in self._build(occupied, cell_size):
+            pass
+
+    @classmethod
+    def build_steps(cls, occupied: np.ndarray,
+                    cell_size: float = 1.0) -> Generator[None, None, "Obstacles"]:
+        """The model built as a generator that yields between bands of :data:`BUILD_ROWS`
+        rows (the row tables are a pass over every cell: 1.7 s on an 8000 x 8000 map, which
+        no Ctrl+C or escape could cut short); returns it."""
+        model = cls.__new__(cls)
+        yield from model._build(occupied, cell_size)
+        return model
+
+    def _build(self, occupied: np.ndarray, cell_size: float) -> Generator[None, None, None]:
         occ = np.asarray(occupied, dtype=bool)
         self.height, self.width = occ.shape
         self.cs = float(cell_size)
         self.extent = (self.width * self.cs, self.height * self.cs)
         self.occ = occ
         cols = np.arange(self.width, dtype=float)
-        self.left = np.maximum.accumulate(np.where(occ, cols, -np.inf), axis=1)
-        self.right = np.minimum.accumulate(np.where(occ, cols, np.inf)[:, ::-1], axis=1)[:, ::-1]
+        self.left = np.empty(occ.shape)
+        self.right = np.empty(occ.shape)
+        for r0 in range(0, self.height, BUILD_ROWS):       # rows are independent
+            band = occ[r0 : r0 + BUILD_ROWS]
+            self.left[r0 : r0 + BUILD_ROWS] = np.maximum.accumulate(
+                np.where(band, cols, -np.inf), axis=1)
+            self.right[r0 : r0 + BUILD_ROWS] = np.minimum.accumulate(
+                np.where(band, cols, np.inf)[:, ::-1], axis=1)[:, ::-1]
+            yield
         free = ~occ
         near_free = np.zeros_like(occ)
         near_free[1:, :] |= free[:-1, :]

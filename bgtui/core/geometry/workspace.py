@@ -18,16 +18,30 @@ from bgtui.core.geometry.obstacles import Obstacles
 
 
 class Workspace:
-    def __init__(self, occupied: np.ndarray) -> None:
-        occ = np.array(occupied, dtype=bool)
-        occ.flags.writeable = False
+    def __init__(self, occupied: np.ndarray, obstacles: Obstacles | None = None) -> None:
+        """``obstacles``, when given, is the model of ``occupied`` already built (its own
+        read-only copy is taken as the workspace's)."""
+        if obstacles is not None:
+            occ = obstacles.occ
+        else:
+            occ = np.array(occupied, dtype=bool)
+            occ.flags.writeable = False
         self.occ = occ
         self.height, self.width = occ.shape
-        self.obstacles = Obstacles(occ, 1.0)
+        self.obstacles = obstacles if obstacles is not None else Obstacles(occ, 1.0)
         self._mesh: RectMesh | None = None
         self._grown: dict[tuple[str, float], tuple[inflate.Lattice, RectMesh]] = {}
         self._labels: dict[int, list[int]] = {}
         self._corners: int | None = None
+
+    @classmethod
+    def build_steps(cls, occupied: np.ndarray) -> Generator[None, None, "Workspace"]:
+        """A workspace built as a generator that yields while its obstacle model is built
+        (:meth:`Obstacles.build_steps`); returns it."""
+        occ = np.array(occupied, dtype=bool)
+        occ.flags.writeable = False
+        obstacles = yield from Obstacles.build_steps(occ, 1.0)
+        return cls(occ, obstacles)
 
     def mesh(self) -> RectMesh:
         """The rectangle mesh of the free cells (clearance 0)."""
