@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from bgtui.core.model.grid import Grid
@@ -174,10 +174,13 @@ def piece_lengths(path: ShortestPath) -> float:
         if centre is None:
             total += math.dist(a, b)
         else:
+            # the angle by atan2 of cross and dot: acos of a cosine near 1 loses half the
+            # digits (a 1e-4 rad arc came out 3e-8 long off, over the rel 1e-9 checked)
             r = math.dist(centre, a)
-            cos = ((a[0] - centre[0]) * (b[0] - centre[0])
-                   + (a[1] - centre[1]) * (b[1] - centre[1])) / (r * r)
-            total += r * math.acos(max(-1.0, min(1.0, cos)))
+            ua = (a[0] - centre[0], a[1] - centre[1])
+            ub = (b[0] - centre[0], b[1] - centre[1])
+            angle = abs(math.atan2(ua[0] * ub[1] - ua[1] * ub[0], ua[0] * ub[0] + ua[1] * ub[1]))
+            total += r * angle
     return total
 
 
@@ -385,8 +388,15 @@ def test_cell_size_scales_the_length():
     assert ref < math.inf and got == pytest.approx(ref * 0.05, rel=1e-12)
 
 
+#: a map on which the length's check once lost half its digits to acos (see piece_lengths)
+TINY_ARC = (Grid(np.array([[0, 0, 1, 0, 0], [1, 1, 0, 0, 0], [0, 0, 0, 0, 0], [0, 0, 0, 0, 0],
+                           [1, 0, 1, 0, 0], [0, 0, 0, 0, 0]], dtype=bool), cell_size=10.0),
+            [(1, 5), (2, 2), (0, 0)])
+
+
 @settings(max_examples=30, deadline=None)
 @given(maps(max_side=6), st.floats(0.5, 5.0))
+@example(TINY_ARC, 1.5360816194759206)
 def test_clearance_is_monotone_feasible_and_tends_to_clearance_zero(case, r):
     g, (a, b, _) = case
     pa, pb = g.center(*a), g.center(*b)
