@@ -13,6 +13,15 @@ from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, paper_
                          status_text)
 
 
+
+def json_map(folder, **query):
+    """``folder/q.json``: a free 5x3 bgtui JSON map, with ``query`` (start, goal, ...)."""
+    path = folder / "q.json"
+    path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
+                                "rows": ["....."] * 3, **query}))
+    return path
+
+
 class TestReadyOnOpen:
     async def test_the_bundled_paper_map_plans_at_once(self):
         """``bgtui`` with no argument: cell 0 to cell 255 (the paper's Fig. 3(a)) is set, the
@@ -30,9 +39,7 @@ class TestReadyOnOpen:
             assert not notes(seen, "error")
 
     async def test_a_json_map_opens_with_its_start_and_goal(self, tmp_path):
-        path = tmp_path / "q.json"
-        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
-                                    "rows": ["....."] * 3, "start": [1, 0], "goal": [4, 2]}))
+        path = json_map(tmp_path, start=[1, 0], goal=[4, 2])
         app = app_for(load_document(path), str(path))
         async with app.run_test():
             doc = app.main.editor.doc
@@ -113,9 +120,7 @@ class TestQueriesOnAMovingAIMap:
 
     async def test_on_a_json_map_the_query_is_part_of_the_file(self, tmp_path):
         """A JSON map holds its query: moving the start is an unsaved edit."""
-        path = tmp_path / "q.json"
-        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
-                                    "rows": ["....."] * 3, "start": [1, 0], "goal": [4, 2]}))
+        path = json_map(tmp_path, start=[1, 0], goal=[4, 2])
         app = app_for(load_document(path), str(path))
         async with app.run_test() as pilot:
             await pilot.press("right", "s")
@@ -160,9 +165,7 @@ class TestHeadingsAreTheQuerys:
             assert (doc.start_heading, doc.goal_heading) == (45.0, -90.5)
 
     async def test_a_heading_is_part_of_a_json_map(self, tmp_path):
-        path = tmp_path / "q.json"
-        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
-                                    "rows": ["....."] * 3, "start": [1, 0], "goal": [4, 2]}))
+        path = json_map(tmp_path, start=[1, 0], goal=[4, 2])
         app = app_for(load_document(path), str(path))
         async with app.run_test() as pilot:
             app.main.params.set_value("start_heading", "30")
@@ -182,9 +185,7 @@ class TestHeadingsAreTheQuerys:
             assert not again.main.editor.dirty
 
     async def test_a_heading_typed_before_its_end_joins_it_when_it_is_placed(self, tmp_path):
-        path = tmp_path / "q.json"
-        path.write_text(json.dumps({"format": "bgtui.map/1", "width": 5, "height": 3,
-                                    "rows": ["....."] * 3}))
+        path = json_map(tmp_path)
         app = app_for(load_document(path), str(path))
         async with app.run_test() as pilot:
             app.main.params.set_value("start_heading", "90")
