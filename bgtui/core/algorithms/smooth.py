@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Generator, Iterator
-from typing import TypeVar
 
 import numpy as np
 
@@ -49,8 +48,8 @@ from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import collision, shortest
 from bgtui.core.geometry.hulls import hull_lower_bounds
 from bgtui.core.records import Candidate, Phase, Step
+from bgtui.core.steps import relay
 
-T = TypeVar("T")
 
 #: clearance margins (cells), widened in turn where the verdict finds a collision; no wider,
 #: as in a one-cell corridor a robot of 0.2 cell has only 0.3 either side of the middle
@@ -212,7 +211,7 @@ class SmoothGA:
                 search = departure.headed_path(waypoints, rho, *headings, self._radii(),
                                                self._clear_test(waypoints), grown, keep,
                                                widest=self.kmax is not None)
-                pieces = yield from _relay(search, "seed", "a way out along the heading")
+                pieces = yield from relay(search, Phase("seed", "a way out along the heading"))
             base = seeding.polygon_along(pieces)
         if cfg.control_points:
             base = seeding.resample(base, cfg.control_points + 2)
@@ -257,13 +256,8 @@ class SmoothGA:
             f, g = obj.value_grad(full, weight, kweight)
             return f, layout.grad(full, g)
 
-        search = lbfgs_steps(fun, layout.pack(q), iters)
-        while True:
-            try:
-                next(search)
-            except StopIteration as stop:
-                return layout.unpack(stop.value[0])
-            yield Phase(phase, detail)
+        x, _ = yield from relay(lbfgs_steps(fun, layout.pack(q), iters), Phase(phase, detail))
+        return layout.unpack(x)
 
     def _newton(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
                 phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
@@ -272,14 +266,8 @@ class SmoothGA:
         for share, tries in NEWTON_SCHEDULE:
             w = weight * share
             kweight = w / max(obj.kmax or 1.0, 1e-9) ** 2
-            search = newton.gauss_newton_steps(obj, layout, q, w, kweight, tries)
-            while True:
-                try:
-                    next(search)
-                except StopIteration as stop:
-                    q = stop.value
-                    break
-                yield Phase(phase, detail)
+            q = yield from relay(newton.gauss_newton_steps(obj, layout, q, w, kweight, tries),
+                                 Phase(phase, detail))
         return q
 
     # -- the GA --------------------------------------------------------------------------------
@@ -405,7 +393,7 @@ class SmoothGA:
                                  pieces, density * self.config.samples)
             q = yield from polish(obj, layout, q, 1e5, "polish", "polishing the best path")
             yield Phase("polish", "judging the polished path")
-            verdict = yield from _relay(ctx.judge(q), "polish", "judging the polished path")
+            verdict = yield from relay(ctx.judge(q), Phase("polish", "judging the polished path"))
             if verdict.feasible:
                 return q, True
             bad_c, bad_k = self._dense_violations(q)
@@ -468,18 +456,6 @@ def reporting_weight(penalty: float, growth: float, generations: int) -> float:
             break
         weight = grown
     return weight
-
-
-def _relay(gen: Generator[object, None, T], phase: str, detail: str
-           ) -> Generator[Phase, None, T]:
-    """Run ``gen`` to its end, yielding ``Phase(phase, detail)`` for each of its steps (so the
-    driver can report and stop it); its return value."""
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
-        yield Phase(phase, detail)
 
 
 def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:

@@ -22,6 +22,7 @@ import numpy as np
 from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.problem import PlanError
+from bgtui.core.steps import relay
 
 Point = tuple[float, float]
 
@@ -33,16 +34,6 @@ def _fmt(v: float) -> str:
 def _at(v: float) -> str:
     """A coordinate: six digits, so a point on a big map reads as itself (10235, not 1.024e+04)."""
     return f"{v:.6g}"
-
-
-def _relay(gen: Generator[None, None, object], what: str) -> Generator[str, None, object]:
-    """Run ``gen`` to its end, yielding ``what`` for each of its steps; its return value."""
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
-        yield what
 
 
 def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float = 1.0,
@@ -64,7 +55,7 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
             raise PlanError(f"the {what} {where(p)} is {_fmt(d * unit)} from {near}; a robot "
                             f"of radius {_fmt(radius * unit)} does not fit there")
     yield "free space"
-    mesh = yield from _relay(ws.mesh_steps(), "free space")
+    mesh = yield from relay(ws.mesh_steps(), "free space")
     yield "free space"                      # (the flood fill next: a few hundredths of a second)
     if not ws.connected(mesh, start, goal):
         raise PlanError(f"the goal {where(goal)} is unreachable from the start {where(start)}: "

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from bgtui.core.geometry import polyanya, tangent
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.grid import Grid
+from bgtui.core.steps import relay
 
 #: smaller clearances (cell units) are computed as clearance 0, a bound within O(clearance)
 MIN_CLEARANCE = 1e-7
@@ -65,16 +66,6 @@ def _from_search(gen: Generator[int, None, polyanya.AnyAnglePath | None], kind: 
     return ShortestPath(found.length, found.points, (None,) * (len(found.points) - 1), kind, exact)
 
 
-def _ticks(gen: Generator[None, None, tuple]) -> Generator[int, None, tuple]:
-    """Pass a workspace step generator's yields on as ticks of 0."""
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
-        yield 0
-
-
 def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
                      ) -> Generator[int, None, ShortestPath | None]:
     """The bound's path for clearance ``radius`` (cell units); None if there is no path.
@@ -93,7 +84,7 @@ def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
         length, points, arcs = found
         return ShortestPath(length, tuple(points), tuple(arcs),
                             "exact shortest path keeping the clearance", True)
-    lattice, mesh = yield from _ticks(ws.grown_steps("relaxed", radius))
+    lattice, mesh = yield from relay(ws.grown_steps("relaxed", radius), 0)
     return (yield from _from_search(polyanya.search(mesh, start, goal),
                                     f"shortest path around obstacles grown by a {lattice.kind}",
                                     False))
@@ -107,7 +98,7 @@ def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float
     if radius < MIN_CLEARANCE:
         return (yield from _from_search(polyanya.search(ws.mesh(), start, goal),
                                         "exact shortest path", True))
-    lattice, mesh = yield from _ticks(ws.grown_steps("conservative", radius))
+    lattice, mesh = yield from relay(ws.grown_steps("conservative", radius), 0)
     return (yield from _from_search(polyanya.search(mesh, start, goal),
                                     f"shortest path around obstacles grown by a {lattice.kind}",
                                     False))
