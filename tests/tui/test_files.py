@@ -218,6 +218,118 @@ class TestFiles:
         assert other.read_bytes() == before
         assert load_document(paper_copy).grid == edited
 
+    async def test_a_save_through_a_link_to_the_map_in_another_format_is_refused(
+            self, paper_copy):
+        """``link.json`` -> the open ``.map``: one enter wrote JSON into the map (it is its own
+        file, so nothing asked), and the map no longer opened. Refused however often enter is
+        pressed; saving under the map's own name still works."""
+        before = FsPath(paper_copy).read_bytes()
+        link = FsPath(paper_copy).with_name("link.json")
+        link.symlink_to(paper_copy)
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "w")
+            for _ in range(2):
+                app.screen.query_one("#prompt-input").value = str(link)
+                await pilot.press("enter")
+                await pilot.pause()
+                assert app.screen.error == (
+                    f"{link} is the open map's file {paper_copy} under another name: saving it "
+                    f"as .json would replace the map with another format; save as "
+                    f"paper_fig2.map, or under a new name")
+            assert FsPath(paper_copy).read_bytes() == before and app.main.editor.dirty
+        assert load_document(paper_copy).grid.occupied.tolist() == \
+            load_document(PAPER_MAP).grid.occupied.tolist()
+
+    async def test_a_save_never_replaces_the_open_ros_maps_image(self, tmp_path):
+        """A save onto a link to the open ROS map's image asked once and then wrote the JSON
+        map into the image, read-only as it was; it is refused like an export onto it."""
+        image = tmp_path / "tiny.pgm"
+        image.write_bytes(b"P5\n8 4\n255\n" + bytes([254] * 32))
+        image.chmod(0o444)
+        (tmp_path / "tiny.yaml").write_text("image: tiny.pgm\nresolution: 0.05\n"
+                                            "origin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                                            "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        link = tmp_path / "link.json"
+        link.symlink_to(image)
+        before = image.read_bytes()
+        path = str(tmp_path / "tiny.yaml")
+        app = app_for(load_document(path), path)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "w")
+            for _ in range(2):
+                app.screen.query_one("#prompt-input").value = str(link)
+                await pilot.press("enter")
+                await pilot.pause()
+                assert "would overwrite the open map's file" in app.screen.error
+        assert image.read_bytes() == before
+
+    async def test_saving_the_file_being_opened_shows_what_the_save_wrote(self, paper_copy):
+        """Edit, open the map's own file, and answer the unsaved-edits question with Save: the
+        file read before the save was shown (the edit gone, though on disk), and the next w
+        wrote it back over the edit. Now it is read again after the save."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            main = app.main
+            main.grid_view.move_cursor(1, 0)
+            await pilot.press("space")
+            edited = main.editor.grid.occupied.copy()
+            await open_path(pilot, paper_copy)
+            await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
+            await pilot.press("s")
+            await settle(pilot, lambda: isinstance(app.screen, PromptDialog))
+            assert app.screen.query_one("#prompt-input").value == paper_copy
+            await pilot.press("enter")
+            await settle(pilot, lambda: not main.editor.dirty
+                         and not isinstance(app.screen, (PromptDialog, UnsavedDialog))
+                         and main._open_worker is None)
+            await pilot.pause(0.1)
+            assert main.editor.grid.occupied.tolist() == edited.tolist()
+            assert main.grid_view.border_title == "paper_fig2.map"
+        assert load_document(paper_copy).grid.occupied.tolist() == edited.tolist()
+
+    async def test_saving_a_ros_map_as_map_says_what_it_drops(self, tmp_path):
+        """A .map has no cell size or origin: a ROS map saved as one reopens with 10-unit cells
+        from (0, 0), which the save now says (it was silent)."""
+        (tmp_path / "tiny.pgm").write_bytes(b"P5\n8 4\n255\n" + bytes([254] * 32))
+        (tmp_path / "tiny.yaml").write_text("image: tiny.pgm\nresolution: 0.05\n"
+                                            "origin: [-1.0, -2.0, 0.0]\nnegate: 0\n"
+                                            "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        path = str(tmp_path / "tiny.yaml")
+        target = tmp_path / "tiny.map"
+        seen: list = []
+        app = app_for(load_document(path), path)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("w")
+            app.screen.query_one("#prompt-input").value = str(target)
+            await pilot.press("enter")
+            await pilot.pause()
+        assert notes(seen, "warning") == [
+            f"{target}: a .map keeps no cell size or origin: reopened, its cells are 10 wide "
+            f"from (0, 0), not 0.05 from (-1, -2); .json keeps them"]
+        grid = load_document(str(target)).grid
+        assert (grid.cell_size, grid.origin) == (10.0, (0.0, 0.0))
+
+    async def test_a_save_refuses_a_heading_field_that_is_not_a_number(self, paper, tmp_path):
+        """The query keeps the last heading that was a number: a save with 'abc' in the field
+        wrote that one (or none) while the field showed another. It says so in the prompt."""
+        target = tmp_path / "h.json"
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await set_query(pilot)
+            app.main.params.set_value("start_heading", "abc")
+            await pilot.press("w")
+            app.screen.query_one("#prompt-input").value = str(target)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert app.screen.error == ("--start-heading must be a number, got 'abc': fix it "
+                                        "or clear it before saving")
+            assert not target.exists()
+            app.main.params.set_value("start_heading", "30")
+            await pilot.press("enter")
+            await pilot.pause()
+        assert load_document(target).start_heading == 30.0
+
     async def test_failed_write_keeps_the_prompt_with_the_error(self, paper, tmp_path):
         """Saving into a folder that does not exist says why in the prompt, which stays open
         for another name; the edits stay unsaved."""

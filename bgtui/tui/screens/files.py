@@ -30,7 +30,13 @@ does not load, a file that cannot be written) is a notification; nothing the use
   replaces a file without asking: a target that exists (other than the map's own file, for a
   save) is written only after a second enter on the same name (:class:`Overwrite`), and an
   export onto one of the open map's files (the map, a ROS map's YAML or image) is refused, as
-  a batch refuses an output that is one of its inputs.
+  a batch refuses an output that is one of its inputs. So is a save, the map's own file aside,
+  and that too under a name of another format (a link ``x.json`` to the open ``x.map`` would
+  have turned the map into JSON). A save to ``.map`` says what the format drops (a cell size
+  and origin), and one with a heading field that is not a number says so instead of writing
+  the last heading that was one.
+* When the unsaved-edits question's save writes the very file being opened, that file is read
+  again: the copy read before the save is no longer what it holds.
 """
 
 from __future__ import annotations
@@ -67,6 +73,26 @@ def as_opened(doc: MapDocument) -> tuple[MapDocument, list[str]]:
     the reader's warnings, then any start or goal left off (see placeable)."""
     doc, left_off = placeable(doc)
     return doc, [*doc.warnings, *left_off]
+
+
+def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
+    """Whether two paths name one file (a link, a hard link, another spelling)."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:               # one of them does not exist (yet)
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def frame_dropped(grid: Grid) -> str:
+    """What a ``.map`` of ``grid`` loses ('' if nothing): it has no cell size or origin, so it
+    reopens with the default cell size from (0, 0)."""
+    plain = Grid.empty(1, 1)
+    if (grid.cell_size, tuple(grid.origin)) == (plain.cell_size, tuple(plain.origin)):
+        return ""
+    ox, oy = grid.origin
+    return (f"a .map keeps no cell size or origin: reopened, its cells are "
+            f"{plain.cell_size:g} wide from (0, 0), not {grid.cell_size:g} from "
+            f"({ox:g}, {oy:g}); .json keeps them")
 
 
 def is_bundled(path: str | os.PathLike[str]) -> bool:
@@ -108,6 +134,7 @@ class FileActions:
     _open_worker: "Worker | None" = None
     _opening = ""  # the path being opened, while _open_worker runs
     _open_dialog: OpenDialog | None = None
+    _saved_to: str | None = None  # the last save's path, while the unsaved question is open
     queries: Queries
 
     def _guard_unsaved(self, action: str, proceed: Callable[[], None]) -> None:
@@ -203,22 +230,35 @@ class FileActions:
         self._ask_save()
 
     def _ask_save(self, then: Callable[[], None] | None = None) -> None:
-        guard = Overwrite([])
+        # the open map's files are refused (a link to its ROS image, say), its own file aside;
+        # any other existing file is replaced only after a second enter
+        guard = Overwrite(self._map_files())
         own = self.editor.path
 
         def save(path: str) -> str | None:
             if is_bundled(path):
                 return (f"{FsPath(path).name} is one of bgtui's bundled maps: save yours "
                         f"under another name or folder")
-            if own is None or os.path.realpath(path) != os.path.realpath(own):
+            if own is not None and same_file(path, own):
+                if FsPath(path).suffix.lower() != FsPath(own).suffix.lower():
+                    # a link named .json to the open .map: the save would change its format
+                    return (f"{path} is the open map's file {own} under another name: saving "
+                            f"it as {FsPath(path).suffix or 'no extension'} would replace the "
+                            f"map with another format; save as {FsPath(own).name}, or under a "
+                            f"new name")
+            else:
                 refused = guard.check([path], "the save")      # another file: ask first
                 if refused:
                     return refused
+            unread = self.params.unreadable_headings()
+            if unread:
+                return f"{unread}: fix it or clear it before saving"
             doc = self.editor.doc
             try:
                 save_document(doc, path)
             except MapError as exc:
                 return str(exc)
+            self._saved_to = path
             self.editor.mark_saved(path)
             self._update_title()
             kept = ""
@@ -226,6 +266,9 @@ class FileActions:
                 self.remember_query()
                 kept = (" (the walls: a .map holds no start or goal, so bgtui keeps them for "
                         "this file; .json keeps them in the file)")
+            dropped = frame_dropped(doc.grid) if FsPath(path).suffix.lower() == ".map" else ""
+            if dropped:
+                self.notify(f"{path}: {dropped}", severity="warning", timeout=NOTE_SECONDS)
             self.notify(f"saved {path}{kept}")
             return None
 
@@ -269,7 +312,17 @@ class FileActions:
             dialog.dismiss(None)
         self._open_dialog = None
         self.status.set_run(f"{FsPath(path).name} loaded")
-        self._guard_unsaved(f"open {FsPath(path).name}", lambda: self._opened(doc, path))
+        self._saved_to = None
+        self._guard_unsaved(f"open {FsPath(path).name}", lambda: self._open_read(doc, path))
+
+    def _open_read(self, doc: MapDocument, path: str) -> None:
+        """Open the map as read, unless the unsaved-edits question's save wrote that very file
+        meanwhile: then it is read again, since what was read is no longer what it holds."""
+        saved, self._saved_to = self._saved_to, None
+        if saved is not None and same_file(saved, path):
+            self.open_map(path)
+            return
+        self._opened(doc, path)
 
     def _opened(self, doc: MapDocument, path: str) -> None:
         doc, notes = as_opened(doc)

@@ -225,6 +225,16 @@ class ParamsPanel(VerticalScroll, can_focus=False):
                 raise ConfigError(self.errors[name])
         return self.typed_headings()
 
+    def unreadable_headings(self) -> str:
+        """The error of a heading field that is not a number, which the query cannot take (so a
+        save would write the last heading that was one), or ''."""
+        for name in HEADINGS:
+            try:
+                self.raw(name)
+            except ConfigError as exc:
+                return str(exc)
+        return ""
+
     # -- checking -------------------------------------------------------------------------------
     def check(self, name: str) -> str:
         """Check one field; show and return its error ('' if fine)."""
