@@ -33,6 +33,11 @@ class Ticket:
     run_id: int
     keep_partial: bool = True
     cancelling: bool = False
+    #: the map's query (start, goal, headings) the run plans for, to tell when it is stale
+    query: tuple = ()
+    #: set by the worker's thread once it runs: a worker cancelled before then never starts
+    #: it, and so never posts the message that ends the run
+    started: bool = False
 
 
 def failure_text(exc: BaseException | None, what: str = "planning failed") -> str:

@@ -340,6 +340,82 @@ class TestRun:
             assert app.main.result.generations_run == 5
 
 
+    async def test_escape_before_the_run_begins_ends_it_at_once(self, paper):
+        """r r r escape in a burst: escape came before the last run's worker (launched after
+        the next frame) or its thread had begun, and the screen said "cancelling" for ever,
+        since a thread that never starts never posts the run's end. Now the run ends at once;
+        a thread that begins after all finds itself cancelled and posts nothing."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, ENDLESS_RUN)
+            await set_query(pilot)
+            main = app.main
+            main.action_run()
+            main.action_run()
+            main.action_run()              # launched after the next frame: not yet
+            assert main.running and main._launched != main._ticket.run_id
+            main.action_cancel()
+            assert not main.running and status_text(app) == "cancelled before planning began"
+            await pilot.pause(0.3)
+            assert not main.running and main.result is None
+            assert not any(isinstance(m, (RunFinished, RunFailed)) for m in seen)
+            # launched, but its thread not begun
+            main.action_run()
+            await settle(pilot, lambda: main._launched == main._ticket.run_id)
+            main._ticket.started = False      # as if the thread had not reached drive yet
+            main.action_cancel()
+            assert not main.running and status_text(app) == "cancelled before planning began"
+            await settle(pilot, lambda: main._worker.is_finished or main._worker.is_cancelled)
+            await pilot.pause(0.2)
+            assert main.result is None and not main.running
+
+    async def test_a_heading_change_makes_the_result_stale_and_stops_a_run(self, paper):
+        """A heading is part of the query, as the start is: typing one after a plan marks the
+        result stale (panel and status), and typing one during a run stops it."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            main = app.main
+            configure(pilot, {"generations": 2})
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: main.result is not None and main.settled)
+            assert "changed since" not in main.result_panel.plain
+            main.params.set_value("start_heading", "90")
+            await pilot.pause()
+            assert "(the start, goal or a heading changed since)" in main.result_panel.plain
+            assert status_text(app) == "the start, goal or a heading changed since: r plans again"
+            main.params.set_value("start_heading", "")          # back to the planned query
+            await pilot.pause()
+            assert "changed since" not in main.result_panel.plain
+            assert status_text(app).startswith("done: FEASIBLE")
+            await start_endless_run(pilot, seen)
+            worker = main._worker
+            main.params.set_value("goal_heading", "45")
+            await pilot.pause()
+            assert worker.is_cancelled and not main.running
+
+    async def test_undoing_an_edit_makes_the_result_fresh_again(self, paper):
+        """A wall painted after a plan marks it stale; undoing it brings back the planned map,
+        and the result is no longer marked (an export is allowed again, too)."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            main = app.main
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: main.result is not None and main.settled)
+            done = status_text(app)
+            main.grid_view.move_cursor(3, 3)
+            await pilot.press("space")
+            assert "(the map was edited since)" in main.result_panel.plain
+            assert status_text(app) == "the map was edited since: r plans again"
+            await pilot.press("u")
+            assert "edited since" not in main.result_panel.plain
+            assert status_text(app) == done
+
+
 class TestRunFailures:
     """Whatever breaks inside the planning worker reaches the user (issue 7)."""
 

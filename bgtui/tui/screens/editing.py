@@ -43,11 +43,7 @@ class EditActions:
 
         A refused edit (painting on the start, say) changes nothing and never comes here: it
         is only a warning, and a running plan goes on."""
-        newly_stale = self.result is not None and not self._stale
-        self._stale = self.result is not None
-        if not self._supersede_run() and newly_stale:
-            self.result_panel.show_result(self.result, stale=True, units=self.units,
-                                          elapsed=self._run_time)
+        self._supersede_run()
         doc = self.editor.doc
         query_before = (self.grid_view._start, self.grid_view._goal)
         self.grid_view.set_document(doc, self.editor.last_flipped)
@@ -56,6 +52,7 @@ class EditActions:
             self.remember_query()
         self._update_title()
         self._show_cursor()
+        self._restale()            # (an undo back to the planned map makes it fresh again)
 
     def _refused(self, reason: str) -> None:
         self.notify(reason, severity="warning", timeout=4)

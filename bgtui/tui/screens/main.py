@@ -228,12 +228,15 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
 
     def on_params_panel_headings_changed(self, message: ParamsPanel.HeadingsChanged) -> None:
         self.grid_view.set_headings(message.start, message.goal)
-        self._sync_headings()
+        if self._sync_headings():      # the query changed, as when the start moves
+            self._supersede_run()
+            self._restale()
 
-    def _sync_headings(self) -> None:
+    def _sync_headings(self) -> bool:
         """The headings typed in the settings become the query's (degrees; one only with its
         end, and a field that is not a number yet leaves its heading as it was): kept in a
-        JSON map, which they make unsaved, or remembered for a file that cannot hold them."""
+        JSON map, which they make unsaved, or remembered for a file that cannot hold them.
+        Returns whether the query changed."""
         doc = self.editor.doc
         typed = []
         for name, end, now in (("start_heading", doc.start, doc.start_heading),
@@ -246,6 +249,8 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         if self.editor.set_headings(*typed):
             self._update_title()
             self.remember_query()
+            return True
+        return False
 
     def _show_headings(self, doc: MapDocument) -> None:
         """The settings' heading fields show the query's (an opened map's own)."""
@@ -302,7 +307,9 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
             view.move_cursor(*doc.start)
         self.result = None
         self._finished = None
-        self._stale = False
+        self._stale = ""
+        self._planned_query = ()
+        self._finished_status = ""
         self._show_finished()
         self._update_title()
         self._show_cursor()

@@ -2,9 +2,13 @@
 
 Planning runs in a thread worker (:func:`bgtui.tui.planning.drive`) that posts one
 :class:`~bgtui.tui.messages.Progress` per engine step; a newer one replaces a queued one, so the
-UI is never flooded. A map edit or a new run supersedes the running one; ``escape`` cancels it
-and keeps the best path found so far. The elapsed time ticks on a timer of its own, so it moves
-during a long engine step too (a lower bound on a big map), not only when a step ends.
+UI is never flooded. A map edit, a heading typed or a new run supersedes the running one;
+``escape`` cancels it and keeps the best path found so far (a run whose thread has not begun
+yet, as in ``r r r escape``, ends at once: such a thread never posts the run's end). A result
+is shown stale while the walls or the query (start, goal, headings) differ from those it was
+planned for, and fresh again once an undo brings them back. The elapsed time ticks on a timer
+of its own, so it moves during a long engine step too (a lower bound on a big map), not only
+when a step ends.
 
 The status line says what the GA's best is so far and how its samples fare ("7 samples in
 walls" for the paper's GA, "over a limit" for bgtui's clearance and curvature): the best so far
@@ -74,7 +78,9 @@ class RunActions:
     _run_time = ""  # the finished run's elapsed time, as the status line showed it
     result: "PlanResult | None" = None
     _finished: RunFinished | None = None  # the last finished run's message
-    _stale = False  # the map was edited since that run
+    _stale = ""  # what changed since the shown result was planned ('' if nothing)
+    _planned_query: tuple = ()  # the query the shown result was planned for
+    _finished_status = ""  # the status line the last finished run left
 
     @property
     def running(self) -> bool:
@@ -114,7 +120,7 @@ class RunActions:
     def start_run(self, problem: Problem, config: PlanConfig) -> None:
         self._supersede_run(restore=False)
         self._runs += 1
-        self._ticket = Ticket(self._runs)
+        self._ticket = Ticket(self._runs, query=self.editor.doc.query)
         self._started = self._clock()
         self._last_plot = 0.0
         self._frame_epoch += 1  # drop plot updates still pending from the last result
@@ -138,6 +144,7 @@ class RunActions:
     @work(thread=True, exclusive=True, group="plan", exit_on_error=False)
     def _plan(self, problem: Problem, config: PlanConfig, ticket: Ticket) -> None:
         worker = get_current_worker()
+        ticket.started = True
         view = self.grid_view  # its zoom is an immutable value: safe to read from here
         drive(problem, config, ticket, self.post_message, lambda: worker.is_cancelled,
               dots=lambda: view.zoom.dots)
@@ -187,16 +194,54 @@ class RunActions:
     def action_cancel(self) -> None:
         if self.cancel_open():
             return
-        if self._ticket is None or self._worker is None:
+        ticket = self._ticket
+        if ticket is None:
             self.grid_view.focus()
             return
-        self._ticket.keep_partial = True
-        self._ticket.cancelling = True
+        launched = self._worker is not None and self._launched == ticket.run_id
+        if not (launched and ticket.started):
+            # not computing yet (launched after the next frame, or its thread not begun): it
+            # ends here, with nothing to keep; its thread, if it begins, finds it cancelled
+            ticket.keep_partial = False
+            self._ticket = None
+            if launched:
+                self._worker.cancel()
+            self._stop_clock()
+            self._show_finished()
+            self.status.set_run("cancelled before planning began")
+            return
+        ticket.keep_partial = True
+        ticket.cancelling = True
         self._worker.cancel()
         self.status.set_run("cancelling: certifying the best path so far...")
 
     def _current(self, run_id: int) -> bool:
         return self._ticket is not None and self._ticket.run_id == run_id
+
+    # -- staleness --------------------------------------------------------------------------------
+    def _stale_reason(self) -> str:
+        """What changed since the shown result was planned: the walls (an export is refused
+        then), the query, or nothing ('')."""
+        if self.result is None:
+            return ""
+        if self._walls_changed():
+            return "the map was edited since"
+        if self.editor.doc.query != self._planned_query:
+            return "the start, goal or a heading changed since"
+        return ""
+
+    def _restale(self) -> None:
+        """Show the result as stale, or no longer (an undo back to the planned map), where
+        that changed; the status line says so too once no run is going."""
+        reason = self._stale_reason()
+        if reason == self._stale:
+            return
+        self._stale = reason
+        if self.result is None or self.running:
+            return
+        self.result_panel.show_result(self.result, stale=reason, units=self.units,
+                                      elapsed=self._run_time)
+        self.status.set_run(f"{reason}: r plans again" if reason else self._finished_status)
 
     # -- showing ----------------------------------------------------------------------------------
     def _show_finished(self) -> None:
@@ -269,18 +314,21 @@ class RunActions:
     def on_run_finished(self, message: RunFinished) -> None:
         if not self._current(message.run_id):
             return
-        self._ticket = None
+        planned, self._ticket = self._ticket.query, None
         self._stop_clock()
         self._run_time = self._elapsed()
         result = message.result
         self.result = result
         self._finished = message
-        self._stale = False
+        self._planned_query = planned
+        self._stale = self._stale_reason()   # a run planned for walls since changed is stale
         self._show_finished()
         state = "cancelled" if result.cancelled else "done"
         # the verdict first: a narrow status line cuts its end, and the verdict is the news
-        self.status.set_run(f"{state}: {verdict_text(result)}, length "
-                            f"{self.units.of_length(result.length)}, gen {result.generations_run}")
+        self._finished_status = (f"{state}: {verdict_text(result)}, length "
+                                 f"{self.units.of_length(result.length)}, "
+                                 f"gen {result.generations_run}")
+        self.status.set_run(self._finished_status)
         self.show_pane("result")
         if result.cancelled:
             self.notify(f"cancelled at generation {result.generations_run}: "

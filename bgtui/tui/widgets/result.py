@@ -89,8 +89,9 @@ class ResultPanel(Static):
         self._shown = None
         self.update(Text(text, style="italic"), layout=False)  # 1fr high: no new layout
 
-    def show_result(self, result: "PlanResult", stale: bool = False,
+    def show_result(self, result: "PlanResult", stale: str = "",
                     units: Units = MAP_UNITS, elapsed: str = "") -> None:
+        """``stale`` says what changed since the plan ('' if nothing)."""
         self._shown = (result, stale, units, elapsed)
         cfg = result.config
         head = Text.assemble(("Result", "bold"), f"  {cfg.algorithm}, seed {cfg.seed}")
@@ -98,7 +99,7 @@ class ResultPanel(Static):
             head.append(f"\nCANCELLED at generation {result.generations_run} of "
                         f"{cfg.generations}", style=f"bold {self._colour('text-warning')}")
         if stale:
-            head.append("\n(the map was edited since)", style="italic")
+            head.append(f"\n({stale})", style="italic")
         verdict = verdict_text(result)
         style = "bold " + self._colour("text-success" if result.feasible else "text-error")
         table = Table.grid(padding=(0, 1))
