@@ -131,7 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--mutation", type=_float("--mutation"), help="mutation probability")
     g.add_argument("--penalty", type=_float("--penalty"), help="penalty per infeasible sample")
     g.add_argument("--control-points", type=_int("--control-points"), dest="control_points")
-    g.add_argument("--samples", type=_int("--samples"), help="sampled points per curve")
+    g.add_argument("--samples", type=_int("--samples"),
+                   help="sampled points: along the paper GA's curve (default 100, at most "
+                   "10000), or constraint samples a B-spline piece for bgtui (default 8, at "
+                   "most 32)")
     g.add_argument("--curve", choices=("bezier", "polyline"), default=None,
                    help="polyline: the paper GA's non-smooth comparison (Table I); "
                    "--algorithm paper only")

@@ -279,14 +279,16 @@ def test_a_map_over_the_size_limit_is_refused_by_its_size(tmp_path, capsys):
                                   "input files")
 
 
-def test_settings_that_need_absurd_memory_are_refused_up_front(capsys, tmp_path):
+def test_settings_that_need_absurd_memory_are_refused_up_front(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr("bgtui.core.model.config.physical_memory", lambda: 16 * 2**30)
     code, out, err = run(capsys, "--batch", PAPER, *QUERY, "--algorithm", "paper",
-                         "--population", "100000", "--samples", "100000",
+                         "--population", "100000", "--samples", "10000",
                          "--out", tmp_path / "p.json")
     assert code == Exit.USAGE and out == ""
     line = one_line(err)
-    assert line.startswith("bgtui: error: these settings need about 373 GiB of memory")
-    assert "more than this machine's" in line and line.endswith("lower --population or --samples")
+    assert line.startswith("bgtui: error: these settings need about 37 GiB of memory")
+    assert "more than this machine's 16 GiB" in line
+    assert line.endswith("lower --population or --samples")
     code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--runs", "100000000",
                        "--out", tmp_path / "r")
     assert code == Exit.USAGE

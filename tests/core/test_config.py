@@ -84,8 +84,8 @@ def test_memory_estimate_grows_with_the_settings_and_flags_the_absurd():
     assert small < 16 * 2**20  # the paper's own settings need a few MB
     bigger = PlanConfig.for_algorithm("paper", population=2000).memory_estimate(16, 16)
     assert bigger > small
-    absurd = PlanConfig.for_algorithm("paper", population=100_000, samples=100_000)
-    assert absurd.memory_estimate(16, 16) > 300 * 2**30  # ~373 GiB: no machine runs this
+    absurd = PlanConfig.for_algorithm("paper", population=100_000, samples=10_000)
+    assert absurd.memory_estimate(16, 16) > 30 * 2**30  # ~37 GiB
     smooth = PlanConfig.for_algorithm("bgtui")
     assert smooth.memory_estimate(16, 16) < smooth.memory_estimate(1024, 1024)
     unlimited = PlanConfig.for_algorithm("bgtui", max_curvature="none")
@@ -153,3 +153,12 @@ def test_a_polyline_is_the_paper_gas_alone():
     with pytest.raises(ConfigError, match=r"--curve must be bezier with --algorithm bgtui "
                                           r"\(polyline is the paper GA's non-smooth comparison\)"):
         PlanConfig.for_algorithm("bgtui", curve="polyline")
+
+
+@pytest.mark.parametrize("algorithm, top", [("paper", 10_000), ("bgtui", 32)])
+def test_samples_are_capped_where_more_only_lengthen_a_step(algorithm, top):
+    """100000 samples made one step of bgtui's take 7 s on a 16x16 map (escape waited for it)
+    and the paper GA's first 1.8 s: each algorithm takes what still has a use."""
+    assert PlanConfig.for_algorithm(algorithm, samples=top).samples == top
+    with pytest.raises(ConfigError, match=rf"samples must be an integer in 2\.\.{top} \("):
+        PlanConfig.for_algorithm(algorithm, samples=top + 1)

@@ -20,6 +20,9 @@ PAPER_PENALTY_MAX = 1e12
 CELL = "cell"  # max_curvature: one turning radius of one cell (1 / cell_size)
 CURVES = ("bezier", "polyline")
 DEFAULT_ALGORITHM = "bgtui"
+#: the most samples an algorithm takes: (paper, bgtui) -> (top, what they are); see validate
+SAMPLES_MAX = {False: (10_000, "points along the curve"),
+               True: (32, "constraint samples a B-spline piece")}
 SEED_MAX = 2**63 - 1  # numpy's generator takes any integer >= 0; exports keep it a JSON int64
 
 
@@ -108,8 +111,12 @@ class PlanConfig:
         need(self.algorithm == "paper" or self.curve == "bezier", "curve",
              "bezier with --algorithm bgtui (polyline is the paper GA's non-smooth comparison)",
              self.curve)
-        need(is_int(self.samples) and 2 <= self.samples <= 100_000, "samples",
-             "an integer in 2..100000", self.samples)
+        # more samples only slow a run, and lengthen its steps, which escape and Ctrl+C wait
+        # for (the verdict is exact either way): 100000 made a step of bgtui's take 7 s on a
+        # 16x16 map, and one of the paper GA's 1.8 s
+        top, what = SAMPLES_MAX[self.algorithm == "bgtui"]
+        need(is_int(self.samples) and 2 <= self.samples <= top, "samples",
+             f"an integer in 2..{top} ({what})", self.samples)
         need(is_int(self.seed) and 0 <= self.seed <= SEED_MAX, "seed",
              f"an integer in 0..{SEED_MAX}", self.seed)
         need(self.max_curvature is None or self.max_curvature == CELL
