@@ -249,6 +249,39 @@ def test_resume_with_other_settings_plans_everything_again(tmp_path, capsys):
             "generations"] == 6
 
 
+def test_resume_replans_when_the_walls_or_the_headings_differ(tmp_path, capsys, monkeypatch):
+    """An export certifies its curve against the walls it was planned on, for the headings it
+    was asked: --resume kept one after a wall was drawn across its path (reporting a path
+    through the wall as feasible) and one planned without the headings now asked. Both are
+    planned again; an unchanged map and query are still found done."""
+    from bgtui.core import engine
+
+    planned = []
+    real = engine.Planner.run_to_end
+    monkeypatch.setattr(engine.Planner, "run_to_end",
+                        lambda self: planned.append(1) or real(self))
+    empty = tmp_path / "e.map"
+    empty.write_bytes(Path(path_of("empty16.map")).read_bytes())
+    query = ["--batch", empty, "--start", "0,8", "--goal", "15,8", "--generations", "2",
+             "--out", tmp_path / "p.json", "--quiet"]
+    code, (first,), _ = run(capsys, *query)
+    assert code == Exit.OK and first["length"] == pytest.approx(150.0) and planned == [1]
+    code, _, err = run(capsys, *query, "--resume")
+    assert code == Exit.OK and planned == [1]                     # the same: kept
+    rows = empty.read_text().splitlines()
+    top = rows.index("map") + 1                                   # text rows, top first
+    for r in range(top + 3, top + 13):                            # a wall across row 8
+        rows[r] = rows[r][:7] + "@" + rows[r][8:]
+    empty.write_text("\n".join(rows) + "\n")
+    code, (walled,), _ = run(capsys, *query, "--resume")
+    assert code == Exit.OK and planned == [1, 1]
+    assert walled["feasible"] and walled["length"] > 160.0        # round the wall, not through
+    code, _, _ = run(capsys, *query, "--resume", "--start-heading", "90")
+    assert code == Exit.OK and planned == [1, 1, 1]
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert doc["start"]["heading"] == pytest.approx(1.5707963267948966)
+
+
 def bgtui_process(*argv) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "bgtui", *map(str, argv)],
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,

@@ -188,9 +188,12 @@ def load_map(path: str):
 def finished_export(task: Task) -> dict[str, Any] | None:
     """The export document of ``task`` if a complete one with the same settings is there
     already (and its SVGs, when asked for): an export is written atomically, so one that
-    parses is complete; one from other settings, another map or query, or a cancelled run
-    does not count."""
+    parses is complete; one from other settings, another map (other walls, cell size or
+    origin: an export's ``feasible`` certifies the curve against its own walls) or query
+    (headings too), or a cancelled run does not count. Nor does one without the walls'
+    digest, from before exports had it."""
     from bgtui.core.model.grid import MapError
+    from bgtui.io.export import occupancy_digest
     from bgtui.io.reading import read_text
 
     path = task.files.export.path
@@ -205,9 +208,13 @@ def finished_export(task: Task) -> dict[str, Any] | None:
         same = (doc["format"] == "bgtui.path/1"
                 and doc["planner"]["parameters"] == task.job.config.to_json()
                 and not doc["planner"]["cancelled"]
-                and (doc["map"]["name"], doc["map"]["width"], doc["map"]["height"])
-                == (grid.name, grid.width, grid.height)
+                and (doc["map"]["name"], doc["map"]["width"], doc["map"]["height"],
+                     doc["map"]["cell_size"], doc["map"]["origin"])
+                == (grid.name, grid.width, grid.height, grid.cell_size, list(grid.origin))
+                and doc["map"].get("occupancy_sha256") == occupancy_digest(grid)
                 and (doc["start"]["cell"], doc["goal"]["cell"]) == task.cells
+                and (doc["start"].get("heading"), doc["goal"].get("heading"))
+                == (problem.start_heading, problem.goal_heading)
                 and _same_point(doc["start"], problem.start_xy, grid.origin)
                 and _same_point(doc["goal"], problem.goal_xy, grid.origin)
                 and isinstance(doc["length"], float) and "timings" in doc["planner"])

@@ -4,7 +4,9 @@ Coordinates are workspace units in the map's frame: origin at the bottom-left co
 plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up. Fields:
 
 ``format``      "bgtui.path/1"
-``map``         {name, width, height, cell_size, origin}
+``map``         {name, width, height, cell_size, origin, occupancy_sha256}; the digest is of
+                the occupied cells (one byte a cell, row 0 first), so an export can be matched
+                to the walls it was planned on (``--resume`` does)
 ``start/goal``  {cell, col, row, x, y[, heading]}; ``cell`` = col + row * width (eq. 8
                 generalised); ``x, y`` the point itself; ``heading`` radians, if one was asked
 ``segments``    the Bezier pieces, each a list of [x, y] control points (degree = len - 1)
@@ -39,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from bgtui.core.model.grid import Grid
 from bgtui.core.model.result import PlanResult
 from bgtui.io.atomic import atomic_write_text
 
@@ -74,6 +77,14 @@ def _endpoint(result: PlanResult, which: str) -> dict[str, Any]:
     return out
 
 
+def occupancy_digest(grid: Grid) -> str:
+    """SHA-256 of the grid's occupied cells, one byte a cell, row 0 (the bottom) first."""
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(grid.occupied, dtype=np.uint8).tobytes()
+                          ).hexdigest()
+
+
 def to_document(result: PlanResult) -> dict[str, Any]:
     g = result.problem.grid
     samples = result.samples()
@@ -82,7 +93,8 @@ def to_document(result: PlanResult) -> dict[str, Any]:
     return {
         "format": FORMAT,
         "map": {"name": g.name, "width": g.width, "height": g.height,
-                "cell_size": g.cell_size, "origin": [ox, oy]},
+                "cell_size": g.cell_size, "origin": [ox, oy],
+                "occupancy_sha256": occupancy_digest(g)},
         "start": _endpoint(result, "start"),
         "goal": _endpoint(result, "goal"),
         "segments": [_xy(g.origin, seg) for seg in result.path.segments],

@@ -1,6 +1,7 @@
 """The bgtui.path/1 export: the bytes are the contract, and every figure is the curve's own."""
 
 import dataclasses
+import hashlib
 import json
 import math
 
@@ -57,8 +58,13 @@ def test_export_figures_are_what_the_curve_really_has(tmp_path):
     assert s[0]["s"] == 0.0 and s[-1]["s"] == pytest.approx(doc["length"], rel=1e-9)
     assert (s[-1]["x"], s[-1]["y"]) == (75.0, 35.0)
     assert max(abs(x["curvature"]) for x in s) <= doc["max_curvature"] * (1 + 1e-9)
+    cells = bytes(int(v) for row in GRID.occupied.tolist() for v in row)   # row 0 first
     assert doc["map"] == {"name": "golden", "width": 8, "height": 4, "cell_size": 10.0,
-                          "origin": [0.0, 0.0]}
+                          "origin": [0.0, 0.0],
+                          "occupancy_sha256": hashlib.sha256(cells).hexdigest()}
+    walled = GRID.occupied.copy()
+    walled[2, 5] = not walled[2, 5]                       # one cell more or less: another one
+    assert export.occupancy_digest(Grid(walled)) != doc["map"]["occupancy_sha256"]
     assert len(doc["planner"]["history"]) == 4
     assert doc["planner"]["parameters"]["population"] == 8
 
