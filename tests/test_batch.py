@@ -382,8 +382,22 @@ def test_strict_quiet_still_says_why(tmp_path, capsys):
                          "--out", tmp_path / "p.json")
     assert code == Exit.INFEASIBLE and json.loads(out)["feasible"] is False
     assert re.fullmatch(r"bgtui: --strict: 1 of 1 plans not certified feasible; first "
-                        r"0 -> 15 seed 0: max \|curvature\| [0-9.]+ is over the limit 0.0001",
-                        one_line(err))
+                        r"0 -> 15 seed 0: max \|curvature\| [0-9.]+ is over the limit 0.0001 "
+                        r"\(--max-curvature\)", one_line(err))
+
+
+def test_strict_names_the_limit_a_clearance_implies(tmp_path, capsys):
+    """With a clearance and --max-curvature none the limit is 1 / clearance (the radius of the
+    shortest path's arcs), which the settings alone do not give: saying why the plan failed
+    was an internal error (formatting None), exit 1, after the export was written."""
+    code, out, err = run(capsys, "--batch", path_of("cluttered64.map"),
+                         "--start", "37,62", "--goal", "22,36", "--seed", "345",
+                         "--clearance", "4.1278", "--max-curvature", "none",
+                         "--goal-heading", "-107", "--workers", "1", "--strict", "--quiet",
+                         "--out", tmp_path / "p.json")
+    assert code == Exit.INFEASIBLE and json.loads(out)["feasible"] is False
+    assert one_line(err).endswith("is over the limit 0.24226 (1 / clearance: the radius of "
+                                  "the shortest path's arcs)")
 
 
 def test_a_curvature_failure_never_reads_clear(tmp_path, capsys):
@@ -391,8 +405,8 @@ def test_a_curvature_failure_never_reads_clear(tmp_path, capsys):
                        "--max-curvature", "0.0001", "--out", tmp_path / "p.json")
     assert code == Exit.OK
     line = one_line(err)
-    assert re.search(r"NOT feasible \(max \|curvature\| [0-9.]+ is over the limit 0.0001\);",
-                     line)
+    assert re.search(r"NOT feasible \(max \|curvature\| [0-9.]+ is over the limit 0.0001 "
+                     r"\(--max-curvature\)\);", line)
     assert "clear" not in line
 
 

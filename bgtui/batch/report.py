@@ -30,17 +30,18 @@ def run_record(doc: dict[str, Any]) -> dict[str, Any]:
 
 
 def failure_reason(doc: dict[str, Any]) -> str:
-    """Why a plan is not feasible: the collision certifier's reason, the curvature, or both."""
-    from bgtui.core.model.config import PlanConfig
+    """Why a plan is not feasible: the collision certifier's reason, the curvature, or both.
 
+    The curvature limit is the export's own, the one the verdict applied: with a clearance
+    and no limit set it is 1 / clearance, which the settings alone do not give."""
     reasons = []
     if not doc["collision_free"]:
         reasons.append(doc["certificate"])
     if not doc["curvature_ok"]:
-        cfg = PlanConfig.from_json(doc["planner"]["parameters"])
-        limit = cfg.curvature_limit(doc["map"]["cell_size"])
-        reasons.append(f"max |curvature| {_num(doc['max_curvature'], 4)} is over the limit "
-                       f"{limit:g}")
+        limit, source = doc.get("curvature_limit"), doc.get("curvature_limit_source")
+        over = f"the limit {limit:g}" if isinstance(limit, (int, float)) else "its limit"
+        reasons.append(f"max |curvature| {_num(doc['max_curvature'], 4)} is over {over}"
+                       + (f" ({source})" if source else ""))
     return "; ".join(reasons) or "not certified"
 
 
