@@ -237,3 +237,15 @@ def test_the_first_polish_of_the_population_yields_after_every_individual():
                       PlanConfig.for_algorithm("bgtui", population=12, generations=1))
     details = [p.detail for p in planner.run() if p.phase == "seed"]
     assert details.count("first polish of the population") >= 1 + 12
+
+
+@pytest.mark.parametrize("limit", [1e200, 1e300])
+def test_a_limit_too_large_to_square_is_no_limit_in_effect(limit):
+    """--max-curvature 1e200 (or --min-turn-radius 1e-300) squared the limit for the penalty's
+    weight and overflowed: an internal error. Its weight is 0: the plan is as short as an
+    unlimited one, and certified within the limit."""
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, max_curvature=limit)
+                ).run_to_end()
+    assert r.feasible and r.curvature_ok and r.curvature_limit == limit
+    assert r.gap < 0.005

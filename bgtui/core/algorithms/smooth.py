@@ -248,7 +248,7 @@ class SmoothGA:
         """L-BFGS on the free points; yields ``Phase(phase, detail)`` every few hundredths of
         a second so the driver can report it and stop it."""
         # curvature excess is measured relative to the limit, so its weight is scaled
-        kweight = weight / max(obj.kmax or 1.0, 1e-9) ** 2
+        kweight = _curvature_weight(weight, obj.kmax)
         layout = layout.rebase(q)
 
         def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
@@ -265,7 +265,7 @@ class SmoothGA:
         the same weights as :meth:`_polish`; yields ``Phase(phase, detail)`` as it goes."""
         for share, tries in NEWTON_SCHEDULE:
             w = weight * share
-            kweight = w / max(obj.kmax or 1.0, 1e-9) ** 2
+            kweight = _curvature_weight(w, obj.kmax)
             q = yield from relay(newton.gauss_newton_steps(obj, layout, q, w, kweight, tries),
                                  Phase(phase, detail))
         return q
@@ -456,6 +456,14 @@ def reporting_weight(penalty: float, growth: float, generations: int) -> float:
             break
         weight = grown
     return weight
+
+
+def _curvature_weight(weight: float, kmax: float | None) -> float:
+    """The curvature penalty's weight: ``weight / kmax^2`` (the excess is measured against the
+    limit). Divided twice, not by the square: a limit of 1e200 (a turning radius of 1e-200,
+    no limit in effect) overflowed squaring it, where its weight is simply 0."""
+    k = max(kmax or 1.0, 1e-9)
+    return weight / k / k
 
 
 def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:
