@@ -292,7 +292,8 @@ class Planner:
             return self._verdict[1]
         ctx = self._ctx
         path = self._algorithm.build_path(points)
-        v = yield from judge_steps(path, ctx.ws.obstacles, ctx.radius, ctx.kappa, unit=self.cs)
+        v = yield from judge_steps(path, ctx.ws.obstacles, ctx.radius, ctx.kappa, unit=self.cs,
+                                   origin=self.problem.grid.origin)
         self._verdict = (points, v)
         return v
 

@@ -52,7 +52,8 @@ CHUNK = 200
 
 
 def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float | None,
-                unit: float = 1.0, chunk: int = CHUNK) -> Generator[int, None, Verdict]:
+                unit: float = 1.0, chunk: int = CHUNK,
+                origin: tuple[float, float] = (0.0, 0.0)) -> Generator[int, None, Verdict]:
     """:func:`judge` a few hundred segments at a time, yielding the number judged so far
     between chunks (a long path takes a while); the verdict is the return value. The first
     failure found is the one reported; segments are numbered as in the whole path."""
@@ -63,7 +64,8 @@ def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float
     low, worst = float("inf"), 0.0
     for first in range(0, len(segs), chunk):
         part = Path(segs[first:first + chunk])
-        c = certify(part, obstacles, clearance=clearance, unit=unit, first=first)
+        c = certify(part, obstacles, clearance=clearance, unit=unit, first=first,
+                    origin=origin)
         low = min(low, c.min_clearance)
         if not c.feasible and col is None:
             col = c
@@ -88,10 +90,11 @@ def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float
 
 
 def judge(path: Path, obstacles: Obstacles, clearance: float, limit: float | None,
-          unit: float = 1.0) -> Verdict:
+          unit: float = 1.0, origin: tuple[float, float] = (0.0, 0.0)) -> Verdict:
     """The verdict on ``path`` (all in the obstacles' units): clearance > ``clearance`` and, if
     ``limit`` is set, |curvature| <= ``limit`` everywhere, corners between pieces included.
-    The reasons are written in ``unit`` times those units (map units for cell geometry)."""
-    cert = certify(path, obstacles, clearance=clearance, unit=unit)
+    The reasons are written in ``unit`` times those units (map units for cell geometry), points
+    plus ``origin`` (the map's frame)."""
+    cert = certify(path, obstacles, clearance=clearance, unit=unit, origin=origin)
     curv = None if limit is None else certify_curvature(path, limit, unit=unit)
     return Verdict(cert, curv)

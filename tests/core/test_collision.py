@@ -209,6 +209,19 @@ def test_segment_along_an_edge_touches() -> None:
     assert short.feasible and short.min_clearance == pytest.approx(0.01, abs=1e-7)
 
 
+def test_a_reason_names_its_point_in_the_maps_frame() -> None:
+    """A ROS map's origin is added to the point a reason names, as to every exported point:
+    a NOT feasible line named (10.98, 7.36) on a map spanning -10..9.2."""
+    path = Path.polyline([[5.0, 25.0], [35.0, 25.0]])
+    local = certify(path, GRID)
+    shifted = certify(path, GRID, origin=(-100.0, 250.0))
+    assert shifted.witness == local.witness         # the geometry is the same; the words differ
+    x, y = local.witness
+    assert local.reason.endswith(f"near ({x:.6g}, {y:.6g})")
+    assert shifted.reason.endswith(f"near ({x - 100:.6g}, {y + 250:.6g})")
+    assert shifted.reason == "segment 0 touches occupied cell (2, 2) near (-80, 275)"
+
+
 def test_polyline_entering_a_cell_names_the_segment_and_cell() -> None:
     path = Path.polyline([[5.0, 5.0], [15.0, 5.0], [25.0, 26.0], [35.0, 35.0]])
     cert = certify(path, GRID)

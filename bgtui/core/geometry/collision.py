@@ -54,7 +54,8 @@ class Certificate:
     * ``feasible`` -- True only with a proof that ``dist(curve, O) > R``.
     * ``reason`` -- one line: ``"clear"``, or what went wrong and where, e.g.
       ``"segment 2 enters occupied cell (5, 7) near (55, 72.1)"`` (segments are numbered from
-      0 as in ``Path.segments``, cells are map ``(col, row)``, points are local coordinates).
+      0 as in ``Path.segments``, cells are map ``(col, row)``, points are in the map's frame:
+      ``unit`` times the local coordinates, plus ``origin``).
     * ``witness`` -- a point on the curve that comes within ``R`` (+ the tolerance ``eps``) of
       ``O``, or where an undecided search stopped; None when feasible.
     * ``min_clearance`` -- a lower bound ``L`` on ``dist(curve, O)``; see :func:`certify`.
@@ -99,11 +100,18 @@ def _fmt(v: float) -> str:
     return f"{v:.6g}"
 
 
+def _near(p: np.ndarray, unit: float, origin: tuple[float, float]) -> str:
+    """``near (x, y)``: the point in the map's frame (as the user gives points: ``@x,y``)."""
+    return f"near ({_fmt(p[0] * unit + origin[0])}, {_fmt(p[1] * unit + origin[1])})"
+
+
 def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, row: int,
-              clearance: float, eps: float, unit: float) -> str:
+              clearance: float, eps: float, unit: float,
+              origin: tuple[float, float] = (0.0, 0.0)) -> str:
     """The one-line reason for a witness ``p`` of segment ``seg`` at clearance ``dist``; lengths
-    and coordinates are written times ``unit`` (the map's units when the geometry is in cells)."""
-    where = f"near ({_fmt(p[0] * unit)}, {_fmt(p[1] * unit)})"
+    and coordinates are written times ``unit`` (the map's units when the geometry is in cells),
+    coordinates plus ``origin`` (a ROS map's)."""
+    where = _near(p, unit, origin)
     clearance, dist = clearance * unit, dist * unit
     if col < 0:
         b = float(geo.boundary(p))
@@ -124,7 +132,8 @@ def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, ro
 
 
 def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
-            unit: float = 1.0, first: int = 0) -> Certificate:
+            unit: float = 1.0, first: int = 0,
+            origin: tuple[float, float] = (0.0, 0.0)) -> Certificate:
     """Decide exactly whether ``dist(path, O) > clearance``, on the curve itself.
 
     Let ``R = clearance`` and ``eps = 1e-9 * max(W cs, H cs, max |control coordinate|)``; ``eps``
@@ -237,12 +246,12 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
     min_clear = 0.0 if U <= 0 else float(max(0.0, min(low, U)))
     if U > R + eps and abandoned is not None:
         _, p, k = abandoned
-        return Certificate(False, f"segment {k} undecided within subdivision limit near "
-                           f"({_fmt(p[0] * unit)}, {_fmt(p[1] * unit)}): treated as infeasible",
+        return Certificate(False, f"segment {k} undecided within subdivision limit "
+                           f"{_near(p, unit, origin)}: treated as infeasible",
                            (float(p[0]), float(p[1])), min_clear, k)
     if U > R + eps:
         return Certificate(True, "clear", None, min_clear)
     dist, col, row = geo.distance(wit[None])
     reason = _describe(geo, wit_seg, wit, float(dist[0]), int(col[0]), int(row[0]), R, eps,
-                       unit)
+                       unit, origin)
     return Certificate(False, reason, (float(wit[0]), float(wit[1])), min_clear, wit_seg)
