@@ -486,3 +486,24 @@ def test_an_empty_svg_name_is_a_usage_error(tmp_path, capsys):
     assert code == Exit.USAGE and out == ""
     assert err == "bgtui: error: --svg needs a file name (or FOLDER/), got an empty one\n"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_signal_between_a_runs_pictures_and_its_export_leaves_neither(tmp_path, capsys,
+                                                                         monkeypatch):
+    """The SVGs are written before the export (an export there says its run is complete): a
+    SIGTERM between them left the pictures of a run with no export and no line. They are
+    removed now. (The interrupt is raised where the export would be written.)"""
+    from bgtui.io import atomic
+
+    real = atomic.atomic_write_text
+
+    def interrupted(path, text):
+        if str(path).endswith(".json"):
+            raise KeyboardInterrupt
+        return real(path, text)
+
+    monkeypatch.setattr(atomic, "atomic_write_text", interrupted)
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json",
+                         "--svg", tmp_path / "p.svg")
+    assert code == Exit.INTERRUPTED and out == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -1,9 +1,11 @@
 """The batch's one writer: each run's export, its SVGs, then its JSON line, in task order.
 
-Outcomes arrive here in the order of the tasks, whoever planned them. For each: the export is
-written atomically (:mod:`bgtui.io.atomic`), then the SVGs, then the ``{"type": "run"}`` line,
-so a line on stdout names a complete export; a run ``--resume`` found done is reported from its
-export, exactly as it was when it was planned. An impossible query is a ``{"type":
+Outcomes arrive here in the order of the tasks, whoever planned them. For each: the SVGs, then
+the export, each written atomically (:mod:`bgtui.io.atomic`), then the ``{"type": "run"}``
+line, so a line on stdout names a complete export with its pictures; a run ``--resume`` found
+done is reported from its export, exactly as it was when it was planned. A signal between a
+run's SVGs and its export removes those SVGs (:meth:`Writer.recover`): pictures of a run with
+no export were left behind. An impossible query is a ``{"type":
 "impossible"}`` line. After the last run of a query planned ``--runs`` times comes its
 ``{"type": "summary"}`` line. :meth:`Writer.close` prints the suite's table and decides the
 exit code.
@@ -12,6 +14,7 @@ exit code.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from typing import Any
 
@@ -41,6 +44,7 @@ class Writer:
         self._group: list[Figures] = []
         self._group_task = None
         self._current = None
+        self._drawn: list[str] = []  # the SVGs of the run being written, so far
 
     def finish(self, task, handle) -> None:
         """Write what ``handle()`` gives for ``task`` (see the module docstring)."""
@@ -85,11 +89,13 @@ class Writer:
         """The SVGs, then the export: an export that is there says its run is complete."""
         from bgtui.io.atomic import atomic_write_text
 
+        self._drawn = []
         for out, text in zip(task.files.svgs, outcome.svgs):
             from bgtui.io import svg             # only a run that draws pays its import
 
             try:
                 svg.write_svg(text, str(out.path))
+                self._drawn.append(str(out.path))
             except OSError as exc:
                 raise CliError(Exit.OUTPUT, f"{out.path}: cannot write the SVG: "
                                             f"{exc.strerror or exc}")
@@ -107,10 +113,17 @@ class Writer:
         from bgtui.batch.suite import finished_export
 
         task, self._current = self._current, None
+        drawn, self._drawn = self._drawn, []
         if task is not None:
             doc = finished_export(task)
             if doc is not None:
                 self._report(task, doc, False)
+                return
+            for path in drawn:                 # pictures of a run that has no export
+                try:
+                    os.unlink(path)
+                except OSError:
+                    pass
 
     def _count(self, stem: str, record, resumed: bool) -> None:
         self.done += 1
