@@ -239,6 +239,19 @@ def test_the_first_polish_of_the_population_yields_after_every_individual():
     assert details.count("first polish of the population") >= 1 + 12
 
 
+def test_a_limit_of_one_over_the_clearance_is_met_without_a_detour():
+    """With a curvature limit of exactly 1 / clearance, hugging a corner takes just the limit's
+    curvature: the short curves all kept a few samples a hair over (3e-6), the one clear
+    individual was a detour, and feasibility-first ranked it first (22 % over the bound).
+    A violation that small now ranks as none; the exact verdict still decides."""
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    cfg = PlanConfig.for_algorithm("bgtui", seed=0, clearance=2.0, max_curvature=0.5)
+    r = Planner(prob, cfg).run_to_end()
+    assert r.feasible and certify(r.path, PAPER, clearance=2.0).feasible
+    assert certify_curvature(r.path, 0.5).ok
+    assert r.gap < 0.01
+
+
 @pytest.mark.parametrize("limit", [1e200, 1e300])
 def test_a_limit_too_large_to_square_is_no_limit_in_effect(limit):
     """--max-curvature 1e200 (or --min-turn-radius 1e-300) squared the limit for the penalty's

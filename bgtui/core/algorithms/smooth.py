@@ -80,6 +80,14 @@ DEPARTURE_RADII = (1.0, 0.5, 0.25, 0.1)
 SEED_CLEARANCE = 0.05
 
 
+#: a summed squared violation (cells^2; curvature relative to the limit) this small ranks as
+#: none: with a curvature limit of exactly 1 / clearance, where hugging a corner needs just the
+#: limit's curvature, the short curves all kept a few samples a hair over (3e-6) and the one
+#: clear individual, a detour 19 % longer, ranked first and was polished (22 % over the bound
+#: on the paper map, against 0.4 % at a limit of 0.45); the final polish and the exact verdict
+#: decide feasibility, not the ranking
+NEAR_FEASIBLE = 1e-4
+
 #: the GA's constraint weight never exceeds this (it starts at ``--penalty`` and doubles each
 #: generation): beyond it the hinge terms only lose the length's precision
 MAX_WEIGHT = 1e7
@@ -309,7 +317,7 @@ class SmoothGA:
                 weight = min(weight * self.penalty_growth, MAX_WEIGHT)
                 children = []
                 for _ in range(cfg.population):
-                    a, b = _tournament(scores, rng), _tournament(scores, rng)
+                    a, b = _tournament(scores, rng, report), _tournament(scores, rng, report)
                     f, child = pop[a][0], pop[a][1].copy()
                     if rng.random() < cfg.crossover and pop[b][0] == f:
                         w = rng.random(len(child))[:, None]
@@ -326,16 +334,17 @@ class SmoothGA:
                     yield Phase("GA", f"generation {gen}: child {len(children)}")
                 merged = pop + children
                 merged_scores = scores + [fams[f].score(q) for f, q in children]
-                order = sorted(range(len(merged)), key=lambda i: _rank_key(merged_scores[i]))
+                order = sorted(range(len(merged)),
+                               key=lambda i: _rank_key(merged_scores[i], report))
                 pop = [merged[i] for i in order[: cfg.population]]
                 scores = [merged_scores[i] for i in order[: cfg.population]]
                 sigma *= 0.85
             viol = np.array([s[0] for s in scores])
             lengths = np.array([s[1] for s in scores])
             objective = lengths + report * viol      # (see reporting_weight)
-            i = int(min(range(len(pop)), key=lambda j: _rank_key(scores[j])))
-            if best_key is None or _rank_key(scores[i]) < best_key:
-                best_key = _rank_key(scores[i])
+            i = int(min(range(len(pop)), key=lambda j: _rank_key(scores[j], report)))
+            if best_key is None or _rank_key(scores[i], report) < best_key:
+                best_key = _rank_key(scores[i], report)
                 self._best_family = pop[i][0]
                 best = Candidate(objective=float(objective[i]), length=float(lengths[i]),
                                  hits=scores[i][2], points=pop[i][1].copy(), generation=gen)
@@ -466,12 +475,18 @@ def _curvature_weight(weight: float, kmax: float | None) -> float:
     return weight / k / k
 
 
-def _rank_key(score: tuple[float, float, int]) -> tuple[int, float, float]:
-    """Feasibility first: no violation beats any violation; then less violation, then length."""
+def _rank_key(score: tuple[float, float, int], weight: float) -> tuple[int, float, float]:
+    """Feasibility first, to a tolerance (the epsilon-constrained method): a violation of at
+    most :data:`NEAR_FEASIBLE` counts as none, and those rank by their objective at ``weight``
+    (the reporting weight, so the best's reported objective never rises while it stays in
+    that class; for no violation it is the length); others by less violation, then length."""
     viol, length, _ = score
-    return (0, 0.0, length) if viol <= 0 else (1, viol, length)
+    if viol <= NEAR_FEASIBLE:
+        return (0, 0.0, length + weight * viol)
+    return (1, viol, length)
 
 
-def _tournament(scores: list[tuple[float, float, int]], rng: np.random.Generator) -> int:
+def _tournament(scores: list[tuple[float, float, int]], rng: np.random.Generator,
+                weight: float) -> int:
     i, j = rng.integers(0, len(scores), 2)
-    return int(i if _rank_key(scores[i]) <= _rank_key(scores[j]) else j)
+    return int(i if _rank_key(scores[i], weight) <= _rank_key(scores[j], weight) else j)
