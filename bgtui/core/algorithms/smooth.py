@@ -16,7 +16,8 @@ points of a smooth curve -- and changes what the measurements said to change:
 * **Constraints, not a flat penalty** (:mod:`bgtui.core.algorithms.objective`). Clearance and
   curvature are hinge constraints ``max(0, g)^2`` weighted by a penalty that grows each
   generation; selection is feasibility-first (Deb's rules): feasible beats infeasible, then
-  shorter beats longer.
+  shorter beats longer -- feasible to a tolerance, :data:`NEAR_FEASIBLE` (the
+  epsilon-constrained method).
 * **Local refinement.** Every generation each child takes a few L-BFGS steps on the penalised
   length with the analytic gradient (Lamarckian: the improved genes are kept), and the elite
   keeps the best individual (elitism never worsens the best).
