@@ -11,6 +11,7 @@ import pytest
 
 from bgtui.cli import Exit, main
 
+ROOT = Path(__file__).resolve().parents[1]
 MAPS = Path(__file__).resolve().parents[2] / "shared" / "maps" / "movingai"  # ../shared
 SETTINGS = ["--algorithm", "paper", "--population", "30", "--generations", "8", "--quiet"]
 
@@ -133,3 +134,35 @@ def test_bad_worker_settings_are_one_line(tmp_path, capsys, argv, words):
     code = main(["--batch", "--scen", str(scen), *SETTINGS, *argv, "--out", str(tmp_path / "o")])
     out, err = capsys.readouterr()
     assert code == Exit.USAGE and out == "" and words in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("signum, code", [("SIGINT", Exit.INTERRUPTED), ("SIGHUP", Exit.HANGUP),
+                                          ("SIGTERM", Exit.TERMINATED)])
+def test_a_signal_to_the_whole_group_of_a_dask_local_batch_is_one_line(tmp_path, signum, code):
+    """Ctrl+C reaches the batch, the LocalCluster's workers and its nannies' processes: each
+    worker printed its KeyboardInterrupt traceback (40-144 lines), and a graceful close waited
+    for their plans. The cluster starts with SIGINT and SIGHUP blocked, so only the batch
+    answers, and an aborted batch stops its workers at once."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    runs = tmp_path / "runs"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "bgtui", "--batch", str(ROOT / "maps" / "paper_fig2.map"),
+         "--start", "0", "--goal", "15", "--algorithm", "paper", "--generations", "150",
+         "--population", "200", "--runs", "12", "--dask", "local", "--workers", "2",
+         "--out", str(runs)],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list(runs.glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.02)                     # the cluster is up once a plan is written
+    os.killpg(p.pid, getattr(signal, signum))
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == code
+    said = "bgtui: interrupted" + ("" if signum == "SIGINT" else f" by {signum}")
+    assert err.splitlines()[-1] == said and "Traceback" not in err and "ERROR" not in err, err
+    exports = sorted(runs.glob("*.json"))
+    assert len(out.splitlines()) == len(exports)  # every export its line, and no other

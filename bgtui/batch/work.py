@@ -213,20 +213,37 @@ class DaskRunner:
             raise CliError(Exit.USAGE, "--dask needs Dask's distributed scheduler: "
                                        "pip install 'bgtui[dask]'") from None
         self.cluster = None
+        # A LocalCluster starts with SIGINT and SIGHUP blocked here, so one that comes while
+        # it starts is handled once it is up, and closes it (interrupted half-way, it was left
+        # to Dask's exit handler, which printed an AssertionError traceback). Its workers are
+        # spawned processes: while they still import (the first second or so) Ctrl+C to the
+        # whole process group still gives their KeyboardInterrupt tracebacks; once they run,
+        # only the batch answers (see close).
+        quiet = ({signal.SIGINT, signal.SIGHUP} if address == "local"
+                 and hasattr(signal, "pthread_sigmask") and hasattr(signal, "SIGHUP")
+                 else set())
+        before = signal.pthread_sigmask(signal.SIG_BLOCK, quiet) if quiet else None
         try:
-            if address == "local":
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                            processes=True, host="127.0.0.1",
-                                            dashboard_address=None,
-                                            silence_logs=logging.ERROR)
-                self.client = Client(self.cluster)
-            else:
-                self.client = Client(address, timeout="10s")
+            try:
+                if address == "local":
+                    self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                processes=True, host="127.0.0.1",
+                                                dashboard_address=None,
+                                                silence_logs=logging.ERROR)
+                    self.client = Client(self.cluster)
+                else:
+                    self.client = Client(address, timeout="10s")
+            finally:
+                if before is not None:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, before)
         except (OSError, TimeoutError, ValueError) as exc:
             self.close()
             reason = " ".join(str(exc).split()) or type(exc).__name__
             raise CliError(Exit.USAGE, f"--dask {address}: cannot reach the scheduler: "
                                        f"{reason}") from None
+        except BaseException:
+            self.close(abort=True)
+            raise
         nthreads = sum(self.client.nthreads().values()) or workers
         self.window = IN_FLIGHT * nthreads
         self.maps = {key: self.client.scatter(grid, broadcast=True, hash=False)
@@ -237,6 +254,22 @@ class DaskRunner:
         return future.result
 
     def close(self, abort: bool = False) -> None:
+        if abort and self.cluster is not None:
+            # stop now: the LocalCluster's workers are this process's children; a graceful
+            # close waited for their plans (4 s after Ctrl+C, its results never written)
+            import logging
+            import multiprocessing
+
+            # (the scheduler would log an ERROR for each worker's maps lost with it; the
+            # cluster set its loggers' own levels)
+            for name in [n for n in logging.root.manager.loggerDict
+                         if n == "distributed" or n.startswith("distributed.")]:
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+            children = multiprocessing.active_children()
+            for child in children:
+                child.terminate()
+            for child in children:
+                child.join(timeout=5)
         client = getattr(self, "client", None)
         if client is not None:
             client.close()
