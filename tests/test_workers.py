@@ -139,10 +139,10 @@ def test_bad_worker_settings_are_one_line(tmp_path, capsys, argv, words):
 @pytest.mark.parametrize("signum, code", [("SIGINT", Exit.INTERRUPTED), ("SIGHUP", Exit.HANGUP),
                                           ("SIGTERM", Exit.TERMINATED)])
 def test_a_signal_to_the_whole_group_of_a_dask_local_batch_is_one_line(tmp_path, signum, code):
-    """Ctrl+C reaches the batch, the LocalCluster's workers and its nannies' processes: each
-    worker printed its KeyboardInterrupt traceback (40-144 lines), and a graceful close waited
-    for their plans. The cluster starts with SIGINT and SIGHUP blocked, so only the batch
-    answers, and an aborted batch stops its workers at once."""
+    """Ctrl+C reaches the batch and the LocalCluster's worker processes: tracebacks came with
+    the batch's line, a graceful close waited for the workers' plans, and the scheduler logged
+    an ERROR for the maps lost with them. Once the workers run (a plan is written), only the
+    batch's line comes, and an aborted batch stops its workers at once."""
     import os
     import signal
     import subprocess
