@@ -101,12 +101,16 @@ class TestFiles:
         app = app_for(paper)
         async with app.run_test() as pilot:
             await pilot.press("space")  # an edit
+            shown = status_text(app)
             await open_path(pilot, bad)  # no question yet: nothing is chosen
             await settle(pilot, lambda: dialog_error(app))
             assert dialog_error(app).startswith(f"{bad}: ")
             assert isinstance(app.screen, OpenDialog)
             assert app.main.editor.is_occupied((0, 0))  # nothing lost
             assert status_text(app).startswith("not opened: ")
+            await pilot.press("escape")                 # the dialog closes on its error
+            assert not isinstance(app.screen, OpenDialog)
+            assert shown and status_text(app) == shown  # not the error any more
 
     async def test_open_replaces_the_map(self, paper, tmp_path):
         """A map that loads closes the dialog and replaces the current one, with its query,

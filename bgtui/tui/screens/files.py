@@ -135,6 +135,7 @@ class FileActions:
     _opening = ""  # the path being opened, while _open_worker runs
     _open_dialog: OpenDialog | None = None
     _saved_to: str | None = None  # the last save's path, while the unsaved question is open
+    _status_before_open = ""  # the status line when the Open dialog began reading a map
     queries: Queries
 
     def _guard_unsaved(self, action: str, proceed: Callable[[], None]) -> None:
@@ -292,6 +293,8 @@ class FileActions:
     def open_map(self, path: str) -> None:
         """Read ``path`` off the event loop; the map is replaced once it has loaded (after the
         unsaved-edits question, if there are any)."""
+        if not self.status.run_text.startswith(("opening ", "not opened: ")):
+            self._status_before_open = self.status.run_text
         self._opening = path
         self.status.set_run(f"opening {path} ... (escape stops waiting)")
         self._open_worker = self._load(path)
@@ -351,6 +354,9 @@ class FileActions:
         """Stop waiting for a map being opened; False if none is."""
         worker, self._open_worker = self._open_worker, None
         if worker is None or worker.is_finished:
+            if self.status.run_text.startswith("not opened: "):
+                # the Open dialog closed on its error: the status says what it said before
+                self.status.set_run(self._status_before_open)
             return False
         worker.cancel()
         self.status.set_run(f"stopped waiting for {self._opening}; the map is unchanged")
