@@ -113,3 +113,23 @@ def test_a_stretched_lattice_keeps_its_coordinates():
     mesh = build_mesh(free, xs=np.array([0.0, 0.2, 1.8, 2.0]), ys=np.array([0.0, 0.5, 3.0]))
     assert mesh.size == 1 and mesh.xs == [0.0, 0.2, 1.8, 2.0]
     assert mesh.rects_at(1.9, 2.9) == [0]
+
+
+@settings(max_examples=100, deadline=None)
+@given(grids, st.integers(1, 40))
+def test_a_mesh_built_in_bands_is_the_one_pass_mesh(free, band_cells):
+    """The whole-lattice passes go a band of rows at a time (a 4000 x 4000 lattice took a
+    0.22 s step): bands of any size, down to part of one row, give the same mesh."""
+    from bgtui.core.geometry import mesh as mesh_module
+
+    whole = build_mesh(free)
+    saved = mesh_module.BAND_CELLS
+    mesh_module.BAND_CELLS = band_cells
+    try:
+        banded = build_mesh(free)
+    finally:
+        mesh_module.BAND_CELLS = saved
+    for name in ("xs", "ys", "x0", "x1", "y0", "y1", "bottom", "top"):
+        assert getattr(banded, name) == getattr(whole, name), name
+    for name in ("corner", "pinch", "run_key", "run_end", "run_rect"):
+        assert np.array_equal(getattr(banded, name), getattr(whole, name)), name

@@ -84,6 +84,10 @@ def _around(lines: list[float], v: float) -> list[int]:
     return [i]
 
 
+#: lattice cells a whole-lattice pass of :func:`build_mesh_steps` takes between two yields
+BAND_CELLS = 1 << 20
+
+
 def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
                ys: np.ndarray | None = None) -> RectMesh:
     """The rectangle mesh of ``free[j, i]`` (lattice cell i of row j), rows from the bottom.
@@ -109,13 +113,24 @@ def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,
     ys = np.arange(h + 1, dtype=float) if ys is None else np.asarray(ys, dtype=float)
     if xs.shape != (w + 1,) or ys.shape != (h + 1,):
         raise ValueError("xs and ys need one more entry than the lattice has columns and rows")
+    # (the whole-lattice passes go a band of rows at a time, yielding between bands: on a
+    # 4000 x 4000 lattice, a 2000 x 2000 map's grown obstacles, one pass took 0.14-0.22 s)
+    band = max(1, BAND_CELLS // (w + 2))
     # maximal runs of free cells per row, in row-major order
-    pad = np.zeros((h, w + 2), dtype=np.int8)
-    pad[:, 1:-1] = free
-    step = np.diff(pad, axis=1)
-    rr, starts = np.nonzero(step == 1)
-    _, ends = np.nonzero(step == -1)   # same row order, one end per start
-    yield
+    r_parts, s_parts, e_parts = [], [], []
+    for r0 in range(0, h, band):
+        pad = np.zeros((min(band, h - r0), w + 2), dtype=np.int8)
+        pad[:, 1:-1] = free[r0:r0 + band]
+        step = np.diff(pad, axis=1)
+        rows, st = np.nonzero(step == 1)
+        _, en = np.nonzero(step == -1)   # same row order, one end per start
+        r_parts.append(rows + r0)
+        s_parts.append(st)
+        e_parts.append(en)
+        yield
+    rr = np.concatenate(r_parts) if r_parts else np.zeros(0, dtype=np.int64)
+    starts = np.concatenate(s_parts) if s_parts else np.zeros(0, dtype=np.int64)
+    ends = np.concatenate(e_parts) if e_parts else np.zeros(0, dtype=np.int64)
     # runs with the same extent in consecutive rows form one rectangle
     order = np.lexsort((rr, ends, starts))
     s_o, e_o, r_o = starts[order], ends[order], rr[order]
@@ -158,12 +173,20 @@ def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,
     yield
     # vertex flags from the four cells around each vertex (outside counts as blocked)
     blocked = np.ones((h + 2, w + 2), dtype=bool)
-    blocked[1:-1, 1:-1] = ~free
-    ne, nw = blocked[1:, 1:], blocked[1:, :-1]
-    sw, se = blocked[:-1, :-1], blocked[:-1, 1:]
-    count_b = ne.astype(np.int8) + nw + sw + se
-    corner = count_b > 0
-    pinch = (count_b == 2) & (ne == sw)
+    for r0 in range(0, h, band):
+        blocked[1 + r0:1 + min(r0 + band, h), 1:-1] = ~free[r0:r0 + band]
+    yield
+    corner = np.empty((h + 1, w + 1), dtype=bool)
+    pinch = np.empty((h + 1, w + 1), dtype=bool)
+    for r0 in range(0, h + 1, band):
+        r1 = min(r0 + band, h + 1)
+        ne, nw = blocked[r0 + 1:r1 + 1, 1:], blocked[r0 + 1:r1 + 1, :-1]
+        sw, se = blocked[r0:r1, :-1], blocked[r0:r1, 1:]
+        count_b = ne.astype(np.int8) + nw + sw + se
+        corner[r0:r1] = count_b > 0
+        pinch[r0:r1] = (count_b == 2) & (ne == sw)
+        if r1 < h + 1:
+            yield
     return RectMesh(xs=xs.tolist(), ys=ys.tolist(), x0=x0.tolist(), x1=x1.tolist(),
                     y0=y0.tolist(), y1=y1.tolist(), bottom=bottom, top=top, corner=corner,
                     pinch=pinch, run_key=skey, run_end=ends, run_rect=run_rect)
