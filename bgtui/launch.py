@@ -10,11 +10,9 @@ It also gives numpy's BLAS one thread, unless the environment says otherwise, be
 loaded (only then does the setting count). bgtui's arrays are many small ones: the only BLAS
 calls long enough for OpenBLAS to split across threads are dot products of ~10^4 numbers, which
 take microseconds on one thread, and a thread handed such work on a busy machine waits for a
-core. On a 128x128 maze on a busy machine one dot product in the objective took 13.8 ms a call
-on average, half of the objective's time; on one thread it vanished from the profile. Measured
-side by side on this project's 2-core machine: four maze-128 queries on two workers (the
-default, one per core) took 7.4 and 6.6 s with two BLAS threads, 4.9 and 4.7 s with one; a
-single plan on an idle machine is the same either way (4.7-5.5 s).
+core. On a 128x128 maze, with two plans on two cores, one dot product in the objective took
+13.8 ms a call on average and half of the objective's time; on one thread it vanished from the
+profile.
 """
 
 import os
