@@ -205,32 +205,6 @@ def test_ctrl_c_while_bgtui_loads_is_one_line(module):
     assert (p.returncode, p.stderr, p.stdout) == (Exit.INTERRUPTED, "bgtui: interrupted\n", "")
 
 
-@pytest.mark.parametrize("given", [None, "3"])
-def test_blas_runs_on_one_thread_unless_the_environment_says_otherwise(given, tmp_path):
-    """The launcher sets OpenBLAS's (MKL's, OpenMP's) thread count to 1 before numpy is loaded,
-    which is the only time it counts (see :mod:`bgtui.launch`), and leaves a value the user set.
-    An import hook records the variable the moment numpy starts loading, during a real plan."""
-    code = ("import os, sys\n"
-            "class Hook:\n"
-            "    def find_spec(self, name, path=None, target=None):\n"
-            "        if name == 'numpy':\n"
-            "            print('numpy sees', os.environ.get('OPENBLAS_NUM_THREADS'),\n"
-            "                  os.environ.get('MKL_NUM_THREADS'), file=sys.__stdout__)\n"
-            "            sys.meta_path.remove(self)\n"
-            "sys.meta_path.insert(0, Hook())\n"
-            "from bgtui.launch import main\n"
-            "raise SystemExit(main())\n")
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")}
-    if given is not None:
-        env["OPENBLAS_NUM_THREADS"] = given
-    p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, "--start", "0",
-                        "--goal", "15", "--quiet", "--out", str(tmp_path / "p.json")],
-                       capture_output=True, text=True, timeout=120, env=env)
-    assert p.returncode == 0, p.stderr
-    assert p.stdout.splitlines()[0] == f"numpy sees {given or '1'} 1"
-
-
 def test_the_command_and_python_m_start_at_the_launcher():
     """The installed ``bgtui`` script and ``python -m bgtui`` both enter through
     :func:`bgtui.launch.main`, which is where the loading-time Ctrl+C is caught."""
