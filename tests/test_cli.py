@@ -172,13 +172,17 @@ def test_bgtui_runs_blas_on_one_thread_unless_told(tmp_path, preset):
     assert f"numpy early: False {want}" in p.stderr
 
 
-def test_only_a_batch_sets_blas_threads():
+@pytest.mark.parametrize("entry", ["bgtui.cli", "bgtui.launch"])
+def test_only_a_batch_sets_blas_threads(entry):
     """The app keeps BLAS's own thread count (its worker shares the process with the UI, and
     one thread made a maze-128 plan 9.1 s on screen instead of 6.3 s): a command line that
-    opens no batch leaves the variables alone."""
+    opens no batch leaves the variables alone -- through the installed command's entry point
+    too (bgtui.launch), which once set them for everything."""
     names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-    code = ("import os, sys; from bgtui.cli import main\n"
-            "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+    call = "main(['--version'])" if entry == "bgtui.cli" else \
+        "sys.argv = ['bgtui', '--version']; main()"
+    code = (f"import os, sys; from {entry} import main\n"
+            f"try:\n    {call}\nexcept SystemExit:\n    pass\n"
             f"print([os.environ.get(n) for n in {names!r}])")
     env = {k: v for k, v in os.environ.items() if k not in names}
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
