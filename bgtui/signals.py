@@ -20,7 +20,18 @@ import signal
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Terminated", "held", "like_ctrl_c"]
+__all__ = ["Terminated", "held", "like_ctrl_c", "received"]
+
+#: the first signal :func:`like_ctrl_c`'s handlers turned into an exception (see received)
+_received: int | None = None
+
+
+def received() -> int | None:
+    """The signal a :func:`like_ctrl_c` block was stopped by, if any. Its exception can be
+    lost: raised inside a ``__del__`` or a garbage-collector callback (Dask's has one),
+    Python prints "Exception ignored" and goes on, and the run then fails of what the signal
+    did to its helpers. Whoever sees that failure asks here, and ends as the signal would."""
+    return _received
 
 _SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
 
@@ -40,19 +51,29 @@ class Terminated(BaseException):
 @contextlib.contextmanager
 def like_ctrl_c() -> Iterator[None]:
     """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` (main thread only)."""
+    global _received
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     fired = False
+    _received = None            # (a block is one run of the command: an earlier one's is over)
 
     def handler(signum: int, frame: object) -> None:
+        global _received
         nonlocal fired
         if fired:
             return
         fired = True
+        if _received is None:
+            _received = signum
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
         raise Terminated(signum)
 
-    previous = {sig: signal.signal(sig, handler) for sig in _SIGNALS}
+    # SIGINT too, only to note it (it raises KeyboardInterrupt, as Python's own handler does)
+    catch = (*_SIGNALS, signal.SIGINT) if signal.getsignal(signal.SIGINT) is \
+        signal.default_int_handler else _SIGNALS
+    previous = {sig: signal.signal(sig, handler) for sig in catch}
     try:
         yield
     finally:

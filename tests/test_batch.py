@@ -4,6 +4,7 @@ case is about the process (signals, pipes, FIFOs, terminals)."""
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import re
@@ -507,3 +508,25 @@ def test_a_signal_between_a_runs_pictures_and_its_export_leaves_neither(tmp_path
                          "--svg", tmp_path / "p.svg")
     assert code == Exit.INTERRUPTED and out == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_signal_whose_exception_was_lost_is_still_known():
+    """A signal's exception raised inside a ``__del__`` (or a garbage-collector callback, as
+    Dask's is) is only reported by Python, and the run goes on: a SIGTERM to a Dask batch's
+    group then ended in 'internal error' when the killed workers' plans were found lost.
+    The signal is remembered, so the batch ends as it would have (and a new run forgets it)."""
+    from bgtui.signals import like_ctrl_c, received
+
+    class Swallows:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):          # the handler runs here, between bytecodes
+                pass
+
+    with like_ctrl_c():
+        Swallows()
+        gc.collect()
+        assert received() == signal.SIGTERM
+    with like_ctrl_c():
+        assert received() is None

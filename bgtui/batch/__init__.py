@@ -29,6 +29,7 @@ import json
 import math
 import os
 import re
+import signal
 import sys
 from collections import deque
 from pathlib import Path
@@ -293,11 +294,19 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     except BrokenPipeError:
         raise
     except BaseException as exc:
-        from bgtui.signals import Terminated
+        from bgtui.signals import Terminated, received
 
+        late = received()
+        if late is not None and not isinstance(exc, (KeyboardInterrupt, Terminated)):
+            # the signal's exception was lost (raised in a __del__ or a GC callback, which
+            # Python only reports), and the batch failed of what it did to its helpers
+            # (Dask's workers, killed by it): end as the signal would have
+            exc = KeyboardInterrupt() if late == signal.SIGINT else Terminated(late)
         if isinstance(exc, (KeyboardInterrupt, Terminated)):
             writer.recover()
         writer.close(interrupted=True)
+        if exc is not sys.exc_info()[1]:
+            raise exc from None
         raise
     finally:
         runner.close(abort=not ok)

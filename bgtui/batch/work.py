@@ -14,10 +14,11 @@ holds.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -200,6 +201,62 @@ class PoolRunner:
 
 
 # -- a Dask cluster -------------------------------------------------------------------------------
+def _start_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker with SIGHUP blocked, as the pool does (see
+    PoolRunner): hung up on with the rest of the process group, it died and its relaunch
+    printed a KeyError traceback for every queue."""
+    from multiprocessing import resource_tracker
+
+    hup = {signal.SIGHUP} if hasattr(signal, "SIGHUP") else set()
+    blocked = (signal.pthread_sigmask(signal.SIG_BLOCK, hup)
+               if hup and hasattr(signal, "pthread_sigmask") else None)
+    try:
+        resource_tracker.ensure_running()
+    finally:
+        if blocked is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+
+@contextlib.contextmanager
+def _quiet_children() -> Iterator[None]:
+    """Within the block SIGINT and SIGHUP are blocked (this thread's mask), so the cluster's
+    threads and worker processes started meanwhile keep them blocked, as the pool's workers
+    ignore SIGINT and its helpers keep SIGHUP blocked: Ctrl+C or a hang-up to the whole
+    process group reaches the batch alone, which stops them (without this each worker died
+    of it, printing its traceback, and the batch could fail on their lost plans first)."""
+    quiet = {getattr(signal, n) for n in ("SIGINT", "SIGHUP") if hasattr(signal, n)}
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, quiet)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
+@contextlib.contextmanager
+def _deferred_signals() -> Iterator[None]:
+    """Within the block SIGINT, SIGTERM and SIGHUP are only noted (main thread); when it ends
+    the handlers are back and the first one noted is raised again, so it is handled then.
+    (Not a signal mask: threads and processes started meanwhile would keep it for life.)"""
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted: list[int] = []
+    before = {n: signal.getsignal(getattr(signal, n)) for n in names}
+    for n in names:
+        signal.signal(getattr(signal, n), lambda signum, frame: noted.append(signum))
+    try:
+        yield
+    finally:
+        for n, handler in before.items():
+            signal.signal(getattr(signal, n), handler)
+        if noted:
+            signal.raise_signal(noted[0])
+
+
 class DaskRunner:
     """Jobs on a Dask distributed scheduler at ``address``, or on a LocalCluster of
     ``workers`` single-threaded processes on loopback when ``address`` is ``"local"``."""
@@ -213,29 +270,21 @@ class DaskRunner:
             raise CliError(Exit.USAGE, "--dask needs Dask's distributed scheduler: "
                                        "pip install 'bgtui[dask]'") from None
         self.cluster = None
-        # A LocalCluster starts with SIGINT and SIGHUP blocked here, so one that comes while
-        # it starts is handled once it is up, and closes it (interrupted half-way, it was left
-        # to Dask's exit handler, which printed an AssertionError traceback). Its workers are
-        # spawned processes: while they still import (the first second or so) Ctrl+C to the
-        # whole process group still gives their KeyboardInterrupt tracebacks; once they run,
-        # only the batch answers (see close).
-        quiet = ({signal.SIGINT, signal.SIGHUP} if address == "local"
-                 and hasattr(signal, "pthread_sigmask") and hasattr(signal, "SIGHUP")
-                 else set())
-        before = signal.pthread_sigmask(signal.SIG_BLOCK, quiet) if quiet else None
+        self.local = address == "local"
         try:
-            try:
-                if address == "local":
+            if address == "local":
+                # a signal while the cluster starts is noted and acted on once it is up, so
+                # that it can be closed: interrupted inside LocalCluster(), it was left to
+                # Dask's exit handler, which printed an AssertionError traceback
+                _start_resource_tracker()
+                with _deferred_signals(), _quiet_children():
                     self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                                 processes=True, host="127.0.0.1",
                                                 dashboard_address=None,
                                                 silence_logs=logging.ERROR)
                     self.client = Client(self.cluster)
-                else:
-                    self.client = Client(address, timeout="10s")
-            finally:
-                if before is not None:
-                    signal.pthread_sigmask(signal.SIG_SETMASK, before)
+            else:
+                self.client = Client(address, timeout="10s")
         except (OSError, TimeoutError, ValueError) as exc:
             self.close()
             reason = " ".join(str(exc).split()) or type(exc).__name__
@@ -254,7 +303,7 @@ class DaskRunner:
         return future.result
 
     def close(self, abort: bool = False) -> None:
-        if abort and self.cluster is not None:
+        if abort and (self.cluster is not None or self.local):
             # stop now: the LocalCluster's workers are this process's children; a graceful
             # close waited for their plans (4 s after Ctrl+C, its results never written)
             import logging
