@@ -77,6 +77,7 @@ class Writer:
         with held():  # the line and the count go together, or neither does
             emit({"type": "run", "map": stem, "out": str(task.files.export.path), **record})
             self._current = None
+            self._drawn = []      # this run's pictures are its own now, with its line
             if not doc["feasible"]:
                 self.failures.append(doc)
             self._group.append(Figures.of(record))

@@ -245,6 +245,22 @@ class TestFiles:
         assert load_document(paper_copy).grid.occupied.tolist() == \
             load_document(PAPER_MAP).grid.occupied.tolist()
 
+    async def test_a_save_onto_a_hard_link_to_the_map_is_refused(self, paper_copy):
+        """A hard link under another name is another file to the user, and the atomic write
+        would replace the link, not the map: refused as the open map's file, not saved as if
+        it were its own."""
+        twin = FsPath(paper_copy).with_name("twin.map")
+        os.link(paper_copy, twin)
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "w")
+            for _ in range(2):
+                app.screen.query_one("#prompt-input").value = str(twin)
+                await pilot.press("enter")
+                await pilot.pause()
+                assert "would overwrite the open map's file" in app.screen.error
+            assert app.main.editor.path == paper_copy and app.main.editor.dirty
+
     async def test_a_save_never_replaces_the_open_ros_maps_image(self, tmp_path):
         """A save onto a link to the open ROS map's image asked once and then wrote the JSON
         map into the image, read-only as it was; it is refused like an export onto it."""

@@ -395,6 +395,9 @@ class TestRun:
             main.params.set_value("goal_heading", "45")
             await pilot.pause()
             assert worker.is_cancelled and not main.running
+            # (the result shown is the earlier plan's, for another query: it says so)
+            assert status_text(app) == ("the start, goal or a heading changed since: r plans "
+                                        "again")
 
     async def test_undoing_an_edit_makes_the_result_fresh_again(self, paper):
         """A wall painted after a plan marks it stale; undoing it brings back the planned map,
@@ -414,6 +417,8 @@ class TestRun:
             await pilot.press("u")
             assert "edited since" not in main.result_panel.plain
             assert status_text(app) == done
+            await pilot.press("e")                       # and it may be exported again
+            assert isinstance(app.screen, PromptDialog)
 
 
 class TestRunFailures:

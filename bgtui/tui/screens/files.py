@@ -240,7 +240,9 @@ class FileActions:
             if is_bundled(path):
                 return (f"{FsPath(path).name} is one of bgtui's bundled maps: save yours "
                         f"under another name or folder")
-            if own is not None and same_file(path, own):
+            # the map's own file by name or through a symbolic link (a hard link under
+            # another name is another file to the user: the guard below refuses it)
+            if own is not None and os.path.realpath(path) == os.path.realpath(own):
                 if FsPath(path).suffix.lower() != FsPath(own).suffix.lower():
                     # a link named .json to the open .map: the save would change its format
                     return (f"{path} is the open map's file {own} under another name: saving "

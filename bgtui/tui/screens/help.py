@@ -61,7 +61,9 @@ WORDS: tuple[tuple[str, str], ...] = (
     ("samples", "while the GA runs, its best curve is checked at sampled points: 'in walls' "
                 "(paper GA) or 'over a limit' (bgtui: clearance or curvature). The best so "
                 "far is the shortest curve whose samples are clear, once there is one, so its "
-                "length can rise when the first clear one appears"),
+                "length can rise when the first clear one appears; bgtui counts samples a hair "
+                "over (a summed squared excess of 1e-4 or less) as clear, so its best may "
+                "show a few over a limit"),
     ("verdict", "the exact certifiers' word on the final curve: collision and curvature "
                 "separately; FEASIBLE needs both"),
 )

@@ -229,7 +229,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
     def on_params_panel_headings_changed(self, message: ParamsPanel.HeadingsChanged) -> None:
         self.grid_view.set_headings(message.start, message.goal)
         if self._sync_headings():      # the query changed, as when the start moves
-            self._supersede_run()
+            self._supersede_run(why="a heading changed")
             self._restale()
 
     def _sync_headings(self) -> bool:

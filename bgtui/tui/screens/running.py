@@ -13,7 +13,8 @@ when a step ends.
 The status line says what the GA's best is so far and how its samples fare ("7 samples in
 walls" for the paper's GA, "over a limit" for bgtui's clearance and curvature): the best so far
 is the shortest clear one once there is one, so its length can rise when the first clear one
-appears. The verdict at the end is the certifiers', not the samples'.
+appears (bgtui counts samples a hair over as clear: see ``smooth.NEAR_FEASIBLE``). The verdict
+at the end is the certifiers', not the samples'.
 
 It relies on the screen's ``editor``, ``params``, ``status``, ``grid_view``, ``result_panel``,
 ``units``, ``show_pane`` and ``_clock``.
@@ -173,7 +174,7 @@ class RunActions:
         self.refresh_bindings()
 
     # -- superseding and cancelling -------------------------------------------------------------
-    def _supersede_run(self, restore: bool = True) -> bool:
+    def _supersede_run(self, restore: bool = True, why: str = "the map changed") -> bool:
         """Stop the running plan without keeping its result (a map edit, a new run).
 
         With ``restore`` the screen goes back to the last finished result (or to nothing).
@@ -187,7 +188,7 @@ class RunActions:
             self._worker.cancel()
         self._stop_clock()
         if restore:
-            self.status.set_run("run stopped: the map changed", "")
+            self.status.set_run(f"run stopped: {why}", "")
             self._show_finished()
         return True
 
