@@ -230,7 +230,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         one_blas_thread()
         from bgtui import batch
 
-        with like_ctrl_c():
+        with like_ctrl_c(note_sigint=True):
             return batch.run(args)
     except CliError as exc:
         print(f"bgtui: error: {exc}", file=sys.stderr)

@@ -49,8 +49,12 @@ class Terminated(BaseException):
 
 
 @contextlib.contextmanager
-def like_ctrl_c() -> Iterator[None]:
-    """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` (main thread only)."""
+def like_ctrl_c(note_sigint: bool = False) -> Iterator[None]:
+    """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` (main thread only).
+    With ``note_sigint`` (the batch) SIGINT goes through the same handler, which raises
+    KeyboardInterrupt as Python's does, so that :func:`received` knows of it too; otherwise
+    Python's own stays (asyncio, as ``bgtui serve`` runs it, puts its own in place of that
+    one only)."""
     global _received
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -71,8 +75,8 @@ def like_ctrl_c() -> Iterator[None]:
         raise Terminated(signum)
 
     # SIGINT too, only to note it (it raises KeyboardInterrupt, as Python's own handler does)
-    catch = (*_SIGNALS, signal.SIGINT) if signal.getsignal(signal.SIGINT) is \
-        signal.default_int_handler else _SIGNALS
+    catch = (*_SIGNALS, signal.SIGINT) if note_sigint and signal.getsignal(
+        signal.SIGINT) is signal.default_int_handler else _SIGNALS
     previous = {sig: signal.signal(sig, handler) for sig in catch}
     try:
         yield

@@ -524,9 +524,11 @@ def test_a_signal_whose_exception_was_lost_is_still_known():
             for _ in range(1000):          # the handler runs here, between bytecodes
                 pass
 
-    with like_ctrl_c():
+    with like_ctrl_c(note_sigint=True):
         Swallows()
         gc.collect()
         assert received() == signal.SIGTERM
-    with like_ctrl_c():
+    with like_ctrl_c(note_sigint=True):
         assert received() is None
+    with like_ctrl_c():                      # only a batch replaces Python's SIGINT handler
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
