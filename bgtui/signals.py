@@ -20,7 +20,7 @@ import signal
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Terminated", "held", "like_ctrl_c", "received"]
+__all__ = ["Terminated", "held", "like_ctrl_c", "raise_if_received", "received"]
 
 #: the first signal :func:`like_ctrl_c`'s handlers turned into an exception (see received)
 _received: int | None = None
@@ -32,6 +32,13 @@ def received() -> int | None:
     Python prints "Exception ignored" and goes on, and the run then fails of what the signal
     did to its helpers. Whoever sees that failure asks here, and ends as the signal would."""
     return _received
+
+
+def raise_if_received() -> None:
+    """Raise the exception of a signal whose own exception was lost (see :func:`received`):
+    KeyboardInterrupt for SIGINT, else :class:`Terminated`. Nothing if none came."""
+    if _received is not None:
+        raise KeyboardInterrupt() if _received == signal.SIGINT else Terminated(_received)
 
 _SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
 

@@ -516,7 +516,7 @@ def test_a_signal_whose_exception_was_lost_is_still_known():
     Dask's is) is only reported by Python, and the run goes on: a SIGTERM to a Dask batch's
     group then ended in 'internal error' when the killed workers' plans were found lost.
     The signal is remembered, so the batch ends as it would have (and a new run forgets it)."""
-    from bgtui.signals import like_ctrl_c, received
+    from bgtui.signals import Terminated, like_ctrl_c, raise_if_received, received
 
     class Swallows:
         def __del__(self):
@@ -528,7 +528,38 @@ def test_a_signal_whose_exception_was_lost_is_still_known():
         Swallows()
         gc.collect()
         assert received() == signal.SIGTERM
+        with pytest.raises(Terminated):
+            raise_if_received()
     with like_ctrl_c(note_sigint=True):
         assert received() is None
+        raise_if_received()                  # nothing came: nothing raised
     with like_ctrl_c():                      # only a batch replaces Python's SIGINT handler
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_batch_whose_signal_was_lost_still_stops(tmp_path, capsys, monkeypatch):
+    """A Ctrl+C whose KeyboardInterrupt was raised in a ``__del__`` (Dask's futures have
+    one) was only reported, and the batch ran to the end and exited 0. It stops after the
+    run it was writing, as the signal asked."""
+    from bgtui.batch import writer
+
+    real = writer.Writer._report
+
+    class Swallows:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):
+                pass
+
+    def report(self, task, doc, resumed):
+        real(self, task, doc, resumed)
+        Swallows()
+        gc.collect()
+
+    monkeypatch.setattr(writer.Writer, "_report", report)
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--runs", "3",
+                         "--workers", "1", "--out", tmp_path / "runs")
+    assert code == Exit.INTERRUPTED
+    assert len(out.splitlines()) == 1 and len(list((tmp_path / "runs").iterdir())) == 1
+    assert err.splitlines()[-1] == "bgtui: interrupted"

@@ -274,6 +274,7 @@ def _check_memory(config, grids, runs: int, workers: int) -> None:
 def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     from bgtui.batch.progress import Progress
     from bgtui.batch.writer import Writer
+    from bgtui.signals import raise_if_received
 
     if args.resume:
         _remove_leftovers(batch.folders)
@@ -284,12 +285,17 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     try:
         with Progress(writer.console, batch.total) as progress:
             writer.progress = progress
+            # after each run written: a signal whose exception was lost (in a __del__ or a
+            # GC callback, where Python only reports it) ends the batch here
             for task in batch.tasks:
                 pending.append((task, _handle(args, batch, task, runner)))
                 while len(pending) >= runner.window:
                     writer.finish(*pending.popleft())
+                    raise_if_received()
             while pending:
                 writer.finish(*pending.popleft())
+                raise_if_received()
+            raise_if_received()
         ok = True
     except BrokenPipeError:
         raise
