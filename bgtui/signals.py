@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 
@@ -85,9 +86,18 @@ def like_ctrl_c(note_sigint: bool = False) -> Iterator[None]:
     catch = (*_SIGNALS, signal.SIGINT) if note_sigint and signal.getsignal(
         signal.SIGINT) is signal.default_int_handler else _SIGNALS
     previous = {sig: signal.signal(sig, handler) for sig in catch}
+    unraisable = sys.unraisablehook
+    if note_sigint:
+        def lost(info: "sys.UnraisableHookArgs") -> None:
+            # a signal's exception raised in a __del__ or a GC callback: noted already (see
+            # received), not worth Python's "Exception ignored" traceback
+            if not isinstance(info.exc_value, (KeyboardInterrupt, Terminated)):
+                unraisable(info)
+        sys.unraisablehook = lost
     try:
         yield
     finally:
+        sys.unraisablehook = unraisable
         for sig, old in previous.items():
             signal.signal(sig, old)
 

@@ -275,13 +275,16 @@ class DaskRunner:
             if address == "local":
                 # a signal while the cluster starts is noted and acted on once it is up, so
                 # that it can be closed: interrupted inside LocalCluster(), it was left to
-                # Dask's exit handler, which printed an AssertionError traceback
+                # Dask's exit handler, which printed an AssertionError traceback. Dask's own
+                # logs are silenced: the cluster is this batch's, which says what fails in
+                # its own words (workers killed by a signal to the process group made the
+                # scheduler log ERRORs over the batch's one line)
                 _start_resource_tracker()
                 with _deferred_signals(), _quiet_children():
                     self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                                 processes=True, host="127.0.0.1",
                                                 dashboard_address=None,
-                                                silence_logs=logging.ERROR)
+                                                silence_logs=logging.CRITICAL)
                     self.client = Client(self.cluster)
             else:
                 self.client = Client(address, timeout="10s")
