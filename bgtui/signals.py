@@ -21,7 +21,7 @@ import sys
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Terminated", "held", "like_ctrl_c", "raise_if_received", "received"]
+__all__ = ["Terminated", "blocked", "held", "like_ctrl_c", "raise_if_received", "received"]
 
 #: the first signal :func:`like_ctrl_c`'s handlers turned into an exception (see received)
 _received: int | None = None
@@ -102,20 +102,28 @@ def like_ctrl_c(note_sigint: bool = False) -> Iterator[None]:
             signal.signal(sig, old)
 
 
-_HELD = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
-              if hasattr(signal, name))
-
-
 @contextlib.contextmanager
-def held() -> Iterator[None]:
-    """Within the block, SIGINT, SIGTERM and SIGHUP wait (main thread, where the platform can
-    block signals); a signal that came meanwhile is handled when the block ends."""
-    if (not hasattr(signal, "pthread_sigmask")
-            or threading.current_thread() is not threading.main_thread()):
+def blocked(*names: str) -> Iterator[None]:
+    """Within the block the named signals (those the platform has) are blocked in this
+    thread's mask, where the platform can block signals; threads and processes started
+    meanwhile keep the mask. One that came meanwhile is handled when the block ends."""
+    sigs = {getattr(signal, n) for n in names if hasattr(signal, n)}
+    if not sigs or not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
     try:
         yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
+@contextlib.contextmanager
+def held() -> Iterator[None]:
+    """Within the block, SIGINT, SIGTERM and SIGHUP wait (main thread); a signal that came
+    meanwhile is handled when the block ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    with blocked("SIGINT", "SIGTERM", "SIGHUP"):
+        yield

@@ -28,6 +28,7 @@ from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.exits import CliError, Exit
 from bgtui.io import export
+from bgtui.signals import blocked
 
 __all__ = ["DaskRunner", "Inline", "Job", "Outcome", "PoolRunner", "plan"]
 
@@ -147,23 +148,18 @@ class PoolRunner:
         # tracker died and its relaunch printed a KeyError traceback for every queue. The
         # batch's own SIGHUP waits meanwhile and is handled when the mask is restored.
         saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
-        hup = {signal.SIGHUP} if hasattr(signal, "SIGHUP") else set()
-        blocked = (signal.pthread_sigmask(signal.SIG_BLOCK, hup)
-                   if hup and hasattr(signal, "pthread_sigmask") else None)
         try:
-            os.dup2(null, 2)
-            from multiprocessing import resource_tracker
-
-            resource_tracker.ensure_running()
-            self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker,
-                                            initargs=(dict(maps),))
-            self.pool.submit(_ready).result()
+            with blocked("SIGHUP"):
+                os.dup2(null, 2)
+                _start_resource_tracker()
+                self.pool = ProcessPoolExecutor(workers, mp_context=ctx,
+                                                initializer=_start_worker,
+                                                initargs=(dict(maps),))
+                self.pool.submit(_ready).result()
         finally:
             os.dup2(saved, 2)
             os.close(saved)
             os.close(null)
-            if blocked is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
     def submit(self, job: Job) -> Handle:
         from concurrent.futures.process import BrokenProcessPool
@@ -202,37 +198,13 @@ class PoolRunner:
 
 # -- a Dask cluster -------------------------------------------------------------------------------
 def _start_resource_tracker() -> None:
-    """Start multiprocessing's resource tracker with SIGHUP blocked, as the pool does (see
-    PoolRunner): hung up on with the rest of the process group, it died and its relaunch
+    """Start multiprocessing's resource tracker with SIGHUP blocked (the pool's and a Dask
+    cluster's): hung up on with the rest of the process group, it died and its relaunch
     printed a KeyError traceback for every queue."""
     from multiprocessing import resource_tracker
 
-    hup = {signal.SIGHUP} if hasattr(signal, "SIGHUP") else set()
-    blocked = (signal.pthread_sigmask(signal.SIG_BLOCK, hup)
-               if hup and hasattr(signal, "pthread_sigmask") else None)
-    try:
+    with blocked("SIGHUP"):
         resource_tracker.ensure_running()
-    finally:
-        if blocked is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
-
-
-@contextlib.contextmanager
-def _quiet_children() -> Iterator[None]:
-    """Within the block SIGINT and SIGHUP are blocked (this thread's mask), so the cluster's
-    threads and worker processes started meanwhile keep them blocked, as the pool's workers
-    ignore SIGINT and its helpers keep SIGHUP blocked: Ctrl+C or a hang-up to the whole
-    process group reaches the batch alone, which stops them (without this each worker died
-    of it, printing its traceback, and the batch could fail on their lost plans first)."""
-    quiet = {getattr(signal, n) for n in ("SIGINT", "SIGHUP") if hasattr(signal, n)}
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, quiet)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, before)
 
 
 @contextlib.contextmanager
@@ -280,7 +252,12 @@ class DaskRunner:
                 # its own words (workers killed by a signal to the process group made the
                 # scheduler log ERRORs over the batch's one line)
                 _start_resource_tracker()
-                with _deferred_signals(), _quiet_children():
+                # (SIGINT and SIGHUP blocked meanwhile: the cluster's threads and worker
+                # processes keep them so, as the pool's workers ignore SIGINT and its helpers
+                # keep SIGHUP blocked, and Ctrl+C or a hang-up to the whole process group
+                # reaches the batch alone, which stops them; each worker died of it,
+                # printing its traceback, and the batch could fail on their lost plans)
+                with _deferred_signals(), blocked("SIGINT", "SIGHUP"):
                     self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                                 processes=True, host="127.0.0.1",
                                                 dashboard_address=None,
