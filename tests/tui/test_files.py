@@ -40,6 +40,16 @@ def dialog_error(app) -> str:
     return app.screen.error if isinstance(app.screen, OpenDialog) else ""
 
 
+async def save_as(pilot, target) -> str:
+    """Type ``target`` into the open save prompt and press enter: the prompt's error ('' when
+    it closed)."""
+    app = pilot.app
+    app.screen.query_one("#prompt-input").value = str(target)
+    await pilot.press("enter")
+    await pilot.pause()
+    return app.screen.error if isinstance(app.screen, PromptDialog) else ""
+
+
 def release(fifo) -> bool:
     """Open ``fifo`` for writing and close it at once: a reader blocked opening it then reads
     end of file. False when nobody is reading it."""
@@ -234,10 +244,7 @@ class TestFiles:
         async with app.run_test() as pilot:
             await pilot.press("space", "w")
             for _ in range(2):
-                app.screen.query_one("#prompt-input").value = str(link)
-                await pilot.press("enter")
-                await pilot.pause()
-                assert app.screen.error == (
+                assert await save_as(pilot, link) == (
                     f"{link} is the open map's file {paper_copy} under another name: saving it "
                     f"as .json would replace the map with another format; save as "
                     f"paper_fig2.map, or under a new name")
@@ -255,10 +262,7 @@ class TestFiles:
         async with app.run_test() as pilot:
             await pilot.press("space", "w")
             for _ in range(2):
-                app.screen.query_one("#prompt-input").value = str(twin)
-                await pilot.press("enter")
-                await pilot.pause()
-                assert "would overwrite the open map's file" in app.screen.error
+                assert "would overwrite the open map's file" in await save_as(pilot, twin)
             assert app.main.editor.path == paper_copy and app.main.editor.dirty
 
     async def test_a_save_never_replaces_the_open_ros_maps_image(self, tmp_path):
@@ -278,10 +282,7 @@ class TestFiles:
         async with app.run_test() as pilot:
             await pilot.press("space", "w")
             for _ in range(2):
-                app.screen.query_one("#prompt-input").value = str(link)
-                await pilot.press("enter")
-                await pilot.pause()
-                assert "would overwrite the open map's file" in app.screen.error
+                assert "would overwrite the open map's file" in await save_as(pilot, link)
         assert image.read_bytes() == before
 
     async def test_saving_the_file_being_opened_shows_what_the_save_wrote(self, paper_copy):
