@@ -13,7 +13,8 @@ from collections.abc import Generator
 from dataclasses import dataclass
 
 from bgtui.core.curves.bezier import Path
-from bgtui.core.curves.curvature import CurvatureCertificate, certify_curvature
+from bgtui.core.curves.curvature import (NO_FINITE_LIMIT, CurvatureCertificate,
+                                         certify_curvature)
 from bgtui.core.geometry.collision import Certificate, certify
 from bgtui.core.geometry.obstacles import Obstacles
 
@@ -85,7 +86,8 @@ def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float
                                         f"the path turns {angle:.3g} degrees on the spot at the "
                                         f"end of segment {k}: unbounded curvature", k)
         if curv is None:
-            curv = CurvatureCertificate(True, worst, f"|curvature| <= {worst:.6g} proven")
+            curv = CurvatureCertificate(True, worst, NO_FINITE_LIMIT if worst == float("inf")
+                                        else f"|curvature| <= {worst:.6g} proven")
     return Verdict(col, curv)
 
 

@@ -262,3 +262,13 @@ def test_a_limit_too_large_to_square_is_no_limit_in_effect(limit):
                 ).run_to_end()
     assert r.feasible and r.curvature_ok and r.curvature_limit == limit
     assert r.gap < 0.005
+
+
+def test_a_limit_that_overflows_in_cell_units_is_reported_as_given():
+    """1e308 per map unit is inf per 10-unit cell: the export said ``curvature_limit: null``
+    (no limit) and the certificate "|curvature| <= inf proven"."""
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, max_curvature=1e308)
+                ).run_to_end()
+    assert r.feasible and r.curvature_limit == 1e308
+    assert "inf" not in r.certificate and "no finite curvature limit" in r.certificate

@@ -101,6 +101,11 @@ def _curvature_at(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
         return np.where(s2 > 0, cross / s2**1.5, np.inf)
 
 
+#: the reason when the limit is infinite (``--max-curvature 1e308`` on 10-unit cells): nothing
+#: to prove, and "|curvature| <= inf proven" said nothing
+NO_FINITE_LIMIT = "no finite curvature limit in cell units: any smooth curve keeps it"
+
+
 def certify_curvature(path: Path, limit: float, max_depth: int = 30,
                       unit: float = 1.0, first: int = 0) -> CurvatureCertificate:
     """Prove ``|kappa| <= limit`` on the whole path, or find where it fails.
@@ -116,6 +121,8 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         return CurvatureCertificate(False, float("inf"),
                                     f"the path turns {angle:.3g} degrees on the spot at the end "
                                     f"of segment {k + first}: unbounded curvature", k + first)
+    if limit == float("inf"):      # a limit beyond floating point in cell units
+        return CurvatureCertificate(True, float("inf"), NO_FINITE_LIMIT)
     worst = 0.0
     slack = 1.0 + 1e-9
     by_degree: dict[int, list[int]] = {}

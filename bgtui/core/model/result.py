@@ -19,7 +19,7 @@ import numpy as np
 from bgtui.core.curves import batch
 from bgtui.core.curves.bezier import Path
 from bgtui.core.geometry.obstacles import Obstacles
-from bgtui.core.model.config import PlanConfig
+from bgtui.core.model.config import CELL, PlanConfig
 from bgtui.core.model.problem import Problem
 from bgtui.core.records import Candidate, HistoryRow
 from bgtui.core.verdict import Verdict
@@ -140,7 +140,7 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
         control_points=np.asarray(points_cells) * cs, length=length,
         max_curvature=kmax / cs, collision_free=verdict.collision_free,
         curvature_ok=verdict.curvature_ok, certificate=verdict.reason,
-        curvature_limit=None if limit_cells is None else limit_cells / cs,
+        curvature_limit=_limit_in_map_units(limit_cells, cs, config),
         curvature_limit_source=limit_source,
         min_clearance=min(verdict.collision.min_clearance, float(clear.min())) * cs,
         mean_clearance=float(clear.mean()) * cs, smoothness=smoothness(xy) / cs / cs,
@@ -148,3 +148,15 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
         history=history, lower_bound=bound * cs, lower_bound_kind=bound_kind,
         lower_bound_exact=bound_exact, timings=timings, cancelled=cancelled,
         sample_arrays=scaled)
+
+
+def _limit_in_map_units(limit_cells: float | None, cs: float, config: PlanConfig
+                        ) -> float | None:
+    """The curvature limit in map units: the setting's own value where its cell-unit figure
+    overflowed (``--max-curvature 1e308`` on 10-unit cells is inf per cell), which would be
+    reported as no limit."""
+    if limit_cells is None:
+        return None
+    if math.isinf(limit_cells) and config.max_curvature not in (None, CELL):
+        return float(config.max_curvature)
+    return limit_cells / cs
