@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bgtui.core.algorithms import newton
+from bgtui.core.algorithms import newton, objective
 from bgtui.core.algorithms.layout import Layout
 from bgtui.core.algorithms.objective import Objective
 from bgtui.core.geometry.nearby import LocalDistance
@@ -246,3 +246,39 @@ def test_a_piece_subsets_gradient_is_the_sum_of_its_pieces(pieces):
     assert f == pytest.approx(sum(p[0] for p in parts), rel=1e-12)
     assert np.allclose(g, sum(p[1] for p in parts), rtol=1e-12, atol=1e-12)
     assert (obj.first is not None) == (pieces == list(range(pieces[0], pieces[-1] + 1)))
+
+
+@pytest.mark.parametrize("pieces", [None, np.arange(3, 37), np.r_[0:9, 20:30]])
+def test_an_objective_in_chunks_adds_up_to_the_whole(pieces, monkeypatch):
+    """A long curve's evaluation runs a chunk of pieces at a time, yielding between chunks
+    (at --samples 32 one evaluation took up to 1.3 s on a 128x128 maze, unstoppable): the
+    chunks' value is the whole one's exactly, their gradient and piece Hessians its own up to
+    rounding, and every chunk is a step."""
+    monkeypatch.setattr(objective, "CHUNK_SAMPLES", 40)         # 5 pieces of 8 samples
+    n = 40
+    q = _curve(n, 11, 1.5)
+    obj = Objective(n, LocalDistance(BLOCKED, 1.0, 1), np.linspace(0.2, 0.5, n - 3), 0.8, 8,
+                    pieces)
+    whole = Objective(n, LocalDistance(BLOCKED, 1.0, 1), np.linspace(0.2, 0.5, n - 3), 0.8, 8,
+                      pieces)
+    chunks = obj.chunks()
+    assert len(chunks) == -(-len(obj.pieces) // 5) > 1
+    assert np.array_equal(np.concatenate([c.pieces for c in chunks]), obj.pieces)
+    f, g, h = whole.value_grad_hess(q, 50.0, 7.0)
+    steps, (fc, gc, hc) = _count(obj.value_grad_hess_steps(q, 50.0, 7.0))
+    assert steps == len(chunks)
+    assert fc == pytest.approx(f, rel=1e-12) and f > whole.length(q)    # penalties included
+    assert np.allclose(gc, g, rtol=1e-12, atol=1e-12)
+    assert np.allclose(hc, h, rtol=1e-12, atol=1e-12)
+    steps, value = _count(obj.value_steps(q, 50.0, 7.0))
+    assert steps == len(chunks) and value == whole.value(q, 50.0, 7.0)
+
+
+def _count(gen):
+    steps = 0
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return steps, stop.value
+        steps += 1

@@ -25,6 +25,7 @@ import numpy as np
 
 from bgtui.core.algorithms.layout import Layout
 from bgtui.core.algorithms.objective import Objective
+from bgtui.core.steps import relay
 
 #: the distances along a heading's ray that its log variable can reach (Layout's bounds)
 _HANDLE = (1e-4, 100.0)
@@ -173,7 +174,7 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
         return q
     x = layout.pack(q)
     lam = LAMBDA0
-    f, g, h = obj.value_grad_hess(q, weight, kweight)
+    f, g, h = yield from relay(obj.value_grad_hess_steps(q, weight, kweight), 0)
     yield 0                                            # the set-up was a step's worth of work
     last = time.perf_counter()
     tries = 0
@@ -207,7 +208,7 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
             step[system.perm] = step_v
             xn = x + step
             qn = layout.unpack(xn)
-            fn = obj.value(qn, weight, kweight)
+            fn = yield from relay(obj.value_steps(qn, weight, kweight), tries)
             if fn < f:
                 moved = True
                 lam = max(lam / 3.0, LAMBDA0)
@@ -222,5 +223,6 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
         if time.perf_counter() - last >= tick:       # a long curve: report before the Hessian
             yield tries
             last = time.perf_counter()
-        f, g, h = obj.value_grad_hess(q, weight, kweight)
+        f, g, h = yield from relay(obj.value_grad_hess_steps(q, weight, kweight), tries)
+        last = time.perf_counter()
     return q

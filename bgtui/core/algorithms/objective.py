@@ -12,6 +12,7 @@ points), so value and gradient are exact and cheap; :func:`lbfgs` minimises it.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Generator
@@ -30,6 +31,11 @@ GL_NODES = 8
 #: trying: curvature above this share of its limit, distance within this of the clearance
 NEAR_LIMIT = 0.7
 NEAR_CLEARANCE = 0.05
+#: constraint samples a step of :meth:`Objective.value_steps` or
+#: :meth:`Objective.value_grad_hess_steps` evaluates, at most (whole pieces, at least one): on
+#: a 128x128 maze at ``--samples 32`` one evaluation with its Hessian took 0.2-1.3 s (2,231
+#: pieces of 64 samples; 355 of 192 in a repair), which escape and Ctrl+C waited for
+CHUNK_SAMPLES = 8192
 
 
 class Objective:
@@ -77,6 +83,58 @@ class Objective:
             self.pieces, np.arange(self.pieces[0], self.pieces[0] + k)) else None)
         self.wl = np.tile(gl_w / 2.0, k)
         self.nl, self.nc = GL_NODES, per_piece
+        self._chunks: list[Objective] | None = None
+
+    def chunks(self) -> list["Objective"]:
+        """This objective cut into consecutive runs of its pieces with at most
+        :data:`CHUNK_SAMPLES` constraint samples each (views of its arrays, nothing copied):
+        their values, gradients and piece Hessians add up to this one's."""
+        if self._chunks is None:
+            k = len(self.pieces)
+            run = max(1, CHUNK_SAMPLES // self.nc)
+            self._chunks = ([self] if k <= run else
+                            [self._view(lo, min(lo + run, k)) for lo in range(0, k, run)])
+        return self._chunks
+
+    def _view(self, lo: int, hi: int) -> "Objective":
+        part = copy.copy(self)
+        nl, nc = self.nl, self.nc
+        part.pieces = self.pieces[lo:hi]
+        part.w, part.wt, part.idx = self.w[lo:hi], self.wt[lo:hi], self.idx[lo:hi]
+        part.threshold = self.threshold[lo * nc : hi * nc]
+        if self.kvec is not None:
+            part.kvec = self.kvec[lo * nc : hi * nc]
+        part.wl = self.wl[lo * nl : hi * nl]
+        part.first = None if self.first is None else self.first + lo
+        part._chunks = [part]
+        return part
+
+    def value_steps(self, q: np.ndarray, weight: float, kweight: float
+                    ) -> Generator[None, None, float]:
+        """:meth:`value` a chunk at a time (see :meth:`chunks`), yielding between chunks."""
+        parts = self.chunks()
+        if len(parts) == 1:
+            return self.value(q, weight, kweight)
+        total = []
+        for part in parts:
+            total.append(part.piece_values(q, weight, kweight))
+            yield
+        return float(np.concatenate(total).sum())
+
+    def value_grad_hess_steps(self, q: np.ndarray, weight: float, kweight: float
+                              ) -> Generator[None, None, tuple[float, np.ndarray, np.ndarray]]:
+        """:meth:`value_grad_hess` a chunk at a time, yielding between chunks."""
+        parts = self.chunks()
+        if len(parts) == 1:
+            return self.value_grad_hess(q, weight, kweight)
+        f, g, hs = 0.0, np.zeros((self.n_ctrl, 2)), []
+        for part in parts:
+            fi, gi, hi = part._evaluate(q, weight, kweight, True)
+            f += fi
+            g += gi
+            hs.append(hi)
+            yield
+        return f, g, np.concatenate(hs)
 
     def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         y = self.w @ q[self.idx]  # (K, S, 2)

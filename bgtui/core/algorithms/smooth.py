@@ -104,7 +104,16 @@ class Family:
     bends -- straight legs between them are already where the optimum has them), and one
     objective over just the pieces those points bend. ``fixed_length`` is the rest."""
 
-    def __init__(self, ga: "SmoothGA", base: np.ndarray) -> None:
+    @classmethod
+    def grow(cls, ga: "SmoothGA", base: np.ndarray) -> Generator[Phase, None, "Family"]:
+        """The family of ``base``, yielding between its objectives (on a long curve with many
+        samples each takes a while: 0.33 s unstoppable on a 128x128 maze at --samples 32)."""
+        fam = cls.__new__(cls)
+        yield from fam._grow(ga, base)
+        return fam
+
+    def _grow(self, ga: "SmoothGA", base: np.ndarray) -> Generator[Phase, None, None]:
+        step = Phase("seed", "laying the initial control points")
         ctx = ga.ctx
         n = len(base)
         self.n = n
@@ -113,15 +122,18 @@ class Family:
                                 np.einsum("ij,ij->i", d[:-1], d[1:])))
         bends = np.flatnonzero(ang > 1e-3) + 1
         full = ga.objective(n, MARGINS[0], K_SHARE[1])
+        yield step
         bad = self._bad_pieces(full, base)
         self.bends_too_hard = full.kvec is not None and bool(
             (np.abs(sample_curvature(*full._parts(base)[3:])[0]) > full.kvec).any())
+        yield step
         free = near(np.concatenate([bends, bad, bad + 3, [1, n - 2]]), n, SPAN)
         if free.mean() > LOCAL_SHARE:
             free[:] = True
         self.layout = Layout(base, ctx.start_heading, ctx.goal_heading, free)
         self.pieces = pieces_moved_by(self.layout.free, n) if not free.all() else None
         self.obj = ga.objective(n, MARGINS[0], K_SHARE[1], self.pieces)
+        yield step
         if self.pieces is None:
             self.fixed_length = 0.0
         else:
@@ -179,18 +191,18 @@ class SmoothGA:
         fams: list[Family] = []
         if tight is not None:
             base = yield from self._polygon(np.array(tight.points), radius)
-            fams.append(Family(self, base))
+            fams.append((yield from Family.grow(self, base)))
         if self.kmax is not None and (not fams or fams[0].bends_too_hard):
             for r in (ctx.radius + 0.3, ctx.radius + 0.15):
                 wide = yield from self._conservative(r)
                 if wide is not None:
                     base = yield from self._polygon(np.array(wide.points), r)
-                    fams.append(Family(self, base))
+                    fams.append((yield from Family.grow(self, base)))
                     break
         bound = ctx.bound
         if tight is None or tight.length > 1.01 * bound.length + 2 * radius:
             base = yield from self._polygon(np.array(bound.points, dtype=float))
-            fams.append(Family(self, base))
+            fams.append((yield from Family.grow(self, base)))
         return fams
 
     def _conservative(self, radius: float) -> Generator[Phase, None, shortest.ShortestPath | None]:
