@@ -328,7 +328,7 @@ class SmoothGA:
         for gen in range(cfg.generations + 1):
             if gen > 0:
                 weight = min(weight * self.penalty_growth, MAX_WEIGHT)
-                children = []
+                children, child_scores = [], []
                 for _ in range(cfg.population):
                     a, b = _tournament(scores, rng, report), _tournament(scores, rng, report)
                     f, child = pop[a][0], pop[a][1].copy()
@@ -345,8 +345,11 @@ class SmoothGA:
                                                     f"{len(children) + 1}")
                     children.append((f, child))
                     yield Phase("GA", f"generation {gen}: child {len(children)}")
+                    # scoring is a step of its own: a long curve's four took 0.13 s
+                    child_scores.append(fam.score(child))
+                    yield Phase("GA", f"generation {gen}: child {len(children)}")
                 merged = pop + children
-                merged_scores = scores + [fams[f].score(q) for f, q in children]
+                merged_scores = scores + child_scores
                 order = sorted(range(len(merged)),
                                key=lambda i: _rank_key(merged_scores[i], report))
                 pop = [merged[i] for i in order[: cfg.population]]
