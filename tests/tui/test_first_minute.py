@@ -54,6 +54,20 @@ class TestReadyOnOpen:
             assert app.main.editor.doc.start is None
             assert status_text(app) == "ready: s start, g goal, r run; ? help"
 
+    async def test_the_ready_line_follows_the_query(self, paper_copy):
+        """With both ends placed it says r plans (it kept asking for s and g); with one taken
+        back by undo it asks again."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("s")
+            assert status_text(app) == "ready: s start, g goal, r run; ? help"
+            app.main.grid_view.move_cursor(15, 15)
+            await pilot.press("g")
+            assert status_text(app) == "ready: r plans; ? help"
+            await pilot.press("u")
+            assert app.main.editor.doc.goal is None
+            assert status_text(app) == "ready: s start, g goal, r run; ? help"
+
 
 class TestQueriesOnAMovingAIMap:
     async def test_setting_start_and_goal_asks_no_save_question(self, paper_copy):

@@ -50,6 +50,8 @@ class EditActions:
         if (doc.start, doc.goal) != query_before:
             self._sync_headings()          # a heading typed before its end was placed
             self.remember_query()
+            if self.status.run_text.startswith("ready:"):   # what r needs has changed
+                self.status.set_run(self._ready_text())
         self._update_title()
         self._show_cursor()
         self._restale()            # (an undo back to the planned map makes it fresh again)
