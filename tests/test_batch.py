@@ -125,6 +125,26 @@ def test_out_onto_a_fifo_is_refused_without_blocking(tmp_path):
     assert (tmp_path / "p.json").is_fifo()
 
 
+@pytest.mark.parametrize("stream", ["stdout", "stderr"])
+def test_out_onto_the_file_a_standard_stream_goes_to_is_refused(tmp_path, stream):
+    """``--out /dev/stderr 2>>log.txt``: /dev/stderr is the regular file log.txt, and the
+    rename replaced it, with what was in it and the batch's own lines."""
+    log = tmp_path / "log.txt"
+    log.write_text("important\n")
+    with open(log, "a") as sink:
+        other = {"stderr": subprocess.PIPE} if stream == "stdout" else {"stdout": subprocess.PIPE}
+        p = bgtui("--batch", PAPER, *QUERY, *FAST, "--out", f"/dev/{stream}",
+                  capture_output=False, **{stream: sink}, **other)
+    assert p.returncode == Exit.OUTPUT
+    text = log.read_text()
+    assert text.startswith("important\n") and "{" not in text
+    if stream == "stderr":
+        assert one_line(text.split("\n", 1)[1]) == (
+            "bgtui: error: /dev/stderr: --out is the file standard error goes to; replacing it "
+            "would lose what bgtui writes there: give a file name")
+    assert leftovers(tmp_path) == []
+
+
 def test_a_repeated_query_keeps_both_exports(tmp_path, capsys):
     scen = tmp_path / "twice.scen"
     scen.write_text("version 1\n" + "0\tm\t16\t16\t0\t15\t15\t15\t1\n" * 2)

@@ -12,7 +12,9 @@ The rename must never replace something that is not a regular file:
 * a symbolic link is followed: the file it points to is replaced and the link stays;
 * a character device (``/dev/null``, a terminal) is written into directly, as ``>`` would;
 * any other existing non-regular target (a FIFO, a socket, a block device, a directory) is
-  refused with :class:`NotRegularFileError` before anything is written.
+  refused with :class:`NotRegularFileError` before anything is written, and so is the regular
+  file one of the process's standard streams is open on (``/dev/stdout`` redirected to a
+  file: replacing it would lose what was written there).
 
 The new file keeps the permission bits of the file it replaces, or gets ``0o644`` when there was
 none (a temporary file is created ``0o600``, which would be surprising for a saved map).
@@ -48,10 +50,31 @@ def target_kind(path: str | os.PathLike[str]) -> str:
     except OSError:
         return "new"  # an unreachable parent: the write itself reports it
     if stat.S_ISREG(mode):
-        return "file"
+        return _standard_stream(path) or "file"
     if stat.S_ISCHR(mode):
         return "device"
     return file_kind(mode)
+
+
+_STREAMS = ((0, "standard input"), (1, "standard output"), (2, "standard error"))
+
+
+def _standard_stream(path: str | os.PathLike[str]) -> str | None:
+    """'this process's standard output' (input, error) when ``path`` is the regular file that
+    stream is open on (``--out /dev/stdout >log.txt``): the rename would replace the file the
+    stream writes to, and everything the process wrote there would be lost with it."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    for fd, name in _STREAMS:
+        try:
+            stream = os.fstat(fd)
+        except OSError:
+            continue
+        if (stream.st_dev, stream.st_ino) == (info.st_dev, info.st_ino):
+            return f"this process's {name}"
+    return None
 
 
 def write_target(path: str | os.PathLike[str]) -> Path:
@@ -80,6 +103,9 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         with open(path, "wb") as device:
             device.write(data)
         return
+    if kind.startswith("this process's"):
+        raise NotRegularFileError(errno.EINVAL, f"it is the file {kind} goes to; refusing "
+                                                f"to replace it")
     if kind not in ("new", "file"):
         raise NotRegularFileError(errno.EINVAL, f"it is {kind}, not a regular file; "
                                                 f"refusing to replace it")

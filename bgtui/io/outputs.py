@@ -239,6 +239,9 @@ def _check_file(output: Output, checked_parent: bool) -> None:
     kind = target_kind(output.path)
     if kind == "a directory":
         raise OutputError(f"{output.path}: {output.role} is a folder; give a file name")
+    if kind.startswith("this process's"):
+        raise OutputError(f"{output.path}: {output.role} is the file {kind[15:]} goes to; "
+                          f"replacing it would lose what bgtui writes there: give a file name")
     if kind not in ("new", "file", "device"):
         raise OutputError(f"{output.path}: {output.role} is {kind}, not a regular file; bgtui "
                           f"writes regular files and character devices such as /dev/null only")
