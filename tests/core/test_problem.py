@@ -6,6 +6,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from bgtui.core.engine import Planner
+from bgtui.core.model.config import PlanConfig
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem, heading_radians
 
@@ -23,6 +25,22 @@ def test_occupied_start_goal_and_same_cell_are_refused():
         Problem(WALLED, (0, 0), (2, 1)).validate()
     with pytest.raises(PlanError, match="same cell"):
         Problem(WALLED, (0, 0), (0, 0)).validate()
+
+
+@pytest.mark.parametrize("gap", [1e-12, 1e-8, 9e-6])
+def test_points_a_millionth_of_a_cell_apart_are_one_point(gap):
+    """@5,5 to @5.00000001,5 on 10-unit cells was an internal error (an empty seed), and
+    1e-7 apart "NOT feasible" for a straight line, its curvature all rounding."""
+    with pytest.raises(PlanError, match=r"apart, closer than 1e-05 \(a millionth of a cell\)"):
+        Problem(WALLED, (0, 0), (0, 0), start_point=(5.0, 5.0),
+                goal_point=(5.0 + gap, 5.0)).validate()
+
+
+def test_points_further_apart_are_planned_as_a_straight_line():
+    prob = Problem(WALLED, (0, 0), (0, 0), start_point=(5.0, 5.0), goal_point=(5.0 + 1.1e-5, 5.0))
+    prob.validate()
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0)).run_to_end()
+    assert r.feasible and r.length == pytest.approx(1.1e-5, rel=1e-6)
 
 
 def test_outside_the_map_is_refused():

@@ -30,6 +30,12 @@ def heading_radians(degrees: float) -> float:
     return math.radians(math.fmod(degrees, 360.0))
 
 
+#: start and goal closer than this (cells) are one point: a curve that short is below what
+#: floating point resolves on a map (1e-8 of a cell apart: an internal error; 1e-7 of one:
+#: "NOT feasible" for a straight line, its curvature all rounding)
+SAME_POINT = 1e-6
+
+
 @dataclass(frozen=True)
 class Problem:
     """``start``/``goal`` are (col, row) cells. ``start_point``/``goal_point``, when given, are
@@ -65,6 +71,11 @@ class Problem:
         if np.array_equal(self.start_xy, self.goal_xy):
             raise PlanError("start and goal are the same cell" if self.start_point is None
                             and self.goal_point is None else "start and goal are the same point")
+        apart = float(np.hypot(*(self.goal_xy - self.start_xy))) / g.cell_size
+        if apart < SAME_POINT:
+            raise PlanError(f"start and goal are {apart * g.cell_size:.3g} apart, closer than "
+                            f"{SAME_POINT * g.cell_size:g} (a millionth of a cell): the same "
+                            f"point for planning")
 
     @property
     def start_xy(self) -> np.ndarray:
