@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from html import escape
@@ -135,11 +136,11 @@ def plan_svg_from(grid: Any, start: tuple[int, int] | None = None,
     total_w = map_w + 2 * MARGIN_PX
     total_h = top + map_h + MARGIN_PX + (22.0 if caption is not None else 0.0)
     out: list[str] = [_svg_open(total_w, total_h)]
-    out.append(f"<title>{escape(title if title is not None else grid_label(grid))}</title>")
+    out.append(f"<title>{_xml(title if title is not None else grid_label(grid))}</title>")
     out.append(f'<rect width="{_fmt(total_w)}" height="{_fmt(total_h)}" fill="#fff"/>')
     if title is not None:
         out.append(f'<text x="{_fmt(total_w / 2)}" y="{_fmt(MARGIN_PX + 14)}" '
-                   f'text-anchor="middle" font-size="15" {FONT}>{escape(title)}</text>')
+                   f'text-anchor="middle" font-size="15" {FONT}>{_xml(title)}</text>')
     out.append(f'<g class="workspace" transform="translate({_fmt(MARGIN_PX)} {_fmt(top)}) '
                f'scale({k:.6g})">')
     out.append(f'<rect class="map" x="0" y="0" width="{f(ext_x)}" height="{f(ext_y)}" '
@@ -215,7 +216,7 @@ def plan_svg_from(grid: Any, start: tuple[int, int] | None = None,
     if caption is not None:
         out.append(f'<text class="caption" x="{_fmt(MARGIN_PX)}" '
                    f'y="{_fmt(top + map_h + MARGIN_PX + 12)}" font-size="13" {FONT}>'
-                   f'{escape(caption)}</text>')
+                   f'{_xml(caption)}</text>')
     out.append("</svg>\n")
     return "\n".join(out)
 
@@ -439,11 +440,11 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
         return top + (y1 - v) / (y1 - y0) * ph
 
     out = [_svg_open(width, height)]
-    out.append(f"<title>{escape(title or y_label)}</title>")
+    out.append(f"<title>{_xml(title or y_label)}</title>")
     out.append(f'<rect width="{_fmt(width)}" height="{_fmt(height)}" fill="#fff"/>')
     if title:
         out.append(f'<text class="title" x="{_fmt(left + pw / 2)}" y="20" text-anchor="middle" '
-                   f'font-size="15" {FONT}>{escape(title)}</text>')
+                   f'font-size="15" {FONT}>{_xml(title)}</text>')
     # grid lines and ticks
     grid = [f"M{_fmt(sx(t))} {_fmt(top)}V{_fmt(top + ph)}" for t in xticks]
     grid += [f"M{_fmt(left)} {_fmt(sy(t))}H{_fmt(left + pw)}" for t in yticks]
@@ -464,12 +465,12 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
                f'height="{_fmt(ph)}" fill="none" stroke="#000" stroke-width="1"/>')
     if x_label:
         out.append(f'<text class="x-label" x="{_fmt(left + pw / 2)}" y="{_fmt(height - 10)}" '
-                   f'text-anchor="middle" font-size="13" {FONT}>{escape(x_label)}</text>')
+                   f'text-anchor="middle" font-size="13" {FONT}>{_xml(x_label)}</text>')
     if y_label:
         cx, cy = 18.0, top + ph / 2
         out.append(f'<text class="y-label" x="{_fmt(cx)}" y="{_fmt(cy)}" text-anchor="middle" '
                    f'transform="rotate(-90 {_fmt(cx)} {_fmt(cy)})" font-size="13" {FONT}>'
-                   f"{escape(y_label)}</text>")
+                   f"{_xml(y_label)}</text>")
 
     for g in guides:
         if not math.isfinite(g.value):
@@ -484,7 +485,7 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
                    f'stroke-dasharray="{g.dash}"/>')
         if g.label:
             out.append(f'<text x="{_fmt(lx)}" y="{_fmt(ly)}" text-anchor="{anchor}" '
-                       f'font-size="11" fill="{g.color}" {FONT}>{escape(g.label)}</text>')
+                       f'font-size="11" fill="{g.color}" {FONT}>{_xml(g.label)}</text>')
 
     if not all(s.bound for s in series):
         out.append(f'<clipPath id="{CLIP_ID}"><rect x="{_fmt(left)}" y="{_fmt(top)}" '
@@ -533,7 +534,7 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
             ly = my - 10 if my > top + 20 else my + 18
             out.append(f'<text class="marker-label" x="{_fmt(mx + dx)}" y="{_fmt(ly)}" '
                        f'text-anchor="{anchor}" font-size="11" fill="{m.color}" {FONT}>'
-                       f"{escape(m.label)}</text>")
+                       f"{_xml(m.label)}</text>")
 
     labelled = [s for s in series if s.label]
     if labelled:
@@ -546,7 +547,7 @@ def line_chart(series: Sequence[Series], *, title: str = "", x_label: str = "",
                        + (f' stroke-opacity="{_fmt(s.opacity)}"' if s.opacity < 1 else "")
                        + (f' stroke-dasharray="{s.dash}"' if s.dash else "") + "/>")
             out.append(f'<text x="{_fmt(lx + 28)}" y="{_fmt(ly)}" dy="0.35em">'
-                       f"{escape(s.label)}</text>")
+                       f"{_xml(s.label)}</text>")
         out.append("</g>")
     if not has_data:
         out.append(f'<text x="{_fmt(left + pw / 2)}" y="{_fmt(top + ph / 2)}" '
@@ -642,6 +643,18 @@ def _curvature_limit(result: Any) -> float | None:
         return config.curvature_limit(result.problem.grid.cell_size)
     limit = getattr(config, "max_curvature", None)
     return None if limit is None else float(limit)
+
+
+#: what XML 1.0 may not contain, even escaped: control characters other than tab and the line
+#: ends, lone surrogates (a file name that is not UTF-8 decodes to them) and U+FFFE/U+FFFF
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _xml(text: str) -> str:
+    """``text`` as SVG character data: escaped, and each character XML cannot hold shown as
+    U+FFFD (a map named with a control character gave an SVG no XML parser would read, one
+    named with a byte that is not UTF-8 an internal error)."""
+    return escape(_NOT_XML.sub("\ufffd", text))
 
 
 def _svg_open(width: float, height: float) -> str:

@@ -231,6 +231,19 @@ def test_titles_and_captions_are_escaped():
     assert root.find("s:title", NS).text == "a < b & \"c\""
 
 
+@pytest.mark.parametrize("name", ["ctl\x01x", "a\x00b", "bad\udcff", "lone\ud800", "\ufffe"])
+def test_characters_xml_cannot_hold_are_replaced(name, tmp_path):
+    """A map named with a control character wrote an SVG no XML parser reads; one whose name
+    had a byte that is not UTF-8 (a lone surrogate) was an internal error on writing."""
+    grid = Grid.empty(2, 2, name=name)
+    text = svg.plan_svg_from(grid, caption=name)
+    svg.write_svg(text, tmp_path / "m.svg")
+    root = parse((tmp_path / "m.svg").read_bytes().decode("utf-8"))
+    shown = "".join("\ufffd" if c in "\x00\x01\udcff\ud800\ufffe" else c for c in name)
+    assert root.find("s:title", NS).text == f"{shown} (2x2, cell 10)"
+    assert root.find(".//s:text[@class='caption']", NS).text == shown
+
+
 # -- charts -----------------------------------------------------------------------------------
 def test_nice_ticks_use_1_2_5_steps_and_cover_the_range():
     for lo, hi in ((0, 1), (0.013, 0.087), (-3.2, 47), (120, 9876), (-1e-5, 2e-5), (0.1, 0.3)):
