@@ -24,7 +24,7 @@ from typing import Any, Sequence
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
 from bgtui.exits import CliError, Exit, OneLineParser
-from bgtui.core.model.problem import Problem
+from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
 
@@ -158,6 +158,14 @@ def main(argv: Sequence[str]) -> int:
                                    f"got {args.seeds}")
     if not (math.isfinite(args.kmax) and args.kmax > 0):
         raise CliError(Exit.USAGE, f"--max-curvature must be a number > 0, got {args.kmax!r}")
+
+    try:        # a limit no robot turns with fails every bgtui row: say so before any runs
+        grid = load_map(path_of("paper_fig2.map"))
+        Planner(Problem(grid, grid.cell(0), grid.cell(15)),
+                PlanConfig.for_algorithm("bgtui", max_curvature=args.kmax)
+                ).check_turning_radius()
+    except PlanError as exc:
+        raise CliError(Exit.USAGE, f"--max-curvature {args.kmax:g}: {exc}") from None
 
     def progress(msg: str) -> None:
         print(f"\r{msg:60s}", end="", file=sys.stderr, flush=True)

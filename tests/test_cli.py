@@ -275,6 +275,9 @@ def test_help_documents_exit_codes_and_signals():
     (["--seeds", "0"], "--seeds must be an integer in 1..1000, got 0"),
     (["--seeds", "1000000"], "--seeds must be an integer in 1..1000, got 1000000"),
     (["--max-curvature", "-1"], "--max-curvature must be a number > 0, got -1.0"),
+    # before any row runs (it was an internal error after the paper GA's rows)
+    (["--max-curvature", "1e-6"], "--max-curvature 1e-06: a turning radius of 1e+06 is more "
+                                  "than 1000 times the map's diagonal"),
     (["--bogus"], "unrecognized arguments: --bogus"),
 ])
 def test_reproduce_errors_are_one_line(capsys, argv, words):

@@ -103,7 +103,7 @@ class Planner:
             return None
         return 1.0 if cfg.max_curvature == CELL else float(cfg.max_curvature) * self.cs
 
-    def _can_turn(self) -> None:
+    def check_turning_radius(self) -> None:
         """PlanError if the turning radius the settings ask for is over :data:`STRAIGHT_ONLY`
         map diagonals: inside the map such a robot turns by less than a thousandth of a radian
         (a curve of curvature <= 1/rho that stays in a map of diagonal D is at most ~D long),
@@ -227,7 +227,7 @@ class Planner:
         radius = cfg.clearance / cs
         for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):
             yield self._progress(f"checking {step}")
-        self._can_turn()
+        self.check_turning_radius()
         for what in self._headings_possible(ws, start, goal, radius):
             yield self._progress(f"checking the {what}'s heading")
         # the lower bound for the query actually asked
