@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 
@@ -59,9 +60,18 @@ class ScenQuery:
     optimal: float
 
 
+def _lines(text: str) -> list[str]:
+    """Lines ended by LF, CRLF or a lone CR (old Mac files: one line, 'expected type octile',
+    though the file began with it)."""
+    return _LINE_END.split(text)
+
+
+_LINE_END = re.compile("\r\n|\r|\n")
+
+
 def read_movingai(text: str, name: str = "", warnings: list[str] | None = None) -> Grid:
     """Parse a MovingAI grid map (see the module docstring); notes go to ``warnings``."""
-    lines = [line.rstrip("\r") for line in text.split("\n")]
+    lines = _lines(text)
     if lines[-1] == "":
         lines.pop()  # the end of the last line, not an empty line
 
@@ -120,7 +130,7 @@ def read_scen(text: str) -> list[ScenQuery]:
     """Parse a MovingAI scenario file (see the module docstring)."""
     queries: list[ScenQuery] = []
     seen_version = False
-    for number, raw in enumerate(text.split("\n"), start=1):
+    for number, raw in enumerate(_lines(text), start=1):
         line = raw.strip()
         if not line:
             continue
@@ -151,6 +161,8 @@ def read_scen(text: str) -> list[ScenQuery]:
         optimal = float(fields[8])
         if not math.isfinite(optimal):
             raise MapError(f"line {number}: optimal length must be finite, got {fields[8]!r}")
+        if "\0" in fields[1]:             # no file has it in its name
+            raise MapError(f"line {number}: the map name has a NUL character")
         queries.append(ScenQuery(bucket, fields[1], width, height, ends[0], ends[1], optimal))
     if not seen_version:
         raise MapError("line 1: expected 'version N'")

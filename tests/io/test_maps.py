@@ -99,6 +99,14 @@ def test_movingai_crlf_and_no_trailing_newline():
     assert g.to_rows() == [".@", ".."]
 
 
+def test_movingai_and_scen_lines_may_end_in_a_lone_cr():
+    """Old Mac line ends: the whole file was one line ("line 1: expected 'type octile'")."""
+    g = read_movingai("type octile\rheight 2\rwidth 2\rmap\r.@\r..\r")
+    assert g.to_rows() == [".@", ".."]
+    assert read_scen("version 1\r0\tm\t4\t3\t0\t0\t3\t2\t1\r") == read_scen(
+        "version 1\n0\tm\t4\t3\t0\t0\t3\t2\t1\n")
+
+
 def test_write_movingai_text():
     g = Grid.from_rows(["..@", "@.."])
     assert write_movingai(g) == "type octile\nheight 2\nwidth 3\nmap\n..@\n@..\n"
@@ -179,6 +187,8 @@ def test_scen_hand_checked_y_flip(tmp_path):
     ("version 1\n0\tm\t4\t3\t4\t0\t3\t2\t1\n", "line 2: start (4, 0) is outside the 4x3 map"),
     ("version 1\n\n0\tm\t4\t3\t0\t0\t3\t2\tnan\n", "line 3: optimal length must be a number"),
     ("version 1\n0\tm\t0\t3\t0\t0\t0\t2\t1\n", "line 2: map size 0x3 must be at least 1x1"),
+    # (an internal error when the suite looked the map up)
+    ("version 1\n0\te\x00.map\t4\t3\t0\t0\t3\t2\t1\n", "line 2: the map name has a NUL"),
 ])
 def test_scen_errors(text, message):
     with pytest.raises(MapError) as err:
