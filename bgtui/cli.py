@@ -18,7 +18,7 @@ import re
 import shlex
 import sys
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 from bgtui import __version__
 from bgtui.exits import CliError, Exit, OneLineParser
@@ -207,11 +207,41 @@ def _curvature(text: str) -> float | str:
     return _float("--max-curvature")(text)
 
 
+class _Diagnostics:
+    """Standard error for messages: a write it cannot take (``2>/dev/full``, a closed pipe)
+    is dropped and the rest go to /dev/null, so that the exit code stays the outcome's (a
+    plan written, a query impossible), not 1 for an OSError while saying so."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError:
+            self._lose()
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError:
+            self._lose()
+
+    def _lose(self) -> None:
+        self._stream = open(os.devnull, "w")
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run bgtui with ``argv`` (default: the process's arguments); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if sys.stderr is None:  # started with stderr closed: messages must not land on stdout
         sys.stderr = open(os.devnull, "w")
+    elif not isinstance(sys.stderr, _Diagnostics):
+        sys.stderr = _Diagnostics(sys.stderr)
     from bgtui.signals import Terminated, like_ctrl_c
 
     try:

@@ -145,6 +145,19 @@ def test_out_onto_the_file_a_standard_stream_goes_to_is_refused(tmp_path, stream
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.parametrize("goal, code", [("15", Exit.OK), ("999", Exit.QUERY)])
+def test_a_stderr_that_takes_nothing_leaves_the_exit_code_the_outcomes(tmp_path, goal, code):
+    """``2>/dev/full``: the summary line's OSError made every batch exit 1, a written plan and
+    an impossible query alike."""
+    with open("/dev/full", "w") as full:
+        p = bgtui("--batch", PAPER, "--start", "0", "--goal", goal, *FAST, "--out",
+                  tmp_path / "p.json", capture_output=False, stdout=subprocess.PIPE, stderr=full)
+    assert p.returncode == code
+    assert (tmp_path / "p.json").exists() == (code == Exit.OK)
+    if code == Exit.OK:
+        assert json.loads(p.stdout)["out"] == str(tmp_path / "p.json")
+
+
 def test_a_repeated_query_keeps_both_exports(tmp_path, capsys):
     scen = tmp_path / "twice.scen"
     scen.write_text("version 1\n" + "0\tm\t16\t16\t0\t15\t15\t15\t1\n" * 2)
