@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import re
 from enum import IntEnum
+from typing import Any
 
 __all__ = ["CliError", "Exit", "OneLineParser"]
 
@@ -38,8 +39,20 @@ class CliError(Exception):
         self.code = code
 
 
+_NEGATIVE = re.compile(r"^-(?:\.?\d|inf|nan)", re.IGNORECASE)
+
+
 class OneLineParser(argparse.ArgumentParser):
-    """An argparse parser whose errors are one line (a CliError), not usage + error."""
+    """An argparse parser whose errors are one line (a CliError), not usage + error.
+
+    A value that starts like a negative number (``-1e1``, ``-1e-3``, ``-inf``) is a value,
+    not an option: argparse's own test takes only ``-N`` and ``-N.N`` (before Python 3.12),
+    and ``--start-heading -1e1`` failed as "expected one argument"."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE
+
 
     def error(self, message: str) -> None:  # type: ignore[override]
         # "argument --seed: --seed must be ..." says the option twice

@@ -62,6 +62,14 @@ def test_runs_give_one_export_per_seed_and_a_summary(tmp_path, capsys):
     assert s["length_best"] == min(x["length"] for x in lines[:3])
 
 
+def test_a_negative_value_in_exponent_notation_is_taken(tmp_path, capsys):
+    code, stdout, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                          "--start-heading", "-1e1", *FAST, "--out", str(tmp_path / "h.json"))
+    assert code == Exit.OK
+    heading = json.loads((tmp_path / "h.json").read_text())["start"]["heading"]   # radians
+    assert heading == pytest.approx(-10.0 * 3.141592653589793 / 180.0, rel=1e-12)
+
+
 def test_scen_file_plans_every_query(tmp_path, capsys):
     scen = tmp_path / "q.scen"
     # y counts from the top: (0, 15) is cell 0, (15, 0) is cell 255
@@ -89,6 +97,11 @@ def test_scen_file_plans_every_query(tmp_path, capsys):
      "--mutation"),
     (["--batch", PAPER, "--goal", "15"], Exit.USAGE, "--start"),
     (["--bogus"], Exit.USAGE, "--bogus"),
+    # a value in exponent notation is a value, not an option ("expected one argument")
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--clearance", "-1e-3"], Exit.USAGE,
+     "--clearance must be a number >= 0, got -0.001"),
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--clearance", "-inf"], Exit.USAGE,
+     "--clearance must be a number, got '-inf'"),
 ])
 def test_bad_input_is_one_line_and_a_nonzero_exit(tmp_path, capsys, argv, code, words):
     out = tmp_path / "never.json"
