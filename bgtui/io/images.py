@@ -73,8 +73,11 @@ def read_pgm(data: bytes) -> tuple[np.ndarray, int]:
         start = pos
         while pos < len(data) and 0x30 <= data[pos] <= 0x39:
             pos += 1
-        if pos == start or pos - start > 9:
+        if pos == start:
             raise MapError(f"bad PGM header: {what} is not a number")
+        if pos - start > 9:
+            raise MapError(f"bad PGM header: {what} {data[start:pos].decode()} is too large "
+                           f"(more than 9 digits)")
         fields.append(int(data[start:pos]))
     width, height, maxval = fields
     if width < 1 or height < 1:

@@ -39,6 +39,7 @@ def png_header_only(width: int, height: int) -> bytes:
     (b"P5\n2 2\n65535\n\x00\x00\x00\x00\x00\x00\x00", "truncated PGM: 7 bytes"),
     (b"P2\n2 2\n255\n1 2 3", "truncated PGM: 3 pixel values, expected 4"),
     (b"P5\n2 x\n255\n", "bad PGM header: height is not a number"),
+    (b"P5\n1000000000 1000000000\n255\n", "bad PGM header: width 1000000000 is too large"),
     (b"P5\n2 2\n0\n\x00", "bad PGM header: maxval 0"),
     (b"P5\n0 2\n255\n", "bad PGM header: image size 0x2"),
     (b"P5\n2 2\n255", "bad PGM header: expected whitespace after maxval"),
