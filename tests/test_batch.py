@@ -287,13 +287,16 @@ def test_a_signal_during_the_export_write_removes_the_temp_file(tmp_path, capsys
     (lambda d: (d / "m.map").symlink_to("/dev/zero") or d / "m.map",
      "it is a character device"),
     (lambda d: Path("/dev/zero"), "it is a character device"),
-    (lambda d: (d / "m.map").mkdir() or d / "m.map", "it is a directory"),
+    # (with --start and --goal: a folder of maps goes with its .scen files, which it says)
+    (lambda d: (d / "m.map").mkdir() or d / "m.map", "is a folder; a folder of maps is planned "
+                                                     "from its .scen files"),
 ])
 def test_a_map_that_is_not_a_regular_file_is_refused_without_hanging(tmp_path, make, what):
     path = make(tmp_path)
     p = bgtui("--batch", path, *QUERY, *FAST, "--out", tmp_path / "p.json", timeout=20)
     assert p.returncode == Exit.INPUT
-    assert one_line(p.stderr).startswith(f"bgtui: error: {path}: cannot read: {what}")
+    assert one_line(p.stderr).startswith(f"bgtui: error: {path}: " + (
+        what if what.startswith("is a folder") else f"cannot read: {what}"))
 
 
 def test_a_fifo_scenario_is_refused_without_hanging(tmp_path):

@@ -159,6 +159,10 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
         raise CliError(Exit.USAGE, f"--seed {seed} with --runs {args.runs} needs seeds up to "
                                    f"{seed + args.runs - 1}, above the largest, {SEED_MAX}")
     configs = [_config(args, s) for s in range(seed, seed + args.runs)]
+    if os.path.isdir(args.map):
+        raise CliError(Exit.INPUT, f"{args.map}: is a folder; a folder of maps is planned "
+                                   f"from its .scen files (bgtui --batch FOLDER --out FOLDER/, "
+                                   f"without --start and --goal)")
     doc = load_map(args.map)
     grid = doc.grid
     heads = [None if h is None else heading_radians(h)
