@@ -31,6 +31,7 @@ import asyncio
 import contextlib
 import errno
 import ipaddress
+import logging
 import re
 import signal
 import socket
@@ -38,6 +39,7 @@ import sys
 from urllib.parse import urlsplit
 
 from aiohttp import web
+from aiohttp.http_exceptions import BadHttpMessage
 from aiohttp.web_runner import GracefulExit
 from rich.console import Console
 from textual_serve.app_service import AppService
@@ -53,6 +55,19 @@ _SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP
                  if hasattr(signal, name))
 
 
+def _one_line_for_bad_requests(record: logging.LogRecord) -> bool:
+    """A log record of aiohttp's about a request it could not parse, without its traceback."""
+    exc = record.exc_info[1] if record.exc_info else None
+    if isinstance(exc, BadHttpMessage):
+        reason = getattr(exc, "message", "") or type(exc).__name__
+        # (not the request's bytes, which aiohttp's reason goes on to quote)
+        reason = re.sub(r":\s*(bytearray\()?b['\"].*$", "", " ".join(str(reason).split()))[:200]
+        record.msg, record.args = "refused a malformed request (400): %s", (reason,)
+        record.exc_info, record.exc_text = None, None
+        record.levelno, record.levelname = logging.WARNING, "WARNING"
+    return True
+
+
 class AppServer(Server):
     """Serve ``command`` (a shell command line) on ``host``:``port`` until a signal stops it."""
 
@@ -63,6 +78,13 @@ class AppServer(Server):
         self.signum: int | None = None
         self._sessions: dict[AppService, web.WebSocketResponse] = {}
         self.names = {"localhost", socket.gethostname().lower(), host.lower().strip("[]")}
+
+    def initialize_logging(self) -> None:
+        """textual-serve's logging, and aiohttp's word on a malformed request (a 100 kB URL,
+        a header too long: answered 400) is one line: it logged a Rich traceback of ~60
+        lines with its local variables, the request's bytes among them."""
+        super().initialize_logging()
+        logging.getLogger("aiohttp.server").addFilter(_one_line_for_bad_requests)
 
     def run(self) -> None:
         """Serve until Ctrl+C (raises KeyboardInterrupt), SIGTERM or SIGHUP (raises

@@ -188,6 +188,23 @@ def test_an_app_that_cannot_start_ends_its_session(tmp_path):
         assert (tmp_path / "serve.out").read_text() == ""
 
 
+def test_a_malformed_request_is_one_log_line_and_the_server_goes_on(tmp_path):
+    """A 100 kB URL is answered 400, and the server's log says so in one line: it was a Rich
+    traceback of ~60 lines with its local variables, the request's bytes among them."""
+    with serving(tmp_path) as (proc, port, _):
+        with socket.create_connection(("127.0.0.1", port), 5) as sock:
+            sock.sendall(b"GET /" + b"a" * 100_000 + b" HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            assert sock.recv(64).split(b" ")[1] == b"400"
+        with socket.create_connection(("127.0.0.1", port), 5) as sock:
+            sock.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+            assert sock.recv(64).split(b" ")[1] == b"200"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(15) == 128 + signal.SIGTERM
+    log = (tmp_path / "serve.err").read_text()
+    assert "Traceback" not in log and "aaaaaaaa" not in log
+    assert " ".join(log.split()).count("refused a malformed request (400): Got more than") == 1
+
+
 def test_ctrl_c_stops_the_server_with_130(tmp_path):
     with serving(tmp_path) as (proc, _, _):
         proc.send_signal(signal.SIGINT)
