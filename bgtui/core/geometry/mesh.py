@@ -20,24 +20,63 @@ where the free space on either side is not joined through the vertex.
 
 from __future__ import annotations
 
+from array import array
 from bisect import bisect_right
-from collections import deque
 from collections.abc import Generator
 from dataclasses import dataclass
 
 import numpy as np
 
 
+class Edges:
+    """The crossable edges of one side of every rectangle: ``edges[k]`` is rectangle k's list
+    of ``(i_from, i_to, neighbour)``, sorted by x. Kept as flat machine integers (CSR), not a
+    list of tuples per rectangle: on a 1000 x 1000 grid of one-cell pillars (250,000
+    rectangles, 500,000 edges) the tuples took ~200 MB of the mesh's 266."""
+
+    __slots__ = ("_ptr", "_a", "_b", "_nb")
+
+    def __init__(self, owner: np.ndarray, a: np.ndarray, b: np.ndarray, nb: np.ndarray,
+                 count: int) -> None:
+        order = np.lexsort((nb, b, a, owner))
+        self._ptr = _ints(np.r_[0, np.cumsum(np.bincount(owner, minlength=count))])
+        self._a, self._b, self._nb = _ints(a[order]), _ints(b[order]), _ints(nb[order])
+
+    def __getitem__(self, k: int) -> list[tuple[int, int, int]]:
+        lo, hi = self._ptr[k], self._ptr[k + 1]
+        return list(zip(self._a[lo:hi], self._b[lo:hi], self._nb[lo:hi]))
+
+    def __len__(self) -> int:
+        return len(self._ptr) - 1
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Edges) and all(
+            getattr(self, n) == getattr(other, n) for n in self.__slots__)
+
+    def pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every edge as (rectangle, neighbour), numpy arrays."""
+        ptr = np.frombuffer(self._ptr, dtype=np.int32)
+        owner = np.repeat(np.arange(len(ptr) - 1), np.diff(ptr))
+        return owner, np.frombuffer(self._nb, dtype=np.int32)
+
+
+def _ints(values: np.ndarray) -> array:
+    """``values`` as a flat array of C ints (item access gives Python ints, as a list's)."""
+    out = array("i")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.int32).tobytes())
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class RectMesh:
     xs: list[float]
     ys: list[float]
-    x0: list[int]
-    x1: list[int]
-    y0: list[int]
-    y1: list[int]
-    bottom: list[list[tuple[int, int, int]]]
-    top: list[list[tuple[int, int, int]]]
+    x0: array
+    x1: array
+    y0: array
+    y1: array
+    bottom: Edges
+    top: Edges
     corner: np.ndarray  # (len(ys), len(xs)) bool
     pinch: np.ndarray  # (len(ys), len(xs)) bool
     run_key: np.ndarray  # row * (columns + 2) + first column of every run, sorted
@@ -161,15 +200,8 @@ def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,
     q_idx, p_idx, ra, rb = q_idx[keep], p_idx[keep], ra[keep], rb[keep]
     ia = np.maximum(starts[q_idx], starts[p_idx])
     ib = np.minimum(ends[q_idx], ends[p_idx])
-    bottom: list[list[tuple[int, int, int]]] = [[] for _ in range(n_rect)]
-    top: list[list[tuple[int, int, int]]] = [[] for _ in range(n_rect)]
-    for a, b, up, down in zip(ia.tolist(), ib.tolist(), ra.tolist(), rb.tolist()):
-        bottom[up].append((a, b, down))
-        top[down].append((a, b, up))
-    for lst in bottom:
-        lst.sort()
-    for lst in top:
-        lst.sort()
+    bottom = Edges(ra, ia, ib, rb, n_rect)     # the rectangle above's bottom side, and
+    top = Edges(rb, ia, ib, ra, n_rect)        # the one below's top
     yield
     # vertex flags from the four cells around each vertex (outside counts as blocked)
     blocked = np.ones((h + 2, w + 2), dtype=bool)
@@ -187,30 +219,32 @@ def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,
         pinch[r0:r1] = (count_b == 2) & (ne == sw)
         if r1 < h + 1:
             yield
-    return RectMesh(xs=xs.tolist(), ys=ys.tolist(), x0=x0.tolist(), x1=x1.tolist(),
-                    y0=y0.tolist(), y1=y1.tolist(), bottom=bottom, top=top, corner=corner,
+    return RectMesh(xs=xs.tolist(), ys=ys.tolist(), x0=_ints(x0), x1=_ints(x1),
+                    y0=_ints(y0), y1=_ints(y1), bottom=bottom, top=top, corner=corner,
                     pinch=pinch, run_key=skey, run_end=ends, run_rect=run_rect)
 
 
 def components(mesh: RectMesh) -> list[int]:
-    """A connected-component label per rectangle (rectangles joined across shared edges).
+    """A connected-component label per rectangle (rectangles joined across shared edges),
+    numbered in the order of each component's first rectangle.
 
     The one flood fill of the code base: free cells that share an edge are joined, cells meeting
     only at a corner are not (closed squares), so this is the connectivity of the free space.
+    Union-find in numpy: each round every edge whose two roots differ hooks the larger root on
+    the smaller, then the pointers are jumped to their roots; a component's root is its first
+    rectangle. (A breadth-first search in Python took 0.36 s on 250,000 rectangles.)
     """
-    label = [-1] * mesh.size
-    current = 0
-    for seed in range(mesh.size):
-        if label[seed] >= 0:
-            continue
-        label[seed] = current
-        todo = deque([seed])
-        while todo:
-            k = todo.popleft()
-            for edges in (mesh.bottom[k], mesh.top[k]):
-                for _, _, nb in edges:
-                    if label[nb] < 0:
-                        label[nb] = current
-                        todo.append(nb)
-        current += 1
-    return label
+    u, v = mesh.bottom.pairs()
+    parent = np.arange(mesh.size)
+    while True:
+        pu, pv = parent[u], parent[v]
+        apart = pu != pv
+        if not apart.any():
+            break
+        np.minimum.at(parent, np.maximum(pu, pv)[apart], np.minimum(pu, pv)[apart])
+        while True:
+            jumped = parent[parent]
+            if np.array_equal(jumped, parent):
+                break
+            parent = jumped
+    return np.unique(parent, return_inverse=True)[1].reshape(-1).tolist()
