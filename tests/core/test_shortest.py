@@ -15,7 +15,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from bgtui.core.model.grid import Grid
-from bgtui.core.geometry.shortest import ShortestPath, lower_bound, shortest_path
+from bgtui.core.geometry.shortest import (ShortestPath, conservative_path, lower_bound, run,
+                                          shortest_path, tube)
+from bgtui.core.geometry.workspace import Workspace
 
 MAPS = Path(__file__).resolve().parents[2] / "maps"
 
@@ -424,3 +426,54 @@ def test_random_64_map_path_is_visible_and_between_bounds():
     assert math.dist(sp.points[0], sp.points[-1]) < sp.length < bfs_length(g, (0, 0), (63, 63))
     exact = [(Fraction(x) / 10, Fraction(y) / 10) for x, y in sp.points]
     assert all(ref_visible(g.occupied, p, q) for p, q in pairwise(exact))
+
+
+# -- the seed's search in a tube round the bound's path ---------------------------------------
+def test_a_tube_is_the_cells_within_its_margin_of_the_polyline():
+    occ = np.zeros((30, 40), dtype=bool)
+    occ[10, 10] = True
+    (c0, r0), window = tube(occ, np.array([[5.5, 5.5], [20.5, 5.5]]), 3)
+    assert (c0, r0) == (2, 2) and window.shape == (7, 22)          # cells 2..23, rows 2..8
+    assert not window.any()                                        # all within 3 of the line
+    (c0, r0), window = tube(occ, np.array([[5.5, 5.5], [15.5, 15.5]]), 2)
+    assert (c0, r0) == (3, 3) and window.shape == (15, 15)
+    rows, cols = np.nonzero(~window)
+    # free exactly where a cell of the diagonal is within 2 (Chebyshev): |row - col| <= 4
+    off = np.abs((rows + r0) - (cols + c0))
+    assert off.max() == 4 and len(rows) == (~window).sum()
+    r, c = np.indices(window.shape)
+    inside = (np.abs((r + r0) - (c + c0)) <= 4) & ~occ[r0:r0 + 15, c0:c0 + 15]
+    assert np.array_equal(~window, inside)
+    assert window[10 - r0, 10 - c0]                                # the map's own obstacle
+    assert window[0, 14] and not window[0, 0]
+
+
+def _conservative(ws, start, goal, radius, near=None):
+    return run(conservative_path(ws, start, goal, radius, near))
+
+
+def test_the_seed_search_in_the_tube_finds_the_whole_maps_path():
+    grid = Grid.from_rows((Path(__file__).parents[2] / "maps" / "cluttered64.map"
+                           ).read_text().splitlines()[4:])
+    ws = Workspace(grid.occupied)
+    start, goal = (0.5, 0.5), (60.5, 57.5)
+    bound = shortest_path(grid, (5.0, 5.0), (605.0, 575.0))
+    near = np.array(bound.points) / 10.0
+    whole = _conservative(ws, start, goal, 0.3)
+    inside = _conservative(ws, start, goal, 0.3, near)
+    assert inside.length == pytest.approx(whole.length, rel=1e-12)
+    assert np.allclose(inside.points, whole.points, atol=1e-9)
+
+
+def test_a_tube_with_no_route_falls_back_to_the_whole_map():
+    """The route must leave the tube (here: a tube along a wall's far side): the whole map
+    is searched and its path returned."""
+    occ = np.zeros((60, 60), dtype=bool)
+    occ[30, :50] = True                                    # a wall with its gap at the right
+    ws = Workspace(occ)
+    start, goal = (5.5, 5.5), (5.5, 55.5)
+    decoy = np.array([[5.5, 5.5], [5.5, 29.0]])            # ends at the wall
+    whole = _conservative(ws, start, goal, 0.3)
+    fallback = _conservative(ws, start, goal, 0.3, decoy)
+    assert whole is not None and fallback.length == whole.length
+    assert fallback.points == whole.points

@@ -207,7 +207,8 @@ class SmoothGA:
 
     def _conservative(self, radius: float) -> Generator[Phase, None, shortest.ShortestPath | None]:
         ctx = self.ctx
-        search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, radius)
+        search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, radius,
+                                            np.asarray(ctx.bound.points, dtype=float))
         while True:
             yield Phase("seed", f"the shortest path keeping {radius:.3g} cell")
             try:

@@ -25,7 +25,10 @@ import math
 from collections.abc import Generator
 from dataclasses import dataclass
 
-from bgtui.core.geometry import polyanya, tangent
+import numpy as np
+
+from bgtui.core.geometry import inflate, polyanya, tangent
+from bgtui.core.geometry.mesh import build_mesh_steps
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.grid import Grid
 from bgtui.core.steps import relay
@@ -51,6 +54,11 @@ class ShortestPath:
     arcs: tuple[Point | None, ...]
     kind: str  # how it was computed, for the record
     exact: bool  # the true shortest length for this query, not a relaxation
+
+    def shifted(self, dx: float, dy: float) -> "ShortestPath":
+        pts = tuple((x + dx, y + dy) for x, y in self.points)
+        arcs = tuple(None if a is None else (a[0] + dx, a[1] + dy) for a in self.arcs)
+        return ShortestPath(self.length, pts, arcs, self.kind, self.exact)
 
     def scaled(self, factor: float) -> "ShortestPath":
         pts = tuple((x * factor, y * factor) for x, y in self.points)
@@ -90,18 +98,67 @@ def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
                                     False))
 
 
-def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float
+def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float,
+                      near: np.ndarray | None = None
                       ) -> Generator[int, None, ShortestPath | None]:
     """A shortest path around the obstacles grown by the square around the robot's disk: it
     keeps the clearance everywhere. None when that growth closes every route (the true clearance
-    may still allow one: squares are fatter than disks)."""
+    may still allow one: squares are fatter than disks).
+
+    With ``near`` (a polyline: the lower bound's path) the search first keeps to a tube of
+    :data:`TUBE` cells (and four radii) either side of it, the rest of the map walled off, so
+    that its cost grows with the path, not with the map; only if no route keeps to the tube is
+    the whole map searched. (A seed two cells long on a 2000 x 2000 grid of pillars grew the
+    obstacles of all 4 million cells: 3.7 s.)"""
     if radius < MIN_CLEARANCE:
         return (yield from _from_search(polyanya.search(ws.mesh(), start, goal),
                                         "exact shortest path", True))
+    if near is not None:
+        (c0, r0), window = tube(ws.occ, np.asarray(near, dtype=float),
+                                TUBE + math.ceil(4.0 * radius))
+        lattice = yield from relay(inflate.conservative_steps(window, radius), 0)
+        yield 0
+        mesh = yield from relay(build_mesh_steps(lattice.free, lattice.xs, lattice.ys), 0)
+        found = yield from _from_search(
+            polyanya.search(mesh, (start[0] - c0, start[1] - r0), (goal[0] - c0, goal[1] - r0)),
+            f"shortest path around obstacles grown by a {lattice.kind}", False)
+        if found is not None:
+            return found.shifted(c0, r0)
     lattice, mesh = yield from relay(ws.grown_steps("conservative", radius), 0)
     return (yield from _from_search(polyanya.search(mesh, start, goal),
                                     f"shortest path around obstacles grown by a {lattice.kind}",
                                     False))
+
+
+#: cells either side of the lower bound's path that a seed's search keeps to (see
+#: :func:`conservative_path`)
+TUBE = 16
+
+
+def tube(occ: np.ndarray, points: np.ndarray, margin: int) -> tuple[tuple[int, int], np.ndarray]:
+    """The part of ``occ`` (rows from the bottom) around the polyline ``points`` (cell units):
+    the box of the cells within ``margin`` cells (Chebyshev) of it, and in that box every cell
+    further away marked occupied. Returns the box's first (column, row) and the window."""
+    h, w = occ.shape
+    seg = np.diff(points, axis=0)
+    steps = np.maximum(np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / 0.5), 1).astype(np.int64)
+    t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
+        steps, steps)
+    pts = np.vstack([np.repeat(points[:-1], steps, axis=0) + t[:, None]
+                     * np.repeat(seg, steps, axis=0), points[-1:]])
+    cx = np.clip(np.floor(pts[:, 0]).astype(np.int64), 0, w - 1)
+    cy = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, h - 1)
+    c0, c1 = max(0, int(cx.min()) - margin), min(w, int(cx.max()) + margin + 1)
+    r0, r1 = max(0, int(cy.min()) - margin), min(h, int(cy.max()) + margin + 1)
+    mark = np.zeros((r1 - r0 + 2 * margin + 1, c1 - c0 + 2 * margin + 1), dtype=np.int32)
+    mark[cy - r0 + margin, cx - c0 + margin] = 1
+    # box dilation by a summed-area table: a cell is in the tube if its box holds a mark
+    area = np.zeros((mark.shape[0] + 1, mark.shape[1] + 1), dtype=np.int32)
+    np.cumsum(np.cumsum(mark, axis=0), axis=1, out=area[1:, 1:])
+    k = 2 * margin + 1
+    near = (area[k:, k:] - area[:-k, k:] - area[k:, :-k] + area[:-k, :-k])[
+        :r1 - r0, :c1 - c0] > 0
+    return (c0, r0), occ[r0:r1, c0:c1] | ~near
 
 
 def run(gen: Generator[int, None, ShortestPath | None]) -> ShortestPath | None:
