@@ -1,5 +1,7 @@
 """The default planner: certified feasible, near the exact lower bound, limits honoured."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -272,3 +274,17 @@ def test_a_limit_that_overflows_in_cell_units_is_reported_as_given():
                 ).run_to_end()
     assert r.feasible and r.curvature_limit == 1e308
     assert "inf" not in r.certificate and "no finite curvature limit" in r.certificate
+
+
+def test_a_limit_that_overflows_in_cell_units_takes_headings():
+    """With headings it was an internal error: the heading check and the seed divided by its
+    turning radius, 0 (NaN). No limit is in effect: the curve leaves and arrives along them."""
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15), start_heading=math.radians(45.0),
+                   goal_heading=0.0)
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, max_curvature=1e308)
+                ).run_to_end()
+    assert r.feasible and r.curvature_limit == 1e308
+    segs = r.path.segments
+    d0, d1 = segs[0][1] - segs[0][0], segs[-1][-1] - segs[-1][-2]
+    assert math.atan2(d0[1], d0[0]) == pytest.approx(math.radians(45.0), abs=1e-9)
+    assert math.atan2(d1[1], d1[0]) == pytest.approx(0.0, abs=1e-9)

@@ -165,7 +165,9 @@ class SmoothGA:
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
         self.config = ctx.config
-        self.kmax = ctx.kappa
+        # the limit to optimise against: one that is infinite in cells (1e308 per metre) is
+        # none (its turning radius, 0, would divide), while the verdict still holds it
+        self.kmax = ctx.kappa if ctx.kappa is not None and math.isfinite(ctx.kappa) else None
         self.reach = max(1, int(math.ceil(ctx.radius + MARGINS[-1])))
         self.clear = ctx.ws.obstacles.local(self.reach)
         self.families: list[Family] = []
