@@ -30,7 +30,8 @@ from pathlib import Path
 
 from bgtui.io.reading import file_kind
 
-__all__ = ["NotRegularFileError", "atomic_write_bytes", "atomic_write_text", "creatable",
+__all__ = ["NotRegularFileError", "atomic_write_all", "atomic_write_bytes", "atomic_write_text",
+           "creatable",
            "target_kind", "write_target"]
 
 _NEW_FILE_MODE = 0o644
@@ -146,6 +147,51 @@ def _create_beside(target: Path) -> tuple[int, str]:
         except FileExistsError:
             continue
     raise FileExistsError(errno.EEXIST, "no free temporary name", str(target.parent))
+
+
+def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
+    """Replace several files so that a failure leaves all of them as they were: every file's
+    data goes to its temporary file first (flushed and fsync'ed), and only when all are written
+    are they renamed over their targets. (Written one after another, a full disk or a bad name
+    for the third left the first two replaced.) Character devices are written last, directly;
+    any other non-regular target is refused before anything is written."""
+    kinds = [target_kind(path) for path, _ in files]
+    for (path, _), kind in zip(files, kinds):
+        if kind not in ("new", "file", "device"):
+            reason = (f"it is the file {kind} goes to" if kind.startswith("this process's")
+                      else f"it is {kind}, not a regular file")
+            raise NotRegularFileError(errno.EINVAL, f"{path}: {reason}; refusing to replace it")
+    staged: list[tuple[str, Path]] = []
+    try:
+        for (path, data), kind in zip(files, kinds):
+            if kind == "device":
+                continue
+            target = write_target(path)
+            try:
+                mode = stat.S_IMODE(target.stat().st_mode)
+            except FileNotFoundError:
+                mode = _NEW_FILE_MODE
+            fd, tmp_name = _create_beside(target)
+            staged.append((tmp_name, target))
+            with open(fd, "wb") as tmp:
+                tmp.write(data)
+                tmp.flush()
+                os.fsync(tmp.fileno())
+            os.chmod(tmp_name, mode)
+        while staged:
+            tmp_name, target = staged[0]
+            os.replace(tmp_name, target)
+            staged.pop(0)
+            _fsync_directory(target.parent)
+    except BaseException:
+        for tmp_name, _ in staged:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp_name)
+        raise
+    for (path, data), kind in zip(files, kinds):
+        if kind == "device":
+            with open(path, "wb") as device:
+                device.write(data)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:

@@ -176,6 +176,12 @@ class Checker:
                 raise OutputError(f"{output.path}: {output.role} and {other.role} would both "
                                   f"write this file; give them different names")
 
+    def file(self, output: Output) -> None:
+        """Every check of one output file: not an input or another output, a regular file
+        (or a character device) in a folder it can be written in."""
+        self.clash(output)
+        _check_file(output, checked_parent=False)
+
     def plan(self, files: PlanFiles, folders: Collection[Path] = ()) -> None:
         """Every check of one plan's files; ``folders`` are those already checked."""
         for output in (files.export, *files.svgs):

@@ -504,6 +504,61 @@ class TestExport:
             assert await self._enter(pilot, app, folder / "pic.svg") == ""
         assert plot.read_text().lstrip().startswith("<")
 
+    @pytest.mark.parametrize("key, make", [
+        ("e", lambda f: (f / "adir").mkdir() or (f / "adir", "is a folder; give a file name")),
+        ("e", lambda f: os.mkfifo(f / "p.json") or (f / "p.json", "is a FIFO (named pipe)")),
+        ("v", lambda f: (f / "pic.convergence.svg").mkdir() or (f / "pic.svg",
+                                                                "is a folder; give a file name")),
+        ("e", lambda f: (f / "gone" / "p.json", "no such folder")),
+    ])
+    async def test_an_export_onto_what_it_cannot_write_is_refused_at_once(self, paper_copy,
+                                                                         key, make):
+        """A folder or a FIFO was offered for replacing ("exists: enter again") and refused
+        only then; v onto a set whose second name was a folder wrote the first picture and
+        then failed. Now the first enter refuses, and nothing is written, however often."""
+        folder = FsPath(paper_copy).parent
+        target, words = make(folder)
+        def files() -> list[str]:      # (the app's settings go to a config-home here)
+            return sorted(n for n in os.listdir(folder) if n != "config-home")
+
+        before = files()
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await self._planned(pilot, app)
+            await pilot.press(key)
+            for _ in range(2):
+                error = await self._enter(pilot, app, target)
+                assert words in error and "exists" not in error
+        assert files() == before
+
+    async def test_an_svg_export_is_all_three_files_or_none(self, paper_copy, monkeypatch):
+        """A write that fails part-way (a full disk at the third picture) leaves every file as
+        it was: the first two were replaced already."""
+        from bgtui.io import atomic
+
+        folder = FsPath(paper_copy).parent
+        (folder / "pic.svg").write_text("old picture")
+        real, calls = os.fsync, []
+
+        def fsync(fd):
+            calls.append(fd)
+            if len(calls) == 3:
+                raise OSError(28, "No space left on device")
+            real(fd)
+
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await self._planned(pilot, app)
+            await pilot.press("v")
+            assert "exists" in await self._enter(pilot, app, folder / "pic.svg")
+            monkeypatch.setattr(atomic.os, "fsync", fsync)
+            error = await self._enter(pilot, app, folder / "pic.svg")
+            assert error.startswith("cannot write the SVG export: No space left on device")
+            assert error.endswith("nothing was written")
+        assert (folder / "pic.svg").read_text() == "old picture"
+        assert not (folder / "pic.convergence.svg").exists()
+        assert not [n for n in os.listdir(folder) if n.endswith(".tmp")]
+
     @pytest.mark.parametrize("key", ["e", "v"])
     async def test_no_export_after_the_walls_changed_until_planned_again(self, paper_copy, key):
         """An export's `feasible` is a certificate for the walls it was planned on: after a

@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, Callable
 from textual import work
 
 from bgtui.core.model.grid import Grid, MapError
-from bgtui.io.atomic import target_kind
+from bgtui.io.atomic import atomic_write_all, target_kind
 from bgtui.io.bundled import maps_dir
 from bgtui.io.maps import MapDocument, load_document, save_document
 from bgtui.io.outputs import Checker, Output, OutputError
@@ -114,9 +114,9 @@ class Overwrite:
 
     def check(self, targets: list[str], role: str) -> str | None:
         checker = Checker(self._protected)
-        for target in targets:
+        for target in targets:   # (a folder or a FIFO is refused now, not after "replace it?")
             try:
-                checker.clash(Output(FsPath(target), role))
+                checker.file(Output(FsPath(target), role))
             except OutputError as exc:
                 return str(exc)
         existing = [t for t in targets if target_kind(t) not in ("new", "device")]
@@ -446,11 +446,12 @@ class FileActions:
             refused = guard.check([t for t, _ in files], "the SVG export")
             if refused:
                 return refused
-            for target, make in files:
-                try:
-                    svg.write_svg(make(result), target)
-                except OSError as exc:
-                    return f"{target}: cannot write: {exc.strerror or exc}"
+            try:           # all three or none (one failing left the others written)
+                atomic_write_all([(t, make(result).encode("utf-8")) for t, make in files])
+            except OSError as exc:
+                where = f"{exc.filename}: " if exc.filename else ""
+                return (f"cannot write the SVG export: {where}{exc.strerror or exc}; nothing "
+                        f"was written")
             self.notify("exported " + ", ".join(t for t, _ in files))
             return None
 
