@@ -498,6 +498,33 @@ class TestRunFailures:
             assert "cancelled before any path was found" in notes(seen, "information")
             assert not notes(seen, "error") and app.main.result is None
 
+    async def test_a_cancelled_run_with_no_path_labels_the_earlier_result(self, paper):
+        """After a finished run, a second one (other settings) cancelled before it had a path:
+        the panel went back to the first run's result with nothing to say it was not this
+        run's. It is labelled as an earlier run's, and the next finished run is not."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: app.main.result is not None and app.main.settled)
+            first = app.main.result
+            assert "earlier run" not in app.main.result_panel.plain
+            configure(pilot, ENDLESS_RUN)
+            await tap(pilot, "r")
+            run_id = app.main._ticket.run_id
+            app.main.post_message(RunFailed(run_id, "cancelled before any path was found",
+                                            cancelled=True))
+            await settle(pilot, lambda: not app.main.running)
+            assert app.main.result is first
+            assert ("(an earlier run's result: the last run was cancelled before any path was "
+                    "found)") in " ".join(app.main.result_panel.plain.split())
+            configure(pilot, SMALL_RUN)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: app.main.result is not first and app.main.settled)
+            assert "earlier run" not in app.main.result_panel.plain
+
     async def test_a_tiny_cell_size_never_leaves_the_status_on_planning(self, tmp_path):
         """The real engine on a map of the smallest cell size a map may have: the run ends, as
         a result or as a message, and the status line says which."""

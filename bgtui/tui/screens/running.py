@@ -208,7 +208,7 @@ class RunActions:
             if launched:
                 self._worker.cancel()
             self._stop_clock()
-            self._show_finished()
+            self._show_finished(earlier="the last run was cancelled before planning began")
             self.status.set_run("cancelled before planning began")
             return
         ticket.keep_partial = True
@@ -245,8 +245,10 @@ class RunActions:
         self.status.set_run(f"{reason}: r plans again" if reason else self._finished_status)
 
     # -- showing ----------------------------------------------------------------------------------
-    def _show_finished(self) -> None:
-        """Show the last finished run (path, plots, result), or an empty map and plots."""
+    def _show_finished(self, earlier: str = "") -> None:
+        """Show the last finished run (path, plots, result), or an empty map and plots.
+        ``earlier`` says why a later run left nothing of its own (the result is labelled as
+        an earlier run's: it looked like the cancelled run's, with other settings)."""
         done = self._finished
         convergence = self.query_one(ConvergencePlot)
         curvature = self.query_one(CurvaturePlot)
@@ -260,7 +262,8 @@ class RunActions:
             return
         result = done.result
         self.grid_view.set_overlay(done.overlay)
-        self.result_panel.show_result(result, stale=self._stale, units=self.units,
+        note = f"an earlier run's result: {earlier}" if earlier else ""
+        self.result_panel.show_result(result, stale=self._stale or note, units=self.units,
                                       elapsed=self._run_time)
         self._frames(lambda: convergence.show_history(result.history),
                      lambda: curvature.show_profile(*done.curvature, result.curvature_limit,
@@ -340,11 +343,12 @@ class RunActions:
             return
         self._ticket = None
         self._stop_clock()
-        self._show_finished()
         if message.cancelled:
+            self._show_finished(earlier=f"the last run was {message.error}")
             self.status.set_run(message.error)
             self.notify(message.error, timeout=4)
             return
+        self._show_finished()
         self.status.set_run("planning failed: see the Result panel")
         self.result_panel.show_hint(message.error)
         self.show_pane("result")
