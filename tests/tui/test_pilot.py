@@ -142,6 +142,24 @@ class TestKeys:
 
 
 class TestParams:
+    @pytest.mark.parametrize("size", [(40, 12), (80, 16), (50, 15)])
+    async def test_every_field_tab_reaches_is_on_screen(self, paper, size):
+        """On a short terminal the settings stopped scrolling two rows early (the tabs' two):
+        tab focused the heading fields below the screen, and typing went there unseen."""
+        app = app_for(paper)
+        async with app.run_test(size=size) as pilot:
+            await pilot.press("tab")
+            seen = []
+            for _ in range(14):
+                await pilot.pause()
+                focused = app.focused
+                seen.append(focused.id)
+                top, bottom = focused.region.y, focused.region.bottom
+                side = app.main.query_one("#side").region
+                assert side.y <= top and bottom <= side.bottom <= size[1] - 2, focused.id
+                await pilot.press("tab")
+            assert {"param-start_heading", "param-goal_heading"} <= set(seen)
+
     async def test_bad_value_is_shown_beside_its_field(self, paper):
         """A population of 1 shows the engine's message under the field and blocks the run."""
         seen: list = []
