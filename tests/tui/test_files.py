@@ -186,6 +186,22 @@ class TestFiles:
             assert FsPath(app.screen.query_one(MapTree).path) == tmp_path / "sub"
             assert app.screen.query_one("#open-path").value == str(tmp_path / "sub") + os.sep
 
+    async def test_browsing_a_folder_clears_the_last_files_error(self, paper, tmp_path):
+        """A file that failed, then a folder typed: the tree moved, and the failed file's
+        error stayed under it as if the folder had failed."""
+        (tmp_path / "junk.map").write_bytes(b"\xff\xfe junk")
+        (tmp_path / "sub").mkdir()
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await open_path(pilot, tmp_path / "junk.map")
+            await settle(pilot, lambda: dialog_error(app) != "")
+            assert "junk.map" in dialog_error(app)
+            app.screen.query_one("#open-path").value = str(tmp_path / "sub")
+            await pilot.press("enter")
+            await pilot.pause()
+            assert FsPath(app.screen.query_one(MapTree).path) == tmp_path / "sub"
+            assert dialog_error(app) == ""
+
     async def test_path_completion(self, tmp_path):
         """The path field completes the last part from the folder; a folder gets a slash."""
         (tmp_path / "maze.map").write_text("")

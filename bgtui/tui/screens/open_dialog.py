@@ -102,7 +102,8 @@ class OpenDialog(ModalScreen[None]):
         path = os.path.expanduser(text.strip())
         if not path:
             return
-        if os.path.isdir(path):  # a folder: browse it
+        if os.path.isdir(path):  # a folder: browse it (the last file's error is no longer news)
+            self.query_one("#open-error", Static).update("")
             tree = self.query_one(MapTree)
             tree.path = path
             inp = self.query_one(Input)
