@@ -68,6 +68,22 @@ class TestReadyOnOpen:
             assert app.main.editor.doc.goal is None
             assert status_text(app) == "ready: s start, g goal, r run; ? help"
 
+    async def test_a_refused_r_says_so_in_the_status_line(self, paper_copy):
+        """r refused (no goal; settings the run cannot take) left "ready: ..." on the line."""
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("s", "r")
+            assert status_text(app) == ("not planned (cannot plan): put a goal (g) on the map "
+                                        "first")
+            app.main.grid_view.move_cursor(15, 15)
+            await pilot.press("g")
+            assert status_text(app) == "ready: r plans; ? help"
+            configure(pilot, {"algorithm": "paper"})
+            app.main.params.set_value("start_heading", "90")
+            await pilot.press("r")
+            assert status_text(app).startswith("not planned (check the settings): "
+                                               "--start-heading needs --algorithm bgtui")
+
 
 class TestQueriesOnAMovingAIMap:
     async def test_setting_start_and_goal_asks_no_save_question(self, paper_copy):

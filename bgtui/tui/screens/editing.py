@@ -50,7 +50,7 @@ class EditActions:
         if (doc.start, doc.goal) != query_before:
             self._sync_headings()          # a heading typed before its end was placed
             self.remember_query()
-            if self.status.run_text.startswith("ready:"):   # what r needs has changed
+            if self.status.run_text.startswith(("ready:", "not planned")):   # r needs more or less
                 self.status.set_run(self._ready_text())
         self._update_title()
         self._show_cursor()

@@ -92,31 +92,38 @@ class RunActions:
         if doc.start is None or doc.goal is None:
             missing = " and ".join(w for w, c in (("a start (s)", doc.start),
                                                  ("a goal (g)", doc.goal)) if c is None)
-            self.notify(f"put {missing} on the map first", severity="error", title="cannot plan")
+            self._refuse_run(f"put {missing} on the map first", "cannot plan")
             return
         try:
             config = self.params.config()
             headings = self.params.headings()
         except ConfigError as exc:
-            self.show_pane("plan")
-            self.notify(str(exc), severity="error", title="check the settings")
+            self._refuse_run(str(exc), "check the settings", pane="plan")
             return
         problem = Problem(doc.grid, doc.start, doc.goal, start_heading=headings[0],
                           goal_heading=headings[1])
         try:
             problem.validate()
         except PlanError as exc:
-            self.notify(str(exc), severity="error", title="cannot plan")
+            self._refuse_run(str(exc), "cannot plan")
             return
         except Exception as exc:  # whatever a check raises is a message, never a crash
-            self.notify(failure_text(exc), severity="error", title="cannot plan")
+            self._refuse_run(failure_text(exc), "cannot plan")
             return
         too_big = memory_refusal(config, doc.grid)
         if too_big:
-            self.show_pane("plan")
-            self.notify(too_big, severity="error", title="check the settings")
+            self._refuse_run(too_big, "check the settings", pane="plan")
             return
         self.start_run(problem, config)
+
+    def _refuse_run(self, why: str, title: str, pane: str | None = None) -> None:
+        """r refused: the message, and the status line says so too (it kept saying "ready:
+        r plans" after r was refused). A run going on, or a result shown, keeps its line."""
+        if pane:
+            self.show_pane(pane)
+        self.notify(why, severity="error", title=title)
+        if not self.running and self.status.run_text.startswith("ready:"):
+            self.status.set_run(f"not planned ({title}): {why}")
 
     def start_run(self, problem: Problem, config: PlanConfig) -> None:
         self._supersede_run(restore=False)
