@@ -10,6 +10,7 @@ import threading
 import pytest
 from textual.worker import WorkerState
 
+from bgtui.core.model.config import ConfigError
 from bgtui.core.model.grid import MIN_CELL
 from bgtui.io.maps import load_document
 from bgtui.tui import planning
@@ -17,6 +18,7 @@ from bgtui.tui.screens import running
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
+from bgtui.tui.widgets.params import _BY_NAME, parse
 from bgtui.tui.widgets.result import verdict_text
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
                          set_query, settle, start_endless_run, status_text, tap)
@@ -142,6 +144,23 @@ class TestKeys:
 
 
 class TestParams:
+    @pytest.mark.parametrize("name, text, words", [
+        ("population", "1_000", "--population must be an integer, got '1_000'"),
+        ("population", "\u0663", "--population must be an integer, got '\u0663'"),
+        ("generations", "1e3", "--generations must be an integer, got '1e3'"),
+        ("crossover", "0_5", "--crossover must be a number, got '0_5'"),
+        ("clearance", "\u0661.5", "--clearance must be a number, got '\u0661.5'"),
+        ("start_heading", "inf", "--start-heading must be a number, got 'inf'"),
+    ])
+    def test_fields_take_ascii_numbers_only(self, name, text, words):
+        """As on the command line and in the New-map dialog: int() and float() also read
+        "1_000" and Arabic-Indic digits, and the settings took "\u0663" as a population of 3."""
+        with pytest.raises(ConfigError) as err:
+            parse(_BY_NAME[name], text)
+        assert str(err.value) == words
+        assert parse(_BY_NAME["population"], " 12 ") == 12
+        assert parse(_BY_NAME["clearance"], "-1.5e-1") == -0.15
+
     @pytest.mark.parametrize("size", [(40, 12), (80, 16), (50, 15)])
     async def test_every_field_tab_reaches_is_on_screen(self, paper, size):
         """On a short terminal the settings stopped scrolling two rows early (the tabs' two):

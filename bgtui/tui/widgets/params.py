@@ -30,6 +30,7 @@ from textual.widgets import Input, Label, Select, Static
 from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
 from bgtui.core.model.problem import heading_radians
+from bgtui.io.values import FLOAT, INT
 
 
 @dataclass(frozen=True)
@@ -82,20 +83,18 @@ def parse(field: Field, text: str) -> Any:
     text = text.strip()
     if not text:
         return None
+    # ASCII digits only, as on the command line and in the New-map dialog: int() and float()
+    # also take "1_000" and Arabic-Indic digits ("\u0663" was a population of 3)
     if field.kind == "int":
-        try:
-            return int(text)
-        except ValueError:
-            raise ConfigError(f"{field.option} must be an integer, got {text!r}") from None
+        if not INT.fullmatch(text):
+            raise ConfigError(f"{field.option} must be an integer, got {text!r}")
+        return int(text)
     if field.kind in ("float", "float?", "deg"):
         if field.kind == "float?" and text.lower() in ("none", "-", "off"):
             return "none"                  # lifts the limit (empty keeps the default)
         if field.kind == "float?" and text.lower() == "cell":
             return "cell"
-        try:
-            value = float(text)
-        except ValueError:
-            value = math.nan
+        value = float(text) if FLOAT.fullmatch(text) else math.nan
         if not math.isfinite(value):
             raise ConfigError(f"{field.option} must be a number, got {text!r}")
         return value
