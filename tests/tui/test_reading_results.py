@@ -150,6 +150,18 @@ class TestResultPanel:
             assert verdict_text(bad) == "NOT FEASIBLE: collision not cleared"
             assert rows["collision"] == "NOT certified: segment 0 enters occupied cell (3, 4)"
 
+    async def test_a_path_shorter_than_the_shortest_says_it_is_not_clear(self, paper):
+        """A failed plan through walls read "gap -2.69 %" as if it beat the shortest path."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            bad = dataclasses.replace(done.result, collision_free=False, gap=-0.0269,
+                                      certificate="segment 0 enters occupied cell (3, 4)")
+            assert dict(result_rows(bad, app.main.units))["gap"] == (
+                "-2.69 % (below the shortest clear path: this one is not clear)")
+            assert dict(result_rows(done.result, app.main.units))["gap"].endswith(" %")
+
     async def test_every_figure_has_its_unit(self, paper):
         seen: list = []
         app = app_for(paper)

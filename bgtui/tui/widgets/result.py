@@ -53,7 +53,9 @@ def result_rows(result: "PlanResult", units: Units,
     bound = units.of_length(result.lower_bound)
     rows.append(("shortest" if result.lower_bound_exact else "lower bnd", bound))
     if math.isfinite(result.gap):
-        rows.append(("gap", f"{result.gap * 100:.2f} %"))
+        # a path shorter than the shortest one is not a better path: it goes through walls
+        below = " (below the shortest clear path: this one is not clear)" if result.gap < 0 else ""
+        rows.append(("gap", f"{result.gap * 100:.2f} %{below}"))
     if math.isfinite(result.min_clearance):
         rows.append(("clearance", f"min {units.of_length(result.min_clearance)}"))
     rows.append(("found at", f"generation {result.generation_found} of {cfg.generations}"))
