@@ -156,7 +156,8 @@ class TestResultPanel:
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
             done = await finished(pilot, seen)
-            bad = dataclasses.replace(done.result, collision_free=False, gap=-0.0269,
+            r = done.result
+            bad = dataclasses.replace(r, collision_free=False, length=0.9731 * r.lower_bound,
                                       certificate="segment 0 enters occupied cell (3, 4)")
             assert dict(result_rows(bad, app.main.units))["gap"] == (
                 "-2.69 % (below the shortest clear path: this one is not clear)")
