@@ -604,8 +604,8 @@ def curvature_svg(result: Any) -> str:
     kap = np.asarray(smp["curvature"], dtype=float)
     ok = np.isfinite(s) & np.isfinite(kap)
     guides: list[Guide] = []
-    limit = _curvature_limit(result)
-    if limit is not None and math.isfinite(limit):
+    limit = plottable_limit(_curvature_limit(result))
+    if limit is not None:
         guides += [Guide(float(limit), f"limit \u00b1{_figure(limit)}", color=ORANGE),
                    Guide(-float(limit), "", color=ORANGE)]
     cusp_s = s[np.isfinite(s) & ~np.isfinite(kap)]
@@ -655,6 +655,12 @@ def _xml(text: str) -> str:
     U+FFFD (a map named with a control character gave an SVG no XML parser would read, one
     named with a byte that is not UTF-8 an internal error)."""
     return escape(_NOT_XML.sub("\ufffd", text))
+
+
+def plottable_limit(limit: float | None) -> float | None:
+    """A curvature limit a plot can draw, or None: ``--max-curvature 1e308`` took the plot's
+    range past floating point (an OverflowError drawing its ticks)."""
+    return None if limit is None or not abs(limit) < 1e300 else float(limit)
 
 
 def _svg_open(width: float, height: float) -> str:

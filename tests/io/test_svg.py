@@ -323,6 +323,15 @@ def test_curvature_chart_marks_the_maximum_and_the_limit():
         ".//s:path[@class='guide']", NS)
 
 
+def test_a_limit_beyond_any_plot_is_not_drawn():
+    """--max-curvature 1e308 (now exported as given, not as null): the +-limit guides took the
+    chart's range past floating point, an OverflowError drawing its ticks."""
+    path = composite_c2(np.array([[5.0, 5.0], [60.0, 100.0], [155.0, 155.0]]), degree=5)
+    root = parse(svg.curvature_svg(fake_result(path, limit=1e308)))
+    assert not root.findall(".//s:path[@class='guide']", NS)
+    assert svg.plottable_limit(1e308) is None and svg.plottable_limit(0.1) == 0.1
+
+
 def test_the_maximum_marker_sits_at_the_value_its_label_gives(monkeypatch):
     """The label gives the refined maximum (above every sample's value); the marker is drawn
     at that value, with the sign of the curvature at the sample nearest it."""

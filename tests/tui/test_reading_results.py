@@ -291,6 +291,18 @@ class TestPlots:
             assert not math.isnan(y_labels(text)[0])
 
 
+    async def test_fig5_with_a_limit_beyond_any_plot(self, paper):
+        """A limit of 1e308 took the plot's range past floating point: its ticks overflowed."""
+        app = app_for(paper, PAPER_MAP, size=(120, 34))
+        async with app.run_test() as pilot:
+            plot = app.main.query_one(CurvaturePlot)
+            s = np.linspace(0, 100, 50)
+            plot.show_profile(s, 0.05 * np.sin(s / 10), 1e308, 0.0512)
+            await pilot.pause()
+            labels = y_labels(plot.render().plain)
+            assert "max |k| 0.0512 1/u" in plot.render().plain
+            assert labels and max(abs(v) for v in labels) < 1.0
+
     @pytest.mark.parametrize("width", range(14, 61, 3))
     async def test_fig5_shows_the_longest_title_plotext_has_room_for(self, width):
         """plotext centres a title on the canvas and drops one that runs past the plot's edge:

@@ -26,7 +26,7 @@ from rich.text import Text
 from textual_plotext import PlotextPlot
 
 from bgtui.core.records import HistoryRow
-from bgtui.io.svg import loose_extent, nice_ticks
+from bgtui.io.svg import loose_extent, nice_ticks, plottable_limit
 from bgtui.tui.units import MAP_UNITS, Units
 
 BEST_COLOUR = (230, 57, 70)  # the paper draws the optimum in red
@@ -240,6 +240,7 @@ class CurvaturePlot(_Plot):
 
     def _draw(self, s=None, kappa=None, limit=None, peak=None) -> None:
         width, height = self.size
+        limit = plottable_limit(limit)
         u = self.units
         points = None
         if s is not None and kappa is not None and len(s):
