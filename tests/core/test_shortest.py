@@ -446,6 +446,12 @@ def test_a_tube_is_the_cells_within_its_margin_of_the_polyline():
     assert np.array_equal(~window, inside)
     assert window[10 - r0, 10 - c0]                                # the map's own obstacle
     assert window[0, 14] and not window[0, 0]
+    # a margin past the map is the whole map: None (searched once), in arrays of the map's
+    # size (a clearance of 6000 cells padded them by 24,000 cells a side: 1.2 GB)
+    assert tube(occ, np.array([[5.5, 5.5], [15.5, 15.5]]), 10**9) is None
+    assert tube(occ, np.array([[0.5, 0.5], [0.5, 0.5]]), 10**9 // 4) is None
+    (c0, r0), window = tube(occ, np.array([[0.5, 0.5], [0.5, 0.5]]), 30)   # all but a corner
+    assert (c0, r0) == (0, 0) and window.shape == (30, 31) and not window[:, 30].any()
 
 
 def _conservative(ws, start, goal, radius, near=None):

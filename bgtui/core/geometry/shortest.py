@@ -113,9 +113,10 @@ def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float,
     if radius < MIN_CLEARANCE:
         return (yield from _from_search(polyanya.search(ws.mesh(), start, goal),
                                         "exact shortest path", True))
-    if near is not None:
-        (c0, r0), window = tube(ws.occ, np.asarray(near, dtype=float),
-                                TUBE + math.ceil(4.0 * radius))
+    found_in = tube(ws.occ, np.asarray(near, dtype=float), TUBE + math.ceil(4.0 * radius)) \
+        if near is not None else None
+    if found_in is not None:      # (None too when the tube is the whole map: search it once)
+        (c0, r0), window = found_in
         lattice = yield from relay(inflate.conservative_steps(window, radius), 0)
         yield 0
         mesh = yield from relay(build_mesh_steps(lattice.free, lattice.xs, lattice.ys), 0)
@@ -135,11 +136,15 @@ def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float,
 TUBE = 16
 
 
-def tube(occ: np.ndarray, points: np.ndarray, margin: int) -> tuple[tuple[int, int], np.ndarray]:
+def tube(occ: np.ndarray, points: np.ndarray, margin: int
+         ) -> tuple[tuple[int, int], np.ndarray] | None:
     """The part of ``occ`` (rows from the bottom) around the polyline ``points`` (cell units):
     the box of the cells within ``margin`` cells (Chebyshev) of it, and in that box every cell
-    further away marked occupied. Returns the box's first (column, row) and the window."""
+    further away marked occupied. Returns the box's first (column, row) and the window, or
+    None when that is the whole map. Its arrays are the box's size, whatever the margin (a
+    clearance of 6000 cells padded them by 24,000 cells each side: 4.6 s and 1.2 GB)."""
     h, w = occ.shape
+    margin = min(margin, max(h, w))
     seg = np.diff(points, axis=0)
     steps = np.maximum(np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / 0.5), 1).astype(np.int64)
     t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
@@ -150,14 +155,19 @@ def tube(occ: np.ndarray, points: np.ndarray, margin: int) -> tuple[tuple[int, i
     cy = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, h - 1)
     c0, c1 = max(0, int(cx.min()) - margin), min(w, int(cx.max()) + margin + 1)
     r0, r1 = max(0, int(cy.min()) - margin), min(h, int(cy.max()) + margin + 1)
-    mark = np.zeros((r1 - r0 + 2 * margin + 1, c1 - c0 + 2 * margin + 1), dtype=np.int32)
-    mark[cy - r0 + margin, cx - c0 + margin] = 1
-    # box dilation by a summed-area table: a cell is in the tube if its box holds a mark
-    area = np.zeros((mark.shape[0] + 1, mark.shape[1] + 1), dtype=np.int32)
+    mark = np.zeros((r1 - r0, c1 - c0), dtype=np.int32)
+    mark[cy - r0, cx - c0] = 1
+    # box dilation by a summed-area table: a cell is in the tube if its box (cut at the box's
+    # edges) holds a mark
+    area = np.zeros((r1 - r0 + 1, c1 - c0 + 1), dtype=np.int32)
     np.cumsum(np.cumsum(mark, axis=0), axis=1, out=area[1:, 1:])
-    k = 2 * margin + 1
-    near = (area[k:, k:] - area[:-k, k:] - area[k:, :-k] + area[:-k, :-k])[
-        :r1 - r0, :c1 - c0] > 0
+    rows, cols = np.arange(r1 - r0), np.arange(c1 - c0)
+    lo_r, hi_r = np.maximum(rows - margin, 0), np.minimum(rows + margin + 1, r1 - r0)
+    lo_c, hi_c = np.maximum(cols - margin, 0), np.minimum(cols + margin + 1, c1 - c0)
+    near = (area[np.ix_(hi_r, hi_c)] - area[np.ix_(lo_r, hi_c)] - area[np.ix_(hi_r, lo_c)]
+            + area[np.ix_(lo_r, lo_c)]) > 0
+    if near.all() and (r1 - r0, c1 - c0) == (h, w):
+        return None
     return (c0, r0), occ[r0:r1, c0:c1] | ~near
 
 
