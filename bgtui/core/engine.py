@@ -136,7 +136,7 @@ class Planner:
         second each on a big map)."""
         problem = self.problem
         k = self._set_limit()
-        if k is None or math.isinf(k):        # (1e308 per metre is inf per cell: no limit)
+        if k is None or k >= 1e9:   # a turning radius under a billionth of a cell: no limit
             return
         far = math.dist(start, goal)
         for what, p, h in (("start", start, problem.start_heading),

@@ -276,14 +276,16 @@ def test_a_limit_that_overflows_in_cell_units_is_reported_as_given():
     assert "inf" not in r.certificate and "no finite curvature limit" in r.certificate
 
 
-def test_a_limit_that_overflows_in_cell_units_takes_headings():
+@pytest.mark.parametrize("limit", [1e308, 1e306])
+def test_a_limit_that_overflows_in_cell_units_takes_headings(limit):
     """With headings it was an internal error: the heading check and the seed divided by its
-    turning radius, 0 (NaN). No limit is in effect: the curve leaves and arrives along them."""
+    turning radius, 0 (NaN), and at 1e306 (finite in cells) a heading's way out overflowed.
+    No limit is in effect: the curve leaves and arrives along them."""
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15), start_heading=math.radians(45.0),
                    goal_heading=0.0)
-    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, max_curvature=1e308)
+    r = Planner(prob, PlanConfig.for_algorithm("bgtui", seed=0, max_curvature=limit)
                 ).run_to_end()
-    assert r.feasible and r.curvature_limit == 1e308
+    assert r.feasible and r.curvature_limit == limit
     segs = r.path.segments
     d0, d1 = segs[0][1] - segs[0][0], segs[-1][-1] - segs[-1][-2]
     assert math.atan2(d0[1], d0[0]) == pytest.approx(math.radians(45.0), abs=1e-9)

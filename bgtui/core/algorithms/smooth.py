@@ -93,6 +93,10 @@ NEAR_FEASIBLE = 1e-4
 #: generation): beyond it the hinge terms only lose the length's precision
 MAX_WEIGHT = 1e7
 
+#: curvature limits (1/cell) from this one on are no limit to the optimiser: its penalty's
+#: weight, weight / K^2, is nothing already, and its turning radius too small to lay a seed by
+KMAX_IN_EFFECT = 1e9
+
 #: control points either side of a bend (or a violation) that the optimiser may move
 SPAN = 4
 #: below this share of free points a polish evaluates only the pieces they bend
@@ -165,9 +169,10 @@ class SmoothGA:
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
         self.config = ctx.config
-        # the limit to optimise against: one that is infinite in cells (1e308 per metre) is
-        # none (its turning radius, 0, would divide), while the verdict still holds it
-        self.kmax = ctx.kappa if ctx.kappa is not None and math.isfinite(ctx.kappa) else None
+        # the limit to optimise against: one whose turning radius is below a billionth of a
+        # cell is none (1e308 per metre is inf per cell: the seed divided by its radius, 0;
+        # at 1e306 a heading's way out overflowed), while the verdict still holds it
+        self.kmax = ctx.kappa if ctx.kappa is not None and ctx.kappa < KMAX_IN_EFFECT else None
         self.reach = max(1, int(math.ceil(ctx.radius + MARGINS[-1])))
         self.clear = ctx.ws.obstacles.local(self.reach)
         self.families: list[Family] = []
