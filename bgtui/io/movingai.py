@@ -61,12 +61,13 @@ class ScenQuery:
 
 
 def _lines(text: str) -> list[str]:
-    """Lines ended by LF, CRLF or a lone CR (old Mac files: one line, 'expected type octile',
-    though the file began with it)."""
+    """Lines ended by LF, by CRs and an LF (CRLF; CRCRLF, which some converters write, as
+    one line end), or by a lone CR (old Mac files: one line, 'expected type octile', though
+    the file began with it)."""
     return _LINE_END.split(text)
 
 
-_LINE_END = re.compile("\r\n|\r|\n")
+_LINE_END = re.compile("\r*\n|\r")
 
 
 def read_movingai(text: str, name: str = "", warnings: list[str] | None = None) -> Grid:

@@ -103,6 +103,9 @@ def test_movingai_and_scen_lines_may_end_in_a_lone_cr():
     """Old Mac line ends: the whole file was one line ("line 1: expected 'type octile'")."""
     g = read_movingai("type octile\rheight 2\rwidth 2\rmap\r.@\r..\r")
     assert g.to_rows() == [".@", ".."]
+    # CRCRLF is one line end, as when every CR was stripped from the lines' ends
+    g = read_movingai("type octile\r\r\nheight 2\r\r\nwidth 2\r\r\nmap\r\r\n.@\r\r\n..\r\r\n")
+    assert g.to_rows() == [".@", ".."]
     assert read_scen("version 1\r0\tm\t4\t3\t0\t0\t3\t2\t1\r") == read_scen(
         "version 1\n0\tm\t4\t3\t0\t0\t3\t2\t1\n")
 
