@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import re
 import shlex
 import sys
 from pathlib import Path as FsPath
@@ -22,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 from bgtui import __version__
 from bgtui.exits import CliError, Exit, OneLineParser
+from bgtui.io.values import WHOLE
 
 if TYPE_CHECKING:
     from collections.abc import MutableMapping
@@ -153,12 +153,11 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-_WHOLE = re.compile(r"[-+]?[0-9]{1,100}")  # ASCII digits: int() also takes "1_0" and "٣"
 
 
 def _int(option: str):
     def conv(text: str) -> int:
-        if not _WHOLE.fullmatch(text.strip()):
+        if not WHOLE.fullmatch(text.strip()):
             raise argparse.ArgumentTypeError(f"{option} must be an integer, got {text!r}")
         return int(text)
     return conv

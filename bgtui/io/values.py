@@ -6,10 +6,13 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["FLOAT", "INT", "is_finite"]
+__all__ = ["FLOAT", "INT", "WHOLE", "is_finite"]
 
 # ASCII digits only: Python's int() and float() also take "1_0" and other scripts' digits
 INT = re.compile(r"[-+]?[0-9]{1,18}")
+#: a whole number as a setting is typed (a seed goes to 2^63 - 1, 19 digits); ASCII digits:
+#: int() also takes "1_0" and Arabic-Indic digits
+WHOLE = re.compile(r"[-+]?[0-9]{1,100}")
 FLOAT = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
 
 

@@ -159,6 +159,7 @@ class TestParams:
             parse(_BY_NAME[name], text)
         assert str(err.value) == words
         assert parse(_BY_NAME["population"], " 12 ") == 12
+        assert parse(_BY_NAME["seed"], "9223372036854775807") == 2**63 - 1   # 19 digits
         assert parse(_BY_NAME["clearance"], "-1.5e-1") == -0.15
 
     @pytest.mark.parametrize("size", [(40, 12), (80, 16), (50, 15)])

@@ -30,7 +30,7 @@ from textual.widgets import Input, Label, Select, Static
 from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
 from bgtui.core.model.problem import heading_radians
-from bgtui.io.values import FLOAT, INT
+from bgtui.io.values import FLOAT, WHOLE
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def parse(field: Field, text: str) -> Any:
     # ASCII digits only, as on the command line and in the New-map dialog: int() and float()
     # also take "1_000" and Arabic-Indic digits ("\u0663" was a population of 3)
     if field.kind == "int":
-        if not INT.fullmatch(text):
+        if not WHOLE.fullmatch(text):
             raise ConfigError(f"{field.option} must be an integer, got {text!r}")
         return int(text)
     if field.kind in ("float", "float?", "deg"):
