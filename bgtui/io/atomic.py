@@ -57,11 +57,12 @@ def target_kind(path: str | os.PathLike[str]) -> str:
     return file_kind(mode)
 
 
-_STREAMS = ((0, "standard input"), (1, "standard output"), (2, "standard error"))
+#: the streams whose file an output may not replace (stdin's may be: what it reads is open)
+_STREAMS = ((1, "standard output"), (2, "standard error"))
 
 
 def _standard_stream(path: str | os.PathLike[str]) -> str | None:
-    """'this process's standard output' (input, error) when ``path`` is the regular file that
+    """'this process's standard output' (or error) when ``path`` is the regular file that
     stream is open on (``--out /dev/stdout >log.txt``): the rename would replace the file the
     stream writes to, and everything the process wrote there would be lost with it."""
     try:
@@ -153,8 +154,9 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
     """Replace several files so that a failure leaves all of them as they were: every file's
     data goes to its temporary file first (flushed and fsync'ed), and only when all are written
     are they renamed over their targets. (Written one after another, a full disk or a bad name
-    for the third left the first two replaced.) Character devices are written last, directly;
-    any other non-regular target is refused before anything is written."""
+    for the third left the first two replaced.) Character devices are written directly;
+    any other non-regular target is refused before anything is written. Character devices
+    are written after the files are staged and before they are renamed."""
     kinds = [target_kind(path) for path, _ in files]
     for (path, _), kind in zip(files, kinds):
         if kind not in ("new", "file", "device"):
@@ -178,6 +180,15 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
                 tmp.flush()
                 os.fsync(tmp.fileno())
             os.chmod(tmp_name, mode)
+        # a device is written before anything is renamed: one that fails (/dev/full) then
+        # leaves every file as it was (written after, it left them all replaced)
+        for (path, data), kind in zip(files, kinds):
+            if kind == "device":
+                try:
+                    with open(path, "wb") as device:
+                        device.write(data)
+                except OSError as exc:
+                    raise OSError(exc.errno, exc.strerror, str(path)) from None
         while staged:
             tmp_name, target = staged[0]
             os.replace(tmp_name, target)
@@ -188,10 +199,6 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp_name)
         raise
-    for (path, data), kind in zip(files, kinds):
-        if kind == "device":
-            with open(path, "wb") as device:
-                device.write(data)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:

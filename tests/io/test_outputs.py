@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import errno
 import os
 from pathlib import Path
 
 import pytest
 
+from bgtui.io import atomic
 from bgtui.io.outputs import (
     OutputError,
     check,
@@ -137,3 +139,32 @@ def test_folders_are_created_only_when_asked(tmp_path):
     assert not (tmp_path / "a").exists()
     create_folders(layout)
     assert (tmp_path / "a" / "b").is_dir()
+
+
+def test_writing_several_files_is_all_or_none(tmp_path, monkeypatch):
+    """atomic_write_all: a failure while staging (a full disk at the third file) or writing a
+    device among them (/dev/full) leaves every file as it was; written in turn, the first
+    ones were replaced already."""
+    a, b, c = tmp_path / "a.svg", tmp_path / "b.svg", tmp_path / "c.svg"
+    a.write_text("old a")
+    (tmp_path / "full").symlink_to("/dev/full")
+    with pytest.raises(OSError) as err:
+        atomic.atomic_write_all([(a, b"new a"), (tmp_path / "full", b"x"), (c, b"new c")])
+    assert err.value.errno == errno.ENOSPC and err.value.filename == str(tmp_path / "full")
+    assert a.read_text() == "old a" and not c.exists()
+    real, calls = os.fsync, []
+
+    def fsync(fd):
+        calls.append(fd)
+        if len(calls) == 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(fd)
+
+    monkeypatch.setattr(atomic.os, "fsync", fsync)
+    with pytest.raises(OSError):
+        atomic.atomic_write_all([(a, b"new a"), (b, b"new b"), (c, b"new c")])
+    assert a.read_text() == "old a" and not b.exists() and not c.exists()
+    monkeypatch.setattr(atomic.os, "fsync", real)
+    atomic.atomic_write_all([(a, b"new a"), (b, b"new b"), (Path("/dev/null"), b"")])
+    assert a.read_text() == "new a" and b.read_text() == "new b"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.svg", "b.svg", "full"]
