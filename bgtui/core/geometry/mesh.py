@@ -34,24 +34,30 @@ class Edges:
     list of tuples per rectangle: on a 1000 x 1000 grid of one-cell pillars (250,000
     rectangles, 500,000 edges) the tuples took ~200 MB of the mesh's 266."""
 
-    __slots__ = ("_ptr", "_a", "_b", "_nb")
+    __slots__ = ("_ptr", "_a", "_b", "_nb", "_built")
 
     def __init__(self, owner: np.ndarray, a: np.ndarray, b: np.ndarray, nb: np.ndarray,
                  count: int) -> None:
         order = np.lexsort((nb, b, a, owner))
         self._ptr = _ints(np.r_[0, np.cumsum(np.bincount(owner, minlength=count))])
         self._a, self._b, self._nb = _ints(a[order]), _ints(b[order]), _ints(nb[order])
+        # each list is built once, when a search first asks for it: Polyanya reads a
+        # rectangle's edges at every visit (building them each time doubled a search's time)
+        self._built: dict[int, list[tuple[int, int, int]]] = {}
 
     def __getitem__(self, k: int) -> list[tuple[int, int, int]]:
-        lo, hi = self._ptr[k], self._ptr[k + 1]
-        return list(zip(self._a[lo:hi], self._b[lo:hi], self._nb[lo:hi]))
+        got = self._built.get(k)
+        if got is None:
+            lo, hi = self._ptr[k], self._ptr[k + 1]
+            got = self._built[k] = list(zip(self._a[lo:hi], self._b[lo:hi], self._nb[lo:hi]))
+        return got
 
     def __len__(self) -> int:
         return len(self._ptr) - 1
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Edges) and all(
-            getattr(self, n) == getattr(other, n) for n in self.__slots__)
+            getattr(self, n) == getattr(other, n) for n in ("_ptr", "_a", "_b", "_nb"))
 
     def pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """Every edge as (rectangle, neighbour), numpy arrays."""
