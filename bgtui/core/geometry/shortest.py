@@ -155,17 +155,16 @@ def tube(occ: np.ndarray, points: np.ndarray, margin: int
     cy = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, h - 1)
     c0, c1 = max(0, int(cx.min()) - margin), min(w, int(cx.max()) + margin + 1)
     r0, r1 = max(0, int(cy.min()) - margin), min(h, int(cy.max()) + margin + 1)
-    mark = np.zeros((r1 - r0, c1 - c0), dtype=np.int32)
-    mark[cy - r0, cx - c0] = 1
-    # box dilation by a summed-area table: a cell is in the tube if its box (cut at the box's
-    # edges) holds a mark
-    area = np.zeros((r1 - r0 + 1, c1 - c0 + 1), dtype=np.int32)
-    np.cumsum(np.cumsum(mark, axis=0), axis=1, out=area[1:, 1:])
-    rows, cols = np.arange(r1 - r0), np.arange(c1 - c0)
-    lo_r, hi_r = np.maximum(rows - margin, 0), np.minimum(rows + margin + 1, r1 - r0)
-    lo_c, hi_c = np.maximum(cols - margin, 0), np.minimum(cols + margin + 1, c1 - c0)
-    near = (area[np.ix_(hi_r, hi_c)] - area[np.ix_(lo_r, hi_c)] - area[np.ix_(hi_r, lo_c)]
-            + area[np.ix_(lo_r, lo_c)]) > 0
+    # every cell within the margin of a sampled cell: a box painted per distinct cell of the
+    # path (a few thousand slices; a summed-area table's cumulative sums down the rows took
+    # 0.1 s on the warehouse's 1640 x 1006 box)
+    if (r1 - r0, c1 - c0) == (h, w) and margin >= max(h, w):
+        return None                  # every cell is within it
+    near = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+    span = c1 - c0
+    for v in np.unique((cy - r0) * span + (cx - c0)).tolist():
+        r, c = divmod(v, span)
+        near[max(r - margin, 0):r + margin + 1, max(c - margin, 0):c + margin + 1] = True
     if near.all() and (r1 - r0, c1 - c0) == (h, w):
         return None
     return (c0, r0), occ[r0:r1, c0:c1] | ~near
