@@ -75,7 +75,12 @@ def load_ros_document(yaml_path: str | os.PathLike[str]) -> MapDocument:
                     origin=(origin[0], origin[1]), name=yaml_path.stem)
     except MapError as exc:       # the resolution or origin the YAML gives: name the YAML
         raise MapError(f"{yaml_path}: {exc}") from None
-    return MapDocument(grid, sources=(str(yaml_path), str(image)))
+    notes = ()
+    if len(origin) == 3 and origin[2] != 0:    # said, not done silently
+        notes = (f"{yaml_path}: origin yaw {origin[2]:g} rad is ignored, as map_server's "
+                 f"users mostly do: the map is not rotated, and its coordinates (@x,y, "
+                 f"exports) are in the unrotated frame",)
+    return MapDocument(grid, warnings=notes, sources=(str(yaml_path), str(image)))
 
 
 def occupancy(raster: Raster, mode: str, negate: bool, occupied_thresh: float,

@@ -46,6 +46,22 @@ def test_ros_p2_occupied_free_unknown(tmp_path):
     assert g.occupied[0].tolist() == [False, True, True]
 
 
+def test_an_origin_yaw_is_ignored_and_said_to_be(tmp_path):
+    """A yaw in the origin is ignored (as map_server's users mostly do): it used to be
+    silently, so a rotated map's coordinates were off with nothing to say why."""
+    (tmp_path / "tiny.pgm").write_text("P2\n2 1\n100\n0 100\n")
+    plain = write_yaml(tmp_path / "plain.yaml", "tiny.pgm")
+    assert load_document(plain).warnings == ()
+    turned = tmp_path / "turned.yaml"
+    turned.write_text(plain.read_text().replace("[-10.0, -7.5, 0.0]", "[-10.0, -7.5, 1.5708]"))
+    doc = load_document(turned)
+    assert doc.grid.origin == (-10.0, -7.5) and doc.grid == load_document(plain).grid.with_name(
+        "turned")
+    assert doc.warnings == (f"{turned}: origin yaw 1.5708 rad is ignored, as map_server's "
+                            f"users mostly do: the map is not rotated, and its coordinates "
+                            f"(@x,y, exports) are in the unrotated frame",)
+
+
 def test_ros_p5_negate_and_mode(tmp_path):
     data = b"P5\n# made by hand\n2 2\n255\n" + bytes([0, 255, 200, 10])
     (tmp_path / "neg.pgm").write_bytes(data)
