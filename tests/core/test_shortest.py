@@ -454,6 +454,26 @@ def test_a_tube_is_the_cells_within_its_margin_of_the_polyline():
     assert (c0, r0) == (0, 0) and window.shape == (30, 31) and not window[:, 30].any()
 
 
+def test_a_wide_tube_holds_every_cell_within_its_margin():
+    """With a wide margin every k-th cell of the path is painted, its box widened by k: the
+    tube may be wider, never narrower, than the cells within the margin of the polyline."""
+    rng = np.random.default_rng(3)
+    occ = np.zeros((300, 260), dtype=bool)
+    pts = np.cumsum(rng.normal(0.0, 9.0, (40, 2)), axis=0) + [130.0, 150.0]
+    pts = np.clip(pts, 0.5, [259.5, 299.5])
+    margin = 40
+    (c0, r0), window = tube(occ, pts, margin)
+    seg = np.diff(pts, axis=0)
+    fine = np.vstack([pts[i] + np.linspace(0, 1, 200)[:, None] * seg[i] for i in range(len(seg))])
+    cells = np.unique(np.floor(fine).astype(int), axis=0)
+    r, c = np.indices(window.shape)
+    exact = np.zeros(window.shape, dtype=bool)
+    for x, y in cells:
+        exact |= (np.abs(c + c0 - x) <= margin) & (np.abs(r + r0 - y) <= margin)
+    assert (~window)[exact].all()                       # every cell within the margin is in
+    assert (~window).sum() <= 1.6 * exact.sum()         # and not much more
+
+
 def _conservative(ws, start, goal, radius, near=None):
     return run(conservative_path(ws, start, goal, radius, near))
 

@@ -161,10 +161,15 @@ def tube(occ: np.ndarray, points: np.ndarray, margin: int
     if (r1 - r0, c1 - c0) == (h, w) and margin >= max(h, w):
         return None                  # every cell is within it
     near = np.zeros((r1 - r0, c1 - c0), dtype=bool)
-    span = c1 - c0
-    for v in np.unique((cy - r0) * span + (cx - c0)).tolist():
-        r, c = divmod(v, span)
-        near[max(r - margin, 0):r + margin + 1, max(c - margin, 0):c + margin + 1] = True
+    # consecutive samples are at most a cell apart: with a wide margin every k-th cell, its
+    # box widened by k, covers at least the same (a clearance of 100 cells painted 3000
+    # boxes of 433 x 433 cells, a second's work in one step)
+    k = 1 if margin <= 32 else margin // 8
+    keep = np.r_[True, (np.diff(cx) != 0) | (np.diff(cy) != 0)]
+    rows, cols = cy[keep] - r0, cx[keep] - c0
+    reach = margin + (k if k > 1 else 0)
+    for r, c in zip(np.r_[rows[::k], rows[-1:]].tolist(), np.r_[cols[::k], cols[-1:]].tolist()):
+        near[max(r - reach, 0):r + reach + 1, max(c - reach, 0):c + reach + 1] = True
     if near.all() and (r1 - r0, c1 - c0) == (h, w):
         return None
     return (c0, r0), occ[r0:r1, c0:c1] | ~near
