@@ -201,13 +201,20 @@ def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,
     q_idx = np.repeat(np.arange(len(rr)), count)
     p_idx = np.repeat(lo, count) + (np.arange(count.sum()) - np.repeat(np.cumsum(count) - count,
                                                                          count))
+    del lo, hi, count
     ra, rb = run_rect[q_idx], run_rect[p_idx]          # above, below
     keep = ra != rb
-    q_idx, p_idx, ra, rb = q_idx[keep], p_idx[keep], ra[keep], rb[keep]
-    ia = np.maximum(starts[q_idx], starts[p_idx])
-    ib = np.minimum(ends[q_idx], ends[p_idx])
+    q_idx, p_idx = q_idx[keep], p_idx[keep]
+    # (as C ints from here: on a 2000 x 2000 grid of pillars, 2 million crossings, the
+    # int64 temporaries took the build's peak to 380 MB)
+    ra, rb = ra[keep].astype(np.int32), rb[keep].astype(np.int32)
+    del keep
+    ia = np.maximum(starts[q_idx], starts[p_idx]).astype(np.int32)
+    ib = np.minimum(ends[q_idx], ends[p_idx]).astype(np.int32)
+    del q_idx, p_idx
     bottom = Edges(ra, ia, ib, rb, n_rect)     # the rectangle above's bottom side, and
     top = Edges(rb, ia, ib, ra, n_rect)        # the one below's top
+    del ra, rb, ia, ib
     yield
     # vertex flags from the four cells around each vertex (outside counts as blocked)
     blocked = np.ones((h + 2, w + 2), dtype=bool)
