@@ -279,29 +279,28 @@ class TestPlots:
         x, y, value = peak_marker(s, kappa, peak)
         assert x == 3.0 and y == -value and value == (0.3 if peak is None else 0.31)
 
-    async def test_fig5_titles_say_the_unit(self, paper):
+    @staticmethod
+    async def _fig5_text(paper, limit: float) -> str:
+        """Fig. 5 of a sine profile (peak 0.0512) under ``limit``, as the panel renders it."""
         app = app_for(paper, PAPER_MAP, size=(120, 34))
         async with app.run_test() as pilot:
             plot = app.main.query_one(CurvaturePlot)
             s = np.linspace(0, 100, 50)
-            plot.show_profile(s, 0.05 * np.sin(s / 10), 0.1, 0.0512)
+            plot.show_profile(s, 0.05 * np.sin(s / 10), limit, 0.0512)
             await pilot.pause()
-            text = plot.render().plain
-            assert "max |k| 0.0512 1/u" in text and "arc length (u)" in text
-            assert not math.isnan(y_labels(text)[0])
+            return plot.render().plain
 
+    async def test_fig5_titles_say_the_unit(self, paper):
+        text = await self._fig5_text(paper, 0.1)
+        assert "max |k| 0.0512 1/u" in text and "arc length (u)" in text
+        assert not math.isnan(y_labels(text)[0])
 
     async def test_fig5_with_a_limit_beyond_any_plot(self, paper):
         """A limit of 1e308 took the plot's range past floating point: its ticks overflowed."""
-        app = app_for(paper, PAPER_MAP, size=(120, 34))
-        async with app.run_test() as pilot:
-            plot = app.main.query_one(CurvaturePlot)
-            s = np.linspace(0, 100, 50)
-            plot.show_profile(s, 0.05 * np.sin(s / 10), 1e308, 0.0512)
-            await pilot.pause()
-            labels = y_labels(plot.render().plain)
-            assert "max |k| 0.0512 1/u" in plot.render().plain
-            assert labels and max(abs(v) for v in labels) < 1.0
+        text = await self._fig5_text(paper, 1e308)
+        labels = y_labels(text)
+        assert "max |k| 0.0512 1/u" in text
+        assert labels and max(abs(v) for v in labels) < 1.0
 
     @pytest.mark.parametrize("width", range(14, 61, 3))
     async def test_fig5_shows_the_longest_title_plotext_has_room_for(self, width):
