@@ -100,37 +100,7 @@ def creatable(folder: str | os.PathLike[str]) -> OSError | None:
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Replace ``path`` with ``data`` atomically (see the module docstring)."""
-    kind = target_kind(path)
-    if kind == "device":
-        with open(path, "wb") as device:
-            device.write(data)
-        return
-    if kind.startswith("this process's"):
-        raise NotRegularFileError(errno.EINVAL, f"it is the file {kind} goes to; refusing "
-                                                f"to replace it")
-    if kind not in ("new", "file"):
-        raise NotRegularFileError(errno.EINVAL, f"it is {kind}, not a regular file; "
-                                                f"refusing to replace it")
-    target = write_target(path)
-    try:
-        mode = stat.S_IMODE(target.stat().st_mode)
-    except FileNotFoundError:
-        mode = _NEW_FILE_MODE
-    tmp_name: str | None = None
-    try:
-        fd, tmp_name = _create_beside(target)
-        with open(fd, "wb") as tmp:
-            tmp.write(data)
-            tmp.flush()
-            os.fsync(tmp.fileno())
-        os.chmod(tmp_name, mode)
-        os.replace(tmp_name, target)
-    except BaseException:
-        if tmp_name is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp_name)
-        raise
-    _fsync_directory(target.parent)
+    atomic_write_all([(path, data)])
 
 
 _CREATE = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
@@ -154,15 +124,16 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
     """Replace several files so that a failure leaves all of them as they were: every file's
     data goes to its temporary file first (flushed and fsync'ed), and only when all are written
     are they renamed over their targets. (Written one after another, a full disk or a bad name
-    for the third left the first two replaced.) Character devices are written directly;
-    any other non-regular target is refused before anything is written. Character devices
-    are written after the files are staged and before they are renamed."""
+    for the third left the first two replaced.) Character devices are written directly, after
+    the files are staged and before they are renamed; any other non-regular target is refused
+    before anything is written (the error's ``filename`` says which)."""
     kinds = [target_kind(path) for path, _ in files]
     for (path, _), kind in zip(files, kinds):
         if kind not in ("new", "file", "device"):
             reason = (f"it is the file {kind} goes to" if kind.startswith("this process's")
                       else f"it is {kind}, not a regular file")
-            raise NotRegularFileError(errno.EINVAL, f"{path}: {reason}; refusing to replace it")
+            raise NotRegularFileError(errno.EINVAL, f"{reason}; refusing to replace it",
+                                      str(path))
     staged: list[tuple[str, Path]] = []
     try:
         for (path, data), kind in zip(files, kinds):
