@@ -341,9 +341,9 @@ def test_a_closed_stdout_stops_quietly_with_every_export_complete(tmp_path):
                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE)
     p.stdout.close()  # the reader goes away before the first line, as `| head -0` would
-    err = p.stderr.read().decode()
-    assert p.wait(timeout=TIMEOUT) == Exit.BROKEN_PIPE
-    assert err == ""
+    _, err = p.communicate(timeout=TIMEOUT)  # (it hung once, on CI: see test_workers.py)
+    assert p.returncode == Exit.BROKEN_PIPE
+    assert err == b""
     exports = sorted((tmp_path / "runs").iterdir())
     assert 1 <= len(exports) < 4 and leftovers(tmp_path) == []
     for e in exports:

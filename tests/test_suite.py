@@ -282,10 +282,10 @@ def test_resume_replans_when_the_walls_or_the_headings_differ(tmp_path, capsys, 
     assert doc["start"]["heading"] == pytest.approx(1.5707963267948966)
 
 
-def bgtui_process(*argv) -> subprocess.Popen:
+def bgtui_process(*argv, env=None) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "bgtui", *map(str, argv)],
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, env=env)
 
 
 def wait_for_exports(folder: Path, count: int) -> None:
@@ -323,11 +323,15 @@ def test_sigterm_leaves_finished_exports_and_a_summary_of_them(tmp_path, workers
 
 def test_a_killed_batch_resumes_without_redoing_finished_work(tmp_path):
     scen = suite(tmp_path, [(0, 15), (240, 255), (0, 255), (15, 240)] * 5)
+    (tmp_path / "tmp").mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp_path / "tmp"))
     p = bgtui_process("--batch", "--scen", scen, *SLOW, "--workers", "2",
-                      "--out", tmp_path / "o")
+                      "--out", tmp_path / "o", env=env)
     wait_for_exports(tmp_path / "o", 3)
     p.kill()  # no clean-up at all: only the atomic writes protect the exports
     p.communicate(timeout=TIMEOUT)
+    spools = list((tmp_path / "tmp").glob("bgtui-batch-*"))  # its workers' outcomes
+    assert [s.name.startswith(f"bgtui-batch-{p.pid}-") for s in spools] == [True]
     done = {e.name: e.read_bytes() for e in (tmp_path / "o").glob("*.json")}
     assert 3 <= len(done) < 20
     for data in done.values():
@@ -335,8 +339,9 @@ def test_a_killed_batch_resumes_without_redoing_finished_work(tmp_path):
     p = subprocess.run([sys.executable, "-m", "bgtui", "--batch", "--scen", str(scen), *SLOW,
                         "--workers", "2", "--out", str(tmp_path / "o"), "--resume"],
                        stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                       timeout=TIMEOUT * 3)
+                       timeout=TIMEOUT * 3, env=env)
     assert p.returncode == Exit.OK, p.stderr
+    assert list((tmp_path / "tmp").glob("bgtui-batch-*")) == []  # the killed one's too
     recs = [json.loads(line) for line in p.stdout.splitlines()]
     assert len(recs) == 20 and len(list((tmp_path / "o").iterdir())) == 20  # no leftovers
     assert f"({len(done)} found done by --resume)" in p.stderr

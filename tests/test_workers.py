@@ -166,3 +166,53 @@ def test_a_signal_to_the_whole_group_of_a_dask_local_batch_is_one_line(tmp_path,
     assert err.splitlines()[-1] == said and "Traceback" not in err and "ERROR" not in err, err
     exports = sorted(runs.glob("*.json"))
     assert len(out.splitlines()) == len(exports)  # every export its line, and no other
+
+
+# A pipe takes a write of at most PIPE_BUF bytes whole or not at all; a longer message goes in
+# pieces when the reader is slow. This makes every longer message go in slow pieces, in a
+# pool's workers as in the batch, and the run of seed 0 (the batch's first line) wait before
+# it sends, so that other workers are half-way through sending theirs when it arrives.
+_SLOW_PIPE = '''
+import multiprocessing.connection as connection, time
+_send = connection.Connection._send
+def _send_in_pieces(self, buf, *rest):
+    if len(buf) <= 4096:
+        return _send(self, buf, *rest)
+    if b'"seed": 0,' in buf:
+        time.sleep(1.0)
+        return _send(self, buf, *rest)
+    for i in range(0, len(buf), 4096):
+        _send(self, buf[i:i + 4096], *rest)
+        time.sleep(0.5)
+connection.Connection._send = _send_in_pieces
+'''
+
+
+def test_a_pooled_batch_stopped_while_workers_send_their_results_ends(tmp_path):
+    """The reader of stdout goes away after the first line. The batch stops its workers, and
+    those that were sending a result left half a message in the pool's result pipe; the pool's
+    thread waited for the rest for ever, and so did the batch (CI timed out on it). Workers
+    now leave their outcomes in files and send a few bytes."""
+    import os
+    import signal
+    import subprocess
+
+    (tmp_path / "sitecustomize.py").write_text(_SLOW_PIPE)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    p = subprocess.Popen(
+        [sys.executable, "-m", "bgtui", "--batch", str(ROOT / "maps" / "paper_fig2.map"),
+         "--start", "0", "--goal", "15", "--algorithm", "paper", "--population", "20",
+         "--generations", "5", "--runs", "8", "--workers", "4",
+         "--out", str(tmp_path / "runs"), "--quiet"],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+        start_new_session=True)
+    p.stdout.close()  # as `| head -0` would
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        pytest.fail("the batch did not end after its stdout was closed")
+    assert p.returncode == Exit.BROKEN_PIPE and err == b""
+    assert 1 <= len(list((tmp_path / "runs").iterdir())) < 8

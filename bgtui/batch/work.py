@@ -10,13 +10,22 @@ Maps travel once per worker, never per job: a job names its map by a key. The pr
 hands every worker the maps when it starts (its initializer); on Dask they are scattered to
 every worker (``broadcast=True``) and each job gets the map's future, which the worker already
 holds.
+
+A pool worker hands its outcome back in a file of the batch's private spool folder, never
+through the pool's result pipe, which carries only a few bytes per job: a worker stopped by the
+batch (Ctrl+C, a closed stdout) while it sent a large result left half a message in that pipe,
+and the pool's own thread waited for the rest forever, so the batch never ended. A pipe write
+of at most PIPE_BUF bytes is all or nothing.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import pickle
+import shutil
 import signal
+import tempfile
 import threading
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
@@ -119,8 +128,50 @@ def _ready() -> None:
     """A first job: the pool is up once a worker has run it."""
 
 
-def _plan_in_worker(job: Job) -> Outcome:
-    return plan(_MAPS[job.map_key], job)
+_SPOOL = "bgtui-batch-"
+
+
+def _remove_stale_spools() -> None:
+    """Remove the spool folders of pooled batches that are gone (killed: SIGKILL leaves no
+    time to remove one), named for their batch's process id; only this user's, and only
+    folders of that name holding nothing but outcome files."""
+    folder = tempfile.gettempdir()
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        if not entry.name.startswith(_SPOOL):
+            continue
+        pid = entry.name[len(_SPOOL):].partition("-")[0]
+        try:
+            if (not pid.isdigit() or not entry.is_dir(follow_symlinks=False)
+                    or uid is not None and entry.stat(follow_symlinks=False).st_uid != uid):
+                continue
+            try:
+                os.kill(int(pid), 0)
+                continue                      # that batch is still running
+            except ProcessLookupError:
+                pass
+            except PermissionError:
+                continue
+            files = os.listdir(entry.path)
+            if all(f.endswith(".pickle") for f in files):
+                shutil.rmtree(entry.path, ignore_errors=True)
+        except (OSError, OverflowError):
+            continue
+
+
+def _plan_in_worker(job: Job, out: str) -> None:
+    """Plan ``job`` and leave its outcome (or the exception that ended it) in the file ``out``;
+    the pool's result pipe then carries only None (see the module docstring)."""
+    try:
+        outcome: Outcome | BaseException = plan(_MAPS[job.map_key], job)
+    except Exception as exc:  # a bug: the batch raises it, as if it had been planned there
+        outcome = exc
+    with open(out, "wb") as f:
+        pickle.dump(outcome, f, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 class PoolRunner:
@@ -138,6 +189,17 @@ class PoolRunner:
         if ctx.get_start_method() == "forkserver":
             ctx.set_forkserver_preload(["bgtui.batch.work"])
         self.window = IN_FLIGHT * workers
+        # where workers leave their outcomes: this batch's own folder, readable by it alone
+        # (a killed batch's is removed by the next pooled batch)
+        _remove_stale_spools()
+        try:
+            self.spool = tempfile.mkdtemp(prefix=f"{_SPOOL}{os.getpid()}-")
+        except OSError as exc:
+            raise CliError(Exit.OUTPUT, f"cannot make a folder for the workers' results in "
+                                        f"{tempfile.gettempdir()}: "
+                                        f"{exc.strerror or exc}; set TMPDIR to a writable "
+                                        f"folder, or plan with --workers 1") from None
+        self.jobs = 0
         # Start the pool now, with stderr pointed at the null device: the forkserver and so
         # every worker inherit it. A worker has nothing to say there (what it does, and any
         # error, comes back with its result), but one still starting when an interrupted
@@ -148,6 +210,7 @@ class PoolRunner:
         # tracker died and its relaunch printed a KeyError traceback for every queue. The
         # batch's own SIGHUP waits meanwhile and is handled when the mask is restored.
         saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+        self.pool = None
         try:
             with blocked("SIGHUP"):
                 os.dup2(null, 2)
@@ -156,6 +219,9 @@ class PoolRunner:
                                                 initializer=_start_worker,
                                                 initargs=(dict(maps),))
                 self.pool.submit(_ready).result()
+        except BaseException:  # (Ctrl+C or SIGTERM while it starts: what started stops)
+            self.close(abort=True)
+            raise
         finally:
             os.dup2(saved, 2)
             os.close(saved)
@@ -164,18 +230,34 @@ class PoolRunner:
     def submit(self, job: Job) -> Handle:
         from concurrent.futures.process import BrokenProcessPool
 
-        future = self.pool.submit(_plan_in_worker, job)
+        self.jobs += 1
+        out = os.path.join(self.spool, f"{self.jobs}.pickle")
+        future = self.pool.submit(_plan_in_worker, job, out)
 
         def outcome() -> Outcome:
             try:
-                return future.result()
+                future.result()
             except BrokenProcessPool:
                 raise CliError(Exit.FAILURE, "a worker process died (killed, or out of "
                                              "memory?); finished exports are complete, rerun "
                                              "with --resume") from None
+            with open(out, "rb") as f:
+                done = pickle.load(f)  # (this batch's own file, in its own 0700 folder)
+            os.unlink(out)
+            if isinstance(done, BaseException):
+                raise done
+            return done
         return outcome
 
     def close(self, abort: bool = False) -> None:
+        try:
+            self._stop(abort)
+        finally:
+            shutil.rmtree(self.spool, ignore_errors=True)
+
+    def _stop(self, abort: bool) -> None:
+        if self.pool is None:
+            return
         if not abort:
             self.pool.shutdown(wait=True)
             return
@@ -190,6 +272,9 @@ class PoolRunner:
             child.terminate()
         for child in children:
             child.join(timeout=5)
+            if child.is_alive():  # (a worker stuck in the kernel, say: it goes now)
+                child.kill()
+                child.join(timeout=5)
         # wait for the pool's own thread, which sees its workers gone at once: left running,
         # it was still at interpreter exit, whose wake-up of it wrote to a closed pipe and
         # printed an OSError traceback after the batch's one line
