@@ -283,10 +283,12 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     if args.resume:
         _remove_leftovers(batch.folders)
     writer = Writer(args, batch, is_suite)
-    runner = _runner(args, batch)
+    runner = None
     pending: deque = deque()
     ok = False
     try:
+        # (inside: a signal while the pool starts still stops what has started of it)
+        runner = _runner(args, batch)
         with Progress(writer.console, batch.total) as progress:
             writer.progress = progress
             # after each run written: a signal whose exception was lost (in a __del__ or a
@@ -319,7 +321,8 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
             raise exc from None
         raise
     finally:
-        runner.close(abort=not ok)
+        if runner is not None:
+            runner.close(abort=not ok)
     return writer.close(interrupted=False)
 
 
