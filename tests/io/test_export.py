@@ -4,6 +4,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -40,8 +41,18 @@ def golden_result(curve: str = "polyline"):
     return dataclasses.replace(r, timings={k: 0.0 for k in r.timings})
 
 
+def _to_12_digits(text: str) -> str:
+    """The export's text with every decimal fraction rounded to 12 significant digits:
+    numpy's arccos (in the smoothness) and libm differ in the last bit between CPUs (AVX2
+    and AVX-512 machines gave 0.25649491771004446 and ...435), and the bytes must not depend
+    on the machine that made the snapshot; everything else is compared as written."""
+    return re.sub(r"-?\d+\.\d+(?:e[-+]?\d+)?",
+                  lambda m: repr(float(f"{float(m[0]):.12g}")), text)
+
+
 def test_polyline_export_bytes_are_stable(snapshot):
-    assert export.dumps(golden_result()) == snapshot(extension_class=JSONSnapshot)
+    assert _to_12_digits(export.dumps(golden_result())) == snapshot(
+        extension_class=JSONSnapshot)
 
 
 def test_export_figures_are_what_the_curve_really_has(tmp_path):
