@@ -216,3 +216,33 @@ def test_a_pooled_batch_stopped_while_workers_send_their_results_ends(tmp_path):
         pytest.fail("the batch did not end after its stdout was closed")
     assert p.returncode == Exit.BROKEN_PIPE and err == b""
     assert 1 <= len(list((tmp_path / "runs").iterdir())) < 8
+
+
+
+def test_a_hang_up_while_the_pool_starts_stops_the_pool(tmp_path, capsys, monkeypatch):
+    """SIGHUP is held while the pool starts and acted on once it is up. Raised there, it left
+    the half-made pool running, to Python's exit handlers, which raced the pool's thread and
+    printed an OSError traceback (Bad file descriptor) after the batch's line, 3 times in 8."""
+    import multiprocessing
+    import os
+    import signal
+    import threading
+    from concurrent.futures import ProcessPoolExecutor
+
+    submit = ProcessPoolExecutor.submit
+
+    def hung_up_on(self, fn, *args, **kwargs):
+        if fn.__name__ == "_ready":  # the first job, which waits for the pool to be up
+            os.kill(os.getpid(), signal.SIGHUP)
+        return submit(self, fn, *args, **kwargs)
+
+    monkeypatch.setattr(ProcessPoolExecutor, "submit", hung_up_on)
+    code = main(["--batch", str(ROOT / "maps" / "paper_fig2.map"), "--start", "0", "--goal",
+                 "15", *SETTINGS, "--runs", "4", "--workers", "2", "--out",
+                 str(tmp_path / "runs")])
+    out, err = capsys.readouterr()
+    assert (code, err, out) == (Exit.HANGUP, "bgtui: interrupted by SIGHUP\n", "")
+    workers = [c for c in multiprocessing.active_children() if c.is_alive()]
+    pool_threads = [t for t in threading.enumerate()
+                    if type(t).__name__ == "_ExecutorManagerThread" and t.is_alive()]
+    assert workers == [] and pool_threads == []
