@@ -141,7 +141,7 @@ def test_strict_exits_6_when_a_plan_is_not_certified(tmp_path, capsys):
 def test_version_and_help():
     for flag, word in (("--version", "bgtui 0."), ("--help", "--batch")):
         p = subprocess.run([sys.executable, "-m", "bgtui", flag], capture_output=True,
-                           text=True)
+                           text=True, timeout=60)
         assert p.returncode == 0 and word in p.stdout
 
 
@@ -154,7 +154,8 @@ def test_batch_as_a_real_process_imports_no_textual(tmp_path):
             "print('UI:', bad, file=sys.stderr); raise SystemExit(rc)")
     p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, "--start", "0",
                         "--goal", "15", "--algorithm", "paper", *FAST, "--out", str(out)],
-                       capture_output=True, text=True, env={**os.environ, "NO_COLOR": "1"})
+                       capture_output=True, text=True, env={**os.environ, "NO_COLOR": "1"},
+                       timeout=60)
     assert p.returncode == 0, p.stderr
     assert "UI: []" in p.stderr
     assert json.loads(p.stdout)["out"] == str(out)
@@ -178,7 +179,7 @@ def test_bgtui_runs_blas_on_one_thread_unless_told(tmp_path, preset):
     p = subprocess.run([sys.executable, "-c", code, "--batch", PAPER, "--start", "0",
                         "--goal", "15", "--algorithm", "paper", *FAST,
                         "--out", str(tmp_path / "p.json")],
-                       capture_output=True, text=True, env=env)
+                       capture_output=True, text=True, env=env, timeout=60)
     assert p.returncode == 0, p.stderr
     want = {"OPENBLAS_NUM_THREADS": preset or "1", "OMP_NUM_THREADS": "1",
             "MKL_NUM_THREADS": "1"}
@@ -198,7 +199,8 @@ def test_only_a_batch_sets_blas_threads(entry):
             f"try:\n    {call}\nexcept SystemExit:\n    pass\n"
             f"print([os.environ.get(n) for n in {names!r}])")
     env = {k: v for k, v in os.environ.items() if k not in names}
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=60)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip().endswith("[None, None, None]")
 

@@ -14,6 +14,6 @@ def test_engine_modules_import_no_ui_library():
         "('textual', 'rich', 'plotext', 'textual_plotext') or m.startswith('bgtui.tui'))\n"
         "print(bad)\n"
     )
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[]"

@@ -391,7 +391,7 @@ def test_svg_module_imports_no_ui_or_plotting_library():
             "print(sorted(m for m in ('textual', 'rich', 'plotext', 'matplotlib') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
+                         check=True, timeout=60).stdout
     assert out.strip() == "[]"
 
 
