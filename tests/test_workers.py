@@ -246,3 +246,106 @@ def test_a_hang_up_while_the_pool_starts_stops_the_pool(tmp_path, capsys, monkey
     pool_threads = [t for t in threading.enumerate()
                     if type(t).__name__ == "_ExecutorManagerThread" and t.is_alive()]
     assert workers == [] and pool_threads == []
+
+
+def pooled(tmp_path: Path, out: str, env: dict | None = None, runs: str = "4"):
+    import subprocess
+
+    return subprocess.run(
+        [sys.executable, "-m", "bgtui", "--batch", str(ROOT / "maps" / "paper_fig2.map"),
+         "--start", "0", "--goal", "15", "--algorithm", "paper", "--population", "20",
+         "--generations", "5", "--runs", runs, "--workers", "2", "--out", str(tmp_path / out),
+         "--quiet"], stdin=subprocess.DEVNULL, capture_output=True, text=True, env=env,
+        timeout=60)
+
+
+def test_only_the_spools_of_batches_that_are_gone_are_removed(tmp_path):
+    """A batch holds a lock on its spool for its life: another batch, in another container
+    or on another host sharing TMPDIR, cannot see its process id, and removed a live batch's
+    spool (which then failed on its missing outcomes). Nor is anything else of that name
+    touched: a folder holding anything but a spool's files, or of a near name, stays."""
+    import fcntl
+    import os
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    live, dead = tmp / "bgtui-batch-999999999-abcd_123", tmp / "bgtui-batch-999999998-abcd_123"
+    users = [tmp / "bgtui-batch-999999997-mydata", tmp / "bgtui-batch-999999996-abcdefgh"]
+    for spool in (live, dead, *users):
+        spool.mkdir()
+    for spool in (live, dead):
+        (spool / "lock").touch()
+        (spool / "3.pickle").write_bytes(b"half an outcome")
+    (users[0] / "lock").touch()
+    (users[1] / "lock").touch()
+    (users[1] / "archive.pickle").mkdir()
+    (users[1] / "archive.pickle" / "notes.txt").write_text("mine")
+    with open(live / "lock") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)        # as the live batch does, wherever it runs
+        p = pooled(tmp_path, "runs", dict(os.environ, TMPDIR=str(tmp)))
+        assert p.returncode == Exit.OK, p.stderr
+        assert sorted(tmp.glob("bgtui-batch-*")) == sorted([live, *users])
+        assert (live / "3.pickle").read_bytes() == b"half an outcome"
+    assert (users[1] / "archive.pickle" / "notes.txt").read_text() == "mine"
+
+
+_FULL_TMPDIR = '''
+import errno, os, pickle
+_dump = pickle.dump
+def dump(obj, file, *args, **kwargs):
+    if "bgtui-batch-" in getattr(file, "name", ""):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    return _dump(obj, file, *args, **kwargs)
+pickle.dump = dump
+'''
+
+
+def test_a_full_tmpdir_is_an_output_error(tmp_path):
+    """A worker that cannot leave its outcome in TMPDIR (full) is an output error that says
+    what to do, not an internal error."""
+    import os
+
+    (tmp_path / "sitecustomize.py").write_text(_FULL_TMPDIR)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])]),
+        TMPDIR=str(tmp_path))
+    p = pooled(tmp_path, "runs", env)
+    assert p.returncode == Exit.OUTPUT and p.stdout == ""
+    assert p.stderr.startswith(f"bgtui: error: cannot hand a plan back from a worker "
+                               f"({tmp_path}/bgtui-batch-")
+    assert p.stderr.endswith(".pickle): No space left on device; set TMPDIR to a short, "
+                             "writable folder with room, or plan with --workers 1\n")
+    assert list(tmp_path.glob("bgtui-batch-*")) == [] and list(tmp_path.glob("runs/*")) == []
+
+
+def test_no_folder_for_the_workers_results_is_an_output_error(tmp_path, capsys, monkeypatch):
+    import errno
+    import tempfile
+
+    def refused(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", "/scratch/bgtui-batch-1-x")
+
+    monkeypatch.setattr(tempfile, "mkdtemp", refused)
+    code = main(["--batch", str(ROOT / "maps" / "paper_fig2.map"), "--start", "0", "--goal",
+                 "15", *SETTINGS, "--runs", "4", "--workers", "2", "--out",
+                 str(tmp_path / "runs")])
+    out, err = capsys.readouterr()
+    assert (code, out) == (Exit.OUTPUT, "")
+    assert err == ("bgtui: error: cannot make a folder for the workers' results "
+                   "(/scratch/bgtui-batch-1-x): Permission denied; set TMPDIR to a short, "
+                   "writable folder with room, or plan with --workers 1\n")
+
+
+def test_a_tmpdir_too_long_for_the_pools_socket_is_an_output_error(tmp_path):
+    """multiprocessing's forkserver listens on a socket in TMPDIR, whose path may have at most
+    107 bytes: a longer one was an internal error."""
+    import os
+
+    tmp = tmp_path / ("t" * 100)
+    tmp.mkdir()
+    p = pooled(tmp_path, "runs", dict(os.environ, TMPDIR=str(tmp)))
+    assert p.returncode == Exit.OUTPUT and p.stdout == ""
+    assert p.stderr == ("bgtui: error: cannot start the worker processes: AF_UNIX path too "
+                        "long; set TMPDIR to a short, writable folder with room, or plan with "
+                        "--workers 1\n")
+    assert list(tmp.glob("bgtui-batch-*")) == []

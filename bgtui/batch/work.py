@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import os
 import pickle
+import re
 import shutil
 import signal
 import tempfile
@@ -39,11 +40,18 @@ from bgtui.exits import CliError, Exit
 from bgtui.io import export
 from bgtui.signals import blocked
 
+try:
+    import fcntl
+except ImportError:  # (not on Windows: a killed batch's spool stays there)
+    fcntl = None  # type: ignore[assignment]
+
 __all__ = ["DaskRunner", "Inline", "Job", "Outcome", "PoolRunner", "plan"]
 
 #: jobs in flight per worker: enough that a slow job does not leave the others idle while its
 #: results wait to be written in order, few enough that the waiting exports stay small
 IN_FLIGHT = 4
+
+_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
 
 
 @dataclass(frozen=True)
@@ -129,37 +137,66 @@ def _ready() -> None:
 
 
 _SPOOL = "bgtui-batch-"
+#: a spool folder's name (mkdtemp's eight characters after the batch's pid) and its files
+_SPOOL_NAME = re.compile(r"bgtui-batch-[0-9]+-[a-z0-9_]{8}")
+_SPOOL_FILE = re.compile(r"[0-9]+\.pickle|lock")
 
 
-def _remove_stale_spools() -> None:
+class SpoolError(OSError):
+    """A worker could not leave its outcome in the spool (a full or failing TMPDIR)."""
+
+
+def _temp_folder_error(exc: OSError, what: str) -> CliError:
+    where = f" ({exc.filename})" if exc.filename else ""
+    return CliError(Exit.OUTPUT, f"{what}{where}: {exc.strerror or exc}; set TMPDIR to a "
+                                 f"short, writable folder with room, or plan with "
+                                 f"--workers 1")
+
+
+def _lock(folder: str) -> int:
+    """Create the spool's lock file and hold an exclusive lock on it for the batch's life (an
+    open file, not a process id: it tells a live batch from a dead one in another container
+    or on another host sharing TMPDIR too). -1 where the platform has no flock."""
+    fd = os.open(os.path.join(folder, "lock"), os.O_RDWR | os.O_CREAT | _CLOEXEC, 0o600)
+    if fcntl is None:
+        os.close(fd)
+        return -1
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    return fd
+
+
+def _remove_stale_spools(folder: str) -> None:
     """Remove the spool folders of pooled batches that are gone (killed: SIGKILL leaves no
-    time to remove one), named for their batch's process id; only this user's, and only
-    folders of that name holding nothing but outcome files."""
-    folder = tempfile.gettempdir()
+    time to remove one). Only folders of exactly a spool's name, this user's, holding only a
+    spool's files, and whose lock no one holds: a live batch holds its own, wherever it runs."""
+    if fcntl is None:
+        return
     uid = os.getuid() if hasattr(os, "getuid") else None
     try:
         entries = list(os.scandir(folder))
     except OSError:
         return
     for entry in entries:
-        if not entry.name.startswith(_SPOOL):
+        if not _SPOOL_NAME.fullmatch(entry.name):
             continue
-        pid = entry.name[len(_SPOOL):].partition("-")[0]
         try:
-            if (not pid.isdigit() or not entry.is_dir(follow_symlinks=False)
+            if (not entry.is_dir(follow_symlinks=False)
                     or uid is not None and entry.stat(follow_symlinks=False).st_uid != uid):
                 continue
+            files = list(os.scandir(entry.path))
+            if not all(_SPOOL_FILE.fullmatch(f.name) and f.is_file(follow_symlinks=False)
+                       for f in files) or "lock" not in {f.name for f in files}:
+                continue                  # not a spool as a batch leaves one: not ours to touch
+            fd = os.open(os.path.join(entry.path, "lock"),
+                         os.O_RDONLY | _CLOEXEC | getattr(os, "O_NOFOLLOW", 0))
             try:
-                os.kill(int(pid), 0)
-                continue                      # that batch is still running
-            except ProcessLookupError:
-                pass
-            except PermissionError:
-                continue
-            files = os.listdir(entry.path)
-            if all(f.endswith(".pickle") for f in files):
-                shutil.rmtree(entry.path, ignore_errors=True)
-        except (OSError, OverflowError):
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                continue                  # held: that batch is running
+            finally:
+                os.close(fd)
+            shutil.rmtree(entry.path, ignore_errors=True)
+        except OSError:
             continue
 
 
@@ -170,8 +207,11 @@ def _plan_in_worker(job: Job, out: str) -> None:
         outcome: Outcome | BaseException = plan(_MAPS[job.map_key], job)
     except Exception as exc:  # a bug: the batch raises it, as if it had been planned there
         outcome = exc
-    with open(out, "wb") as f:
-        pickle.dump(outcome, f, protocol=pickle.HIGHEST_PROTOCOL)
+    try:
+        with open(out, "wb") as f:
+            pickle.dump(outcome, f, protocol=pickle.HIGHEST_PROTOCOL)
+    except OSError as exc:
+        raise SpoolError(exc.errno, exc.strerror, out) from None
 
 
 class PoolRunner:
@@ -189,16 +229,17 @@ class PoolRunner:
         if ctx.get_start_method() == "forkserver":
             ctx.set_forkserver_preload(["bgtui.batch.work"])
         self.window = IN_FLIGHT * workers
+        self.pool = None
+        self.lock = -1
         # where workers leave their outcomes: this batch's own folder, readable by it alone
         # (a killed batch's is removed by the next pooled batch)
-        _remove_stale_spools()
         try:
-            self.spool = tempfile.mkdtemp(prefix=f"{_SPOOL}{os.getpid()}-")
+            folder = tempfile.gettempdir()
+            _remove_stale_spools(folder)
+            self.spool = tempfile.mkdtemp(prefix=f"{_SPOOL}{os.getpid()}-", dir=folder)
         except OSError as exc:
-            raise CliError(Exit.OUTPUT, f"cannot make a folder for the workers' results in "
-                                        f"{tempfile.gettempdir()}: "
-                                        f"{exc.strerror or exc}; set TMPDIR to a writable "
-                                        f"folder, or plan with --workers 1") from None
+            raise _temp_folder_error(exc, "cannot make a folder for the workers' results") \
+                from None
         self.jobs = 0
         # Start the pool now, with stderr pointed at the null device: the forkserver and so
         # every worker inherit it. A worker has nothing to say there (what it does, and any
@@ -209,9 +250,10 @@ class PoolRunner:
         # batch alone, which stops them as it does on Ctrl+C; hung up on too, the resource
         # tracker died and its relaunch printed a KeyError traceback for every queue. The
         # batch's own SIGHUP waits meanwhile and is handled when the mask is restored.
-        saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
-        self.pool = None
+        saved, null = None, None
         try:
+            self.lock = _lock(self.spool)
+            saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
             with blocked("SIGHUP"):
                 os.dup2(null, 2)
                 _start_resource_tracker()
@@ -219,13 +261,19 @@ class PoolRunner:
                                                 initializer=_start_worker,
                                                 initargs=(dict(maps),))
                 self.pool.submit(_ready).result()
-        except BaseException:  # (Ctrl+C or SIGTERM while it starts: what started stops)
+        except BaseException as exc:  # (Ctrl+C or SIGTERM while it starts: what started stops)
+            if saved is not None:
+                os.dup2(saved, 2)
             self.close(abort=True)
+            if isinstance(exc, OSError):  # a TMPDIR whose path is too long for a socket, say
+                raise _temp_folder_error(exc, "cannot start the worker processes") from None
             raise
         finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            os.close(null)
+            if saved is not None:
+                os.dup2(saved, 2)
+                os.close(saved)
+            if null is not None:
+                os.close(null)
 
     def submit(self, job: Job) -> Handle:
         from concurrent.futures.process import BrokenProcessPool
@@ -237,13 +285,16 @@ class PoolRunner:
         def outcome() -> Outcome:
             try:
                 future.result()
+                with open(out, "rb") as f:
+                    done = pickle.load(f)  # (this batch's own file, in its own 0700 folder)
+                os.unlink(out)
             except BrokenProcessPool:
                 raise CliError(Exit.FAILURE, "a worker process died (killed, or out of "
                                              "memory?); finished exports are complete, rerun "
                                              "with --resume") from None
-            with open(out, "rb") as f:
-                done = pickle.load(f)  # (this batch's own file, in its own 0700 folder)
-            os.unlink(out)
+            except OSError as exc:   # (SpoolError: the worker's write)
+                raise _temp_folder_error(exc, "cannot hand a plan back from a worker") \
+                    from None
             if isinstance(done, BaseException):
                 raise done
             return done
@@ -254,6 +305,9 @@ class PoolRunner:
             self._stop(abort)
         finally:
             shutil.rmtree(self.spool, ignore_errors=True)
+            if self.lock >= 0:
+                os.close(self.lock)
+                self.lock = -1
 
     def _stop(self, abort: bool) -> None:
         if self.pool is None:
