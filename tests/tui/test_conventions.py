@@ -18,7 +18,7 @@ from bgtui.tui.commands import COMMANDS
 from bgtui.tui.screens.help import CLOSE_HINT, HelpScreen
 from bgtui.tui.screens.main import MainScreen
 from bgtui.tui.widgets.footer import RankedFooter
-from tui_helpers import PAPER_MAP, app_for, notes, paper_doc
+from tui_helpers import PAPER_MAP, app_for, notes, paper_doc, settle
 
 
 def footer_keys(app) -> dict[str, str]:
@@ -142,12 +142,14 @@ class TestFocus:
             await pilot.click("#param-population")
             await pilot.pause()
             assert isinstance(app.focused, Input)
+            # (the footer shows new bindings a frame or more later, longer when loaded)
+            await settle(pilot, lambda: footer_keys(app).get("escape") == "Map")
             keys = footer_keys(app)
-            assert keys.get("escape") == "Map" and keys.get("tab") == "Next"
+            assert keys.get("tab") == "Next"
             assert "r" not in keys and "s" not in keys
             await pilot.press("escape")
             assert app.focused is app.main.grid_view
-            assert footer_keys(app).get("r") == "Run"
+            await settle(pilot, lambda: footer_keys(app).get("r") == "Run")
 
     async def test_a_focused_field_is_marked(self, paper):
         """The focused field's label turns to the accent colour, bold."""
@@ -181,7 +183,7 @@ class TestHelp:
             assert CLOSE_HINT in title
             assert screen.query_one("#help-title").region.y <= 2
             assert screen.query(RankedFooter)
-            assert footer_keys(app).get("escape") == "Close"
+            await settle(pilot, lambda: footer_keys(app).get("escape") == "Close")
 
     async def test_held_keys_scroll_the_help(self, paper):
         app = app_for(paper, size=(80, 24))

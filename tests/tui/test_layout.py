@@ -8,7 +8,7 @@ from textual.widgets._footer import FooterKey
 
 from bgtui.core.model.grid import Grid
 from bgtui.io.maps import MapDocument
-from tui_helpers import PAPER_MAP, app_for, cell_offset, large_doc, paper_doc
+from tui_helpers import PAPER_MAP, app_for, cell_offset, large_doc, paper_doc, settle
 
 SIZES = [(60, 20), (80, 24), (120, 34), (200, 60)]
 
@@ -68,9 +68,8 @@ class TestTerminalSizes:
         """However narrow, the footer keeps ? Help and q Quit (and the palette's ctrl+p)."""
         app = app_for(paper_doc(), PAPER_MAP, size=size)
         async with app.run_test() as pilot:
-            await pilot.pause()
-            keys = footer_keys(app)
-            assert {"question_mark", "q", "r", "ctrl+p"} <= set(keys)
+            await settle(pilot, lambda: {"question_mark", "q", "r", "ctrl+p"}
+                         <= set(footer_keys(app)))   # (a frame or more after the start)
             right = max(k.region.right for k in app.screen.query(FooterKey))
             assert right <= size[0]
 

@@ -337,8 +337,8 @@ class TestRun:
             await start_endless_run(pilot, seen)
             worker = app.main._worker
             app.main.grid_view.move_cursor(5, 5)
-            await tap(pilot, "space")
-            assert worker.is_cancelled and not app.main.running
+            await tap(pilot, "space")     # (the key may take more than tap's pause, loaded)
+            await settle(pilot, lambda: worker.is_cancelled and not app.main.running)
             await pilot.pause(0.2)
             assert app.main.result is None
 
@@ -550,7 +550,9 @@ class TestRunFailures:
             first = app.main.result
             assert "earlier run" not in app.main.result_panel.plain
             configure(pilot, ENDLESS_RUN)
+            before = app.main._ticket
             await tap(pilot, "r")
+            await settle(pilot, lambda: app.main._ticket not in (None, before))  # (loaded: later)
             run_id = app.main._ticket.run_id
             app.main.post_message(RunFailed(run_id, "cancelled before any path was found",
                                             cancelled=True))

@@ -90,11 +90,15 @@ async def tap(pilot, key: str) -> None:
 
 
 async def start_endless_run(pilot, seen: list) -> None:
-    """Set a query, start a run too long to finish, and wait for its first Progress."""
+    """Set a query, start a run too long to finish, and wait for its first Progress (its own:
+    ``seen`` may hold an earlier run's, and the app starts the worker after a refresh)."""
+    main = pilot.app.main
     configure(pilot, ENDLESS_RUN)
     await set_query(pilot)
+    before, mark = main._worker, len(seen)
     await tap(pilot, "r")
-    await settle(pilot, lambda: any(isinstance(m, Progress) for m in seen))
+    await settle(pilot, lambda: main._worker is not before and main.running
+                 and any(isinstance(m, Progress) for m in seen[mark:]))
 
 
 def notes(seen, severity: str | None = None) -> list[str]:
