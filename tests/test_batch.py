@@ -214,8 +214,8 @@ def long_run(tmp_path: Path) -> subprocess.Popen:
     """A batch that plans for minutes, started as its own process."""
     return subprocess.Popen(
         [sys.executable, "-m", "bgtui", "--batch", PAPER, *QUERY, "--algorithm", "paper",
-         "--generations", "1000000", "--population", "200", "--runs", "3",
-         "--out", str(tmp_path / "runs")],
+         "--generations", "1000000", "--population", "200", "--runs", "3", "--quiet",
+         "--out", str(tmp_path / "runs")],  # (--quiet: no progress line after 5 s, loaded)
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -247,7 +247,7 @@ def test_a_signal_to_the_whole_group_of_a_pooled_batch_is_one_line(tmp_path, sig
     p = subprocess.Popen(
         [sys.executable, "-m", "bgtui", "--batch", PAPER, *QUERY, "--algorithm", "paper",
          "--generations", "1000000", "--population", "200", "--runs", "4", "--workers", "2",
-         "--out", str(tmp_path / "runs")],
+         "--quiet", "--out", str(tmp_path / "runs")],  # (no progress line after 5 s, loaded)
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True)
     deadline = time.monotonic() + TIMEOUT
