@@ -24,6 +24,10 @@ import pytest
 #: no test takes a tenth of this; one that does is stuck, and the run ends with tracebacks
 HUNG_AFTER_S = 600.0
 
+#: the real stderr, kept when pytest starts: during a test fd 2 is pytest's capture file, which
+#: a dump before faulthandler's exit would go to and be lost with the process
+_STDERR = None
+
 
 def _children() -> dict[int, str]:
     """This process's running children (not zombies) and their command lines (Linux)."""
@@ -47,20 +51,26 @@ def _children() -> dict[int, str]:
     return found
 
 
+_HELPERS = ("multiprocessing.forkserver", "multiprocessing.resource_tracker",
+            "multiprocessing.spawn", "--multiprocessing-fork")
+
+
 def _ours(cmdline: str) -> bool:
     """A process a test started itself, not one of multiprocessing's helpers (the forkserver,
     the resource tracker, Dask's spawned workers), which outlive a test by design."""
-    return "multiprocessing" not in cmdline
+    return not any(helper in cmdline for helper in _HELPERS)
 
 
 def pytest_configure(config):
+    global _STDERR
+    _STDERR = os.fdopen(os.dup(2), "w")
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)  # (children: the default)
 
 
 @pytest.fixture(autouse=True)
 def _bounded_and_tidy():
-    faulthandler.dump_traceback_later(HUNG_AFTER_S, exit=True, file=sys.__stderr__)
+    faulthandler.dump_traceback_later(HUNG_AFTER_S, exit=True, file=_STDERR or sys.__stderr__)
     before = set(_children()) if sys.platform.startswith("linux") else None
     try:
         yield

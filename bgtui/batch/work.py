@@ -157,11 +157,19 @@ def _lock(folder: str) -> int:
     """Create the spool's lock file and hold an exclusive lock on it for the batch's life (an
     open file, not a process id: it tells a live batch from a dead one in another container
     or on another host sharing TMPDIR too). -1 where the platform has no flock."""
-    fd = os.open(os.path.join(folder, "lock"), os.O_RDWR | os.O_CREAT | _CLOEXEC, 0o600)
     if fcntl is None:
-        os.close(fd)
         return -1
-    fcntl.flock(fd, fcntl.LOCK_EX)
+    # locked under another name, then renamed: a spool whose "lock" exists is locked (a
+    # folder holding "lock.new" is not a spool to any other batch's sweep meanwhile)
+    new = os.path.join(folder, "lock.new")
+    fd = os.open(new, os.O_RDWR | os.O_CREAT | os.O_EXCL | _CLOEXEC, 0o600)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+    except OSError:  # (no locks on this filesystem, ENOLCK: the spool is left unlocked)
+        os.close(fd)
+        os.unlink(new)
+        return -1
+    os.rename(new, os.path.join(folder, "lock"))
     return fd
 
 

@@ -51,8 +51,10 @@ def _to_12_digits(text: str) -> str:
 
 
 def test_polyline_export_bytes_are_stable(snapshot):
-    assert _to_12_digits(export.dumps(golden_result())) == snapshot(
-        extension_class=JSONSnapshot)
+    text = export.dumps(golden_result())
+    decimals = re.findall(r"-?\d+\.\d+(?:e[-+]?\d+)?", text)
+    assert decimals and all(d == repr(float(d)) for d in decimals)  # as Python writes them
+    assert _to_12_digits(text) == snapshot(extension_class=JSONSnapshot)
 
 
 def test_export_figures_are_what_the_curve_really_has(tmp_path):
