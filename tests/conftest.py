@@ -87,8 +87,10 @@ def _bounded_and_tidy():
         time.sleep(0.05)
     for pid in left:
         try:
-            os.killpg(pid, signal.SIGKILL) if os.getpgid(pid) == pid else os.kill(
-                pid, signal.SIGKILL)
+            if os.getpgid(pid) == pid:  # (a session of its own: its workers go with it)
+                os.killpg(pid, signal.SIGKILL)
+            else:
+                os.kill(pid, signal.SIGKILL)
         except OSError:
             pass
     if left:

@@ -168,6 +168,16 @@ def test_a_signal_to_the_whole_group_of_a_dask_local_batch_is_one_line(tmp_path,
     assert len(out.splitlines()) == len(exports)  # every export its line, and no other
 
 
+def hooked(tmp_path: Path, code: str, **extra: str) -> dict[str, str]:
+    """An environment whose Python processes (a batch, its forkserver and workers) run
+    ``code`` first, as a ``sitecustomize`` in ``tmp_path``."""
+    import os
+
+    (tmp_path / "sitecustomize.py").write_text(code)
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])]), **extra)
+
+
 # A pipe takes a write of at most PIPE_BUF bytes whole or not at all; a longer message goes in
 # pieces when the reader is slow. This makes every longer message go in slow pieces, in a
 # pool's workers as in the batch, and the run of seed 0 (the batch's first line) wait before
@@ -197,9 +207,7 @@ def test_a_pooled_batch_stopped_while_workers_send_their_results_ends(tmp_path):
     import signal
     import subprocess
 
-    (tmp_path / "sitecustomize.py").write_text(_SLOW_PIPE)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    env = hooked(tmp_path, _SLOW_PIPE)
     p = subprocess.Popen(
         [sys.executable, "-m", "bgtui", "--batch", str(ROOT / "maps" / "paper_fig2.map"),
          "--start", "0", "--goal", "15", "--algorithm", "paper", "--population", "20",
@@ -248,13 +256,13 @@ def test_a_hang_up_while_the_pool_starts_stops_the_pool(tmp_path, capsys, monkey
     assert workers == [] and pool_threads == []
 
 
-def pooled(tmp_path: Path, out: str, env: dict | None = None, runs: str = "4"):
+def pooled(tmp_path: Path, out: str, env: dict | None = None):
     import subprocess
 
     return subprocess.run(
         [sys.executable, "-m", "bgtui", "--batch", str(ROOT / "maps" / "paper_fig2.map"),
          "--start", "0", "--goal", "15", "--algorithm", "paper", "--population", "20",
-         "--generations", "5", "--runs", runs, "--workers", "2", "--out", str(tmp_path / out),
+         "--generations", "5", "--runs", "4", "--workers", "2", "--out", str(tmp_path / out),
          "--quiet"], stdin=subprocess.DEVNULL, capture_output=True, text=True, env=env,
         timeout=60)
 
@@ -303,12 +311,8 @@ pickle.dump = dump
 def test_a_full_tmpdir_is_an_output_error(tmp_path):
     """A worker that cannot leave its outcome in TMPDIR (full) is an output error that says
     what to do, not an internal error."""
-    import os
 
-    (tmp_path / "sitecustomize.py").write_text(_FULL_TMPDIR)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])]),
-        TMPDIR=str(tmp_path))
+    env = hooked(tmp_path, _FULL_TMPDIR, TMPDIR=str(tmp_path))
     p = pooled(tmp_path, "runs", env)
     assert p.returncode == Exit.OUTPUT and p.stdout == ""
     assert p.stderr.startswith(f"bgtui: error: cannot hand a plan back from a worker "

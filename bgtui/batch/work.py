@@ -138,7 +138,7 @@ def _ready() -> None:
 
 _SPOOL = "bgtui-batch-"
 #: a spool folder's name (mkdtemp's eight characters after the batch's pid) and its files
-_SPOOL_NAME = re.compile(r"bgtui-batch-[0-9]+-[a-z0-9_]{8}")
+_SPOOL_NAME = re.compile(re.escape(_SPOOL) + r"[0-9]+-[a-z0-9_]{8}")
 _SPOOL_FILE = re.compile(r"[0-9]+\.pickle|lock")
 
 
@@ -270,8 +270,6 @@ class PoolRunner:
                                                 initargs=(dict(maps),))
                 self.pool.submit(_ready).result()
         except BaseException as exc:  # (Ctrl+C or SIGTERM while it starts: what started stops)
-            if saved is not None:
-                os.dup2(saved, 2)
             self.close(abort=True)
             if isinstance(exc, OSError):  # a TMPDIR whose path is too long for a socket, say
                 raise _temp_folder_error(exc, "cannot start the worker processes") from None
