@@ -273,7 +273,7 @@ class Planner:
         cs = self.cs
         if step.best is not self.best:
             b = step.best
-            self._best_path = _scaled(self._algorithm.build_path(b.points), cs)
+            self._best_path = self._algorithm.build_path(b.points).scaled(cs)
             self._best_shown = Candidate(b.objective * cs, b.length * cs, b.hits,
                                          np.asarray(b.points) * cs, b.generation)
         self.best = step.best
@@ -371,7 +371,3 @@ class Planner:
             yield progress
         self._settle_timings()
         return self._result
-
-
-def _scaled(path: Path, factor: float) -> Path:
-    return Path(tuple(seg * factor for seg in path.segments))

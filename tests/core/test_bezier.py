@@ -238,3 +238,103 @@ def test_length_across_a_near_cusp():
     whole = bezier.arc_length(ctrl)
     assert whole == pytest.approx(dense, rel=1e-8)
     assert bezier.arc_length(left) + bezier.arc_length(right) == pytest.approx(whole, rel=1e-9)
+
+
+# -- Path: construction and corners ---------------------------------------------------------------
+
+def test_a_right_angle_join_is_the_first_corner_and_a_smooth_join_none():
+    square = bezier.Path.polyline(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.0], [2.0, 3.0]]))
+    # a doubled point (a zero-length piece) hides no turn: the path turns on the spot there,
+    # and the first join already sees it (this was certified |curvature| <= 0 before)
+    assert square.first_corner() == (0, pytest.approx(90.0))
+    # starting with the zero-length piece there is no direction before the turn: no corner
+    assert bezier.Path(square.segments[1:]).first_corner() is None
+    smooth = bezier.Path((np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]),
+                          np.array([[2.0, 0.0], [3.0, 0.0], [3.0, 1.0]])))
+    assert smooth.first_corner() is None
+    turn = bezier.Path((np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[1.0, 0.0], [2.0, 1.0]]),
+                        np.array([[2.0, 1.0], [2.0, 1.0], [2.0, 5.0]])))
+    k, deg = turn.first_corner()
+    assert k == 0 and deg == pytest.approx(45.0)
+    # the second join: (1, 1) in, (0, 4) out past the doubled point: 45 degrees too
+    assert bezier.Path(turn.segments[1:]).first_corner() == (0, pytest.approx(45.0))
+
+
+def test_a_corner_between_tiny_or_huge_tangents_is_still_found():
+    for scale in (1e-200, 1e200):
+        p = bezier.Path.polyline(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]) * scale)
+        assert p.first_corner() == (0, pytest.approx(90.0))
+
+
+def test_a_path_of_one_degenerate_piece_or_of_points_only_has_no_corner():
+    dots = bezier.Path.polyline(np.array([[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]]))
+    assert dots.first_corner() is None
+    assert bezier.Path.single(np.array([[0.0, 0.0], [1.0, 0.0]])).first_corner() is None
+
+
+def _first_corner_one_by_one(path):
+    """The definition, join by join: the nearest different control point either side."""
+    pts = [tuple(p) for p in path.control_points()]
+    at = 0
+    for k, seg in enumerate(path.segments[:-1]):
+        at += len(seg) - 1
+        j = pts[at]
+        out = next((np.subtract(j, p) for p in pts[at - 1::-1] if p != j), None)
+        into = next((np.subtract(p, j) for p in pts[at + 1:] if p != j), None)
+        if out is None or into is None:
+            continue
+        cos = float(out @ into) / (float(np.hypot(*out)) * float(np.hypot(*into)))
+        if cos < 1.0 - 1e-12:
+            return k, cos
+    return None
+
+
+small_ints = st.integers(-3, 3).map(float)
+
+
+@settings(max_examples=200)
+@given(st.lists(arrays(float, (3, 2), elements=small_ints), min_size=1, max_size=8),
+       st.booleans())
+def test_first_corner_is_the_first_join_at_an_angle(pieces, smooth_some):
+    # pieces on a small integer lattice, so doubled points and straight joins are common
+    segs = []
+    for p in pieces:
+        p = p.copy()
+        if segs:
+            p[0] = segs[-1][-1]
+            if smooth_some:          # continue straight on: the tangent carries over
+                p[1] = 2 * p[0] - segs[-1][-2]
+        segs.append(p)
+    path = bezier.Path(tuple(segs))
+    want = _first_corner_one_by_one(path)
+    got = path.first_corner()
+    if want is None:
+        assert got is None
+    else:      # compared as cosines: near 180 degrees the angle is ill-conditioned
+        assert got[0] == want[0]
+        assert math.cos(math.radians(got[1])) == pytest.approx(want[1], abs=1e-12)
+
+
+def test_stacked_pieces_make_the_same_read_only_path_as_a_tuple():
+    stack = np.arange(24, dtype=float).reshape(3, 4, 2)
+    stack[1, 0], stack[2, 0] = stack[0, 3], stack[1, 3]
+    a, b = bezier.Path(stack), bezier.Path(tuple(stack))
+    assert len(a.segments) == 3
+    for s, t in zip(a.segments, b.segments):
+        assert np.array_equal(s, t) and not s.flags.writeable
+    stack[0, 0] = -1.0                         # the path copied its input
+    assert a.segments[0][0, 0] == 0.0
+    with pytest.raises(ValueError):
+        a.segments[1][0, 0] = 5.0
+
+
+@pytest.mark.parametrize("make", [lambda s: s, tuple])
+def test_pieces_that_do_not_join_are_refused_stacked_or_not(make):
+    stack = np.zeros((2, 3, 2))
+    stack[1] = 1.0
+    with pytest.raises(ValueError, match="join end to start"):
+        bezier.Path(make(stack))
+    with pytest.raises(ValueError, match="two or more 2-D"):
+        bezier.Path(make(np.zeros((2, 1, 2))))
+    with pytest.raises(ValueError, match="two or more 2-D"):
+        bezier.Path(make(np.zeros((2, 3, 3))))

@@ -77,3 +77,13 @@ def test_a_certified_limit_holds_on_a_dense_sample(ctrl):
     if dense.max() > 1e-6:  # a straight (collinear, cusp-free) curve has kappa = 0 exactly
         tight = certify_curvature(bezier.Path.single(ctrl), float(dense.max()) * 0.99)
         assert not tight.ok
+
+
+def test_a_polyline_turning_at_a_doubled_point_is_not_certified_smooth():
+    # east to (2, 0), a zero-length piece there, then north: a right angle on the spot, which
+    # the certificate once proved |curvature| <= 0 for (each join had a zero-length side)
+    path = bezier.Path.polyline(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.0], [2.0, 3.0]]))
+    cert = certify_curvature(path, 0.1)
+    assert not cert.ok and cert.bound == float("inf") and cert.segment == 0
+    assert "turns 90 degrees on the spot" in cert.reason
+    assert path.max_abs_curvature() == float("inf")

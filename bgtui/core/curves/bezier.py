@@ -249,17 +249,29 @@ class Path:
     segments: tuple[np.ndarray, ...]
 
     def __post_init__(self) -> None:
-        segs = []
-        for s in self.segments:
-            a = np.array(s, dtype=float)
-            if a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 2:
+        raw = self.segments
+        if isinstance(raw, np.ndarray) and raw.ndim == 3:
+            # pieces of one degree stacked (K, n + 1, 2), as a spline's are: one copy, checked
+            # at once (a Python loop over thousands of pieces took 20 ms a path)
+            stack = np.array(raw, dtype=float)
+            if stack.shape[2] != 2 or stack.shape[1] < 2:
                 raise ValueError("each segment needs two or more 2-D control points")
-            a.flags.writeable = False
-            segs.append(a)
+            stack.flags.writeable = False
+            segs = list(stack)                  # read-only views of the one copy
+        else:
+            segs = []
+            for s in raw:
+                a = np.array(s, dtype=float)
+                if a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 2:
+                    raise ValueError("each segment needs two or more 2-D control points")
+                a.flags.writeable = False
+                segs.append(a)
         if not segs:
             raise ValueError("a path needs at least one segment")
-        for a, b in zip(segs, segs[1:]):
-            if not np.array_equal(a[-1], b[0]):
+        if len(segs) > 1:
+            ends = np.array([a[-1] for a in segs[:-1]])
+            starts = np.array([b[0] for b in segs[1:]])
+            if not np.array_equal(ends, starts):
                 raise ValueError("segments must join end to start (C0)")
         object.__setattr__(self, "segments", tuple(segs))
 
@@ -293,6 +305,13 @@ class Path:
     def length(self) -> float:
         return float(math.fsum(self.segment_lengths()))
 
+    def scaled(self, factor: float) -> "Path":
+        """The path with every control point multiplied by ``factor`` (cells to map units)."""
+        segs = self.segments
+        if len({len(seg) for seg in segs}) == 1:      # one degree: scaled as one array
+            return Path(np.stack(segs) * factor)
+        return Path(tuple(seg * factor for seg in segs))
+
     def reversed(self) -> "Path":
         return Path(tuple(s[::-1] for s in reversed(self.segments)))
 
@@ -309,16 +328,39 @@ class Path:
 
     def first_corner(self) -> tuple[int, float] | None:
         """(segment, degrees) of the first join where the tangent direction jumps, if any: a
-        corner, where the curvature is unbounded (a polyline's joins, say)."""
-        for k, (a, b) in enumerate(zip(self.segments, self.segments[1:])):
-            out = next((a[-1] - p for p in a[-2::-1] if np.any(a[-1] != p)), None)
-            into = next((p - b[0] for p in b[1:] if np.any(p != b[0])), None)
-            if out is None or into is None:
-                continue
-            cos = float(out @ into) / (float(np.hypot(*out)) * float(np.hypot(*into)))
-            if cos < 1.0 - 1e-12:
-                return k, float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
-        return None
+        corner, where the curvature is unbounded (a polyline's joins, say).
+
+        Either side of a join the tangent points to the nearest control point that differs
+        from the join point, looking past repeated points and through pieces of zero length:
+        a polyline that turns at a doubled point turns on the spot as surely as one that
+        turns at a single point."""
+        segs = self.segments
+        if len(segs) < 2:
+            return None
+        pts = self.control_points()
+        # runs of equal consecutive control points: a join's tangents reach out of its run
+        same = np.all(pts[1:] == pts[:-1], axis=1)
+        run = np.concatenate([[0], np.cumsum(~same)])
+        first_of = np.flatnonzero(np.concatenate([[True], ~same]))
+        last_of = np.concatenate([first_of[1:] - 1, [len(pts) - 1]])
+        at = np.cumsum([len(seg) - 1 for seg in segs[:-1]])     # each join's index in pts
+        before, after = first_of[run[at]] - 1, last_of[run[at]] + 1
+        ok = (before >= 0) & (after < len(pts))                 # a direction on both sides
+        k_ok = np.flatnonzero(ok)
+        out = pts[at[k_ok]] - pts[before[k_ok]]
+        into = pts[after[k_ok]] - pts[at[k_ok]]
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            # scaled to a largest component of 1 first, so that tiny or huge tangents neither
+            # underflow nor overflow the cosine
+            out /= np.abs(out).max(axis=1, keepdims=True)
+            into /= np.abs(into).max(axis=1, keepdims=True)
+            dot = out[:, 0] * into[:, 0] + out[:, 1] * into[:, 1]
+            cos = dot / (np.hypot(out[:, 0], out[:, 1]) * np.hypot(into[:, 0], into[:, 1]))
+        bad = np.flatnonzero(cos < 1.0 - 1e-12)             # NaN (no direction) is no corner
+        if not len(bad):
+            return None
+        j = int(bad[0])
+        return int(k_ok[j]), float(np.degrees(np.arccos(np.clip(cos[j], -1.0, 1.0))))
 
     def max_abs_curvature(self) -> float:
         """max |kappa| over the whole path; ``inf`` at a cusp or a corner between pieces."""

@@ -88,4 +88,4 @@ def to_path(q: np.ndarray) -> bezier.Path:
     # joins are shared exactly: take each piece's first point from its predecessor's last
     pieces[1:, 0] = pieces[:-1, 3]
     pieces[0, 0], pieces[-1, 3] = q[0], q[-1]
-    return bezier.Path(tuple(pieces))
+    return bezier.Path(pieces)

@@ -97,10 +97,6 @@ class PlanResult:
 CHUNK = 400
 
 
-def _scale_path(path: Path, factor: float) -> Path:
-    return Path(tuple(seg * factor for seg in path.segments))
-
-
 def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells: np.ndarray,
             verdict: Verdict, obstacles: Obstacles, best: Candidate,
             history: tuple[HistoryRow, ...], bound: float, bound_kind: str, bound_exact: bool,
@@ -136,7 +132,7 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
               "heading": samples["heading"], "curvature": samples["curvature"] / cs}
     length = total * cs
     return PlanResult(
-        problem=problem, config=config, path=_scale_path(path_cells, cs),
+        problem=problem, config=config, path=path_cells.scaled(cs),
         control_points=np.asarray(points_cells) * cs, length=length,
         max_curvature=kmax / cs, collision_free=verdict.collision_free,
         curvature_ok=verdict.curvature_ok, certificate=verdict.reason,
