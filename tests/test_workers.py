@@ -353,3 +353,34 @@ def test_a_tmpdir_too_long_for_the_pools_socket_is_an_output_error(tmp_path):
                         "long; set TMPDIR to a short, writable folder with room, or plan with "
                         "--workers 1\n")
     assert list(tmp.glob("bgtui-batch-*")) == []
+
+
+# the batch cannot start the process server (fork_exec fails as it does at a process limit),
+# or the process server cannot fork the workers
+_NO_SERVER = '''
+import errno, os, multiprocessing.util as util
+def spawnv_passfds(*args, **kwargs):
+    raise BlockingIOError(errno.EAGAIN, os.strerror(errno.EAGAIN))
+util.spawnv_passfds = spawnv_passfds
+'''
+_NO_WORKERS = '''
+import errno, os
+def fork():
+    raise BlockingIOError(errno.EAGAIN, os.strerror(errno.EAGAIN))
+os.fork = fork
+'''
+
+
+@pytest.mark.parametrize("hook, says", [
+    (_NO_SERVER, "Resource temporarily unavailable"),
+    (_NO_WORKERS, "the process server could not fork them (a process or memory limit?)")])
+def test_a_refused_worker_process_says_so_not_to_set_tmpdir(tmp_path, hook, says):
+    """A process limit while the pool starts is not TMPDIR's fault (the line said to set
+    TMPDIR), nor an internal error (the forkserver's failure to fork was an EOFError): the
+    line says what was refused and to use fewer workers."""
+    env = hooked(tmp_path, hook, TMPDIR=str(tmp_path))
+    p = pooled(tmp_path, "runs", env)
+    assert p.returncode == Exit.FAILURE and p.stdout == ""
+    assert p.stderr == (f"bgtui: error: cannot start the worker processes: {says}; plan with "
+                        f"fewer --workers, or --workers 1\n")
+    assert list(tmp_path.glob("bgtui-batch-*")) == [] and list(tmp_path.glob("runs/*")) == []

@@ -21,6 +21,7 @@ of at most PIPE_BUF bytes is all or nothing.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import pickle
 import re
@@ -153,6 +154,24 @@ def _temp_folder_error(exc: OSError, what: str) -> CliError:
                                  f"--workers 1")
 
 
+#: errors starting the pool that are about TMPDIR, where its socket and spool live: full,
+#: read-only, not allowed, gone (the socket's path too long has no errno: see below)
+_TMPDIR_ERRNOS = frozenset(getattr(errno, name) for name in (
+    "ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "ENOENT", "ENOTDIR", "ENAMETOOLONG")
+    if hasattr(errno, name))
+
+
+def _pool_start_error(exc: OSError) -> CliError:
+    """The one line for an OSError while the pool starts: TMPDIR's fault (a socket path
+    too long, full, read-only) says to set TMPDIR; anything else (no more processes or open
+    files allowed, no memory) says what the system refused, and to plan with fewer workers."""
+    what = "cannot start the worker processes"
+    if exc.errno in _TMPDIR_ERRNOS or (exc.errno is None and "AF_UNIX" in str(exc)):
+        return _temp_folder_error(exc, what)
+    return CliError(Exit.FAILURE, f"{what}: {exc.strerror or exc}; plan with fewer --workers, "
+                                  f"or --workers 1")
+
+
 def _lock(folder: str) -> int:
     """Create the spool's lock file and hold an exclusive lock on it for the batch's life (an
     open file, not a process id: it tells a live batch from a dead one in another container
@@ -271,8 +290,13 @@ class PoolRunner:
                 self.pool.submit(_ready).result()
         except BaseException as exc:  # (Ctrl+C or SIGTERM while it starts: what started stops)
             self.close(abort=True)
-            if isinstance(exc, OSError):  # a TMPDIR whose path is too long for a socket, say
-                raise _temp_folder_error(exc, "cannot start the worker processes") from None
+            if isinstance(exc, OSError):
+                raise _pool_start_error(exc) from None
+            if isinstance(exc, EOFError):   # the forkserver died: it could not fork a worker
+                raise CliError(Exit.FAILURE, "cannot start the worker processes: the process "
+                                             "server could not fork them (a process or memory "
+                                             "limit?); plan with fewer --workers, or "
+                                             "--workers 1") from None
             raise
         finally:
             if saved is not None:
