@@ -373,7 +373,8 @@ os.fork = fork
 
 @pytest.mark.parametrize("hook, says", [
     (_NO_SERVER, "Resource temporarily unavailable"),
-    (_NO_WORKERS, "the process server could not fork them (a process or memory limit?)")])
+    (_NO_WORKERS, "the process server could not fork them (a process or memory limit?)")],
+    ids=["no process server", "no workers"])
 def test_a_refused_worker_process_says_so_not_to_set_tmpdir(tmp_path, hook, says):
     """A process limit while the pool starts is not TMPDIR's fault (the line said to set
     TMPDIR), nor an internal error (the forkserver's failure to fork was an EOFError): the
@@ -383,4 +384,34 @@ def test_a_refused_worker_process_says_so_not_to_set_tmpdir(tmp_path, hook, says
     assert p.returncode == Exit.FAILURE and p.stdout == ""
     assert p.stderr == (f"bgtui: error: cannot start the worker processes: {says}; plan with "
                         f"fewer --workers, or --workers 1\n")
+    assert list(tmp_path.glob("bgtui-batch-*")) == [] and list(tmp_path.glob("runs/*")) == []
+
+
+_BUG_IN_THE_ENGINE = '''
+import bgtui.core.engine as engine
+def broken_run(self):
+    raise ZeroDivisionError("a bug deep in a worker")
+engine.Planner.run = broken_run
+'''
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_a_bug_in_a_worker_is_one_line_and_its_stack_on_request(tmp_path, debug):
+    """A worker's exception comes back through the spool: the batch's line names it, and
+    BGTUI_DEBUG=1 shows the worker's own stack (it showed the batch's side alone)."""
+    env = hooked(tmp_path, _BUG_IN_THE_ENGINE, TMPDIR=str(tmp_path))
+    env.pop("BGTUI_DEBUG", None)
+    if debug:
+        env["BGTUI_DEBUG"] = "1"
+    p = pooled(tmp_path, "runs", env)
+    assert p.returncode == Exit.FAILURE and p.stdout == ""
+    if not debug:
+        assert p.stderr == ("bgtui: internal error: ZeroDivisionError: a bug deep in a worker "
+                            "(please report it; BGTUI_DEBUG=1 shows the traceback)\n")
+    else:
+        worker, _, batch = p.stderr.partition("The above exception was the direct cause")
+        assert "bgtui.batch.work.WorkerTraceback: Traceback" in worker
+        assert 'sitecustomize.py", line 4, in broken_run' in worker
+        assert "in _plan_in_worker" in worker
+        assert batch.rstrip().endswith("ZeroDivisionError: a bug deep in a worker")
     assert list(tmp_path.glob("bgtui-batch-*")) == [] and list(tmp_path.glob("runs/*")) == []

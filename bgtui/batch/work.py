@@ -29,6 +29,7 @@ import shutil
 import signal
 import tempfile
 import threading
+import traceback
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -227,13 +228,27 @@ def _remove_stale_spools(folder: str) -> None:
             continue
 
 
+class WorkerTraceback(Exception):
+    """Where a worker's exception was raised, as text: the cause of the exception the batch
+    raises again for it, so that ``BGTUI_DEBUG=1`` shows the worker's stack, not only the
+    batch's side of the pool."""
+
+
+@dataclass(frozen=True)
+class _Raised:
+    """A worker's exception and its traceback, as left in the spool."""
+
+    exc: BaseException
+    traceback: str
+
+
 def _plan_in_worker(job: Job, out: str) -> None:
     """Plan ``job`` and leave its outcome (or the exception that ended it) in the file ``out``;
     the pool's result pipe then carries only None (see the module docstring)."""
     try:
-        outcome: Outcome | BaseException = plan(_MAPS[job.map_key], job)
+        outcome: Outcome | _Raised = plan(_MAPS[job.map_key], job)
     except Exception as exc:  # a bug: the batch raises it, as if it had been planned there
-        outcome = exc
+        outcome = _Raised(exc, traceback.format_exc())
     try:
         with open(out, "wb") as f:
             pickle.dump(outcome, f, protocol=pickle.HIGHEST_PROTOCOL)
@@ -325,8 +340,8 @@ class PoolRunner:
             except OSError as exc:   # (SpoolError: the worker's write)
                 raise _temp_folder_error(exc, "cannot hand a plan back from a worker") \
                     from None
-            if isinstance(done, BaseException):
-                raise done
+            if isinstance(done, _Raised):
+                raise done.exc from WorkerTraceback(done.traceback.rstrip())
             return done
         return outcome
 
