@@ -273,19 +273,24 @@ def test_a_path_of_one_degenerate_piece_or_of_points_only_has_no_corner():
 
 
 def _first_corner_one_by_one(path):
-    """The definition, join by join: the nearest different control point either side."""
+    """The definition, join by join: the nearest different control point either side, and a
+    jump above CORNER_ULPS units in the last place of the points over the tangents' sizes."""
     pts = [tuple(p) for p in path.control_points()]
+    eps = np.finfo(float).eps
     at = 0
     for k, seg in enumerate(path.segments[:-1]):
         at += len(seg) - 1
         j = pts[at]
-        out = next((np.subtract(j, p) for p in pts[at - 1::-1] if p != j), None)
-        into = next((np.subtract(p, j) for p in pts[at + 1:] if p != j), None)
-        if out is None or into is None:
+        a = next((p for p in pts[at - 1::-1] if p != j), None)
+        b = next((p for p in pts[at + 1:] if p != j), None)
+        if a is None or b is None:
             continue
-        cos = float(out @ into) / (float(np.hypot(*out)) * float(np.hypot(*into)))
-        if cos < 1.0 - 1e-12:
-            return k, cos
+        out, into = np.subtract(j, a), np.subtract(b, j)
+        turn = abs(math.atan2(out[0] * into[1] - out[1] * into[0], out @ into))
+        size = max(np.abs(a).max(), np.abs(j).max(), np.abs(b).max())
+        if turn > bezier.CORNER_ULPS * eps * size * (1 / np.abs(out).max()
+                                                      + 1 / np.abs(into).max()):
+            return k, math.degrees(turn)
     return None
 
 
@@ -310,9 +315,8 @@ def test_first_corner_is_the_first_join_at_an_angle(pieces, smooth_some):
     got = path.first_corner()
     if want is None:
         assert got is None
-    else:      # compared as cosines: near 180 degrees the angle is ill-conditioned
-        assert got[0] == want[0]
-        assert math.cos(math.radians(got[1])) == pytest.approx(want[1], abs=1e-12)
+    else:
+        assert got[0] == want[0] and got[1] == pytest.approx(want[1], abs=1e-9)
 
 
 def test_stacked_pieces_make_the_same_read_only_path_as_a_tuple():

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -87,3 +88,72 @@ def test_a_polyline_turning_at_a_doubled_point_is_not_certified_smooth():
     assert not cert.ok and cert.bound == float("inf") and cert.segment == 0
     assert "turns 90 degrees on the spot" in cert.reason
     assert path.max_abs_curvature() == float("inf")
+
+
+def _reversing(degree: int, direction) -> np.ndarray:
+    """A straight piece of ``degree`` that runs out along ``direction`` and comes back part of
+    the way: it stops and turns 180 degrees on the spot inside the piece."""
+    u = np.asarray(direction, dtype=float) / np.hypot(*direction)
+    along = np.concatenate([[0.0], np.linspace(1.0, 2.0, degree - 1), [0.4]])
+    return np.array([0.5, 1.5]) + along[:, None] * u
+
+
+def test_a_straight_piece_that_turns_back_on_itself_is_never_certified():
+    # along an axis or the diagonal its cross product is exactly 0, and 0 / (a speed^2 that
+    # rounding made a hair positive) proved |curvature| <= 0 for the turn on the spot
+    for degree in (2, 3, 5, 9):
+        for direction in ((1, 0), (0, -1), (1, 1), (-1, 1), (3, 1)):
+            cert = certify_curvature(bezier.Path.single(_reversing(degree, direction)), 1.0)
+            assert not cert.ok and cert.bound > 1.0, (degree, direction, cert)
+    # and through the C2 composite of via points that double back, as the paper's curve does
+    c2 = bezier.composite_c2(np.array([[0.5, 2.0], [2.5, 2.0], [1.2, 2.0]]), 5)
+    assert not certify_curvature(c2, 1.0).ok
+
+
+def test_a_straight_piece_that_only_runs_on_is_certified_straight():
+    for degree in (2, 3, 5):
+        ctrl = np.array([0.5, 1.5]) + np.linspace(0.0, 3.0, degree + 1)[:, None] * [1.0, 1.0]
+        cert = certify_curvature(bezier.Path.single(ctrl), 1e-9)
+        assert cert.ok and cert.bound < 1e-12       # (rounding: the diagonal's is 3e-16)
+
+
+def test_a_kink_of_a_microradian_is_a_corner_and_a_splines_rounding_is_not():
+    th = 1e-6
+    d = np.array([math.cos(th), math.sin(th)])
+    a = np.array([[0.5, 2.0], [1.0, 2.0], [1.5, 2.0], [2.0, 2.0]])
+    b = np.array([2.0, 2.0]) + np.array([0.0, 0.5, 1.0, 1.5])[:, None] * d
+    cert = certify_curvature(bezier.Path((a, b)), 0.01)
+    assert not cert.ok and "turns 5.73e-05 degrees on the spot" in cert.reason
+    # a long C2 spline far from the origin, short pieces: its joins differ by rounding only
+    from bgtui.core.curves import spline
+    rng = np.random.default_rng(3)
+    q = np.array([4000.0, -3000.0]) + np.cumsum(rng.normal(0, 0.01, (3000, 2)), axis=0)
+    assert spline.to_path(q).first_corner() is None
+
+
+def test_the_bound_is_the_same_at_any_scale():
+    # squared speeds of 1e310 overflowed to inf and proved a bound of 0; 1e-200 underflowed
+    peak = float(np.abs(bezier.curvature(ARC10, np.linspace(0, 1, 200_001))).max())
+    for scale in (1e-200, 1e-150, 1e-10, 1.0, 1e10, 1e150, 1e200):
+        path = bezier.Path.single(ARC10 * scale)
+        ok = certify_curvature(path, peak * 1.001 / scale)
+        bad = certify_curvature(path, peak * 0.999 / scale)
+        assert ok.ok and not bad.ok, scale
+        assert ok.bound * scale == pytest.approx(peak, rel=2e-3)
+
+
+def test_non_finite_points_and_limits_are_refused():
+    ctrl = ARC10.copy()
+    ctrl[1, 0] = np.nan
+    cert = certify_curvature(bezier.Path.single(ctrl), 1.0)
+    assert not cert.ok and "segment 0 has a non-finite control point" == cert.reason
+    with pytest.raises(ValueError, match="curvature limit"):
+        certify_curvature(bezier.Path.single(ARC10), float("nan"))
+
+
+def test_control_points_at_1e300_are_judged_at_once():
+    # the cross product overflowed to inf - inf = NaN: no interval ever settled, and 2^30 of
+    # them were made (out of memory)
+    ctrl = np.array([[0.5, 0.5], [1e300, 0.5], [-1e300, 0.5], [0.5, 1.5]])
+    cert = certify_curvature(bezier.Path.single(ctrl), 1.0)
+    assert not cert.ok

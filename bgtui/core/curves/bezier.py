@@ -238,6 +238,12 @@ def arc_param_samples(ctrl: np.ndarray, count: int) -> np.ndarray:
     return np.interp(np.linspace(0.0, cum[-1], count), cum, dense)
 
 
+_EPS = float(np.finfo(float).eps)
+#: units in the last place of the coordinates that a tangent jump at a join may be and still
+#: be rounding (see Path.first_corner); measured C2 spline joins reach about one
+CORNER_ULPS = 32.0
+
+
 @dataclass(frozen=True, eq=False)
 class Path:
     """A composite Bezier path: ``segments[k]`` is an ``(n_k + 1, 2)`` array, any degree >= 1.
@@ -333,7 +339,11 @@ class Path:
         Either side of a join the tangent points to the nearest control point that differs
         from the join point, looking past repeated points and through pieces of zero length:
         a polyline that turns at a doubled point turns on the spot as surely as one that
-        turns at a single point."""
+        turns at a single point. A jump is a corner when it is above what rounding the control
+        points can make of a smooth join: :data:`CORNER_ULPS` units in the last place of the
+        points' coordinates, over the lengths of the two tangents (a C2 spline's joins, built
+        from the same points, differ by about one; a 1e-6 radian kink between unit-length
+        pieces is ten million times that)."""
         segs = self.segments
         if len(segs) < 2:
             return None
@@ -347,20 +357,26 @@ class Path:
         before, after = first_of[run[at]] - 1, last_of[run[at]] + 1
         ok = (before >= 0) & (after < len(pts))                 # a direction on both sides
         k_ok = np.flatnonzero(ok)
-        out = pts[at[k_ok]] - pts[before[k_ok]]
-        into = pts[after[k_ok]] - pts[at[k_ok]]
+        a, j, b = pts[before[k_ok]], pts[at[k_ok]], pts[after[k_ok]]
+        out, into = j - a, b - j
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            # the largest coordinate of the three points: what their rounding is relative to
+            size = np.maximum(np.abs(a).max(axis=1), np.abs(b).max(axis=1))
+            size = np.maximum(size, np.abs(j).max(axis=1))
             # scaled to a largest component of 1 first, so that tiny or huge tangents neither
-            # underflow nor overflow the cosine
-            out /= np.abs(out).max(axis=1, keepdims=True)
-            into /= np.abs(into).max(axis=1, keepdims=True)
-            dot = out[:, 0] * into[:, 0] + out[:, 1] * into[:, 1]
-            cos = dot / (np.hypot(out[:, 0], out[:, 1]) * np.hypot(into[:, 0], into[:, 1]))
-        bad = np.flatnonzero(cos < 1.0 - 1e-12)             # NaN (no direction) is no corner
+            # underflow nor overflow
+            n_out = np.abs(out).max(axis=1, keepdims=True)
+            n_in = np.abs(into).max(axis=1, keepdims=True)
+            u, v = out / n_out, into / n_in
+            cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+            dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+            angle = np.abs(np.arctan2(cross, dot))
+            tol = CORNER_ULPS * _EPS * size * (1.0 / n_out[:, 0] + 1.0 / n_in[:, 0])
+        bad = np.flatnonzero(angle > tol)                   # NaN (no direction) is no corner
         if not len(bad):
             return None
-        j = int(bad[0])
-        return int(k_ok[j]), float(np.degrees(np.arccos(np.clip(cos[j], -1.0, 1.0))))
+        i = int(bad[0])
+        return int(k_ok[i]), float(np.degrees(angle[i]))
 
     def max_abs_curvature(self) -> float:
         """max |kappa| over the whole path; ``inf`` at a cusp or a corner between pieces."""

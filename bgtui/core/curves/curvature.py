@@ -12,6 +12,13 @@ whose bound is above the limit are halved (de Casteljau on the coefficients) unt
 proves the limit, or the exact value at a parameter exceeds it (a proven violation), or a depth
 limit is hit (undecided, reported as not proven). ``ok=True`` is therefore a proof, up to
 floating-point rounding of the coefficients, for which a relative slack of 1e-9 is allowed.
+
+Each piece is bounded in its own frame: moved to start at the origin and scaled to a largest
+coordinate of 1 (the bound is divided by the scale), so coordinates of 1e155 cannot overflow the
+squared speed into a bound of 0, nor 1e-200 underflow it. A squared speed whose coefficients
+fall to rounding level (1e-12 of the piece's largest) may be zero there: a piece that stops and
+reverses along a straight line has a cross product of exactly 0, and ``0 / tiny`` proved a
+bound of 0 for a turn on the spot; such an interval is never settled by its bound.
 """
 
 from __future__ import annotations
@@ -115,6 +122,8 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
     Curvatures in the reasons and ``bound`` are divided by ``unit`` (map units for a path in
     cells).
     """
+    if not limit >= 0.0:
+        raise ValueError(f"a curvature limit must be a number >= 0, got {limit!r}")
     corner = path.first_corner()
     if corner is not None:
         k, angle = corner
@@ -130,8 +139,19 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         if len(seg) >= 3:
             by_degree.setdefault(len(seg), []).append(k)
     for _, ks in sorted(by_degree.items()):
-        ctrl = np.stack([path.segments[k] for k in ks])
+        raw = np.stack([path.segments[k] for k in ks])
+        if not np.isfinite(raw).all():
+            k = int(ks[int(np.flatnonzero(~np.isfinite(raw).all(axis=(1, 2)))[0])])
+            return CurvatureCertificate(False, float("inf"), f"segment {k + first} has a "
+                                        f"non-finite control point", k + first)
+        # each piece in its own frame: from its first point, scaled to a largest coordinate
+        # of 1 (curvature scales by 1 / scale; see the module docstring)
+        rel = raw - raw[:, :1]
+        scale = np.abs(rel).max(axis=(1, 2))
+        scale = np.where(scale > 0, scale, 1.0)   # (a piece that is one point: speed 0, inf)
+        ctrl = rel / scale[:, None, None]
         c, s = _parts_batch(ctrl)
+        s_floor = 1e-12 * np.abs(s).max(axis=1)   # rounding level of each piece's speed^2
         seg = np.array(ks) + first               # segments are named as in the whole path
         pos = np.arange(len(ks))                  # row of each open interval's piece in ctrl
         lo = np.zeros(len(ks))
@@ -139,8 +159,9 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         for depth in range(max_depth + 1):
             smin = s.min(axis=1)
             cmax = np.abs(c).max(axis=1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                bound = np.where(smin > 0, cmax / np.maximum(smin, 1e-300) ** 1.5, np.inf)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                bound = np.where(smin > s_floor[pos],
+                                 cmax / np.maximum(smin, 1e-300) ** 1.5, np.inf) / scale[pos]
             done = bound <= limit * slack
             if done.any():
                 worst = max(worst, float(bound[done].max()))
@@ -150,7 +171,8 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
             c, s, seg, lo, hi = c[open_], s[open_], seg[open_], lo[open_], hi[open_]
             pos = pos[open_]
             mid = 0.5 * (lo + hi)
-            kmid = np.abs(_curvature_at(ctrl[pos], mid))
+            with np.errstate(over="ignore"):
+                kmid = np.abs(_curvature_at(ctrl[pos], mid)) / scale[pos]
             bad = np.flatnonzero(kmid > limit * slack)
             if bad.size:
                 i = int(bad[np.argmax(kmid[bad])])
