@@ -94,3 +94,24 @@ def test_a_polyline_corner_is_unbounded_curvature_and_a_straight_one_zero():
     assert bent.max_abs_curvature() == float("inf")
     straight = bezier.Path.polyline(np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]]))
     assert straight.first_corner() is None and straight.max_abs_curvature() == 0.0
+
+
+def test_a_piece_that_turns_back_has_unbounded_curvature_and_an_arc_its_own():
+    # straight out and back inside one piece: 0 at every grid point (the cross product is
+    # exactly 0), yet the piece turns 180 degrees on the spot -- the export said 0
+    back = np.array([[0.5, 1.5], [1.5, 1.5], [0.6, 1.5]])
+    assert batch.max_abs_curvature((back,))[0] == float("inf")
+    # a quarter circle turns 90 degrees over the piece: finite, its own peak
+    q = 4.0 / 3.0 * (np.sqrt(2.0) - 1.0)
+    arc = np.array([[1.0, 0.0], [1.0, q], [q, 1.0], [0.0, 1.0]])
+    peak = np.abs(bezier.curvature(arc, np.linspace(0, 1, 100_001))).max()
+    assert batch.max_abs_curvature((arc,))[0] == pytest.approx(peak, rel=1e-9)
+
+
+def test_a_hairpin_that_turns_back_smoothly_keeps_its_finite_peak():
+    # 180 degrees within a grid step or two, but round a radius of ~4e-5: finite, not a stop
+    hairpin = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1e-4], [0.0, 1e-4]])
+    assert not bezier.turns_back(hairpin[None], np.linspace(0.0, 1.0, 257))[0]
+    k = batch.max_abs_curvature((hairpin,))[0]
+    assert np.isfinite(k) and k == pytest.approx(bezier.max_abs_curvature(hairpin), rel=1e-6)
+    assert k > 1e8

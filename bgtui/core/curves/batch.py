@@ -267,14 +267,15 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: in
 
 def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
                       rounds: int = 6) -> np.ndarray:
-    """max |kappa| of every piece (0 for straight pieces, inf at a cusp on the grid)."""
+    """max |kappa| of every piece (0 for straight pieces; inf at a cusp on the grid, or where
+    the piece turns back between two grid points: :func:`bezier.turns_back`)."""
     out = np.zeros(len(segments))
     t = np.linspace(0.0, 1.0, grid)
     for m, (idx, ctrl) in groups(segments).items():
         if m < 3:
             continue
         k = np.abs(bezier.curvature(ctrl, t))              # (K, grid)
-        finite = np.isfinite(k).all(axis=1)
+        finite = np.isfinite(k).all(axis=1) & ~bezier.turns_back(ctrl, t)
         i = np.argmax(np.where(np.isfinite(k), k, -1.0), axis=1)
         best = k[np.arange(len(idx)), i]
         t0 = t[i]

@@ -388,16 +388,48 @@ class Path:
         return float(k.max()) if len(k) else 0.0
 
 
+def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
+    """Per curve of ``ctrl`` (K, n + 1, 2): whether it stops and turns back on the spot -- its
+    tangent reverses at a point, where the curvature is unbounded although it may be finite
+    (0, for a straight piece) on either side.
+
+    Between consecutive parameters ``t`` where the tangent turns by more than a right angle,
+    the interval is halved ``rounds`` times, keeping the half that still turns that much; a
+    smooth turn, however sharp, spreads over its halves and drops out, a turn on the spot
+    does not (after 60 halvings it is within 1e-18 of a parameter)."""
+    n = ctrl.shape[1] - 1
+    hodo = n * np.diff(ctrl, axis=1)
+    v = np.einsum("ji,kid->kjd", bernstein(n - 1, t), hodo)
+    dots = np.einsum("kjd,kjd->kj", v[:, :-1], v[:, 1:])
+    out = np.zeros(len(ctrl), dtype=bool)
+    for k in np.flatnonzero((dots < 0).any(axis=1)).tolist():
+        j = int(np.flatnonzero(dots[k] < 0)[0])
+        lo, hi = float(t[j]), float(t[j + 1])
+        for _ in range(rounds):
+            mid = 0.5 * (lo + hi)
+            a, m, b = bernstein(n - 1, np.array([lo, mid, hi])) @ hodo[k]
+            if a @ m < 0:
+                hi = mid
+            elif m @ b < 0:
+                lo = mid
+            else:
+                break                     # the turn spread over the two halves: smooth
+        else:
+            out[k] = True
+    return out
+
+
 def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> float:
     """max over t in [0, 1] of |kappa(t)| for one curve: a grid, then zooming in on the peak.
 
     Each round samples 33 points across the two grid intervals around the current peak, which
     shrinks the bracket 16-fold; six rounds pin the peak's parameter to ~1e-10. ``inf`` if the
-    curve has a cusp (zero speed) on the grid.
+    curve has a cusp (zero speed) on the grid, or turns back between two grid points
+    (:func:`turns_back`).
     """
     t = np.linspace(0.0, 1.0, grid)
     k = np.abs(curvature(ctrl, t))
-    if not np.all(np.isfinite(k)):
+    if not np.all(np.isfinite(k)) or turns_back(np.asarray(ctrl, dtype=float)[None], t)[0]:
         return float("inf")
     i = int(np.argmax(k))
     best, t0, h = float(k[i]), float(t[i]), 1.0 / (grid - 1)
