@@ -60,6 +60,21 @@ def test_a_corridor_too_narrow_names_its_width_and_place():
     assert 4.0 <= x <= 5.0 and 3.0 <= y <= 4.0
 
 
+def test_working_out_how_narrow_the_passage_is_can_be_stopped_between_its_lattices():
+    # the message's bisection grows six more lattices (seconds on a big map); it ran without
+    # yielding, so escape in the app could not stop it (1.6 s on the nav2 warehouse)
+    rows = ["." * 9] * 3 + ["@@@@.@@@@"] + ["." * 9] * 3
+    ws = Workspace(Grid.from_rows(rows).occupied)
+    said = []
+    with pytest.raises(PlanError, match="no route for a robot of radius 0.7"):
+        for step in reach.check(ws, (4.5, 1.5), (4.5, 5.5), 0.7):
+            said.append(step)
+    measuring = said[said.index("how wide the widest passage is"):]
+    assert set(measuring) == {"how wide the widest passage is"}
+    # at least one step per lattice grown (five to bisect, one to place it) and per flood fill
+    assert len(measuring) >= 12
+
+
 def test_a_huge_radius_is_answered_at_once_on_a_big_map():
     occ = np.zeros((1000, 1000), dtype=bool)
     occ[::50, :] = True

@@ -73,49 +73,67 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
         yield "room for the robot"
     if ws.connected(mesh, start, goal):
         return
-    raise PlanError(_too_narrow(ws, start, goal, radius, where, unit))
+    message = yield from _too_narrow(ws, start, goal, radius, where, unit)
+    raise PlanError(message)
+
+
+#: what the check says while it works out how narrow the widest passage is
+_MEASURING = "how wide the widest passage is"
 
 
 def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
-                unit: float) -> str:
+                unit: float) -> Generator[str, None, str]:
     """The message for a route that exists but is too narrow: how wide it gets, and where.
 
     The widest route is bracketed by bisection on the radius with the same relaxed test (five
     more lattices); its narrowest place is where the piece
     of free space around the start, at a radius just too big, comes closest to the goal's.
+    A generator, like :func:`check`: on a big map the lattices take seconds, and escape or
+    Ctrl+C must be able to stop it between their steps.
     """
     lo, hi = 0.0, radius
     for _ in range(5):
         mid = 0.5 * (lo + hi)
-        _, mesh = ws.grown("relaxed", mid, keep=False)
+        _, mesh = yield from relay(ws.grown_steps("relaxed", mid, keep=False), _MEASURING)
+        yield _MEASURING
         if ws.connected(mesh, start, goal):
             lo = mid
         else:
             hi = mid
-    _, mesh = ws.grown("relaxed", hi, keep=False)
+        yield _MEASURING
+    _, mesh = yield from relay(ws.grown_steps("relaxed", hi, keep=False), _MEASURING)
+    yield _MEASURING
     labels = ws.components(mesh)
+    yield _MEASURING
     a = {labels[k] for k in mesh.rects_at(*start)}
     b = {labels[k] for k in mesh.rects_at(*goal)}
-    spot = _closest_approach(mesh, labels, a, b)
+    spot = yield from _closest_approach(mesh, labels, a, b)
     at = f" near {where(spot)}" if spot is not None else ""
     return (f"no route for a robot of radius {_fmt(radius * unit)}: the widest passage between "
             f"the start {where(start)} and the goal {where(goal)} leaves room for a radius of "
             f"about {_fmt(lo * unit)} at most{at}")
 
 
-def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]) -> Point | None:
-    """The midpoint of the closest pair of rectangles, one from components a and one from b."""
+def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]
+                      ) -> Generator[str, None, Point | None]:
+    """The midpoint of the closest pair of rectangles, one from components a and one from b
+    (a generator: it yields between blocks of pairs)."""
+    lab = np.asarray(labels)
+    xs, ys = np.asarray(mesh.xs, dtype=float), np.asarray(mesh.ys, dtype=float)
+    x0, y0 = np.asarray(mesh.x0), np.asarray(mesh.y0)
+    x1, y1 = np.asarray(mesh.x1), np.asarray(mesh.y1)
+
     def boxes(which: set[int]) -> np.ndarray:
-        ks = [k for k in range(mesh.size) if labels[k] in which]
-        xs, ys = mesh.xs, mesh.ys
-        return np.array([[xs[mesh.x0[k]], ys[mesh.y0[k]], xs[mesh.x1[k]], ys[mesh.y1[k]]]
-                         for k in ks], dtype=float).reshape(-1, 4)
+        ks = np.flatnonzero(np.isin(lab, sorted(which)))
+        return np.column_stack([xs[x0[ks]], ys[y0[ks]], xs[x1[ks]], ys[y1[ks]]]).reshape(-1, 4)
     ba, bb = boxes(a), boxes(b)
     if not len(ba) or not len(bb):
         return None
     best, spot = np.inf, None
-    for chunk in range(0, len(ba), 2048):
-        p = ba[chunk:chunk + 2048, None, :]
+    rows = max(1, 2_000_000 // len(bb))            # pairs a block: a few hundredths of a second
+    for chunk in range(0, len(ba), rows):
+        yield _MEASURING
+        p = ba[chunk:chunk + rows, None, :]
         q = bb[None, :, :]
         gx = np.maximum(np.maximum(q[..., 0] - p[..., 2], p[..., 0] - q[..., 2]), 0.0)
         gy = np.maximum(np.maximum(q[..., 1] - p[..., 3], p[..., 1] - q[..., 3]), 0.0)
