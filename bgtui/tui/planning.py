@@ -38,6 +38,8 @@ class Ticket:
     #: set by the worker's thread once it runs: a worker cancelled before then never starts
     #: it, and so never posts the message that ends the run
     started: bool = False
+    #: set once the screen has shown a best path of the run: escape keeps and certifies it
+    has_best: bool = False
 
 
 def failure_text(exc: BaseException | None, what: str = "planning failed") -> str:

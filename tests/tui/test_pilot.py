@@ -299,6 +299,38 @@ class TestRun:
             await pilot.pause(0.2)
             assert not any(isinstance(m, Progress) for m in seen[count:])  # the thread stopped
 
+    async def test_escape_before_the_first_path_stops_the_run_and_says_so(self, paper,
+                                                                         monkeypatch):
+        """Escape while the engine checks the room for the robot (seconds on a big map) stops
+        the run at its next step, and the status does not claim to certify a path that does
+        not exist yet."""
+        import time as _time
+
+        from bgtui.core.geometry import reach
+
+        def slow_check(*args, **kwargs):
+            while True:                   # a reach check that never ends by itself
+                _time.sleep(0.01)
+                yield "room for the robot"
+
+        monkeypatch.setattr(reach, "check", slow_check)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            main = app.main
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: any(isinstance(m, Progress) and m.progress.phase
+                                            == "reach" for m in seen))
+            main.action_cancel()          # what escape does; read before the worker stops
+            assert status_text(app) == "cancelling..."
+            await settle(pilot, lambda: any(isinstance(m, RunFailed) for m in seen), 5.0)
+            failed = next(m for m in seen if isinstance(m, RunFailed))
+            assert failed.cancelled and failed.error == "cancelled before any path was found"
+            await settle(pilot, lambda: not main.running)
+            assert status_text(app) == "cancelled before any path was found"
+
     async def test_a_step_that_ends_after_escape_is_not_shown(self, paper, monkeypatch):
         """A Progress posted by the step under way when escape was pressed arrives after it:
         the status keeps saying the run is being cancelled, not a generation. (The worker's

@@ -221,7 +221,9 @@ class RunActions:
         ticket.keep_partial = True
         ticket.cancelling = True
         self._worker.cancel()
-        self.status.set_run("cancelling: certifying the best path so far...")
+        # (before the first path -- a reach check, a lower bound -- there is nothing to keep)
+        self.status.set_run("cancelling: certifying the best path so far..." if ticket.has_best
+                            else "cancelling...")
 
     def _current(self, run_id: int) -> bool:
         return self._ticket is not None and self._ticket.run_id == run_id
@@ -306,6 +308,7 @@ class RunActions:
         if best is None or message.curvature is None:  # the engine is still preparing
             self.status.set_run(f"{p.phase}: {p.detail}...", self._elapsed())
             return
+        self._ticket.has_best = True
         self.grid_view.set_overlay(message.overlay)
         where = (f"gen {p.generation}/{p.generations}" if p.phase == "GA"
                  else f"{p.phase}: {p.detail}")
