@@ -226,6 +226,22 @@ class TestFiles:
         assert doc.start == (0, 0) and doc.goal == (15, 15)
         assert doc.grid.occupied.tolist() == paper.grid.occupied.tolist()
 
+    async def test_enter_on_an_emptied_name_says_what_to_do_and_keeps_the_dialog(self, paper):
+        """The dialog closed without a word when the name was cleared and enter pressed: the
+        user could not tell a save from a cancel."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "w")
+            app.screen.query_one("#prompt-input").value = "   "
+            await pilot.press("enter")
+            await pilot.pause()
+            assert isinstance(app.screen, PromptDialog)
+            assert app.screen.error == "type a file name, or press escape to cancel"
+            assert app.main.editor.dirty
+            await pilot.press("escape")
+            await pilot.pause()
+            assert not isinstance(app.screen, PromptDialog) and app.main.editor.dirty
+
     async def test_save_asks_before_replacing_another_file_but_not_its_own(self, paper_copy):
         """w onto another existing map asks (enter again); onto the map's own file it saves."""
         other = FsPath(paper_copy).with_name("corridor.map")

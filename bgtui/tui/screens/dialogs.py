@@ -85,8 +85,9 @@ class PromptDialog(ModalScreen[str | None]):
     def on_input_submitted(self, event: Input.Submitted) -> None:
         event.stop()
         text = os.path.expanduser(event.value.strip())
-        if not text:
-            self.dismiss(None)
+        if not text:        # (enter on an emptied field closed the dialog without a word)
+            self.query_one("#prompt-error", Static).update(
+                "type a file name, or press escape to cancel")
             return
         error = self._act(text) if self._act is not None else None
         if error:
