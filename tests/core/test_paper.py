@@ -88,6 +88,24 @@ def test_remark_3_drops_coincident_control_points():
     assert phases and final.tolist() == [[0.5, 0.5], [5.5, 5.5], [7.5, 3.5], [15.5, 0.5]]
 
 
+def test_remark_3_drops_a_gene_on_the_goal_on_cells_of_any_size():
+    """On a ROS map of 0.37 m cells the goal went through metres and back, 6.5 * 0.37 / 0.37 =
+    6.499999999999999, so a gene decoding to the goal cell was kept: a doubled end point, speed
+    0 at the goal, and an export whose curvature there was 2.4e31 (3 runs in 12)."""
+    grid = Grid.empty(13, 7, cell_size=0.37)
+    prob = Problem(grid, (0, 0), (11, 6))
+    ga = paper_ga(prob, PlanConfig.for_algorithm("paper", control_points=2))
+    pts = ga.control_polygons(np.array([[grid.gene_of(4, 3), grid.gene_of(11, 6)]]))[0]
+    gen = ga.finish(Candidate(0.0, 0.0, 0, pts, 0))
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            final = stop.value
+            break
+    assert final.tolist() == [[0.5, 0.5], [4.5, 3.5], [11.5, 6.5]]
+
+
 def test_padding_genes_decode_to_occupied_cells_of_a_non_square_map():
     grid = Grid.empty(5, 3)  # padded to 8x8
     prob = Problem(grid, (0, 0), (4, 2))

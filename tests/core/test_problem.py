@@ -89,3 +89,15 @@ def test_whole_degrees_reduce_exactly(k, shift):
     residue = (abs(n) % 360) * (1 if n >= 0 else -1)              # fmod's sign: the dividend's
     assert heading_radians(d) == pytest.approx(math.radians(residue), abs=1e-12)
     assert -2 * math.pi < heading_radians(d) < 2 * math.pi
+
+
+@given(st.integers(0, 999), st.integers(0, 999),
+       st.floats(1e-3, 1e3, allow_nan=False, allow_infinity=False))
+def test_an_end_given_as_a_cell_is_its_centre_exactly_at_any_cell_size(c, r, cs):
+    grid = Grid.empty(1000, 1000, cell_size=cs)
+    goal = (999 - c, 999 - r) if (c, r) != (999 - c, 999 - r) else (0, 0 if c else 1)
+    start, end = Problem(grid, (c, r), goal).ends_in_cells()
+    assert start == (c + 0.5, r + 0.5) and end == (goal[0] + 0.5, goal[1] + 0.5)
+    # a point given in map units is that point in cells
+    p = Problem(grid, (c, r), goal, start_point=((c + 0.25) * cs, (r + 0.75) * cs))
+    assert p.ends_in_cells()[0] == ((c + 0.25) * cs / cs, (r + 0.75) * cs / cs)

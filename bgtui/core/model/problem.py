@@ -91,10 +91,17 @@ class Problem:
         return np.array(self.grid.center(*self.goal))
 
     def ends_in_cells(self) -> tuple[Point, Point]:
-        """Start and goal in cell units (cell (c, r) is [c, c + 1] x [r, r + 1])."""
+        """Start and goal in cell units (cell (c, r) is [c, c + 1] x [r, r + 1]). An end given
+        as a cell is that cell's centre exactly: through map units, ``6.5 * 0.37 / 0.37`` is
+        6.499999999999999, and the paper's Remark 3 then kept a control point on the goal
+        (a doubled end point: speed 0 there, an unbounded curvature)."""
         cs = self.grid.cell_size
-        s, t = self.start_xy / cs, self.goal_xy / cs
-        return (float(s[0]), float(s[1])), (float(t[0]), float(t[1]))
+
+        def one(point: Point | None, cell: tuple[int, int]) -> Point:
+            if point is None:
+                return (cell[0] + 0.5, cell[1] + 0.5)
+            return (float(point[0] / cs), float(point[1] / cs))
+        return one(self.start_point, self.start), one(self.goal_point, self.goal)
 
     @classmethod
     def parse(cls, grid: Grid, start: str, goal: str, start_heading: float | None = None,
