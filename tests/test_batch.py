@@ -599,3 +599,18 @@ def test_a_batch_whose_signal_was_lost_still_stops(tmp_path, capsys, monkeypatch
     assert code == Exit.INTERRUPTED
     assert len(out.splitlines()) == 1 and len(list((tmp_path / "runs").iterdir())) == 1
     assert err.splitlines()[-1] == "bgtui: interrupted"
+
+
+def test_a_summary_gives_the_gap_of_its_feasible_plans_only():
+    """A curve through a wall is shorter than the bound: with none feasible the summary's
+    gap_median was -32 %, and with one feasible of eight it was the infeasible ones' median."""
+    from bgtui.batch.report import Figures, run_statistics
+
+    def run(length, feasible):
+        return Figures(length, feasible, 5, 0.1, length / 100.0 - 1.0, 100.0)
+    mixed = run_statistics([run(90.0, False), run(95.0, False), run(102.0, True),
+                            run(104.0, True), run(80.0, False)])
+    assert mixed["gap_median"] == pytest.approx(0.03)
+    assert mixed["feasible_rate"] == 0.4 and mixed["length_median"] == 95.0
+    assert mixed["feasible_length_median"] == 103.0
+    assert run_statistics([run(68.0, False), run(70.0, False)])["gap_median"] is None

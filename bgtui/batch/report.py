@@ -90,7 +90,9 @@ def run_statistics(runs: list[Figures]) -> dict[str, Any]:
         "time_median": statistics.median(r.time for r in runs),
         "lower_bound": _finite(runs[0].lower_bound),
     }
-    gaps = [r.gap for r in runs if math.isfinite(r.gap)]
+    # the gap of the feasible plans, as the suite's table and `bgtui reproduce` give it: a curve
+    # through a wall is shorter than the bound (a median of -32 % with none feasible)
+    gaps = [r.gap for r in runs if r.feasible and math.isfinite(r.gap)]
     out["gap_median"] = statistics.median(gaps) if gaps else None
     return out
 
