@@ -115,3 +115,23 @@ def test_a_hairpin_that_turns_back_smoothly_keeps_its_finite_peak():
     k = batch.max_abs_curvature((hairpin,))[0]
     assert np.isfinite(k) and k == pytest.approx(bezier.max_abs_curvature(hairpin), rel=1e-6)
     assert k > 1e8
+
+
+def test_a_turn_back_at_a_halving_midpoint_or_after_a_hairpin_is_still_found():
+    # (review) the tangent exactly 0 at a midpoint of the halving read as a smooth turn, and
+    # only the first grid step that turned more than a right angle was looked at
+    t0 = 257 / 512
+    back = np.array([[0.0, 0.0], [-t0 / 2, 0.0], [-t0 / 2 + (1 - t0) / 2, 0.0]])
+    assert bezier.max_abs_curvature(back) == float("inf")
+    assert batch.max_abs_curvature((back,))[0] == float("inf")
+    # P'(t) = (t - 0.7) ((t - 0.2), 1e-4): a hairpin round t = 0.2, then a cusp at t = 0.7
+    hodo_power = np.array([[0.14, -0.7e-4], [-0.9, 1e-4], [1.0, 0.0]])      # x', y' by power
+    p0 = np.zeros(2)
+    ctrl = np.array([p0, p0 + hodo_power[0] / 3,
+                     p0 + 2 * hodo_power[0] / 3 + hodo_power[1] / 6,
+                     p0 + hodo_power[0] + hodo_power[1] / 2 + hodo_power[2] / 3])
+    t = np.linspace(0.0, 1.0, 11)
+    want = np.stack([np.polyval([1 / 3, -0.45, 0.14, 0], t), np.polyval([0, 0.5e-4, -0.7e-4, 0],
+                                                                        t)], axis=1)
+    assert np.allclose(bezier.evaluate(ctrl[None], t)[0], want, atol=1e-12)   # the curve meant
+    assert batch.max_abs_curvature((ctrl,))[0] == float("inf")

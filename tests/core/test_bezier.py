@@ -277,12 +277,20 @@ def _first_corner_one_by_one(path):
     jump above CORNER_ULPS units in the last place of the points over the tangents' sizes."""
     pts = [tuple(p) for p in path.control_points()]
     eps = np.finfo(float).eps
+
+    def one_point(p, q):      # within SAME_POINT_ULPS of their coordinates
+        return max(abs(p[0] - q[0]), abs(p[1] - q[1])) <= bezier.SAME_POINT_ULPS * eps * max(
+            map(abs, (*p, *q)))
+
+    def beyond(i, step):      # the first point out of the run of one-points from pts[i]
+        while 0 <= i + step < len(pts) and one_point(pts[i], pts[i + step]):
+            i += step
+        return pts[i + step] if 0 <= i + step < len(pts) else None
     at = 0
     for k, seg in enumerate(path.segments[:-1]):
         at += len(seg) - 1
         j = pts[at]
-        a = next((p for p in pts[at - 1::-1] if p != j), None)
-        b = next((p for p in pts[at + 1:] if p != j), None)
+        a, b = beyond(at, -1), beyond(at, 1)
         if a is None or b is None:
             continue
         out, into = np.subtract(j, a), np.subtract(b, j)
@@ -342,3 +350,15 @@ def test_pieces_that_do_not_join_are_refused_stacked_or_not(make):
         bezier.Path(make(np.zeros((2, 1, 2))))
     with pytest.raises(ValueError, match="two or more 2-D"):
         bezier.Path(make(np.zeros((2, 3, 3))))
+
+
+@pytest.mark.parametrize("d", [1e-13, 1e-12, 1e-9])
+def test_a_turn_behind_a_tangent_a_few_ulps_long_is_a_corner(d):
+    # the tolerance grows as the tangent shrinks; a 90 degree turn on the spot at (1000, 1000)
+    # behind a leg of 1e-13 was excused by it (review): points that close are one point now
+    poly = bezier.Path.polyline(np.array([(0.0, 1e3), (1e3, 1e3), (1e3, 1e3 + d), (1e3, 2e3)]))
+    assert poly.first_corner() == (0, pytest.approx(90.0))
+    assert poly.max_abs_curvature() == math.inf
+    a = np.array([[0.0, 1e3], [300.0, 1e3], [600.0, 1e3], [1e3, 1e3]])
+    b = np.array([[1e3, 1e3], [1e3, 1e3 + d], [1e3, 1e3 + 2 * d], [1e3, 2e3]])
+    assert bezier.Path((a, b)).first_corner() == (0, pytest.approx(90.0))

@@ -240,8 +240,12 @@ def arc_param_samples(ctrl: np.ndarray, count: int) -> np.ndarray:
 
 _EPS = float(np.finfo(float).eps)
 #: units in the last place of the coordinates that a tangent jump at a join may be and still
-#: be rounding (see Path.first_corner); measured C2 spline joins reach about one
+#: be rounding (see Path.first_corner); measured C2 spline joins reach about two
 CORNER_ULPS = 32.0
+#: control points this many ulps of their coordinates apart are one point to Path.first_corner:
+#: a tangent at least this long keeps its tolerance below 32 * 2 / 1024 rad (3.6 degrees), so
+#: no turn on the spot hides behind a tangent a few ulps long (a 90 degree one did)
+SAME_POINT_ULPS = 1024.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -348,8 +352,13 @@ class Path:
         if len(segs) < 2:
             return None
         pts = self.control_points()
-        # runs of equal consecutive control points: a join's tangents reach out of its run
-        same = np.all(pts[1:] == pts[:-1], axis=1)
+        # runs of consecutive control points within rounding of each other (SAME_POINT_ULPS of
+        # their coordinates): a join's tangents reach out of its run, so a turn behind a
+        # doubled point is seen, and a tangent 1e-13 long cannot make the tolerance below
+        # excuse any turn
+        with np.errstate(invalid="ignore", over="ignore"):
+            scale = np.maximum(np.abs(pts[1:]).max(axis=1), np.abs(pts[:-1]).max(axis=1))
+            same = np.abs(pts[1:] - pts[:-1]).max(axis=1) <= SAME_POINT_ULPS * _EPS * scale
         run = np.concatenate([[0], np.cumsum(~same)])
         first_of = np.flatnonzero(np.concatenate([[True], ~same]))
         last_of = np.concatenate([first_of[1:] - 1, [len(pts) - 1]])
@@ -393,29 +402,36 @@ def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
     tangent reverses at a point, where the curvature is unbounded although it may be finite
     (0, for a straight piece) on either side.
 
-    Between consecutive parameters ``t`` where the tangent turns by more than a right angle,
-    the interval is halved ``rounds`` times, keeping the half that still turns that much; a
-    smooth turn, however sharp, spreads over its halves and drops out, a turn on the spot
-    does not (after 60 halvings it is within 1e-18 of a parameter)."""
+    Every step between consecutive parameters ``t`` where the tangent turns by more than a
+    right angle is halved ``rounds`` times, all of them at once, keeping the half that still
+    turns that much; a smooth turn, however sharp, spreads over its halves and drops out, a
+    turn on the spot does not (after 60 halvings it is within 1e-18 of a parameter), nor one
+    whose tangent is 0 at a midpoint."""
     n = ctrl.shape[1] - 1
     hodo = n * np.diff(ctrl, axis=1)
     v = np.einsum("ji,kid->kjd", bernstein(n - 1, t), hodo)
-    dots = np.einsum("kjd,kjd->kj", v[:, :-1], v[:, 1:])
+    k, j = np.nonzero(np.einsum("kjd,kjd->kj", v[:, :-1], v[:, 1:]) < 0)
     out = np.zeros(len(ctrl), dtype=bool)
-    for k in np.flatnonzero((dots < 0).any(axis=1)).tolist():
-        j = int(np.flatnonzero(dots[k] < 0)[0])
-        lo, hi = float(t[j]), float(t[j + 1])
-        for _ in range(rounds):
-            mid = 0.5 * (lo + hi)
-            a, m, b = bernstein(n - 1, np.array([lo, mid, hi])) @ hodo[k]
-            if a @ m < 0:
-                hi = mid
-            elif m @ b < 0:
-                lo = mid
-            else:
-                break                     # the turn spread over the two halves: smooth
-        else:
-            out[k] = True
+    lo, hi = t[j].astype(float), t[j + 1].astype(float)
+    h = hodo[k]
+
+    def tangent(x: np.ndarray) -> np.ndarray:
+        return np.einsum("mi,mid->md", bernstein(n - 1, x), h)
+    for _ in range(rounds):
+        if not len(k):
+            break
+        mid = 0.5 * (lo + hi)
+        a, m, b = tangent(lo), tangent(mid), tangent(hi)
+        stop = ~m.any(axis=1)                         # at rest at the midpoint, between
+        out[k[stop]] = True                           # tangents that point apart
+        left = ~stop & (np.einsum("md,md->m", a, m) < 0)
+        right = ~stop & ~left & (np.einsum("md,md->m", m, b) < 0)
+        hi = np.where(left, mid, hi)
+        lo = np.where(right, mid, lo)
+        live = (left | right) & ~out[k]               # the rest spread over two halves
+        k, lo, hi, h = k[live], lo[live], hi[live], h[live]
+    else:
+        out[k] = True                                 # still turning back at a point
     return out
 
 
