@@ -157,3 +157,20 @@ def test_control_points_at_1e300_are_judged_at_once():
     ctrl = np.array([[0.5, 0.5], [1e300, 0.5], [-1e300, 0.5], [0.5, 1.5]])
     cert = certify_curvature(bezier.Path.single(ctrl), 1.0)
     assert not cert.ok
+
+
+def test_a_straight_piece_that_nearly_stops_but_runs_on_is_certified_straight():
+    # x = (t - 1/2)^3 + 1e-7 t: its speed^2 falls to 1e-14 of its largest, below the rounding
+    # floor that stops a piece turning back from being settled; it never turns back (review)
+    power = np.array([-0.125 + 0.0, 0.75 + 1e-7, -1.5, 1.0])      # lowest degree first
+    ctrl = np.zeros((4, 2))
+    ctrl[:, 0] = [power[0], power[0] + power[1] / 3,
+                  power[0] + 2 * power[1] / 3 + power[2] / 3, power.sum()]
+    cert = certify_curvature(bezier.Path.single(ctrl + [0.5, 1.5]), 1.0)
+    assert cert.ok and cert.bound == 0.0
+
+
+def test_a_non_finite_point_of_a_polyline_is_refused():
+    poly = bezier.Path.polyline(np.array([[0.0, 0.0], [1.0, 0.0], [np.inf, 5.0], [1.0, 1.0]]))
+    cert = certify_curvature(poly, 1.0)
+    assert not cert.ok and cert.reason == "segment 1 has a non-finite control point"

@@ -124,6 +124,10 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
     """
     if not limit >= 0.0:
         raise ValueError(f"a curvature limit must be a number >= 0, got {limit!r}")
+    for k, seg in enumerate(path.segments):          # (straight pieces too: no corner test
+        if not np.isfinite(seg).all():               # sees a direction through NaN)
+            return CurvatureCertificate(False, float("inf"), f"segment {k + first} has a "
+                                        f"non-finite control point", k + first)
     corner = path.first_corner()
     if corner is not None:
         k, angle = corner
@@ -152,6 +156,12 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         ctrl = rel / scale[:, None, None]
         c, s = _parts_batch(ctrl)
         s_floor = 1e-12 * np.abs(s).max(axis=1)   # rounding level of each piece's speed^2
+        # the velocity along each piece's main direction: where the cross product is exactly
+        # 0 (a straight piece) and this keeps one sign, the piece runs on without turning
+        # back, though it may nearly stop (then its speed^2 is below s_floor)
+        hodo = (ctrl.shape[1] - 1) * np.diff(ctrl, axis=1)
+        main = hodo[np.arange(len(hodo)), np.argmax(np.abs(hodo).max(axis=2), axis=1)]
+        along = np.einsum("kid,kd->ki", hodo, main)
         seg = np.array(ks) + first               # segments are named as in the whole path
         pos = np.arange(len(ks))                  # row of each open interval's piece in ctrl
         lo = np.zeros(len(ks))
@@ -159,9 +169,11 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         for depth in range(max_depth + 1):
             smin = s.min(axis=1)
             cmax = np.abs(c).max(axis=1)
+            runs_on = (cmax == 0) & ((along.min(axis=1) >= 0) | (along.max(axis=1) <= 0))
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 bound = np.where(smin > s_floor[pos],
                                  cmax / np.maximum(smin, 1e-300) ** 1.5, np.inf) / scale[pos]
+            bound[runs_on] = 0.0
             done = bound <= limit * slack
             if done.any():
                 worst = max(worst, float(bound[done].max()))
@@ -169,7 +181,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
             if not open_.size:
                 break
             c, s, seg, lo, hi = c[open_], s[open_], seg[open_], lo[open_], hi[open_]
-            pos = pos[open_]
+            pos, along = pos[open_], along[open_]
             mid = 0.5 * (lo + hi)
             with np.errstate(over="ignore"):
                 kmid = np.abs(_curvature_at(ctrl[pos], mid)) / scale[pos]
@@ -187,7 +199,9 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
                                             int(seg[0]))
             cl, cr = _halves(c)
             sl, sr = _halves(s)
+            al, ar = _halves(along)
             c, s = np.concatenate([cl, cr]), np.concatenate([sl, sr])
+            along = np.concatenate([al, ar])
             seg = np.concatenate([seg, seg])
             pos = np.concatenate([pos, pos])
             lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
