@@ -104,6 +104,19 @@ def test_remark_3_drops_a_gene_on_the_goal_on_cells_of_any_size():
             final = stop.value
             break
     assert final.tolist() == [[0.5, 0.5], [4.5, 3.5], [11.5, 6.5]]
+    # and the goal typed as the centre's point in the map frame (@x,y): 6.499999999999999
+    at = Problem(grid, (0, 0), (11, 6), goal_point=grid.center(11, 6))
+    ga = paper_ga(at, PlanConfig.for_algorithm("paper", control_points=2))
+    pts = ga.control_polygons(np.array([[grid.gene_of(11, 6), grid.gene_of(4, 3)]]))[0]
+    assert pts[-1].tolist() != [11.5, 6.5]                  # the case: not the centre exactly
+    gen = ga.finish(Candidate(0.0, 0.0, 0, pts, 0))
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            final = stop.value
+            break
+    assert final[:-1].tolist() == [[0.5, 0.5], [4.5, 3.5]] and len(final) == 3
 
 
 def test_padding_genes_decode_to_occupied_cells_of_a_non_square_map():

@@ -39,6 +39,9 @@ from bgtui.core.model.grid import Grid
 from bgtui.core.records import Candidate, Phase, Step
 
 
+#: a gene's cell centre this close (cells) to the start or the goal is that end (Remark 3)
+SAME_END = 1e-9
+
 def _polyline_params(count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:
     u = np.linspace(0.0, float(pieces), count)
     seg = np.minimum(np.floor(u).astype(np.int64), pieces - 1)
@@ -145,16 +148,23 @@ class PaperGA:
         return length, hits
 
     def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
-        """Remark 3: drop interior control points coinciding with an earlier point or the goal."""
+        """Remark 3: drop interior control points coinciding with an earlier point or the goal.
+
+        Genes decode to cell centres exactly; the start and the goal may be points given in
+        the map frame, which come to cells through a division (a centre typed as ``@x,y`` on
+        0.37 m cells is 6.499999999999999, not 6.5), so they are matched to within
+        :data:`SAME_END` of a cell."""
         yield Phase("polish", "Remark 3: removing coincident control points")
         pts = best.points
-        keep = [pts[0]]
-        seen = {tuple(pts[0]), tuple(pts[-1])}
+        start, goal = pts[0], pts[-1]
+        keep = [start]
+        seen: set[tuple[float, ...]] = set()
         for p in pts[1:-1]:
-            if tuple(p) not in seen:
+            at_end = min(np.abs(p - start).max(), np.abs(p - goal).max()) <= SAME_END
+            if not at_end and tuple(p) not in seen:
                 keep.append(p)
                 seen.add(tuple(p))
-        keep.append(pts[-1])
+        keep.append(goal)
         return np.array(keep)
 
     def build_path(self, points: np.ndarray) -> bezier.Path:
