@@ -274,16 +274,14 @@ def test_a_path_of_one_degenerate_piece_or_of_points_only_has_no_corner():
 
 def _first_corner_one_by_one(path):
     """The definition, join by join: the nearest different control point either side, and a
-    jump above CORNER_ULPS units in the last place of the points over the tangents' sizes."""
+    jump above CORNER_ULPS units in the last place of the points over the tangents' sizes, or
+    above CORNER_MAX."""
     pts = [tuple(p) for p in path.control_points()]
     eps = np.finfo(float).eps
 
-    def one_point(p, q):      # within SAME_POINT_ULPS of their coordinates
-        return max(abs(p[0] - q[0]), abs(p[1] - q[1])) <= bezier.SAME_POINT_ULPS * eps * max(
-            map(abs, (*p, *q)))
-
-    def beyond(i, step):      # the first point out of the run of one-points from pts[i]
-        while 0 <= i + step < len(pts) and one_point(pts[i], pts[i + step]):
+    def beyond(i, step):      # the nearest point either way that differs from pts[i]
+        j = pts[i]
+        while 0 <= i + step < len(pts) and pts[i + step] == j:
             i += step
         return pts[i + step] if 0 <= i + step < len(pts) else None
     at = 0
@@ -296,8 +294,8 @@ def _first_corner_one_by_one(path):
         out, into = np.subtract(j, a), np.subtract(b, j)
         turn = abs(math.atan2(out[0] * into[1] - out[1] * into[0], out @ into))
         size = max(np.abs(a).max(), np.abs(j).max(), np.abs(b).max())
-        if turn > bezier.CORNER_ULPS * eps * size * (1 / np.abs(out).max()
-                                                      + 1 / np.abs(into).max()):
+        tol = bezier.CORNER_ULPS * eps * size * (1 / np.abs(out).max() + 1 / np.abs(into).max())
+        if turn > min(tol, bezier.CORNER_MAX):
             return k, math.degrees(turn)
     return None
 
@@ -355,10 +353,22 @@ def test_pieces_that_do_not_join_are_refused_stacked_or_not(make):
 @pytest.mark.parametrize("d", [1e-13, 1e-12, 1e-9])
 def test_a_turn_behind_a_tangent_a_few_ulps_long_is_a_corner(d):
     # the tolerance grows as the tangent shrinks; a 90 degree turn on the spot at (1000, 1000)
-    # behind a leg of 1e-13 was excused by it (review): points that close are one point now
+    # behind a leg of 1e-13 was excused by it (review): it never exceeds CORNER_MAX now
     poly = bezier.Path.polyline(np.array([(0.0, 1e3), (1e3, 1e3), (1e3, 1e3 + d), (1e3, 2e3)]))
     assert poly.first_corner() == (0, pytest.approx(90.0))
     assert poly.max_abs_curvature() == math.inf
     a = np.array([[0.0, 1e3], [300.0, 1e3], [600.0, 1e3], [1e3, 1e3]])
     b = np.array([[1e3, 1e3], [1e3, 1e3 + d], [1e3, 1e3 + 2 * d], [1e3, 2e3]])
     assert bezier.Path((a, b)).first_corner() == (0, pytest.approx(90.0))
+
+
+def test_a_turn_back_along_the_line_by_a_few_ulps_is_a_corner():
+    # (review) with points near each other taken as one, joins inside such a run compared
+    # only the points outside it, and a turn back along the line of travel disappeared
+    out_and_back = [(0, 1e3), (1e3, 1e3), (1e3 + 2e-10, 1e3), (1e3, 1e3), (2e3, 1e3)]
+    assert bezier.Path.polyline(np.array(out_and_back)).first_corner() == (1, 180.0)
+    hook = [(0, 1e3), (1e3, 1e3), (1e3 - 2e-10, 1e3)]
+    assert bezier.Path.polyline(np.array(hook)).first_corner() == (0, 180.0)
+    # and a staircase of right angles at subnormal scale (0 * inf made the tolerance NaN)
+    stairs = np.array([[0, 0], [1, 0], [1, 1], [2, 1]]) * 5e-324
+    assert bezier.Path.polyline(stairs).first_corner() == (0, 90.0)

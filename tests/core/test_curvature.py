@@ -174,3 +174,17 @@ def test_a_non_finite_point_of_a_polyline_is_refused():
     poly = bezier.Path.polyline(np.array([[0.0, 0.0], [1.0, 0.0], [np.inf, 5.0], [1.0, 1.0]]))
     cert = certify_curvature(poly, 1.0)
     assert not cert.ok and cert.reason == "segment 1 has a non-finite control point"
+
+
+def test_a_turn_back_cut_at_a_halving_point_is_not_certified():
+    # (review) the velocity along the piece rounds to exactly 0 at t = 1/2, where it turns
+    # back: both halves counted as keeping one sign, and the turn was proved |curvature| <= 0
+    back = bezier.Path.single(np.array([[0.0, 0.0], [-2.9, 0.0], [-3.0, 0.0], [0.1, 0.0]]))
+    assert not certify_curvature(back, 1.0).ok
+    from bgtui.core.curves import spline
+    q = np.array([[-3.6, 3.5], [4.1, 3.5], [2.6, 3.5], [-2.1, 3.5]])
+    assert not certify_curvature(spline.to_path(q), 1.0).ok
+    # nor is a piece that is one point, nor one whose differences overflow (out of memory)
+    assert not certify_curvature(bezier.Path.single(np.full((4, 2), 1.0)), 1.0).ok
+    huge = np.array([[-1e308, 0.0], [1e308, 0.0], [1e308, 1.0], [0.0, 1.0]])
+    assert not certify_curvature(bezier.Path.single(huge), 1.0).ok

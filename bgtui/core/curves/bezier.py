@@ -242,10 +242,10 @@ _EPS = float(np.finfo(float).eps)
 #: units in the last place of the coordinates that a tangent jump at a join may be and still
 #: be rounding (see Path.first_corner); measured C2 spline joins reach about two
 CORNER_ULPS = 32.0
-#: control points this many ulps of their coordinates apart are one point to Path.first_corner:
-#: a tangent at least this long keeps its tolerance below 32 * 2 / 1024 rad (3.6 degrees), so
-#: no turn on the spot hides behind a tangent a few ulps long (a 90 degree one did)
-SAME_POINT_ULPS = 1024.0
+#: the largest tangent jump (radians) Path.first_corner may take for rounding, however short
+#: the tangents: C2 spline joins at 1e5 ulps a piece (coordinates of 5e6, pieces of 1e-4) reach
+#: about 1e-5
+CORNER_MAX = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -347,18 +347,13 @@ class Path:
         points can make of a smooth join: :data:`CORNER_ULPS` units in the last place of the
         points' coordinates, over the lengths of the two tangents (a C2 spline's joins, built
         from the same points, differ by about one; a 1e-6 radian kink between unit-length
-        pieces is ten million times that)."""
+        pieces is ten million times that), and never more than :data:`CORNER_MAX`."""
         segs = self.segments
         if len(segs) < 2:
             return None
         pts = self.control_points()
-        # runs of consecutive control points within rounding of each other (SAME_POINT_ULPS of
-        # their coordinates): a join's tangents reach out of its run, so a turn behind a
-        # doubled point is seen, and a tangent 1e-13 long cannot make the tolerance below
-        # excuse any turn
-        with np.errstate(invalid="ignore", over="ignore"):
-            scale = np.maximum(np.abs(pts[1:]).max(axis=1), np.abs(pts[:-1]).max(axis=1))
-            same = np.abs(pts[1:] - pts[:-1]).max(axis=1) <= SAME_POINT_ULPS * _EPS * scale
+        # runs of equal consecutive control points: a join's tangents reach out of its run
+        same = np.all(pts[1:] == pts[:-1], axis=1)
         run = np.concatenate([[0], np.cumsum(~same)])
         first_of = np.flatnonzero(np.concatenate([[True], ~same]))
         last_of = np.concatenate([first_of[1:] - 1, [len(pts) - 1]])
@@ -381,6 +376,9 @@ class Path:
             dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
             angle = np.abs(np.arctan2(cross, dot))
             tol = CORNER_ULPS * _EPS * size * (1.0 / n_out[:, 0] + 1.0 / n_in[:, 0])
+            # a tangent a few ulps long would make that tolerance excuse any turn (a 90 degree
+            # one behind a leg of 1e-13 did): no jump above CORNER_MAX is ever rounding
+            tol = np.fmin(tol, CORNER_MAX)            # (fmin: 0 * inf at subnormal scale)
         bad = np.flatnonzero(angle > tol)                   # NaN (no direction) is no corner
         if not len(bad):
             return None

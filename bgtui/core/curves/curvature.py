@@ -124,10 +124,13 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
     """
     if not limit >= 0.0:
         raise ValueError(f"a curvature limit must be a number >= 0, got {limit!r}")
-    for k, seg in enumerate(path.segments):          # (straight pieces too: no corner test
-        if not np.isfinite(seg).all():               # sees a direction through NaN)
-            return CurvatureCertificate(False, float("inf"), f"segment {k + first} has a "
-                                        f"non-finite control point", k + first)
+    finite = np.isfinite(path.control_points()).all(axis=1)   # (straight pieces too: no
+    if not finite.all():                                         # corner test sees through NaN)
+        at = np.cumsum([0] + [len(seg) - 1 for seg in path.segments])
+        k = max(int(np.searchsorted(at, int(np.flatnonzero(~finite)[0]), side="left")) - 1, 0)
+        k = min(k, len(path.segments) - 1)
+        return CurvatureCertificate(False, float("inf"), f"segment {k + first} has a "
+                                    f"non-finite control point", k + first)
     corner = path.first_corner()
     if corner is not None:
         k, angle = corner
@@ -149,11 +152,18 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
             return CurvatureCertificate(False, float("inf"), f"segment {k + first} has a "
                                         f"non-finite control point", k + first)
         # each piece in its own frame: from its first point, scaled to a largest coordinate
-        # of 1 (curvature scales by 1 / scale; see the module docstring)
-        rel = raw - raw[:, :1]
-        scale = np.abs(rel).max(axis=(1, 2))
-        scale = np.where(scale > 0, scale, 1.0)   # (a piece that is one point: speed 0, inf)
-        ctrl = rel / scale[:, None, None]
+        # of 1 (curvature scales by 1 / scale; see the module docstring). Scaled, moved, and
+        # scaled again, by two factors, so that points of +-1e308 cannot overflow either
+        s0 = np.abs(raw).max(axis=(1, 2))
+        s0 = np.where(s0 > 0, s0, 1.0)
+        rel = raw / s0[:, None, None]
+        rel = rel - rel[:, :1]
+        s1 = np.abs(rel).max(axis=(1, 2))
+        s1 = np.where(s1 > 0, s1, 1.0)            # (a piece that is one point: speed 0, inf)
+        ctrl = rel / s1[:, None, None]
+
+        def unscaled(v: np.ndarray, at: np.ndarray) -> np.ndarray:
+            return v / s1[at] / s0[at]            # (two divisions: the product may overflow)
         c, s = _parts_batch(ctrl)
         s_floor = 1e-12 * np.abs(s).max(axis=1)   # rounding level of each piece's speed^2
         # the velocity along each piece's main direction: where the cross product is exactly
@@ -169,10 +179,12 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         for depth in range(max_depth + 1):
             smin = s.min(axis=1)
             cmax = np.abs(c).max(axis=1)
-            runs_on = (cmax == 0) & ((along.min(axis=1) >= 0) | (along.max(axis=1) <= 0))
+            # (strictly: a velocity rounded to exactly 0 where a halving cut a turn back in two
+            # would count for both signs)
+            runs_on = (cmax == 0) & ((along.min(axis=1) > 0) | (along.max(axis=1) < 0))
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                bound = np.where(smin > s_floor[pos],
-                                 cmax / np.maximum(smin, 1e-300) ** 1.5, np.inf) / scale[pos]
+                bound = unscaled(np.where(smin > s_floor[pos],
+                                          cmax / np.maximum(smin, 1e-300) ** 1.5, np.inf), pos)
             bound[runs_on] = 0.0
             done = bound <= limit * slack
             if done.any():
@@ -184,7 +196,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
             pos, along = pos[open_], along[open_]
             mid = 0.5 * (lo + hi)
             with np.errstate(over="ignore"):
-                kmid = np.abs(_curvature_at(ctrl[pos], mid)) / scale[pos]
+                kmid = unscaled(np.abs(_curvature_at(ctrl[pos], mid)), pos)
             bad = np.flatnonzero(kmid > limit * slack)
             if bad.size:
                 i = int(bad[np.argmax(kmid[bad])])
