@@ -146,11 +146,7 @@ def certify_curvature(path: Path, limit: float, max_depth: int = 30,
         if len(seg) >= 3:
             by_degree.setdefault(len(seg), []).append(k)
     for _, ks in sorted(by_degree.items()):
-        raw = np.stack([path.segments[k] for k in ks])
-        if not np.isfinite(raw).all():
-            k = int(ks[int(np.flatnonzero(~np.isfinite(raw).all(axis=(1, 2)))[0])])
-            return CurvatureCertificate(False, float("inf"), f"segment {k + first} has a "
-                                        f"non-finite control point", k + first)
+        raw = np.stack([path.segments[k] for k in ks])     # (finite: checked above)
         # each piece in its own frame: from its first point, scaled to a largest coordinate
         # of 1 (curvature scales by 1 / scale; see the module docstring). Scaled, moved, and
         # scaled again, by two factors, so that points of +-1e308 cannot overflow either
