@@ -47,6 +47,17 @@ def paper_ga(prob, cfg):
     return PaperGA(Planner(prob, cfg).context())
 
 
+def finished(ga, points):
+    """Drive Remark 3 (``ga.finish``) to its end: (its phases, the control points kept)."""
+    gen = ga.finish(Candidate(0.0, 0.0, 0, points, 0))
+    phases = []
+    while True:
+        try:
+            phases.append(next(gen))
+        except StopIteration as stop:
+            return phases, stop.value
+
+
 def test_objective_is_length_plus_penalty_per_infeasible_sample():
     grid = Grid.from_rows(["....", ".@@.", "....", "...."])
     prob = Problem(grid, (0, 0), (3, 3))
@@ -76,15 +87,7 @@ def test_remark_3_drops_coincident_control_points():
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
     ga = paper_ga(prob, PlanConfig.for_algorithm("paper", control_points=4))
     pts = np.array([[0.5, 0.5], [5.5, 5.5], [5.5, 5.5], [15.5, 0.5], [7.5, 3.5], [15.5, 0.5]])
-    cand = Candidate(0.0, 0.0, 0, pts, 0)
-    gen = ga.finish(cand)
-    phases = []
-    while True:
-        try:
-            phases.append(next(gen))
-        except StopIteration as stop:
-            final = stop.value
-            break
+    phases, final = finished(ga, pts)
     assert phases and final.tolist() == [[0.5, 0.5], [5.5, 5.5], [7.5, 3.5], [15.5, 0.5]]
 
 
@@ -96,26 +99,14 @@ def test_remark_3_drops_a_gene_on_the_goal_on_cells_of_any_size():
     prob = Problem(grid, (0, 0), (11, 6))
     ga = paper_ga(prob, PlanConfig.for_algorithm("paper", control_points=2))
     pts = ga.control_polygons(np.array([[grid.gene_of(4, 3), grid.gene_of(11, 6)]]))[0]
-    gen = ga.finish(Candidate(0.0, 0.0, 0, pts, 0))
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            final = stop.value
-            break
+    _, final = finished(ga, pts)
     assert final.tolist() == [[0.5, 0.5], [4.5, 3.5], [11.5, 6.5]]
     # and the goal typed as the centre's point in the map frame (@x,y): 6.499999999999999
     at = Problem(grid, (0, 0), (11, 6), goal_point=grid.center(11, 6))
     ga = paper_ga(at, PlanConfig.for_algorithm("paper", control_points=2))
     pts = ga.control_polygons(np.array([[grid.gene_of(11, 6), grid.gene_of(4, 3)]]))[0]
     assert pts[-1].tolist() != [11.5, 6.5]                  # the case: not the centre exactly
-    gen = ga.finish(Candidate(0.0, 0.0, 0, pts, 0))
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            final = stop.value
-            break
+    _, final = finished(ga, pts)
     assert final[:-1].tolist() == [[0.5, 0.5], [4.5, 3.5]] and len(final) == 3
 
 
