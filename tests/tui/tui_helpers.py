@@ -90,15 +90,18 @@ async def tap(pilot, key: str) -> None:
 
 
 async def start_endless_run(pilot, seen: list) -> None:
-    """Set a query, start a run too long to finish, and wait for its first Progress (its own:
-    ``seen`` may hold an earlier run's, and the app starts the worker after a refresh)."""
+    """Set a query, start a run too long to finish, and wait for its first Progress with a best
+    path (its own: ``seen`` may hold an earlier run's, and the app starts the worker after a
+    refresh). The phases before the GA post Progress too, with no path yet: escape there ends
+    the run with RunFailed, not RunFinished, and a loaded machine can land a key in them."""
     main = pilot.app.main
     configure(pilot, ENDLESS_RUN)
     await set_query(pilot)
     before, mark = main._worker, len(seen)
     await tap(pilot, "r")
     await settle(pilot, lambda: main._worker is not before and main.running
-                 and any(isinstance(m, Progress) for m in seen[mark:]))
+                 and any(isinstance(m, Progress) and m.progress.best is not None
+                         for m in seen[mark:]))
 
 
 def notes(seen, severity: str | None = None) -> list[str]:
