@@ -73,7 +73,10 @@ def bundled_map(name: str = "paper_fig2.map") -> FsPath:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser; options in its "query" and "planner" groups are --batch options."""
-    from bgtui.core.model.config import SEED_MAX
+    from bgtui.core.model.config import SEED_MAX, STALL_TOLERANCE, PlanConfig
+
+    def stall(algorithm: str) -> int:
+        return PlanConfig.for_algorithm(algorithm).stall_generations
 
     p = OneLineParser(
         prog="bgtui",
@@ -126,7 +129,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--runs", type=_int("--runs"), default=None,
                    help="seeds per query: seed, seed+1, ... (1..100000, default 1)")
     g.add_argument("--population", type=_int("--population"))
-    g.add_argument("--generations", type=_int("--generations"))
+    g.add_argument("--generations", type=_int("--generations"), help="generations, at most")
+    g.add_argument("--stall-generations", type=_int("--stall-generations"),
+                   dest="stall_generations", metavar="N",
+                   help=f"stop the GA once its best gained less than {STALL_TOLERANCE:.1%}% "
+                   f"in N generations; 0 runs them all (default: {stall('bgtui')} for bgtui, "
+                   f"{stall('paper')} for paper)")
     g.add_argument("--crossover", type=_float("--crossover"), help="crossover probability")
     g.add_argument("--mutation", type=_float("--mutation"), help="mutation probability")
     g.add_argument("--penalty", type=_float("--penalty"), help="penalty per infeasible sample")

@@ -49,6 +49,22 @@ def test_col_row_queries_and_the_default_algorithm(tmp_path, capsys):
     assert rec["feasible"] is True
 
 
+def test_stall_generations_is_passed_to_the_planner(tmp_path, capsys):
+    """bgtui's GA stops once its best stalls (2 generations, by default: on 0 -> 255 it
+    converges before its 8th); --stall-generations 0 runs all 8, and the export says which
+    setting it had."""
+    runs = {}
+    for extra in ([], ["--stall-generations", "0"]):
+        out = tmp_path / f"s{len(extra)}.json"
+        code, _, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "255", *extra,
+                         "--out", str(out), "--quiet")
+        assert code == Exit.OK
+        doc = json.loads(out.read_text())["planner"]
+        runs[len(extra)] = (doc["parameters"]["stall_generations"], doc["generations_run"])
+    assert runs[2] == (0, 8)
+    assert runs[0][0] == 2 and runs[0][1] < 8
+
+
 def test_runs_give_one_export_per_seed_and_a_summary(tmp_path, capsys):
     code, stdout, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
                           "--algorithm", "paper", *FAST, "--runs", "3", "--seed", "10",
@@ -95,6 +111,8 @@ def test_scen_file_plans_every_query(tmp_path, capsys):
      "--generations"),
     (["--batch", PAPER, "--start", "0", "--goal", "15", "--mutation", "x"], Exit.USAGE,
      "--mutation"),
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--stall-generations", "-2"],
+     Exit.USAGE, "--stall-generations must be an integer in 0..1000000"),
     (["--batch", PAPER, "--goal", "15"], Exit.USAGE, "--start"),
     (["--bogus"], Exit.USAGE, "--bogus"),
     # a value in exponent notation is a value, not an option ("expected one argument")

@@ -135,7 +135,8 @@ def _config(args: argparse.Namespace, seed: int):
     try:
         return PlanConfig.for_algorithm(
             algorithm, seed=seed, population=args.population,
-            generations=args.generations, crossover=args.crossover, mutation=args.mutation,
+            generations=args.generations, stall_generations=args.stall_generations,
+            crossover=args.crossover, mutation=args.mutation,
             penalty=args.penalty, control_points=args.control_points, samples=args.samples,
             curve=args.curve, max_curvature=kmax, clearance=clearance)
     except ConfigError as exc:

@@ -13,7 +13,8 @@ none of which takes long:
 ``reach``        can the robot get from start to goal at all (raises PlanError if not)
 ``lower bound``  the shortest length any plan can have, for the query actually asked
 ``seed`` ...     the algorithm's own preparation
-``GA``           one step per generation
+``GA``           one step per generation (all of them, or until the best stops gaining:
+                 ``stall_generations``)
 ``polish``       the algorithm's last touches on its best candidate
 ``certify``      the exact verdicts (:mod:`bgtui.core.verdict`)
 ``measure``      length, curvature, clearance and samples of the final curve
@@ -36,7 +37,7 @@ from bgtui.core.context import Context
 from bgtui.core.curves.bezier import Path
 from bgtui.core.geometry import reach, shortest
 from bgtui.core.geometry.workspace import Workspace
-from bgtui.core.model.config import CELL, PlanConfig
+from bgtui.core.model.config import CELL, STALL_TOLERANCE, PlanConfig
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.core.records import Algorithm, Candidate, HistoryRow, HistoryView, Phase, Progress, Step
 from bgtui.core.verdict import Verdict, judge_steps
@@ -245,7 +246,8 @@ class Planner:
         algorithm = self._make(self._ctx)
         self._algorithm = algorithm
         rng = np.random.default_rng(cfg.seed)
-        for item in algorithm.steps(rng):
+        steps = algorithm.steps(rng)
+        for item in steps:
             if isinstance(item, Phase):
                 self.phase = item.name
                 yield self._progress(item.detail)
@@ -253,6 +255,9 @@ class Planner:
             self._record(item)
             self.phase = "GA"
             yield self._progress(f"generation {item.generation}/{cfg.generations}")
+            if self._stalled():
+                steps.close()
+                break
         # the last touches, the verdicts, the measurements
         self.phase = "polish"
         yield self._progress("polishing the best path")
@@ -268,6 +273,16 @@ class Planner:
                 return stop.value
             self.phase = item.name
             yield self._progress(item.detail)
+
+    def _stalled(self) -> bool:
+        """Whether the best objective (Fig. 4's: it never rises) gained less than
+        :data:`STALL_TOLERANCE` of itself over the last ``stall_generations`` generations, so
+        that the GA stops there (``--stall-generations``; 0: never)."""
+        n = self.config.stall_generations
+        if not n or len(self.history) <= n:
+            return False
+        then, now = self.history[-1 - n].best, self.history[-1].best
+        return then - now <= STALL_TOLERANCE * abs(now)
 
     def _record(self, step: Step) -> None:
         cs = self.cs

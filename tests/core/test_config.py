@@ -19,10 +19,23 @@ def test_paper_mode_defaults_are_the_papers_settings():
     ({"penalty": -1.0}, "--penalty"), ({"control_points": 0}, "--control-points"),
     ({"curve": "spline"}, "--curve"), ({"max_curvature": 0.0}, "--max-curvature"),
     ({"clearance": -1.0}, "--clearance"), ({"seed": -3}, "--seed"),
-    ({"population": 2.5}, "--population")])
+    ({"population": 2.5}, "--population"), ({"stall_generations": -1}, "--stall-generations"),
+    ({"stall_generations": 1.5}, "--stall-generations"),
+    ({"stall_generations": True}, "--stall-generations")])
 def test_nonsense_settings_are_refused_naming_the_option(override, option):
     with pytest.raises(ConfigError, match=option):
         PlanConfig.for_algorithm("paper", **override)
+
+
+def test_only_bgtui_stops_when_its_best_stalls():
+    """The paper's GA runs every generation it is given; bgtui's stops after 2 without gain,
+    unless told 0. An export written before the setting existed reads as 0: what it did."""
+    assert PlanConfig.for_algorithm("paper").stall_generations == 0
+    assert PlanConfig.for_algorithm("bgtui").stall_generations == 2
+    assert PlanConfig.for_algorithm("bgtui", stall_generations=0).stall_generations == 0
+    old = PlanConfig.for_algorithm("bgtui").to_json()
+    del old["stall_generations"]
+    assert PlanConfig.from_json(old).stall_generations == 0
 
 
 def test_the_default_planner_needs_a_positive_penalty():

@@ -9,10 +9,11 @@ import pytest
 from bgtui.core import algorithms
 from bgtui.core.curves import bezier
 from bgtui.core.engine import NoResult, Planner
-from bgtui.core.model.config import ConfigError, PlanConfig
+from bgtui.core.model.config import STALL_TOLERANCE, ConfigError, PlanConfig
 from bgtui.core.model.grid import MAX_CELL, MIN_CELL, Grid
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.bundled import path_of
+from bgtui.core.records import Candidate, Step
 from bgtui.io.maps import load_map
 
 PAPER = load_map(path_of("paper_fig2.map"))
@@ -195,3 +196,57 @@ def test_what_ended_a_plan_is_raised_again():
     for _ in range(2):
         with pytest.raises(PlanError, match="radius 6 does not fit"):
             planner.run_to_end()
+
+
+def scripted(objectives: list[float], closed: list[bool]):
+    """bgtui's planner whose GA reports ``objectives`` (cells), one a generation, as its best:
+    the real seed and generation 0 give the best's curve, which the real finish polishes."""
+    from bgtui.core.algorithms.smooth import SmoothGA
+
+    class Scripted(SmoothGA):
+        def steps(self, rng):
+            real = super().steps(rng)
+            for item in real:
+                if isinstance(item, Step):
+                    break
+                yield item
+            real.close()
+            try:
+                for gen, value in enumerate(objectives):
+                    best = Candidate(value, value, 0, item.best.points, gen)
+                    yield Step(gen, best, value, value, 1.0)
+            finally:
+                closed.append(True)
+    return Scripted
+
+
+@pytest.mark.parametrize("stall, objectives, run", [
+    # 99 -> 98.92 gains 0.08 < 0.1 % of 98.92 over two generations: stop at 3
+    (2, [100.0, 99.0, 98.96, 98.92, 50.0, 40.0], 3),
+    (2, [100.0, 99.8, 99.6, 99.4, 99.2, 99.0], 5),          # 0.2 % a generation: never stalls
+    (3, [100.0, 99.0, 98.96, 98.92, 98.91, 50.0], 4),
+    (0, [100.0] * 6, 5),                                     # 0: every generation
+])
+def test_the_ga_stops_once_its_best_gains_less_than_the_tolerance(monkeypatch, stall,
+                                                                   objectives, run):
+    assert STALL_TOLERANCE == 1e-3
+    closed: list[bool] = []
+    monkeypatch.setitem(algorithms.REGISTRY, "bgtui", scripted(objectives, closed))
+    cfg = PlanConfig.for_algorithm("bgtui", generations=len(objectives) - 1,
+                                   stall_generations=stall)
+    r = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)), cfg).run_to_end()
+    assert r.generations_run == run and not r.cancelled and closed == [True]
+    assert [h.best for h in r.history] == [v * PAPER.cell_size for v in objectives[:run + 1]]
+    assert r.feasible                          # the best so far is finished as any other
+
+
+def test_bgtuis_default_run_stops_only_where_its_best_stalled():
+    """On real runs: the GA ran every generation, or stopped at the first generation whose
+    best gained less than the tolerance over the last two."""
+    for start, goal in ((0, 255), (0, 15), (15, 240)):
+        r = Planner(Problem(PAPER, PAPER.cell(start), PAPER.cell(goal)),
+                    PlanConfig.for_algorithm("bgtui")).run_to_end()
+        best = [h.best for h in r.history]
+        stalled = [g for g in range(2, len(best))
+                   if best[g - 2] - best[g] <= STALL_TOLERANCE * best[g]]
+        assert stalled[:1] == ([r.generations_run] if r.generations_run < 8 else [])

@@ -23,6 +23,12 @@ DEFAULT_ALGORITHM = "bgtui"
 #: the most samples an algorithm takes: (paper, bgtui) -> (top, what they are); see validate
 SAMPLES_MAX = {False: (10_000, "points along the curve"),
                True: (32, "constraint samples a B-spline piece")}
+#: the least gain of the best objective (a share of it) that counts as progress over
+#: --stall-generations generations: 0.1 %, which the final polish of bgtui's best evens out (on
+#: the paper map's six queries x 4 seeds the median gap went 0.350 -> 0.385 %, on the shared
+#: maps' robot queries no gap moved by more than 0.002 %, while the GA ran 2-5 generations of
+#: 8 there)
+STALL_TOLERANCE = 1e-3
 SEED_MAX = 2**63 - 1  # numpy's generator takes any integer >= 0; exports keep it a JSON int64
 
 
@@ -49,6 +55,9 @@ class PlanConfig:
     algorithm: str = "paper"  # the dataclass defaults are the paper mode's; see for_algorithm
     population: int = 200
     generations: int = 100
+    # stop once the best objective gained less than STALL_TOLERANCE (relative) in this many
+    # generations; 0 runs every generation (the paper's GA: all of them)
+    stall_generations: int = 0
     crossover: float = 0.5
     mutation: float = 0.1
     penalty: float = 10.0
@@ -91,6 +100,9 @@ class PlanConfig:
              "an integer in 2..100000", self.population)
         need(is_int(self.generations) and 1 <= self.generations <= 1_000_000, "generations",
              "an integer in 1..1000000", self.generations)
+        need(is_int(self.stall_generations) and 0 <= self.stall_generations <= 1_000_000,
+             "stall-generations", "an integer in 0..1000000 (0 = run every generation)",
+             self.stall_generations)
         need(is_num(self.crossover) and 0.0 <= self.crossover <= 1.0, "crossover",
              "a probability in [0, 1]", self.crossover)
         need(is_num(self.mutation) and 0.0 <= self.mutation <= 1.0, "mutation",
@@ -187,6 +199,9 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
     # max_curvature "cell": smooth by default -- a turning radius of one cell, the paper's
     # Fig. 5 figure (curvature below 0.1 on its 10-unit cells)
-    "bgtui": {"population": 4, "generations": 8, "crossover": 0.9, "mutation": 0.5,
+    # stall_generations 2: the final polish, not the GA, takes the last 0.1 % (see
+    # STALL_TOLERANCE); a run on a 1024 x 1024 city map stops after 2 of its 8 generations
+    "bgtui": {"population": 4, "generations": 8, "stall_generations": 2, "crossover": 0.9,
+              "mutation": 0.5,
               "penalty": 100.0, "control_points": 0, "samples": 8, "max_curvature": CELL},
 }
