@@ -18,7 +18,7 @@ from bgtui.tui.screens import running
 from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
-from bgtui.tui.widgets.params import _BY_NAME, parse
+from bgtui.tui.widgets.params import _BY_NAME, FIELDS, parse
 from bgtui.tui.widgets.result import verdict_text
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
                          set_query, settle, start_endless_run, status_text, tap)
@@ -170,7 +170,7 @@ class TestParams:
         async with app.run_test(size=size) as pilot:
             await pilot.press("tab")
             seen = []
-            for _ in range(14):
+            for _ in range(len(FIELDS)):      # the algorithm's Select, then every Input
                 await pilot.pause()
                 focused = app.focused
                 seen.append(focused.id)

@@ -163,6 +163,32 @@ class TestResultPanel:
                 "-2.69 % (below the shortest clear path: this one is not clear)")
             assert dict(result_rows(done.result, app.main.units))["gap"].endswith(" %")
 
+    async def test_a_converged_run_says_so_and_the_stall_field_can_turn_it_off(self, paper):
+        """bgtui's GA stops once its best stalls (on 0 -> 255 before its 8th generation): the
+        panel says where it converged. 0 typed in the stall field runs every generation."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            first = app.main.result
+            assert first.config.stall_generations == 2 and first.generations_run < 8
+            rows = dict(result_rows(first, app.main.units))
+            assert rows["found at"] == f"generation {first.generation_found}"
+            assert rows["converged"] == f"at {first.generations_run} of 8 generations"
+            await pilot.click("#plan")                 # the Settings tab
+            await pilot.click("#param-stall_generations")
+            await pilot.press("0", "enter")
+            seen.clear()
+            await pilot.press("r")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            second = app.main.result
+            assert second.config.stall_generations == 0 and second.generations_run == 8
+            rows = dict(result_rows(second, app.main.units))
+            assert "converged" not in rows
+            assert rows["found at"] == f"generation {second.generation_found} of 8"
+
     async def test_every_figure_has_its_unit(self, paper):
         seen: list = []
         app = app_for(paper)

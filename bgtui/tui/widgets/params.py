@@ -49,6 +49,7 @@ FIELDS: tuple[Field, ...] = (
     Field("algorithm", "algorithm", "choice", ALGORITHMS),
     Field("population", "population", "int"),
     Field("generations", "generations", "int"),
+    Field("stall_generations", "stall gens", "int"),
     Field("crossover", "crossover", "float"),
     Field("mutation", "mutation", "float"),
     Field("penalty", "penalty", "float"),

@@ -58,7 +58,13 @@ def result_rows(result: "PlanResult", units: Units,
         rows.append(("gap", f"{result.gap * 100:.2f} %{below}"))
     if math.isfinite(result.min_clearance):
         rows.append(("clearance", f"min {units.of_length(result.min_clearance)}"))
-    rows.append(("found at", f"generation {result.generation_found} of {cfg.generations}"))
+    if not result.cancelled and result.generations_run < cfg.generations:
+        # the GA stopped once its best no longer gained (--stall-generations)
+        rows.append(("found at", f"generation {result.generation_found}"))
+        rows.append(("converged", f"at {result.generations_run} of {cfg.generations} "
+                                  f"generations"))
+    else:
+        rows.append(("found at", f"generation {result.generation_found} of {cfg.generations}"))
     if elapsed:
         rows.append(("time", elapsed))
     return rows
