@@ -129,12 +129,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--runs", type=_int("--runs"), default=None,
                    help="seeds per query: seed, seed+1, ... (1..100000, default 1)")
     g.add_argument("--population", type=_int("--population"))
-    g.add_argument("--generations", type=_int("--generations"), help="generations, at most")
+    g.add_argument("--generations", type=_int("--generations"),
+                   help="generations of the GA (fewer if it converges: --stall-generations)")
     g.add_argument("--stall-generations", type=_int("--stall-generations"),
                    dest="stall_generations", metavar="N",
-                   help=f"stop the GA once its best gained less than {STALL_TOLERANCE:.1%}% "
-                   f"in N generations; 0 runs them all (default: {stall('bgtui')} for bgtui, "
-                   f"{stall('paper')} for paper)")
+                   help=f"stop the GA once its best, penalty-free to {STALL_TOLERANCE:.1%}%, "
+                   f"gained less than that in N generations; 0 runs them all (default: "
+                   f"{stall('bgtui')} for bgtui; {stall('paper')} for paper, whose best "
+                   f"often stays put for many generations before it moves)")
     g.add_argument("--crossover", type=_float("--crossover"), help="crossover probability")
     g.add_argument("--mutation", type=_float("--mutation"), help="mutation probability")
     g.add_argument("--penalty", type=_float("--penalty"), help="penalty per infeasible sample")

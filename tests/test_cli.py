@@ -50,7 +50,7 @@ def test_col_row_queries_and_the_default_algorithm(tmp_path, capsys):
 
 
 def test_stall_generations_is_passed_to_the_planner(tmp_path, capsys):
-    """bgtui's GA stops once its best stalls (2 generations, by default: on 0 -> 255 it
+    """bgtui's GA stops once its best stalls (3 generations, by default: on 0 -> 255 it
     converges before its 8th); --stall-generations 0 runs all 8, and the export says which
     setting it had."""
     runs = {}
@@ -62,7 +62,7 @@ def test_stall_generations_is_passed_to_the_planner(tmp_path, capsys):
         doc = json.loads(out.read_text())["planner"]
         runs[len(extra)] = (doc["parameters"]["stall_generations"], doc["generations_run"])
     assert runs[2] == (0, 8)
-    assert runs[0][0] == 2 and runs[0][1] < 8
+    assert runs[0][0] == 3 and runs[0][1] < 8
 
 
 def test_runs_give_one_export_per_seed_and_a_summary(tmp_path, capsys):

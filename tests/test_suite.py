@@ -249,6 +249,28 @@ def test_resume_with_other_settings_plans_everything_again(tmp_path, capsys):
             "generations"] == 6
 
 
+def test_resume_reads_an_export_without_a_newer_setting_as_what_it_did(tmp_path, capsys):
+    """An export written before --stall-generations existed ran every generation: --resume
+    takes it as made with 0, and plans it again for a run that stops on a stall."""
+    scen = suite(tmp_path, [(0, 15), (240, 255)])
+    zero = [*FAST, "--stall-generations", "0"]
+    _, full, _ = run(capsys, "--batch", "--scen", scen, *zero, "--out", tmp_path / "o",
+                     "--quiet")
+    for r in full:                         # as an older bgtui wrote it
+        path = Path(r["out"])
+        doc = json.loads(path.read_text())
+        del doc["planner"]["parameters"]["stall_generations"]
+        path.write_text(json.dumps(doc))
+    before = [Path(r["out"]).read_bytes() for r in full]
+    code, _, err = run(capsys, "--batch", "--scen", scen, *zero, "--out", tmp_path / "o",
+                       "--resume")
+    assert code == Exit.OK and "(2 found done by --resume)" in err
+    assert [Path(r["out"]).read_bytes() for r in full] == before
+    code, _, err = run(capsys, "--batch", "--scen", scen, *FAST, "--stall-generations", "3",
+                       "--out", tmp_path / "o", "--resume")
+    assert code == Exit.OK and "found done" not in err
+
+
 def test_resume_replans_when_the_walls_or_the_headings_differ(tmp_path, capsys, monkeypatch):
     """An export certifies its curve against the walls it was planned on, for the headings it
     was asked: --resume kept one after a wall was drawn across its path (reporting a path

@@ -206,7 +206,7 @@ def finished_export(task: Task) -> dict[str, Any] | None:
     try:
         grid, problem = task.problem.grid, task.problem
         same = (doc["format"] == "bgtui.path/1"
-                and doc["planner"]["parameters"] == task.job.config.to_json()
+                and _same_settings(doc["planner"]["parameters"], task.job.config)
                 and not doc["planner"]["cancelled"]
                 and (doc["map"]["name"], doc["map"]["width"], doc["map"]["height"],
                      doc["map"]["cell_size"], doc["map"]["origin"])
@@ -221,6 +221,20 @@ def finished_export(task: Task) -> dict[str, Any] | None:
     except (KeyError, TypeError):
         return None
     return doc if same else None
+
+
+def _same_settings(saved: Any, config: Any) -> bool:
+    """Whether an export's planner settings are ``config``, read as the planner reads them: a
+    setting an older bgtui did not write has the value that reproduces what it did
+    (``stall_generations`` 0), so such an export is not planned again for lacking it."""
+    from bgtui.core.model.config import ConfigError, PlanConfig
+
+    if saved == config.to_json():
+        return True
+    try:
+        return PlanConfig.from_json(saved) == config
+    except (ConfigError, TypeError):
+        return False
 
 
 def _same_point(end: dict[str, Any], xy, origin: tuple[float, float]) -> bool:

@@ -275,11 +275,17 @@ class Planner:
             yield self._progress(item.detail)
 
     def _stalled(self) -> bool:
-        """Whether the best objective (Fig. 4's: it never rises) gained less than
-        :data:`STALL_TOLERANCE` of itself over the last ``stall_generations`` generations, so
-        that the GA stops there (``--stall-generations``; 0: never)."""
+        """Whether the best's objective is its length (its penalty under
+        :data:`STALL_TOLERANCE` of it) and has gained less than that share of itself over the
+        last ``stall_generations`` generations (Fig. 4's best, which never rises), so that the
+        GA stops there (``--stall-generations``; 0: never). A best whose objective is mostly
+        penalty is never a stall: 0.1 % of it can be several path lengths (a review found a
+        maze run stopped at a best of 1.2e6 that fell to 6.1e5 by its 8th generation)."""
         n = self.config.stall_generations
-        if not n or len(self.history) <= n:
+        best = self.best
+        if not n or len(self.history) <= n or best is None:
+            return False
+        if not best.objective - best.length <= STALL_TOLERANCE * best.length:
             return False
         then, now = self.history[-1 - n].best, self.history[-1].best
         return then - now <= STALL_TOLERANCE * abs(now)

@@ -28,10 +28,10 @@ def test_nonsense_settings_are_refused_naming_the_option(override, option):
 
 
 def test_only_bgtui_stops_when_its_best_stalls():
-    """The paper's GA runs every generation it is given; bgtui's stops after 2 without gain,
+    """The paper's GA runs every generation it is given; bgtui's stops after 3 without gain,
     unless told 0. An export written before the setting existed reads as 0: what it did."""
     assert PlanConfig.for_algorithm("paper").stall_generations == 0
-    assert PlanConfig.for_algorithm("bgtui").stall_generations == 2
+    assert PlanConfig.for_algorithm("bgtui").stall_generations == 3
     assert PlanConfig.for_algorithm("bgtui", stall_generations=0).stall_generations == 0
     old = PlanConfig.for_algorithm("bgtui").to_json()
     del old["stall_generations"]

@@ -198,9 +198,10 @@ def test_what_ended_a_plan_is_raised_again():
             planner.run_to_end()
 
 
-def scripted(objectives: list[float], closed: list[bool]):
-    """bgtui's planner whose GA reports ``objectives`` (cells), one a generation, as its best:
-    the real seed and generation 0 give the best's curve, which the real finish polishes."""
+def scripted(objectives: list[float], closed: list[bool], penalty: float = 0.0):
+    """bgtui's planner whose GA reports ``objectives`` (cells), one a generation, as its best,
+    ``penalty`` of each its penalty: the real seed and generation 0 give the best's curve,
+    which the real finish polishes."""
     from bgtui.core.algorithms.smooth import SmoothGA
 
     class Scripted(SmoothGA):
@@ -213,25 +214,27 @@ def scripted(objectives: list[float], closed: list[bool]):
             real.close()
             try:
                 for gen, value in enumerate(objectives):
-                    best = Candidate(value, value, 0, item.best.points, gen)
+                    best = Candidate(value, value - penalty, 0, item.best.points, gen)
                     yield Step(gen, best, value, value, 1.0)
             finally:
                 closed.append(True)
     return Scripted
 
 
-@pytest.mark.parametrize("stall, objectives, run", [
+@pytest.mark.parametrize("stall, objectives, penalty, run", [
     # 99 -> 98.92 gains 0.08 < 0.1 % of 98.92 over two generations: stop at 3
-    (2, [100.0, 99.0, 98.96, 98.92, 50.0, 40.0], 3),
-    (2, [100.0, 99.8, 99.6, 99.4, 99.2, 99.0], 5),          # 0.2 % a generation: never stalls
-    (3, [100.0, 99.0, 98.96, 98.92, 98.91, 50.0], 4),
-    (0, [100.0] * 6, 5),                                     # 0: every generation
+    (2, [100.0, 99.0, 98.96, 98.92, 50.0, 40.0], 0.0, 3),
+    (2, [100.0, 99.8, 99.6, 99.4, 99.2, 99.0], 0.0, 5),     # 0.2 % a generation: never stalls
+    (3, [100.0, 99.0, 98.96, 98.92, 98.91, 50.0], 0.0, 4),
+    (0, [100.0] * 6, 0.0, 5),                                # 0: every generation
+    (2, [100.0] * 6, 0.09, 2),                               # a penalty under 0.1 % of 99.91
+    (2, [100.0] * 6, 0.11, 5),                               # ... and over: not a stall
 ])
 def test_the_ga_stops_once_its_best_gains_less_than_the_tolerance(monkeypatch, stall,
-                                                                   objectives, run):
+                                                                   objectives, penalty, run):
     assert STALL_TOLERANCE == 1e-3
     closed: list[bool] = []
-    monkeypatch.setitem(algorithms.REGISTRY, "bgtui", scripted(objectives, closed))
+    monkeypatch.setitem(algorithms.REGISTRY, "bgtui", scripted(objectives, closed, penalty))
     cfg = PlanConfig.for_algorithm("bgtui", generations=len(objectives) - 1,
                                    stall_generations=stall)
     r = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)), cfg).run_to_end()
@@ -241,12 +244,25 @@ def test_the_ga_stops_once_its_best_gains_less_than_the_tolerance(monkeypatch, s
 
 
 def test_bgtuis_default_run_stops_only_where_its_best_stalled():
-    """On real runs: the GA ran every generation, or stopped at the first generation whose
-    best gained less than the tolerance over the last two."""
-    for start, goal in ((0, 255), (0, 15), (15, 240)):
-        r = Planner(Problem(PAPER, PAPER.cell(start), PAPER.cell(goal)),
-                    PlanConfig.for_algorithm("bgtui")).run_to_end()
+    """On real runs, with and without a robot: the GA ran every generation, or stopped at the
+    first generation whose best was penalty-free and gained less than the tolerance over the
+    last three."""
+    stops = []
+    for start, goal, kw in ((0, 255, {}), (0, 15, {}), (15, 240, {}), (0, 240, {}),
+                            (0, 255, {"clearance": 2.0}), (15, 240, {"clearance": 2.0})):
+        cfg = PlanConfig.for_algorithm("bgtui", **kw)
+        planner = Planner(Problem(PAPER, PAPER.cell(start), PAPER.cell(goal)), cfg)
+        seen = {}                                # generation -> (objective, length) of the best
+        for p in planner.run():
+            if p.phase == "GA" and p.best is not None:
+                seen[p.generation] = (p.best.objective, p.best.length)
+        r = planner.result()
         best = [h.best for h in r.history]
-        stalled = [g for g in range(2, len(best))
-                   if best[g - 2] - best[g] <= STALL_TOLERANCE * best[g]]
-        assert stalled[:1] == ([r.generations_run] if r.generations_run < 8 else [])
+        n = cfg.stall_generations
+        stalled = [g for g in range(n, len(best))
+                   if best[g - n] - best[g] <= STALL_TOLERANCE * best[g]
+                   and seen[g][0] - seen[g][1] <= STALL_TOLERANCE * seen[g][1]]
+        # (a stall at the last generation stops nothing)
+        assert stalled[:1] == [r.generations_run] or (r.generations_run == 8 and not stalled)
+        stops.append(r.generations_run)
+    assert min(stops) < 8                         # some did stop early

@@ -173,7 +173,7 @@ class TestResultPanel:
             await pilot.press("r")
             await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
             first = app.main.result
-            assert first.config.stall_generations == 2 and first.generations_run < 8
+            assert first.config.stall_generations == 3 and first.generations_run < 8
             rows = dict(result_rows(first, app.main.units))
             assert rows["found at"] == f"generation {first.generation_found}"
             assert rows["converged"] == f"at {first.generations_run} of 8 generations"

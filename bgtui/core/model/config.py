@@ -24,10 +24,11 @@ DEFAULT_ALGORITHM = "bgtui"
 SAMPLES_MAX = {False: (10_000, "points along the curve"),
                True: (32, "constraint samples a B-spline piece")}
 #: the least gain of the best objective (a share of it) that counts as progress over
-#: --stall-generations generations: 0.1 %, which the final polish of bgtui's best evens out (on
-#: the paper map's six queries x 4 seeds the median gap went 0.350 -> 0.385 %, on the shared
-#: maps' robot queries no gap moved by more than 0.002 %, while the GA ran 2-5 generations of
-#: 8 there)
+#: --stall-generations generations, and the most penalty a best may carry (a share of its
+#: length) for its objective to count as its length: 0.1 %. The final polish evens out what
+#: the GA leaves: over 108 paired runs (random queries on four small maps, default, robot and
+#: clearance profiles; far queries on three real maps) stopping after 3 such generations left
+#: the length 0.0006 % longer on average, 0.054 % at worst, in 6.1 of 8 generations
 STALL_TOLERANCE = 1e-3
 SEED_MAX = 2**63 - 1  # numpy's generator takes any integer >= 0; exports keep it a JSON int64
 
@@ -199,9 +200,9 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
     # max_curvature "cell": smooth by default -- a turning radius of one cell, the paper's
     # Fig. 5 figure (curvature below 0.1 on its 10-unit cells)
-    # stall_generations 2: the final polish, not the GA, takes the last 0.1 % (see
-    # STALL_TOLERANCE); a run on a 1024 x 1024 city map stops after 2 of its 8 generations
-    "bgtui": {"population": 4, "generations": 8, "stall_generations": 2, "crossover": 0.9,
+    # stall_generations 3: the final polish, not the GA, takes the last 0.1 % (see
+    # STALL_TOLERANCE); far queries on a 1024 x 1024 city map stop after 3 of 8 generations
+    "bgtui": {"population": 4, "generations": 8, "stall_generations": 3, "crossover": 0.9,
               "mutation": 0.5,
               "penalty": 100.0, "control_points": 0, "samples": 8, "max_curvature": CELL},
 }
