@@ -46,7 +46,7 @@ def _eval(basis_deg: int, ctrl: np.ndarray, cid: np.ndarray, t: np.ndarray) -> n
             out += coef[:, i]
         return out
     b = bezier.bernstein(basis_deg, t)                     # (J, deg + 1)
-    return np.einsum("ji,jid->jd", b, ctrl[cid])
+    return (b[:, None, :] @ ctrl[cid])[:, 0]
 
 
 def _power(ctrl: np.ndarray) -> np.ndarray:
@@ -56,7 +56,7 @@ def _power(ctrl: np.ndarray) -> np.ndarray:
     for i in range(n + 1):
         for j in range(i, n + 1):
             m[j, i] = comb(n, j) * comb(j, i) * (-1) ** (j - i)
-    return np.einsum("ji,kid->kjd", m, ctrl)
+    return m @ ctrl
 
 
 def _kinks_cubic(ctrl: np.ndarray) -> list[np.ndarray]:
@@ -205,7 +205,7 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: in
         grid = np.linspace(0.0, 1.0, dense_n)
         if m >= 2:
             hodo = (m - 1) * np.diff(ctrl, axis=1)
-            v = np.einsum("ji,kid->kjd", bezier.bernstein(m - 2, grid), hodo)
+            v = bezier.bernstein(m - 2, grid) @ hodo
             sp = np.hypot(v[..., 0], v[..., 1])
         else:
             sp = np.zeros((len(idx), dense_n))
@@ -237,7 +237,7 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: in
             cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
             s2 = d1[:, 0] ** 2 + d1[:, 1] ** 2
             with np.errstate(divide="ignore", invalid="ignore"):
-                kap = np.where(s2 > 0, cross / s2**1.5, np.inf)
+                kap = np.where(s2 > 0, cross / (s2 * np.sqrt(s2)), np.inf)
         else:
             kap = np.zeros(len(t_all))
         # arc length between consecutive samples of a piece, adaptively (exact to rounding)
@@ -280,18 +280,18 @@ def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
         best = k[np.arange(len(idx)), i]
         t0 = t[i]
         h = np.full(len(idx), 1.0 / (grid - 1))
+        h1 = (m - 1) * np.diff(ctrl, axis=1)
+        h2 = (m - 2) * np.diff(h1, axis=1)
+        rows = np.repeat(np.arange(len(idx)), 33)
         for _ in range(rounds):
             tt = np.clip(t0[:, None] + h[:, None] * np.linspace(-1.0, 1.0, 33)[None, :], 0, 1)
-            b2 = bezier.bernstein(m - 2, tt.ravel()).reshape(len(idx), 33, m - 1)
-            b3 = bezier.bernstein(m - 3, tt.ravel()).reshape(len(idx), 33, m - 2)
-            h1 = (m - 1) * np.diff(ctrl, axis=1)
-            h2 = (m - 2) * np.diff(h1, axis=1)
-            d1 = np.einsum("kji,kid->kjd", b2, h1)
-            d2 = np.einsum("kji,kid->kjd", b3, h2)
+            # Horner's rule (low degrees), not Bernstein powers: t**i was most of the cost
+            d1 = _eval(m - 2, h1, rows, tt.ravel()).reshape(len(idx), 33, 2)
+            d2 = _eval(m - 3, h2, rows, tt.ravel()).reshape(len(idx), 33, 2)
             cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
             s2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
             with np.errstate(divide="ignore", invalid="ignore"):
-                kk = np.abs(np.where(s2 > 0, cross / s2**1.5, np.inf))
+                kk = np.abs(np.where(s2 > 0, cross / (s2 * np.sqrt(s2)), np.inf))
             j = np.argmax(kk, axis=1)
             val = kk[np.arange(len(idx)), j]
             better = val > best

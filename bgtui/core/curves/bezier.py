@@ -82,7 +82,7 @@ def curvature(ctrl: np.ndarray, t: np.ndarray) -> np.ndarray:
     cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
     speed2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = cross / speed2**1.5
+        k = cross / (speed2 * np.sqrt(speed2))
     return np.where(speed2 > 0, k, np.inf)
 
 
@@ -407,14 +407,15 @@ def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
     whose tangent is 0 at a midpoint."""
     n = ctrl.shape[1] - 1
     hodo = n * np.diff(ctrl, axis=1)
-    v = np.einsum("ji,kid->kjd", bernstein(n - 1, t), hodo)
-    k, j = np.nonzero(np.einsum("kjd,kjd->kj", v[:, :-1], v[:, 1:]) < 0)
+    v = bernstein(n - 1, t) @ hodo                    # matmul: far faster than einsum here
+    dot = v[:, :-1, 0] * v[:, 1:, 0] + v[:, :-1, 1] * v[:, 1:, 1]
+    k, j = np.nonzero(dot < 0)
     out = np.zeros(len(ctrl), dtype=bool)
     lo, hi = t[j].astype(float), t[j + 1].astype(float)
     h = hodo[k]
 
     def tangent(x: np.ndarray) -> np.ndarray:
-        return np.einsum("mi,mid->md", bernstein(n - 1, x), h)
+        return (bernstein(n - 1, x)[:, None, :] @ h)[:, 0]
     for _ in range(rounds):
         if not len(k):
             break
