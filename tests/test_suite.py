@@ -269,6 +269,11 @@ def test_resume_reads_an_export_without_a_newer_setting_as_what_it_did(tmp_path,
     code, _, err = run(capsys, "--batch", "--scen", scen, *FAST, "--stall-generations", "3",
                        "--out", tmp_path / "o", "--resume")
     assert code == Exit.OK and "found done" not in err
+    path = Path(full[0]["out"])                 # (review) a number no setting can be
+    path.write_text(path.read_text().replace('"penalty": 10.0', '"penalty": 1' + "0" * 400))
+    code, _, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o",
+                       "--resume")
+    assert code == Exit.OK and "internal error" not in err
 
 
 def test_resume_replans_when_the_walls_or_the_headings_differ(tmp_path, capsys, monkeypatch):

@@ -233,7 +233,7 @@ def _same_settings(saved: Any, config: Any) -> bool:
         return True
     try:
         return PlanConfig.from_json(saved) == config
-    except (ConfigError, TypeError):
+    except (ConfigError, TypeError, ValueError, OverflowError):  # 10**400 is not finite
         return False
 
 

@@ -275,15 +275,18 @@ class Planner:
             yield self._progress(item.detail)
 
     def _stalled(self) -> bool:
-        """Whether the best's objective is its length (its penalty under
-        :data:`STALL_TOLERANCE` of it) and has gained less than that share of itself over the
-        last ``stall_generations`` generations (Fig. 4's best, which never rises), so that the
-        GA stops there (``--stall-generations``; 0: never). A best whose objective is mostly
-        penalty is never a stall: 0.1 % of it can be several path lengths (a review found a
-        maze run stopped at a best of 1.2e6 that fell to 6.1e5 by its 8th generation)."""
+        """Whether the best is feasible at its samples (as its algorithm counts it), its
+        objective is its length (its penalty under :data:`STALL_TOLERANCE` of it), and that
+        objective has gained less than that share of itself over the last
+        ``stall_generations`` generations (Fig. 4's best, which never rises), so that the GA
+        stops there (``--stall-generations``; 0: never). A best that is not feasible, or whose
+        objective is mostly penalty, is never a stall: 0.1 % of such an objective can be
+        several path lengths (a review found a maze run stopped at a best of 1.2e6 that fell
+        to 6.1e5 by its 8th generation), and with a tiny ``--penalty`` a best through a wall
+        has next to no penalty (another stopped on 20 colliding samples at --penalty 1e-6)."""
         n = self.config.stall_generations
         best = self.best
-        if not n or len(self.history) <= n or best is None:
+        if not n or len(self.history) <= n or best is None or not best.clear:
             return False
         if not best.objective - best.length <= STALL_TOLERANCE * best.length:
             return False
@@ -296,7 +299,7 @@ class Planner:
             b = step.best
             self._best_path = self._algorithm.build_path(b.points).scaled(cs)
             self._best_shown = Candidate(b.objective * cs, b.length * cs, b.hits,
-                                         np.asarray(b.points) * cs, b.generation)
+                                         np.asarray(b.points) * cs, b.generation, b.feasible)
         self.best = step.best
         # Fig. 4's "best objective" is the best so far: it never rises, even when an algorithm
         # re-weighs its objective from one generation to the next

@@ -25,6 +25,13 @@ class Candidate:
     hits: int
     points: np.ndarray  # the curve's defining points, start and goal included
     generation: int  # the first generation at which this objective was reached
+    # whether the algorithm counts it feasible at its samples; None: when it has no hits
+    feasible: bool | None = None
+
+    @property
+    def clear(self) -> bool:
+        """Feasible at its samples, as its algorithm counts it."""
+        return self.hits == 0 if self.feasible is None else self.feasible
 
 
 @dataclass(frozen=True)

@@ -198,7 +198,8 @@ def test_what_ended_a_plan_is_raised_again():
             planner.run_to_end()
 
 
-def scripted(objectives: list[float], closed: list[bool], penalty: float = 0.0):
+def scripted(objectives: list[float], closed: list[bool], penalty: float = 0.0,
+             feasible: bool | None = None):
     """bgtui's planner whose GA reports ``objectives`` (cells), one a generation, as its best,
     ``penalty`` of each its penalty: the real seed and generation 0 give the best's curve,
     which the real finish polishes."""
@@ -214,27 +215,32 @@ def scripted(objectives: list[float], closed: list[bool], penalty: float = 0.0):
             real.close()
             try:
                 for gen, value in enumerate(objectives):
-                    best = Candidate(value, value - penalty, 0, item.best.points, gen)
+                    best = Candidate(value, value - penalty, 0 if feasible is None else 7,
+                                     item.best.points, gen, feasible)
                     yield Step(gen, best, value, value, 1.0)
             finally:
                 closed.append(True)
     return Scripted
 
 
-@pytest.mark.parametrize("stall, objectives, penalty, run", [
+@pytest.mark.parametrize("stall, objectives, penalty, feasible, run", [
     # 99 -> 98.92 gains 0.08 < 0.1 % of 98.92 over two generations: stop at 3
-    (2, [100.0, 99.0, 98.96, 98.92, 50.0, 40.0], 0.0, 3),
-    (2, [100.0, 99.8, 99.6, 99.4, 99.2, 99.0], 0.0, 5),     # 0.2 % a generation: never stalls
-    (3, [100.0, 99.0, 98.96, 98.92, 98.91, 50.0], 0.0, 4),
-    (0, [100.0] * 6, 0.0, 5),                                # 0: every generation
-    (2, [100.0] * 6, 0.09, 2),                               # a penalty under 0.1 % of 99.91
-    (2, [100.0] * 6, 0.11, 5),                               # ... and over: not a stall
+    (2, [100.0, 99.0, 98.96, 98.92, 50.0, 40.0], 0.0, None, 3),
+    (2, [100.0, 99.8, 99.6, 99.4, 99.2, 99.0], 0.0, None, 5),  # 0.2 % a generation: never
+    (3, [100.0, 99.0, 98.96, 98.92, 98.91, 50.0], 0.0, None, 4),
+    (0, [100.0] * 6, 0.0, None, 5),                          # 0: every generation
+    (2, [100.0] * 6, 0.09, None, 2),                         # a penalty under 0.1 % of 99.91
+    (2, [100.0] * 6, 0.11, None, 5),                         # ... and over: not a stall
+    (2, [100.0] * 6, 0.0, False, 5),   # infeasible at its samples, with next to no penalty
+    (2, [100.0] * 6, 0.0, True, 2),    # 7 hits, but within what its algorithm calls feasible
 ])
 def test_the_ga_stops_once_its_best_gains_less_than_the_tolerance(monkeypatch, stall,
-                                                                   objectives, penalty, run):
+                                                                   objectives, penalty,
+                                                                   feasible, run):
     assert STALL_TOLERANCE == 1e-3
     closed: list[bool] = []
-    monkeypatch.setitem(algorithms.REGISTRY, "bgtui", scripted(objectives, closed, penalty))
+    monkeypatch.setitem(algorithms.REGISTRY, "bgtui",
+                        scripted(objectives, closed, penalty, feasible))
     cfg = PlanConfig.for_algorithm("bgtui", generations=len(objectives) - 1,
                                    stall_generations=stall)
     r = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)), cfg).run_to_end()
@@ -266,3 +272,15 @@ def test_bgtuis_default_run_stops_only_where_its_best_stalled():
         assert stalled[:1] == [r.generations_run] or (r.generations_run == 8 and not stalled)
         stops.append(r.generations_run)
     assert min(stops) < 8                         # some did stop early
+
+
+def test_a_tiny_penalty_does_not_make_a_best_through_a_wall_a_stall():
+    """(review) at --penalty 1e-6 a best with 20 colliding samples has next to no penalty; it
+    stopped the GA at generation 3 and the plan came out infeasible, where every generation
+    finds a clear one."""
+    prob = Problem(PAPER, (8, 10), (0, 2))
+    runs = [Planner(prob, PlanConfig.for_algorithm("bgtui", seed=1, penalty=1e-6,
+                                                   stall_generations=n)).run_to_end()
+            for n in (0, 3)]
+    assert all(r.feasible for r in runs)
+    assert runs[1].length == runs[0].length

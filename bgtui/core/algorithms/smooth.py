@@ -371,7 +371,8 @@ class SmoothGA:
                 best_key = _rank_key(scores[i], report)
                 self._best_family = pop[i][0]
                 best = Candidate(objective=float(objective[i]), length=float(lengths[i]),
-                                 hits=scores[i][2], points=pop[i][1].copy(), generation=gen)
+                                 hits=scores[i][2], points=pop[i][1].copy(), generation=gen,
+                                 feasible=best_key[0] == 0)     # within NEAR_FEASIBLE
             yield Step(generation=gen, best=best, population_best=float(objective.min()),
                        mean=float(objective.mean()), feasible_share=float(np.mean(viol == 0)))
 
