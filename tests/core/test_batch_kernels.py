@@ -117,6 +117,50 @@ def test_a_hairpin_that_turns_back_smoothly_keeps_its_finite_peak():
     assert k > 1e8
 
 
+# (review) curves whose tangent reverses off the grid, checked exactly with fractions: the
+# halving went on below the tangent's rounding, where which half turns back is noise, and
+# dropped them as smooth, reporting 550.8 and 30.3 -- the latter below the 187.97 that the
+# curvature certificate itself finds on the same curve
+TURN_BACK_QUARTIC = [[0.6273764788355353, 0.4017070914409699],
+                     [0.9279739638093094, 0.379789222981791],
+                     [1.0535713149315853, 0.41109817183888686],
+                     [0.9680833085627925, 0.38657362433647885],
+                     [0.9818364896873997, 0.40263635096389705]]
+TURN_BACK_DEGREE_20 = [
+    [0.000147172101078509, 0.00030715749818858415], [0.010602533939176633, 0.005207455454399191],
+    [0.01681712073203731, 0.00824100050492066], [0.018620217923367974, 0.00919377864322008],
+    [0.015779289549028727, 0.007847300064842551], [0.007978358967677025, 0.003994799317318665],
+    [-0.005200191635566644, -0.002552802862626216], [-0.02429259128427649, -0.01197067563937831],
+    [-0.04996924981076511, -0.024433747190495278], [-0.08304549283563055, -0.04013958332212069],
+    [-0.12447973044738955, -0.05933800312622764], [-0.17534657510683696, -0.08236375974186731],
+    [-0.236768340462084, -0.10967056308155128], [-0.30978714728311924, -0.14187197672065796],
+    [-0.39516746113047774, -0.1798061677432242], [-0.4931473533369869, -0.22464501245442647],
+    [-0.6032137252776376, -0.2780160910662251], [-0.72400276021779, -0.3417814260419319],
+    [-0.8528089784900408, -0.41585549927885057], [-0.977913189342617, -0.4898083791745112],
+    [-1.0308879733440508, -0.4534132660738736]]
+
+
+@pytest.mark.parametrize("points, at", [(TURN_BACK_QUARTIC, 0.6934138670),
+                                        (TURN_BACK_DEGREE_20, 0.1227)])
+def test_a_turn_back_below_the_tangents_rounding_is_still_a_turn_back(points, at):
+    from fractions import Fraction
+    from math import comb
+
+    c = np.array(points)
+    n = len(c) - 1
+
+    def exact_tangent(t):
+        t = Fraction(t)
+        return [sum(comb(n - 1, i) * t**i * (1 - t) ** (n - 1 - i)
+                    * n * (Fraction(c[i + 1][d]) - Fraction(c[i][d])) for i in range(n))
+                for d in (0, 1)]
+    lo, hi = exact_tangent(at - 1e-4), exact_tangent(at + 1e-4)
+    assert lo[0] * hi[0] + lo[1] * hi[1] < 0                 # the tangent does reverse
+    assert bezier.turns_back(c[None], np.linspace(0.0, 1.0, 257))[0]
+    assert bezier.Path.single(c).max_abs_curvature() == float("inf")
+    assert batch.max_abs_curvature((c,))[0] == float("inf")
+
+
 def test_a_turn_back_at_a_halving_midpoint_or_after_a_hairpin_is_still_found():
     # (review) the tangent exactly 0 at a midpoint of the halving read as a smooth turn, and
     # only the first grid step that turned more than a right angle was looked at

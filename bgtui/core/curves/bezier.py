@@ -404,9 +404,12 @@ def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
     right angle is halved ``rounds`` times, all of them at once, keeping the half that still
     turns that much; a smooth turn, however sharp, spreads over its halves and drops out, a
     turn on the spot does not (after 60 halvings it is within 1e-18 of a parameter), nor one
-    whose tangent is 0 at a midpoint."""
+    whose tangent at a midpoint is 0 or as small as its rounding (64 ulps of the hodograph's
+    points' summed lengths): there, which half turns is noise, and a review found turn-backs
+    of quartics to degree-20 curves dropped as smooth, with a finite curvature reported."""
     n = ctrl.shape[1] - 1
     hodo = n * np.diff(ctrl, axis=1)
+    noise = 64 * np.finfo(float).eps * np.hypot(hodo[..., 0], hodo[..., 1]).sum(axis=1)
     v = bernstein(n - 1, t) @ hodo                    # matmul: far faster than einsum here
     dot = v[:, :-1, 0] * v[:, 1:, 0] + v[:, :-1, 1] * v[:, 1:, 1]
     k, j = np.nonzero(dot < 0)
@@ -421,8 +424,9 @@ def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
             break
         mid = 0.5 * (lo + hi)
         a, m, b = tangent(lo), tangent(mid), tangent(hi)
-        stop = ~m.any(axis=1)                         # at rest at the midpoint, between
-        out[k[stop]] = True                           # tangents that point apart
+        # at rest at the midpoint (to rounding), between tangents that point apart
+        stop = ~m.any(axis=1) | (np.hypot(m[:, 0], m[:, 1]) <= noise[k])
+        out[k[stop]] = True
         left = ~stop & (np.einsum("md,md->m", a, m) < 0)
         right = ~stop & ~left & (np.einsum("md,md->m", m, b) < 0)
         hi = np.where(left, mid, hi)
