@@ -56,8 +56,9 @@ class PlanConfig:
     algorithm: str = "paper"  # the dataclass defaults are the paper mode's; see for_algorithm
     population: int = 200
     generations: int = 100
-    # stop once the best objective gained less than STALL_TOLERANCE (relative) in this many
-    # generations; 0 runs every generation (the paper's GA: all of them)
+    # stop once the best is feasible, penalty-free and gained less than STALL_TOLERANCE
+    # (relative) in this many generations (Planner._stalled); 0 runs every generation (the
+    # paper's GA: all of them)
     stall_generations: int = 0
     crossover: float = 0.5
     mutation: float = 0.1
@@ -203,6 +204,6 @@ _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     # stall_generations 3: the final polish, not the GA, takes the last 0.1 % (see
     # STALL_TOLERANCE); far queries on a 1024 x 1024 city map stop after 3 of 8 generations
     "bgtui": {"population": 4, "generations": 8, "stall_generations": 3, "crossover": 0.9,
-              "mutation": 0.5,
-              "penalty": 100.0, "control_points": 0, "samples": 8, "max_curvature": CELL},
+              "mutation": 0.5, "penalty": 100.0, "control_points": 0, "samples": 8,
+              "max_curvature": CELL},
 }
