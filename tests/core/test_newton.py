@@ -282,3 +282,79 @@ def _count(gen):
         except StopIteration as stop:
             return steps, stop.value
         steps += 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds=st.lists(st.integers(0, 10_000), min_size=1, max_size=6),
+       pieces=st.sampled_from([None, [2, 3, 4, 5], [0, 3, 7], [8]]),
+       kmax=st.sampled_from([None, 0.8]), wiggle=st.floats(0.0, 2.5),
+       per_piece=st.sampled_from([3, 8, 13]))
+def test_many_polygons_at_once_are_each_what_one_alone_gives(seeds, pieces, kmax, wiggle,
+                                                             per_piece):
+    """The GA evaluates a family's children in one call: each value and gradient must be the
+    one that polygon gets alone, bit for bit (the sums are taken per polygon, in the same
+    order), through walls and out of the map, with and without a curvature limit, on any
+    subset of pieces."""
+    n = 12
+    clear = LocalDistance(BLOCKED, 1.0, 1)
+    obj = Objective(n, clear, np.linspace(0.2, 0.5, n - 3), kmax, per_piece,
+                    None if pieces is None else np.array(pieces))
+    qs = np.stack([_curve(n, s, wiggle) for s in seeds])
+    qs[::2, :, 1] += 1.5                  # every other polygon through the block
+    qs[1::3, 4:7, 1] -= 6.0               # and some out of the map (their samples come last)
+    fs, gs = obj.value_grad_many(qs, 40.0, 3.0)
+    assert len(fs) == len(seeds) and gs.shape == qs.shape
+    for q, f, g in zip(qs, fs, gs):
+        f1, g1 = obj.value_grad(q, 40.0, 3.0)
+        assert f == f1 and np.array_equal(g, g1)
+
+
+def _rosenbrock(shift: float):
+    """A Rosenbrock valley (value, gradient) whose start may sit where it is not finite."""
+    def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
+        a, b = x[0] - shift, x[1]
+        with np.errstate(over="ignore", invalid="ignore"):
+            f = float((1 - a) ** 2 + 100 * (b - a * a) ** 2)
+            g = np.array([-2 * (1 - a) - 400 * a * (b - a * a), 200 * (b - a * a)])
+        if not math.isfinite(f):
+            return math.inf, g
+        return f, g
+    return fun
+
+
+@pytest.mark.parametrize("group", [None, 2])
+@pytest.mark.parametrize("iters", [0, 1, 7, 60])
+def test_lbfgs_in_lockstep_takes_each_runs_own_steps(iters, group):
+    """Runs in lockstep share evaluations only: every run ends where it ends alone, value
+    for value, including one whose start is not finite and runs that stop early. In groups,
+    each call takes at most a group, and the driver can yield before every call (a big
+    population's round is many calls: it must not run them all unstoppably)."""
+    starts = [np.array([-1.2, 1.0]), np.array([3.0, -2.0]), np.array([1e200, 1e200]),
+              np.array([1.0, 1.0]), np.array([0.5, 40.0])]
+    funs = [_rosenbrock(s) for s in (0.0, 0.5, 0.0, 0.0, -1.0)]
+    rounds = []
+
+    def many(runs, xs):
+        rounds.append(list(runs))
+        return [funs[i](x) for i, x in zip(runs, xs)]
+
+    gen = objective.lbfgs_many_steps(many, starts, iters, tick=0.0 if group else math.inf,
+                                     group=group)
+    yields = 0
+    try:
+        while True:
+            next(gen)
+            yields += 1
+    except StopIteration as stop:
+        together = stop.value
+    if group:
+        assert max(len(r) for r in rounds) <= group and yields == len(rounds)
+        rounds = [sum(rounds[:3], [])] + rounds[3:]         # the first round: three calls
+    alone = [objective.lbfgs(f, x, iters) for f, x in zip(funs, starts)]
+    for (x, f), (x1, f1) in zip(together, alone):
+        assert np.array_equal(x, x1) and (f == f1 or (math.isinf(f) and math.isinf(f1)))
+    assert rounds[0] == [0, 1, 2, 3, 4]                    # every start evaluated, once
+    assert all(2 not in r for r in rounds[1:])              # the non-finite start stops there
+    if iters == 60:
+        assert len(rounds[-1]) < len(starts)                # some ran out before others
+        assert together[0][1] < 1e-3                        # and it did minimise

@@ -129,7 +129,7 @@ class Objective:
             return self.value_grad_hess(q, weight, kweight)
         f, g, hs = 0.0, np.zeros((self.n_ctrl, 2)), []
         for part in parts:
-            fi, gi, hi = part._evaluate(q, weight, kweight, True)
+            fi, gi, hi = part.value_grad_hess(q, weight, kweight)
             f += fi
             g += gi
             hs.append(hi)
@@ -146,12 +146,23 @@ class Objective:
     def length(self, q: np.ndarray) -> float:
         """Length of the evaluated pieces."""
         _, v, _, _, _ = self._parts(q)
+        return self._length(v)
+
+    def _length(self, v: np.ndarray) -> float:
         return float(np.hypot(v[:, 0], v[:, 1]) @ self.wl)
 
     def violation(self, q: np.ndarray) -> tuple[float, float, int]:
         """(sum of squared clearance shortfalls, sum of squared curvature excesses, number of
         samples violating either)."""
-        _, _, pts, p1, p2 = self._parts(q)
+        return self._violation(self._parts(q))
+
+    def length_and_violation(self, q: np.ndarray) -> tuple[float, tuple[float, float, int]]:
+        """:meth:`length` and :meth:`violation` from one evaluation of the samples."""
+        parts = self._parts(q)
+        return self._length(parts[1]), self._violation(parts)
+
+    def _violation(self, parts: tuple[np.ndarray, ...]) -> tuple[float, float, int]:
+        _, _, pts, p1, p2 = parts
         d, _, _ = self.clear.active(pts, self.threshold)
         short = np.maximum(self.threshold - d, 0.0)
         bad = short > 0
@@ -184,7 +195,16 @@ class Objective:
 
     def value_grad(self, q: np.ndarray, weight: float,
                    kweight: float) -> tuple[float, np.ndarray]:
-        f, g, _ = self._evaluate(q, weight, kweight, False)
+        f, g, _ = self._evaluate(q[None], weight, kweight, False)
+        return f[0], g[0]
+
+    def value_grad_many(self, qs: np.ndarray, weight: float,
+                        kweight: float) -> tuple[list[float], np.ndarray]:
+        """:meth:`value_grad` of several control polygons (B, N, 2) in one evaluation: the
+        values (B) and gradients (B, N, 2), each exactly what :meth:`value_grad` gives it
+        alone (every sum is still taken per polygon, in the same order). A GA's children are
+        short curves, and an evaluation of one is mostly numpy's per-call overhead."""
+        f, g, _ = self._evaluate(qs, weight, kweight, False)
         return f, g
 
     def value_grad_hess(self, q: np.ndarray, weight: float, kweight: float
@@ -196,16 +216,30 @@ class Objective:
         semi-definite); the hinge terms keep only their Gauss-Newton part (twice the weight
         times the outer product of the distance's or the curvature's gradient), which leaves
         out the distance's own curvature and so never understates the clearance term's."""
-        return self._evaluate(q, weight, kweight, True)
+        f, g, h = self._evaluate(q[None], weight, kweight, True)
+        return f[0], g[0], h
 
-    def _evaluate(self, q: np.ndarray, weight: float, kweight: float,
-                  hess: bool) -> tuple[float, np.ndarray, np.ndarray | None]:
-        y, v, pts, p1, p2 = self._parts(q)
-        pieces, nl, nc = len(y), self.nl, self.nc
+    def _evaluate(self, qs: np.ndarray, weight: float, kweight: float,
+                  hess: bool) -> tuple[list[float], np.ndarray, np.ndarray | None]:
+        """Values, gradients (B, N, 2) and (one polygon only) piece Hessians of ``qs``.
+
+        The B polygons' pieces are laid end to end, polygon after polygon, so every
+        per-sample step runs once over all of them; the sums that make a value are taken per
+        polygon over its own samples, in the order one polygon alone would have them."""
+        nb = len(qs)
+        if hess and nb != 1:
+            raise ValueError("piece Hessians are for one polygon at a time")
+        k, nl, nc = len(self.pieces), self.nl, self.nc
+        y = (self.w @ qs[:, self.idx]).reshape(nb * k, -1, 2)  # (B K, S, 2)
+        flat = lambda a: a.reshape(-1, 2)  # noqa: E731
+        v, pts = flat(y[:, :nl]), flat(y[:, nl : nl + nc])
+        p1, p2 = flat(y[:, nl + nc : nl + 2 * nc]), flat(y[:, nl + 2 * nc :])
+        pieces = nb * k
+        threshold = self.threshold if nb == 1 else np.tile(self.threshold, nb)
         gy = np.zeros_like(y)
         sp = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
-        f = float(sp @ self.wl)
-        gy[:, :nl] = (v * (self.wl / sp)[:, None]).reshape(pieces, nl, 2)
+        f = [float(part @ self.wl) for part in sp.reshape(nb, -1)]
+        gy[:, :nl] = (v * (np.tile(self.wl, nb) / sp)[:, None]).reshape(pieces, nl, 2)
         # Gauss-Newton: the Hessian is sum over rows of r r^T, one row per sample of each term,
         # r = (the sample's basis row) x (a 2-vector u): u u^T is the term's 2x2 Hessian there
         # (the length's (I - t t^T) w / |v| is rank one in the plane: u along the normal)
@@ -215,29 +249,32 @@ class Objective:
             root = np.sqrt(self.wl / sp)
             rows[:, :nl] = (np.stack([-v[:, 1], v[:, 0]], axis=1) * (root / sp)[:, None]
                             ).reshape(pieces, nl, 2)
-            d, act, dg = self.clear.active(pts, self.threshold + NEAR_CLEARANCE)
+            d, act, dg = self.clear.active(pts, threshold + NEAR_CLEARANCE)
             if len(act):
                 uc = np.zeros((pieces * nc, 2))
                 uc[act] = math.sqrt(2.0 * weight) * dg
                 rows[:, nl : nl + nc] = uc.reshape(pieces, nc, 2)
-                on = d[act] < self.threshold[act]
+                on = d[act] < threshold[act]
                 act, dg = act[on], dg[on]
         else:
-            d, act, dg = self.clear.active(pts, self.threshold)
+            d, act, dg = self.clear.active(pts, threshold)
         if len(act):
-            short = self.threshold[act] - d[act]
-            f += weight * float(short @ short)
+            short = threshold[act] - d[act]
+            for i, part in _per_polygon(short, act, nb, k * nc):
+                f[i] += weight * float(part @ part)
             gc = np.zeros((pieces * nc, 2))
             gc[act] = (-2.0 * weight * short)[:, None] * dg
             gy[:, nl : nl + nc] = gc.reshape(pieces, nc, 2)
         kgrad = None
         if self.kvec is not None:
+            kvec = self.kvec if nb == 1 else np.tile(self.kvec, nb)
             kap, cross, s2 = sample_curvature(p1, p2)
-            ex = np.maximum(np.abs(kap) - self.kvec, 0.0)
+            ex = np.maximum(np.abs(kap) - kvec, 0.0)
             hot = np.flatnonzero(ex)
             if len(hot):
                 e, c, s, a1, a2 = ex[hot], cross[hot], s2[hot], p1[hot], p2[hot]
-                f += kweight * float(e @ e)
+                for i, part in _per_polygon(e, hot, nb, k * nc):
+                    f[i] += kweight * float(part @ part)
                 coef = (2.0 * kweight * e * np.sign(kap[hot]))[:, None]
                 d1, rot, s15 = _curvature_gradient(a1, a2, c, s)
                 g1 = np.zeros((pieces * nc, 2))
@@ -248,20 +285,20 @@ class Objective:
                 gy[:, nl + 2 * nc :] = g2.reshape(pieces, nc, 2)
             if hess:
                 # (see NEAR_LIMIT)
-                near = np.flatnonzero(np.abs(kap) > NEAR_LIMIT * self.kvec)
+                near = np.flatnonzero(np.abs(kap) > NEAR_LIMIT * kvec)
                 if len(near):
                     d1, rot, s15 = _curvature_gradient(p1[near], p2[near], cross[near],
                                                        s2[near])
                     sg = np.sign(kap[near])[:, None]
                     kgrad = (near, sg * d1, sg * rot / s15)
-        gw = self.wt @ gy  # (K, 4, 2)
-        g = np.zeros((self.n_ctrl, 2))
+        gw = self.wt @ gy.reshape(nb, k, -1, 2)  # (B, K, 4, 2)
+        g = np.zeros((nb, self.n_ctrl, 2))
         k0 = self.first
         for j in range(4):                 # pieces are distinct, so each column's rows are too
             if k0 is not None:
-                g[k0 + j : k0 + j + pieces] += gw[:, j]
+                g[:, k0 + j : k0 + j + k] += gw[:, :, j]
             else:
-                g[self.idx[:, j]] += gw[:, j]
+                g[:, self.idx[:, j]] += gw[:, :, j]
         if not hess:
             return f, g, None
         # r = basis row (4) x u (2); a curvature sample's r is the sum of its two rows' parts
@@ -277,6 +314,17 @@ class Objective:
             big = np.concatenate([big, gk.reshape(pieces, nc, 8)], axis=1)
         h = big.transpose(0, 2, 1) @ big
         return f, g, h
+
+
+def _per_polygon(values: np.ndarray, at: np.ndarray, nb: int, size: int
+                 ) -> list[tuple[int, np.ndarray]]:
+    """``values`` of the samples ``at`` (indices into ``nb`` polygons' samples laid end to
+    end, ``size`` each) split by polygon, each part in the order ``at`` has them -- the order
+    one polygon alone gets them in (not always sorted: points outside the map come last)."""
+    if nb == 1:
+        return [(0, values)]
+    owner = at // size
+    return [(i, values[owner == i]) for i in range(nb) if (owner == i).any()]
 
 
 def _curvature_gradient(p1: np.ndarray, p2: np.ndarray, cross: np.ndarray, s2: np.ndarray
@@ -311,65 +359,128 @@ def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
 def lbfgs_steps(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
                 iters: int, memory: int = 8,
                 tick: float = 0.05) -> Generator[int, None, tuple[np.ndarray, float]]:
-    """:func:`lbfgs` as a generator: it yields the iteration number whenever ``tick`` seconds
-    have passed since the last yield, so a long polish can be reported and stopped; the
-    result is its return value."""
-    last = time.perf_counter()
-    f, g = fun(x)
-    if not (math.isfinite(f) and np.isfinite(g).all()):
-        return x, f                                   # nothing to descend along
-    s_hist: list[np.ndarray] = []
-    y_hist: list[np.ndarray] = []
-    for it in range(iters):
-        if time.perf_counter() - last >= tick:
-            yield it
-            last = time.perf_counter()
+    """:func:`lbfgs` as a generator: it yields now and then (whenever ``tick`` seconds have
+    passed), so a long polish can be reported and stopped; the result is its return value."""
+    def many(_: list[int], xs: list[np.ndarray]) -> list[tuple[float, np.ndarray]]:
+        return [fun(xs[0])]
+
+    (out,) = yield from lbfgs_many_steps(many, [x], iters, memory, tick)
+    return out
+
+
+class _Run:
+    """One minimisation of :func:`lbfgs_many_steps`: where it is, and the point it waits to
+    have evaluated (``trial``; None once it is done)."""
+
+    def __init__(self, x: np.ndarray, iters: int, memory: int) -> None:
+        self.x, self.f, self.g = x, math.inf, None
+        self.iters, self.memory = iters, memory
+        self.it = 0
+        self.s_hist: list[np.ndarray] = []
+        self.y_hist: list[np.ndarray] = []
+        self.trial: np.ndarray | None = x
+        self.started = False
+        self.direction = self.slope = None
+        self.step, self.tries = 1.0, 0
+
+    def take(self, fn: float, gn: np.ndarray) -> None:
+        """The value and gradient at ``trial``: decide what to try next, if anything."""
+        if not self.started:
+            self.started = True
+            self.f, self.g = fn, gn
+            if not (math.isfinite(fn) and np.isfinite(gn).all()):
+                self.trial = None                     # nothing to descend along
+            else:
+                self._iteration()
+            return
+        xn = self.trial
+        if not (fn <= self.f + 1e-4 * self.step * self.slope and np.isfinite(gn).all()):
+            self.step *= 0.5
+            self._propose()
+            return
+        s, y = xn - self.x, gn - self.g
+        if float(np.vdot(s, y)) > 1e-12:
+            self.s_hist.append(s)
+            self.y_hist.append(y)
+            if len(self.s_hist) > self.memory:
+                self.s_hist.pop(0)
+                self.y_hist.pop(0)
+        stuck = (self.f - fn < 1e-10 * max(1.0, abs(self.f))
+                 or float(np.abs(xn - self.x).max()) < 1e-8)   # no longer getting anywhere
+        self.x, self.f, self.g = xn, fn, gn
+        self.it += 1
+        if stuck:
+            self.trial = None
+        else:
+            self._iteration()
+
+    def _iteration(self) -> None:
+        if self.it >= self.iters:
+            self.trial = None
+            return
+        g = self.g
         # two-loop recursion
         qv = g.copy()
         alphas = []
-        for s, y in zip(reversed(s_hist), reversed(y_hist)):
+        for s, y in zip(reversed(self.s_hist), reversed(self.y_hist)):
             rho = 1.0 / float(np.vdot(y, s))
             a = rho * float(np.vdot(s, qv))
             alphas.append((rho, a))
             qv -= a * y
-        if s_hist:
-            gamma = float(np.vdot(s_hist[-1], y_hist[-1]) / np.vdot(y_hist[-1], y_hist[-1]))
-            qv *= gamma
+        if self.s_hist:
+            s, y = self.s_hist[-1], self.y_hist[-1]
+            qv *= float(np.vdot(s, y) / np.vdot(y, y))
         else:
             qv *= 1.0 / max(float(np.abs(g).max()), 1e-12)
-        for (rho, a), s, y in zip(reversed(alphas), s_hist, y_hist):
+        for (rho, a), s, y in zip(reversed(alphas), self.s_hist, self.y_hist):
             b = rho * float(np.vdot(y, qv))
             qv += (a - b) * s
-        direction = -qv
-        slope = float(np.vdot(g, direction))
-        if slope >= 0:
-            direction, slope = -g, -float(np.vdot(g, g))
-            s_hist.clear()
-            y_hist.clear()
-        step = 1.0
-        for _ in range(30):
-            xn = x + step * direction
-            if not np.isfinite(xn).all():                 # an overflowing step: shorter
-                step *= 0.5
-                continue
-            fn, gn = fun(xn)
-            if fn <= f + 1e-4 * step * slope and np.isfinite(gn).all():
-                break
-            step *= 0.5
-            if time.perf_counter() - last >= tick:       # a long backtrack: report it too
-                yield it
+        self.direction = -qv
+        self.slope = float(np.vdot(g, self.direction))
+        if self.slope >= 0:
+            self.direction, self.slope = -g, -float(np.vdot(g, g))
+            self.s_hist.clear()
+            self.y_hist.clear()
+        self.step, self.tries = 1.0, 0
+        self._propose()
+
+    def _propose(self) -> None:
+        """The next point along the direction that is worth evaluating (Armijo backtracking,
+        30 tries an iteration), or the end of the run."""
+        while self.tries < 30:
+            self.tries += 1
+            xn = self.x + self.step * self.direction
+            if np.isfinite(xn).all():
+                self.trial = xn
+                return
+            self.step *= 0.5                          # an overflowing step: shorter
+        self.trial = None
+
+
+def lbfgs_many_steps(fun: Callable[[list[int], list[np.ndarray]],
+                                   list[tuple[float, np.ndarray]]],
+                     xs: list[np.ndarray], iters: int, memory: int = 8, tick: float = 0.05,
+                     group: int | None = None
+                     ) -> Generator[int, None, list[tuple[np.ndarray, float]]]:
+    """:func:`lbfgs_steps` from each of ``xs`` at once, in lockstep: each round ``fun`` gets
+    the runs still going (their indices in ``xs``) and the point each wants evaluated next,
+    ``group`` runs a call (default: all), and returns their values and gradients. Every run
+    takes exactly the steps it would take alone; only the evaluations are shared. Yields (the
+    round) whenever ``tick`` seconds have passed, between calls; returns each run's point and
+    value."""
+    runs = [_Run(x, iters, memory) for x in xs]
+    last = time.perf_counter()
+    rounds = 0
+    while True:
+        waiting = [i for i, r in enumerate(runs) if r.trial is not None]
+        if not waiting:
+            return [(r.x, r.f) for r in runs]
+        size = group or len(waiting)
+        for lo in range(0, len(waiting), size):
+            if time.perf_counter() - last >= tick:
+                yield rounds
                 last = time.perf_counter()
-        else:
-            return x, f
-        s, y = xn - x, gn - g
-        if float(np.vdot(s, y)) > 1e-12:
-            s_hist.append(s)
-            y_hist.append(y)
-            if len(s_hist) > memory:
-                s_hist.pop(0)
-                y_hist.pop(0)
-        if f - fn < 1e-10 * max(1.0, abs(f)) or float(np.abs(xn - x).max()) < 1e-8:
-            x, f, g = xn, fn, gn                          # no longer getting anywhere
-            break
-        x, f, g = xn, fn, gn
-    return x, f
+            part = waiting[lo : lo + size]
+            for i, (fn, gn) in zip(part, fun(part, [runs[i].trial for i in part])):
+                runs[i].take(fn, gn)
+        rounds += 1

@@ -43,7 +43,7 @@ import numpy as np
 
 from bgtui.core.algorithms import departure, newton, seeding
 from bgtui.core.algorithms.layout import Layout, near, pieces_moved_by
-from bgtui.core.algorithms.objective import Objective, lbfgs_steps, sample_curvature
+from bgtui.core.algorithms.objective import Objective, lbfgs_many_steps, sample_curvature
 from bgtui.core.context import Context
 from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry import collision, shortest
@@ -96,6 +96,11 @@ MAX_WEIGHT = 1e7
 #: curvature limits (1/cell) from this one on are no limit to the optimiser: its penalty's
 #: weight, weight / K^2, is nothing already, and its turning radius too small to lay a seed by
 KMAX_IN_EFFECT = 1e9
+
+#: constraint samples the GA evaluates at once across individuals of one family, at most
+#: (whole individuals, at least one): enough to share numpy's per-call overhead among a short
+#: curve's children, few enough that a step stays short
+BATCH_SAMPLES = 16384
 
 #: control points either side of a bend (or a violation) that the optimiser may move
 SPAN = 4
@@ -157,8 +162,8 @@ class Family:
 
     def score(self, q: np.ndarray) -> tuple[float, float, int]:
         """(summed squared violations, length, number of violating samples)."""
-        c, k, count = self.obj.violation(q)
-        return c + k, self.obj.length(q) + self.fixed_length, count
+        length, (c, k, count) = self.obj.length_and_violation(q)
+        return c + k, length + self.fixed_length, count
 
 
 class SmoothGA:
@@ -276,17 +281,48 @@ class SmoothGA:
                 iters: int, phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
         """L-BFGS on the free points; yields ``Phase(phase, detail)`` every few hundredths of
         a second so the driver can report it and stop it."""
+        (out,) = yield from self._polish_many(obj, layout, [q], weight, iters, phase, detail)
+        return out
+
+    def _polish_many(self, obj: Objective, layout: Layout, qs: list[np.ndarray],
+                     weight: float, iters: int, phase: str, detail: str
+                     ) -> Generator[Phase, None, list[np.ndarray]]:
+        """:meth:`_polish` of several polygons over one objective and free set, each exactly
+        as alone, in lockstep (:func:`lbfgs_many_steps`): polygons of a short curve are
+        evaluated together, :data:`BATCH_SAMPLES` constraint samples at a time, since alone
+        an evaluation is mostly numpy's overhead (a GA's four children on a 256 x 256 map:
+        about 1,000 samples each)."""
         # curvature excess is measured relative to the limit, so its weight is scaled
         kweight = _curvature_weight(weight, obj.kmax)
-        layout = layout.rebase(q)
+        layouts = [layout.rebase(q) for q in qs]
+        group = max(1, BATCH_SAMPLES // max(1, len(obj.threshold)))
 
-        def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
-            full = layout.unpack(x)
-            f, g = obj.value_grad(full, weight, kweight)
-            return f, layout.grad(full, g)
+        def fun(runs: list[int], xs: list[np.ndarray]) -> list[tuple[float, np.ndarray]]:
+            full = np.stack([layouts[r].unpack(x) for r, x in zip(runs, xs)])
+            f, g = obj.value_grad_many(full, weight, kweight)
+            return [(f[j], layouts[r].grad(full[j], g[j])) for j, r in enumerate(runs)]
 
-        x, _ = yield from relay(lbfgs_steps(fun, layout.pack(q), iters), Phase(phase, detail))
-        return layout.unpack(x)
+        found = yield from relay(
+            lbfgs_many_steps(fun, [lay.pack(q) for lay, q in zip(layouts, qs)], iters,
+                             group=group),
+            Phase(phase, detail))
+        return [lay.unpack(x) for lay, (x, _) in zip(layouts, found)]
+
+    def _polish_family_wise(self, pop: list[tuple[int, np.ndarray]], weight: float,
+                            iters: int, phase: str, detail: str
+                            ) -> Generator[Phase, None, list[tuple[int, np.ndarray]]]:
+        """:meth:`_polish_many` of each family's individuals of ``pop`` ((family, points)),
+        which come back in their order."""
+        out: list[tuple[int, np.ndarray] | None] = [None] * len(pop)
+        for f in sorted({f for f, _ in pop}):
+            at = [i for i, (g, _) in enumerate(pop) if g == f]
+            fam = self.families[f]
+            done = yield from self._polish_many(fam.obj, fam.layout, [pop[i][1] for i in at],
+                                                weight, iters, phase, detail)
+            for i, q in zip(at, done):
+                out[i] = (f, q)
+            yield Phase(phase, detail)
+        return [item for item in out if item is not None]
 
     def _newton(self, obj: Objective, layout: Layout, q: np.ndarray, weight: float,
                 phase: str, detail: str) -> Generator[Phase, None, np.ndarray]:
@@ -320,17 +356,13 @@ class SmoothGA:
             noisy[free] += rng.normal(0.0, sigma, (len(free), 2))
             pop.append((f, noisy))
         yield Phase("seed", "first polish of the population")
-        polished = []
+        pop = yield from self._polish_family_wise(pop, weight, 15, "seed",
+                                                  "first polish of the population")
         scores = []
         for f, q in pop:
-            q = yield from self._polish(fams[f].obj, fams[f].layout, q, weight, 15, "seed",
-                                        "first polish of the population")
-            polished.append((f, q))
             scores.append(fams[f].score(q))
-            # a polish yields only once its own 0.05 s tick has passed, so a population of
-            # quick polishes would not yield at all (200 on a 256 x 256 map: 1.5 s unstoppable)
+            # scoring is a step of its own: a long curve's four took 0.13 s
             yield Phase("seed", "first polish of the population")
-        pop = polished
         best: Candidate | None = None
         best_key: tuple[int, float, float] | None = None
         for gen in range(cfg.generations + 1):
@@ -348,14 +380,13 @@ class SmoothGA:
                         i = int(fam.layout.free[rng.integers(len(fam.layout.free))])
                         lo, hi = max(i - 2, 1), min(i + 3, fam.n - 1)
                         child[lo:hi] += rng.normal(0.0, sigma, (hi - lo, 2))
-                    child = yield from self._polish(fam.obj, fam.layout, child, weight, 6, "GA",
-                                                    f"generation {gen}: child "
-                                                    f"{len(children) + 1}")
                     children.append((f, child))
-                    yield Phase("GA", f"generation {gen}: child {len(children)}")
+                children = yield from self._polish_family_wise(
+                    children, weight, 6, "GA", f"generation {gen}: polishing the children")
+                for f, child in children:
                     # scoring is a step of its own: a long curve's four took 0.13 s
-                    child_scores.append(fam.score(child))
-                    yield Phase("GA", f"generation {gen}: child {len(children)}")
+                    child_scores.append(fams[f].score(child))
+                    yield Phase("GA", f"generation {gen}: child {len(child_scores)}")
                 merged = pop + children
                 merged_scores = scores + child_scores
                 order = sorted(range(len(merged)),
