@@ -68,7 +68,8 @@ class Planner:
         self.history: list[HistoryRow] = []
         self.best: Candidate | None = None
         self.timings: dict[str, float] = {}
-        self.phase = "reach"
+        self._mark: float | None = None      # when the step being run was last charged
+        self._phase = "reach"
         self.finished = False
         self._detail = ""
         self._algorithm: Algorithm | None = None
@@ -174,25 +175,46 @@ class Planner:
             self._inner = self._pipeline()
         inner = self._inner
         while True:
-            t0 = time.perf_counter()
+            self._mark = time.perf_counter()
             try:
                 progress = next(inner)
             except StopIteration:
-                self._charge(t0)
+                self._charge()
                 self._settle_timings()
                 return
             except Exception as exc:
-                self._charge(t0)
+                self._charge()
                 self._failed = exc
                 raise
             except BaseException:
-                self._charge(t0)
+                self._charge()
                 raise
-            self._charge(t0)
+            self._charge()
             yield progress
 
-    def _charge(self, t0: float) -> None:
-        self.timings[self.phase] = self.timings.get(self.phase, 0.0) + time.perf_counter() - t0
+    @property
+    def phase(self) -> str:
+        """The phase being run (``planner.timings``' keys)."""
+        return self._phase
+
+    @phase.setter
+    def phase(self, name: str) -> None:
+        # a step that ends one phase and begins the next is charged to each for its part (the
+        # exact lower bound's last stretch and the seed's set-up were all charged to the seed)
+        if self._mark is not None:
+            now = time.perf_counter()
+            self._add(self._phase, now - self._mark)
+            self._mark = now
+        self._phase = name
+
+    def _charge(self) -> None:
+        """The running step's time since its last charge, to the phase it is in now."""
+        if self._mark is not None:
+            self._add(self._phase, time.perf_counter() - self._mark)
+            self._mark = None
+
+    def _add(self, phase: str, seconds: float) -> None:
+        self.timings[phase] = self.timings.get(phase, 0.0) + seconds
 
     def _settle_timings(self) -> None:
         """Seconds per phase and their total, into the result too."""
@@ -384,14 +406,14 @@ class Planner:
             raise NoResult("stopped before any path was found")
         gen = self._conclude(self.best.points, cancelled=True)
         while True:
-            t0 = time.perf_counter()
+            self._mark = time.perf_counter()
             try:
                 progress = next(gen)
             except StopIteration as stop:
                 self._result = stop.value
                 break
             finally:
-                self._charge(t0)
+                self._charge()
             yield progress
         self._settle_timings()
         return self._result

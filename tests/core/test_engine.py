@@ -45,6 +45,50 @@ def test_phases_come_in_order_and_their_times_add_up():
     assert r.timings["total"] == pytest.approx(sum(parts.values()), rel=1e-12)
 
 
+def test_a_step_that_changes_phase_charges_each_phase_its_part(monkeypatch):
+    """The exact clearance bound's last stretch ran in the step that also laid the seed's
+    first points, and was all charged to the seed (den312d: 'lower bound 0.00 s', seed
+    0.5 s): time up to a change of phase is the old phase's."""
+    import time as time_module
+
+    from bgtui.core.geometry import tangent
+
+    real = tangent.shortest_clearance_steps
+
+    def slow_end(*args, **kw):
+        found = yield from real(*args, **kw)
+        time_module.sleep(0.3)                # in the step that goes on into the seed
+        return found
+
+    monkeypatch.setattr(tangent, "shortest_clearance_steps", slow_end)
+    planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)),
+                      PlanConfig.for_algorithm("bgtui", clearance=2.0, **QUICK))
+    r = planner.run_to_end()
+    assert r.lower_bound_kind == "exact shortest path keeping the clearance"
+    assert r.timings["lower bound"] >= 0.3 > r.timings["seed"]
+
+
+def test_the_exact_clearance_bound_is_a_step_per_circle_it_expands():
+    """The tangent graph's search yields after its set-up's pieces and every expansion (a
+    2000 x 2000 map of 1,182 corners took 0.95 s in one step, which escape and Ctrl+C
+    waited for), and finds what it finds in one go."""
+    from bgtui.core.geometry import tangent
+
+    occ = PAPER.occupied
+    gen = tangent.shortest_clearance_steps(occ, (0.5, 0.5), (15.5, 15.5), 0.2)
+    ticks = []
+    while True:
+        try:
+            ticks.append(next(gen))
+        except StopIteration as stop:
+            found = stop.value
+            break
+    assert found == tangent.shortest_clearance(occ, (0.5, 0.5), (15.5, 15.5), 0.2)
+    expanded = [t for t in ticks if t]
+    assert expanded == list(range(1, len(expanded) + 1)) and len(expanded) >= 5
+    assert len(ticks) >= len(expanded) + 3
+
+
 def test_a_run_stopped_in_the_ga_keeps_its_best_and_one_stopped_before_has_none():
     prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(15))
     planner = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK))

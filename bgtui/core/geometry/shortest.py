@@ -86,7 +86,8 @@ def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
                                         "exact shortest path", True))
     if ws.corner_count() <= EXACT_CORNERS:
         yield 0
-        found = tangent.shortest_clearance(ws.occ, start, goal, radius)
+        found = yield from tangent.shortest_clearance_steps(ws.occ, start, goal, radius,
+                                                            ws.obstacles)
         if found is None:
             return None
         length, points, arcs = found

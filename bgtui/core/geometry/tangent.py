@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Generator
 from itertools import pairwise
 
 import numpy as np
@@ -121,11 +122,11 @@ def _clear_shallow(occ: np.ndarray, p: np.ndarray, q: np.ndarray, r: float) -> n
 class _Clearance:
     """Tangent-graph shortest paths with clearance ``r`` (cell units); see the module docstring."""
 
-    def __init__(self, grid: Grid, r: float) -> None:
+    def __init__(self, grid: Grid, r: float, obstacles: Obstacles | None = None) -> None:
         self.occ = grid.occupied
         self.h, self.w = self.occ.shape
         self.r = r
-        self.obstacles = Obstacles(self.occ)
+        self.obstacles = obstacles if obstacles is not None else Obstacles(self.occ)
         x, y, ex, ey = convex_corners(self.occ)
         self.centre = np.stack([x, y], axis=1).astype(float)
         #: a corner's quarter circle spans angles [theta0, theta0 + pi/2], opposite its cell
@@ -252,9 +253,11 @@ def corner_count(occ: np.ndarray) -> int:
     return int(convex_corners(occ)[0].size)
 
 
+Found = tuple[float, list[tuple[float, float]], list[tuple[float, float] | None]]
+
+
 def shortest_clearance(occ: np.ndarray, start: tuple[float, float], goal: tuple[float, float],
-                       r: float) -> tuple[float, list[tuple[float, float]],
-                                          list[tuple[float, float] | None]] | None:
+                       r: float) -> Found | None:
     """(length, points, arcs) of the shortest path keeping clearance ``r`` (cell units).
 
     ``points`` are start, tangent points and goal; piece ``i`` joins ``points[i]`` to
@@ -262,16 +265,34 @@ def shortest_clearance(occ: np.ndarray, start: tuple[float, float], goal: tuple[
     about the corner ``arcs[i]``. None when start or goal is not admissible or the goal cannot
     be reached.
     """
+    gen = shortest_clearance_steps(occ, start, goal, r)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def shortest_clearance_steps(occ: np.ndarray, start: tuple[float, float],
+                             goal: tuple[float, float], r: float,
+                             obstacles: Obstacles | None = None
+                             ) -> Generator[int, None, Found | None]:
+    """:func:`shortest_clearance` as a generator: it yields (the circles expanded so far)
+    after each piece of its set-up and each expansion, so that it can be reported and
+    stopped (a 2000 x 2000 map of 1,182 corners took 0.95 s in one piece: the visibility
+    tables 0.3 s, an expansion 40 ms); ``obstacles``, the model of ``occ`` if already built."""
     grid = Grid(occ, cell_size=1.0)
-    geo = _Clearance(grid, r)
+    geo = _Clearance(grid, r, obstacles)
     ends = np.array([start, goal], dtype=float)
     if not geo.points_clear(ends).all():
         return None
+    yield 0
     exact = exact_ends(grid, start, goal)
     # A tangent keeping clearance r implies that the segment between the circle centres (or from
     # start/goal to the centre) is visible at clearance 0: an obstacle interior point on it would
     # be within r of the tangent. The exact clearance-0 test is cheap, so it screens pairs first.
-    vis = Visibility(grid, exact)       # its nodes: corners 0..n-1, start n, goal n+1
+    vis = yield from Visibility.build_steps(grid, exact)  # corners 0..n-1, start n, goal n+1
+    yield 0
     gx, gy = float(ends[1, 0]), float(ends[1, 1])
     n = geo.centre.shape[0]
     # dynamic graph: node 0 start, node 1 goal, then tangent points
@@ -358,6 +379,7 @@ def shortest_clearance(occ: np.ndarray, start: tuple[float, float], goal: tuple[
                 link(0, 1, math.hypot(gx - sx, gy - sy))
         elif not expanded[node_circle[u]]:
             expand(node_circle[u])
+            yield int(expanded.sum())
         for v, cost in adj[u]:
             if v not in closed and g[u] + cost < g[v]:
                 g[v] = g[u] + cost

@@ -14,6 +14,7 @@ the reference of what "visible" means.
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -186,9 +187,10 @@ class Visibility:
     int64 at scale 1.
     """
 
-    def __init__(self, grid: Grid, ends: list[tuple[Fraction, Fraction]]) -> None:
+    def __init__(self, grid: Grid, ends: list[tuple[Fraction, Fraction]],
+                 tables: tuple["_Tables", "_Tables"] | None = None) -> None:
         occ = grid.occupied
-        self.tables = (_Tables(occ), _Tables(occ.T))
+        self.tables = tables if tables is not None else (_Tables(occ), _Tables(occ.T))
         cx, cy, ex, ey = convex_corners(occ)
         self.n = n = cx.size
         self.s = math.lcm(*(v.denominator for e in ends for v in e))
@@ -200,6 +202,17 @@ class Visibility:
         #: ``ex * ey`` of each corner's occupied cell (0 for start and goal)
         self.tangency = np.zeros(n + 2, dtype=np.int8)
         self.tangency[:n] = ex * ey
+
+    @classmethod
+    def build_steps(cls, grid: Grid, ends: list[tuple[Fraction, Fraction]]
+                    ) -> Generator[int, None, "Visibility"]:
+        """The same, as a generator that yields between its two tables (each a few prefix
+        sums over the whole map: 0.15 s on a 2000 x 2000 map); returns it."""
+        first = _Tables(grid.occupied)
+        yield 0
+        second = _Tables(grid.occupied.T)
+        yield 0
+        return cls(grid, ends, (first, second))
 
     def blocked(self, u: int, cand: np.ndarray) -> np.ndarray:
         """Which segments from node u to nodes cand are not visible."""
