@@ -284,6 +284,28 @@ def _count(gen):
         steps += 1
 
 
+def test_a_stage_of_quick_iterations_still_yields_every_tick(monkeypatch):
+    """Each iteration's Hessian restarted the clock without yielding, so a stage whose
+    iterations each took less than the tick never yielded (a warehouse robot's polish: 20
+    of 9 ms, 180 ms in one step, which escape waited for)."""
+    import time as time_module
+
+    obj = Objective(30, LocalDistance(OPEN, 1.0, 1), 0.3, None, 8)
+    real = obj.value_grad_hess_steps
+
+    def slow(*args):
+        time_module.sleep(0.02)                 # one chunk: no yields of its own
+        return (yield from real(*args))
+
+    monkeypatch.setattr(obj, "value_grad_hess_steps", slow)
+    q = _curve(30, 4, 0.5)
+    t0 = time_module.perf_counter()
+    steps, _ = _count(newton.gauss_newton_steps(obj, Layout(q, None, None), q, 1.0, 1.0, 20,
+                                                tick=0.05))
+    elapsed = time_module.perf_counter() - t0
+    assert elapsed > 0.2 and steps >= 2 + elapsed / 0.25
+
+
 @settings(max_examples=40, deadline=None)
 @given(seeds=st.lists(st.integers(0, 10_000), min_size=1, max_size=6),
        pieces=st.sampled_from([None, [2, 3, 4, 5], [0, 3, 7], [8]]),

@@ -223,6 +223,16 @@ def gauss_newton_steps(obj: Objective, layout: Layout, q: np.ndarray, weight: fl
         if time.perf_counter() - last >= tick:       # a long curve: report before the Hessian
             yield tries
             last = time.perf_counter()
-        f, g, h = yield from relay(obj.value_grad_hess_steps(q, weight, kweight), tries)
-        last = time.perf_counter()
+        # the clock restarts at the evaluation's own yields (between its chunks), not after
+        # it: restarted after each one, a stage of 20 quick iterations never yielded (a
+        # warehouse robot's polish: 180 ms in one step)
+        hessian = obj.value_grad_hess_steps(q, weight, kweight)
+        while True:
+            try:
+                next(hessian)
+            except StopIteration as stop:
+                f, g, h = stop.value
+                break
+            yield tries
+            last = time.perf_counter()
     return q
