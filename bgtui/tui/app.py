@@ -71,7 +71,7 @@ class BgtuiApp(App[None]):
         self._saved_theme = theme.name
         note = userstate.save_theme(theme.name)
         if note:
-            self.notify(note, severity="warning", title="theme not remembered")
+            self.notify(note, severity="warning", title="bgtui settings")
 
     def on_unmount(self) -> None:
         gc.unfreeze()

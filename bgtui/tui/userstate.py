@@ -11,7 +11,9 @@
 A start and goal are a query, not an edit of the map: on such a file setting them asks no save
 question, and they are back the next time the file is opened. Files are written atomically
 (:func:`bgtui.io.atomic.atomic_write_text`). Reading never fails: a missing file is empty, and a
-file that is not what it should be is ignored with a one-line note the app shows the user.
+file that is not what it should be is ignored with a one-line note the app shows the user, and
+is never written over: the first write keeps it aside as ``<name>.bad`` (a half-edited file
+of the user's is not lost).
 """
 
 from __future__ import annotations
@@ -23,7 +25,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from bgtui.core.model.grid import MapError
 from bgtui.io.atomic import atomic_write_text
+from bgtui.io.reading import read_text
 
 QUERIES_KEPT = 200
 Cell = tuple[int, int]
@@ -35,15 +39,20 @@ def config_dir() -> Path:
     return root / "bgtui"
 
 
+#: the most a settings file may hold (they are a few kilobytes)
+_MAX_BYTES = 16 * 1024 * 1024
+
+
 def _read(name: str) -> tuple[dict[str, Any], str]:
-    """The JSON object in ``name``, and a note for the user if the file was unusable."""
+    """The JSON object in ``name``, and a note for the user if the file was unusable (read
+    as a regular file only: a FIFO there must not hang the app)."""
     path = config_dir() / name
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
+    if not os.path.lexists(path):
         return {}, ""
-    except (OSError, UnicodeDecodeError) as exc:
-        return {}, f"{path}: cannot read it ({type(exc).__name__}); using the defaults"
+    try:
+        text = read_text(path, _MAX_BYTES)
+    except MapError as exc:
+        return {}, f"{exc}; using the defaults"
     try:
         data = json.loads(text)
     except ValueError:
@@ -54,14 +63,31 @@ def _read(name: str) -> tuple[dict[str, Any], str]:
 
 
 def _write(name: str, data: dict[str, Any]) -> str:
-    """Write ``data`` to ``name`` atomically; a note for the user if that failed, else ''."""
+    """Write ``data`` to ``name`` atomically; a note for the user if that failed, or if an
+    unusable file there was first kept aside (never written over: it may be the user's, half
+    edited), else ''."""
     folder = config_dir()
+    target = folder / name
+    note = ""
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(folder / name, json.dumps(data, indent=1, sort_keys=True) + "\n")
+        if os.path.isfile(target) and _read(name)[1]:
+            kept = _aside(target)
+            note = f"{target} could not be used: kept as {kept.name}, and a new one written"
+        atomic_write_text(target, json.dumps(data, indent=1, sort_keys=True) + "\n")
     except OSError as exc:
-        return f"{folder / name}: cannot write: {exc.strerror or exc}"
-    return ""
+        return f"{target}: cannot write: {exc.strerror or exc}"
+    return note
+
+
+def _aside(path: Path) -> Path:
+    """Rename ``path`` to the first free ``<name>.bad``, ``<name>.bad.1``, ...; the new name."""
+    for i in range(1000):
+        kept = path.with_name(path.name + (".bad" if i == 0 else f".bad.{i}"))
+        if not os.path.lexists(kept):
+            os.rename(path, kept)
+            return kept
+    raise OSError(f"no free name to keep {path.name} under")
 
 
 def load_theme() -> tuple[str | None, str]:

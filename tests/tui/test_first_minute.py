@@ -167,6 +167,26 @@ class TestQueriesOnAMovingAIMap:
             await pilot.pause()
             assert any("queries.json: not valid JSON" in n for n in notes(seen, "warning"))
 
+    async def test_an_unreadable_queries_file_is_kept_aside_not_written_over(self, paper_copy,
+                                                                              config_home):
+        """A queries.json the app cannot use may be the user's, half edited: setting a start
+        wrote a new one over it and every remembered query in it was gone. It is kept as
+        queries.json.bad (then .bad.1, ...), and the warning says so."""
+        config_home.mkdir(parents=True)
+        mine = '{"/maps/berlin.map": {"size": [256, 256], "start": [1, 2]},'   # cut short
+        (config_home / "queries.json").write_text(mine)
+        (config_home / "queries.json.bad").write_text("an older one")
+        seen: list = []
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await pilot.press("s")                    # a query to remember
+            await pilot.pause()
+            assert any("kept as queries.json.bad.1" in n for n in notes(seen, "warning"))
+        assert (config_home / "queries.json.bad.1").read_text() == mine
+        assert (config_home / "queries.json.bad").read_text() == "an older one"
+        entry = next(iter(json.loads((config_home / "queries.json").read_text()).values()))
+        assert entry["start"] == [0, 0]
+
 
 class TestHeadingsAreTheQuerys:
     """A heading typed in the settings belongs to the query, as the start and goal do: kept in
@@ -227,6 +247,27 @@ class TestHeadingsAreTheQuerys:
             await pilot.press("u")                                 # the start taken back
             await pilot.pause()
             assert app.main.editor.doc.start_heading is None
+
+
+def test_the_theme_file_is_not_written_over_either_and_a_fifo_neither_hangs_nor_is_replaced(
+        config_home):
+    import os
+
+    from bgtui.tui import userstate
+
+    config_home.mkdir(parents=True)
+    (config_home / "config.json").write_text('["not", "an object"]')
+    assert userstate.load_theme()[1].endswith("not a JSON object; using the defaults")
+    note = userstate.save_theme("textual-light")
+    assert "kept as config.json.bad" in note
+    assert (config_home / "config.json.bad").read_text() == '["not", "an object"]'
+    assert userstate.load_theme() == ("textual-light", "")
+    fifo = config_home / "queries.json"
+    os.mkfifo(fifo)
+    q = userstate.Queries.load()                      # would block reading a FIFO
+    assert "a FIFO (named pipe), not a regular file; using the defaults" in q.note
+    assert "cannot write" in q.remember("/m.map", (4, 4), (0, 0), None)
+    assert fifo.is_fifo()
 
 
 def test_queries_keep_a_heading_only_with_its_end_and_read_back_only_numbers(config_home):

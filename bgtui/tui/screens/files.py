@@ -187,7 +187,7 @@ class FileActions:
         note = self.queries.remember(editor.path, (doc.grid.width, doc.grid.height),
                                      doc.start, doc.goal, doc.start_heading, doc.goal_heading)
         if note:
-            self.notify(note, severity="warning", title="start and goal not remembered")
+            self.notify(note, severity="warning", title="bgtui settings")
 
     # -- defaults ---------------------------------------------------------------------------------
     def _own_file(self) -> FsPath | None:
