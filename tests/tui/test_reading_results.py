@@ -321,6 +321,21 @@ class TestPlots:
         assert "max |k| 0.0512 1/u" in text and "arc length (u)" in text
         assert not math.isnan(y_labels(text)[0])
 
+    async def test_fig5_without_a_limit_has_the_certified_peak_on_its_axis(self, paper):
+        """The paper GA's curve with no limit: samples within 0.03, a certified peak of 420
+        between two of them. The axis ran over the samples only, and the marker the title
+        names was off the plot."""
+        app = app_for(paper, PAPER_MAP, size=(120, 34))
+        async with app.run_test() as pilot:
+            plot = app.main.query_one(CurvaturePlot)
+            s = np.linspace(0, 100, 82)
+            plot.show_profile(s, 0.03 * np.sin(s / 10), None, 419.8)
+            await pilot.pause()
+            text = plot.render().plain
+        assert "max |k| 420 1/u" in text
+        labels = y_labels(text)                    # the sample of largest |k| is negative
+        assert min(labels) <= -400 and "*" in "".join(text.splitlines()[1:])
+
     async def test_fig5_with_a_limit_beyond_any_plot(self, paper):
         """A limit of 1e308 took the plot's range past floating point: its ticks overflowed."""
         text = await self._fig5_text(paper, 1e308)

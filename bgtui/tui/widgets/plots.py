@@ -259,8 +259,12 @@ class CurvaturePlot(_Plot):
             self._ticks("x", 0.0, max(float(xs[-1]), 1e-9), max(4, width // 10))
             bound = max(float(np.max(np.abs(ks))), limit or 0.0,
                         value if math.isfinite(value) else 0.0) * 1.05 or 1.0
-            self._ticks("y", min(-bound if limit else float(ks.min()), 0.0),
-                        max(bound if limit else float(ks.max()), 0.0), max(2, height // 4))
+            # the axis holds the marker too: a certified peak between the samples (420 where
+            # they reach 0.03) was off the plot its title names
+            top = my if math.isfinite(value) else 0.0
+            self._ticks("y", min(-bound if limit else min(float(ks.min()), top), 0.0),
+                        max(bound if limit else max(float(ks.max()), top), 0.0),
+                        max(2, height // 4))
             self.plt.plot(*self._thinned(xs, ks), color=CURVATURE_COLOUR, marker="braille")
             if limit is not None and math.isfinite(limit):
                 for y in (limit, -limit):
