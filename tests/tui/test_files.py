@@ -144,7 +144,8 @@ class TestFiles:
     async def test_the_unsaved_question_comes_after_the_file_is_chosen(self, paper,
                                                                        paper_copy):
         """o with unsaved edits opens the browser at once; the question comes once the map
-        has loaded, and cancel keeps the edited map."""
+        has loaded, and cancel keeps the edited map -- and the status says so (it said the
+        other map was loaded)."""
         app = app_for(paper)
         async with app.run_test() as pilot:
             await pilot.press("space")
@@ -153,6 +154,16 @@ class TestFiles:
             await pilot.press("escape")
             assert app.main.editor.dirty and app.main.editor.is_occupied((0, 0))
             assert app.main.editor.path is None
+            name = FsPath(paper_copy).name
+            assert app.main.status.run_text == f"{name} not opened: the unsaved edits are kept"
+            await open_path(pilot, paper_copy)                 # save, then cancel the save
+            await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
+            await pilot.press("s")
+            await settle(pilot, lambda: isinstance(app.screen, PromptDialog))
+            await pilot.press("escape")
+            await settle(pilot, lambda: not isinstance(app.screen, PromptDialog))
+            assert app.main.editor.dirty and app.main.editor.path is None
+            assert app.main.status.run_text == f"{name} not opened: the unsaved edits are kept"
             await open_path(pilot, paper_copy)
             await settle(pilot, lambda: isinstance(app.screen, UnsavedDialog))
             await pilot.press("d")

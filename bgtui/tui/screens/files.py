@@ -138,8 +138,10 @@ class FileActions:
     _status_before_open = ""  # the status line when the Open dialog began reading a map
     queries: Queries
 
-    def _guard_unsaved(self, action: str, proceed: Callable[[], None]) -> None:
-        """Run ``proceed`` now, or after asking when there are unsaved edits."""
+    def _guard_unsaved(self, action: str, proceed: Callable[[], None],
+                       otherwise: Callable[[], None] | None = None) -> None:
+        """Run ``proceed`` now, or after asking when there are unsaved edits; ``otherwise``
+        if the question (or the save it led to) was cancelled."""
         if not self.editor.dirty:
             proceed()
             return
@@ -149,7 +151,9 @@ class FileActions:
             if choice == "discard":
                 proceed()
             elif choice == "save":
-                self._ask_save(then=proceed)
+                self._ask_save(then=proceed, otherwise=otherwise)
+            elif otherwise is not None:
+                otherwise()
 
         self.app.push_screen(UnsavedDialog(name, action), chosen)
 
@@ -217,11 +221,15 @@ class FileActions:
         return folder / f"{stem}{suffix}"
 
     def _prompt(self, title: str, value: str, act: Callable[[str], str | None],
-                then: Callable[[], None] | None = None, hint: str = "") -> None:
-        """Ask for a path; ``act`` returns None when done, or an error shown in the prompt."""
+                then: Callable[[], None] | None = None, hint: str = "",
+                otherwise: Callable[[], None] | None = None) -> None:
+        """Ask for a path; ``act`` returns None when done, or an error shown in the prompt;
+        then ``then``, or ``otherwise`` if it was cancelled."""
         def closed(text: str | None) -> None:
             if text and then is not None:
                 then()
+            elif not text and otherwise is not None:
+                otherwise()
 
         self.app.push_screen(PromptDialog(title, value, hint, cursor_blink=self._cursor_blink,
                                           act=act), closed)
@@ -230,7 +238,8 @@ class FileActions:
     def action_save(self) -> None:
         self._ask_save()
 
-    def _ask_save(self, then: Callable[[], None] | None = None) -> None:
+    def _ask_save(self, then: Callable[[], None] | None = None,
+                  otherwise: Callable[[], None] | None = None) -> None:
         # the open map's files are refused (a link to its ROS image, say), its own file aside;
         # any other existing file is replaced only after a second enter
         guard = Overwrite(self._map_files())
@@ -276,7 +285,7 @@ class FileActions:
             return None
 
         self._prompt("Save the map as (.json keeps start and goal, .map the walls)",
-                     self._default_save_path(), save, then)
+                     self._default_save_path(), save, then, otherwise=otherwise)
 
     # -- open -------------------------------------------------------------------------------------
     def action_open(self) -> None:
@@ -316,9 +325,14 @@ class FileActions:
         if dialog is not None:
             dialog.dismiss(None)
         self._open_dialog = None
-        self.status.set_run(f"{FsPath(path).name} loaded")
+        name = FsPath(path).name
+        self.status.set_run(f"{name} read")
         self._saved_to = None
-        self._guard_unsaved(f"open {FsPath(path).name}", lambda: self._open_read(doc, path))
+
+        def kept() -> None:       # the question cancelled: the edited map stays, and says so
+            self.status.set_run(f"{name} not opened: the unsaved edits are kept")
+
+        self._guard_unsaved(f"open {name}", lambda: self._open_read(doc, path), kept)
 
     def _open_read(self, doc: MapDocument, path: str) -> None:
         """Open the map as read, unless the unsaved-edits question's save wrote that very file
