@@ -141,3 +141,24 @@ def test_each_progress_sees_exactly_the_generations_so_far():
         assert [h.generation for h in hist] == list(range(gen + 1))
     final = seen[-1][1]
     assert seen[3][1] == tuple(final[:4])  # an early view did not grow with the run
+
+
+def test_a_big_population_is_evaluated_a_step_at_a_time(monkeypatch):
+    """A population of 100,000 took 0.4 s a generation in one step (escape waited, and the
+    status said 'lower bound' all through the initial population): the population is built
+    in the seed phase and evaluated a few individuals a step, to the same figures."""
+    from bgtui.core.algorithms import paper
+
+    cfg = PlanConfig.for_algorithm("paper", seed=3, population=30, generations=4)
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    whole = Planner(prob, cfg).run_to_end()
+    monkeypatch.setattr(paper, "EVAL_POINTS", 7 * (cfg.samples + 64))   # 7 individuals
+    planner = Planner(prob, cfg)
+    seen = [(p.phase, p.detail) for p in planner.run()]
+    parts = planner.result()
+    assert ("seed", "the initial population") in seen
+    ga = [d for ph, d in seen if ph == "GA" and d.startswith("generation 1")]
+    assert len(ga) >= 1 + -(-15 // 7)           # about half the children are new, a step each 7
+    assert [h.best for h in parts.history] == pytest.approx([h.best for h in whole.history],
+                                                             rel=1e-12)
+    assert parts.length == pytest.approx(whole.length, rel=1e-12)

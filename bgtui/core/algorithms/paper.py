@@ -41,6 +41,9 @@ from bgtui.core.records import Candidate, Phase, Step
 
 #: a gene's cell centre this close (cells) to the start or the goal is that end (Remark 3)
 SAME_END = 1e-9
+#: curve points (individuals x (samples + 64)) evaluated a step, at most: a population of
+#: 100,000 took 0.4 s a generation in one step, which escape waited for
+EVAL_POINTS = 2_000_000
 
 def _polyline_params(count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:
     u = np.linspace(0.0, float(pieces), count)
@@ -101,11 +104,29 @@ class PaperGA:
         return length, self._hits(samples)
 
     # -- the loop ---------------------------------------------------------------------------
+    def evaluate_steps(self, genes: np.ndarray, phase: Phase
+                       ) -> Generator[Phase, None, tuple[np.ndarray, np.ndarray]]:
+        """:meth:`evaluate` of the decoded ``genes``, :data:`EVAL_POINTS` curve points a step
+        (yielding ``phase`` between them); one step for a population that small."""
+        rows = max(1, EVAL_POINTS // (self._s + len(self._gl_w)))
+        if len(genes) <= rows:
+            return self.evaluate(self.control_polygons(operators.decode(genes, self.k,
+                                                                        self.bits)))
+        lengths, hits = [], []
+        for lo in range(0, len(genes), rows):
+            part = self.evaluate(self.control_polygons(
+                operators.decode(genes[lo : lo + rows], self.k, self.bits)))
+            lengths.append(part[0])
+            hits.append(part[1])
+            yield phase
+        return np.concatenate(lengths), np.concatenate(hits)
+
     def steps(self, rng: np.random.Generator) -> Iterator[Step | Phase]:
         cfg = self.config
+        first = Phase("seed", "the initial population")
+        yield first
         pop = rng.integers(0, 2, size=(cfg.population, self.k * self.bits), dtype=np.uint8)
-        length, hits = self.evaluate(self.control_polygons(
-            operators.decode(pop, self.k, self.bits)))
+        length, hits = yield from self.evaluate_steps(pop, first)
         best: Candidate | None = None
         gen = 0
         while True:
@@ -126,11 +147,13 @@ class PaperGA:
             parents = pop[picks]
             pop = operators.single_point_crossover(parents, cfg.crossover, rng)
             pop = operators.bit_flip_mutation(pop, cfg.mutation, rng)
-            length, hits = self._evaluate_children(pop, parents, picks, length, hits)
+            length, hits = yield from self._evaluate_children(
+                pop, parents, picks, length, hits, Phase("GA", f"generation {gen + 1}"))
             gen += 1
 
     def _evaluate_children(self, pop: np.ndarray, parents: np.ndarray, picks: np.ndarray,
-                           length: np.ndarray, hits: np.ndarray):
+                           length: np.ndarray, hits: np.ndarray, phase: Phase
+                           ) -> Generator[Phase, None, tuple[np.ndarray, np.ndarray]]:
         """Lengths and hits of the new population ``pop``.
 
         A child that neither crossover nor mutation changed (about half of them with the
@@ -143,8 +166,7 @@ class PaperGA:
         length, hits = length[picks], hits[picks]
         new = np.flatnonzero((pop != parents).any(axis=1))
         if len(new):
-            length[new], hits[new] = self.evaluate(self.control_polygons(
-                operators.decode(pop[new], self.k, self.bits)))
+            length[new], hits[new] = yield from self.evaluate_steps(pop[new], phase)
         return length, hits
 
     def finish(self, best: Candidate) -> Generator[Phase, None, np.ndarray]:
