@@ -361,6 +361,41 @@ class TestRun:
                 release.set()
             await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
 
+    async def test_escape_again_drops_the_certification_of_the_best_so_far(self, paper,
+                                                                           monkeypatch):
+        """Escape keeps the best path so far and has it certified, which takes a second on a
+        big map (a review: 0.6-1.35 s on the warehouse) and more escapes did nothing. A second
+        escape ends the run at once, with nothing claimed: the screen goes back to what it
+        showed before the run."""
+        release = threading.Event()
+        real = planning.Planner.result_steps
+
+        def held(planner):                       # a certification that takes its time
+            for step in real(planner):
+                release.wait(10)
+                yield step
+            return planner.result()
+
+        monkeypatch.setattr(planning.Planner, "result_steps", held)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            main = app.main
+            await start_endless_run(pilot, seen)
+            await settle(pilot, lambda: main._ticket.has_best)
+            await tap(pilot, "escape")
+            assert status_text(app).startswith("cancelling: certifying the best path so far")
+            await tap(pilot, "escape")
+            try:
+                assert not main.running and main.result is None
+                assert status_text(app) == ("run stopped: its best path was not certified "
+                                            "(escape again)")
+            finally:
+                release.set()
+            await pilot.pause(0.3)
+            assert not any(isinstance(m, RunFinished) and main._current(m.run_id)
+                           for m in seen) and main.result is None
+
     async def test_map_edit_cancels_the_run(self, paper):
         """Toggling a cell during a run stops it, and its late messages are ignored."""
         seen: list = []

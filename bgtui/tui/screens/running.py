@@ -218,12 +218,17 @@ class RunActions:
             self._show_finished(earlier="the last run was cancelled before planning began")
             self.status.set_run("cancelled before planning began")
             return
+        if ticket.cancelling and ticket.has_best:
+            # escape again while the best so far is certified (a second on a big map): drop
+            # it, and the run ends now, as one superseded does
+            self._supersede_run(why="its best path was not certified (escape again)")
+            return
         ticket.keep_partial = True
         ticket.cancelling = True
         self._worker.cancel()
         # (before the first path -- a reach check, a lower bound -- there is nothing to keep)
-        self.status.set_run("cancelling: certifying the best path so far..." if ticket.has_best
-                            else "cancelling...")
+        self.status.set_run("cancelling: certifying the best path so far (escape drops it)..."
+                            if ticket.has_best else "cancelling...")
 
     def _current(self, run_id: int) -> bool:
         return self._ticket is not None and self._ticket.run_id == run_id
