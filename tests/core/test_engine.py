@@ -36,9 +36,13 @@ def plan(grid=ROOM, start=(0, 0), goal=(9, 5), algorithm="bgtui", **kw):
 def test_phases_come_in_order_and_their_times_add_up():
     planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(15)),
                       PlanConfig.for_algorithm("bgtui", **QUICK))
-    phases = [p.phase for p in planner.run()]
+    seen = [(p.phase, p.detail) for p in planner.run()]
+    phases = [phase for phase, _ in seen]
     assert list(dict.fromkeys(phases)) == ["reach", "lower bound", "seed", "GA", "polish",
                                            "certify", "measure"]
+    pieces = len(planner.result().path.segments)
+    measuring = [d for phase, d in seen if phase == "measure" and "pieces" in d]
+    assert measuring and all(f"(pieces 1-{pieces} of {pieces})" in d for d in measuring)
     r = planner.result()
     parts = {k: v for k, v in r.timings.items() if k != "total"}
     assert set(parts) == set(dict.fromkeys(phases))

@@ -222,7 +222,8 @@ class SmoothGA:
         search = shortest.conservative_path(ctx.ws, ctx.start, ctx.goal, radius,
                                             np.asarray(ctx.bound.points, dtype=float))
         while True:
-            yield Phase("seed", f"the shortest path keeping {radius:.3g} cell")
+            yield Phase("seed", f"the shortest path keeping {radius:.3g} "
+                                f"cell{'s' if radius > 1 else ''}")
             try:
                 next(search)
             except StopIteration as stop:

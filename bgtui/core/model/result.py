@@ -111,14 +111,15 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("s", "x", "y", "heading", "curvature")}
     clear_parts, kmax, total = [], 0.0, 0.0
     for first in range(0, len(segs), CHUNK):      # a long path a few hundred pieces a step
-        yield f"samples for the export ({first} pieces)"
         chunk = segs[first:first + CHUNK]
+        which = f"pieces {first + 1}-{first + len(chunk)} of {len(segs)}"
+        yield f"samples for the export ({which})"
         seg_len = batch.lengths(chunk)
         smp = batch.sample(chunk, 1.0 / 4.0, seg_len=seg_len)
         cut = slice(1, None) if first else slice(None)       # a join is sampled once
         for k in parts:
             parts[k].append(smp[k][cut] + (total if k == "s" else 0.0))
-        yield f"clearance along the path ({first} pieces)"
+        yield f"clearance along the path ({which})"
         clear_parts.append(obstacles.distance(np.column_stack([smp["x"], smp["y"]])[cut])[0])
         # corners (where the curvature is unbounded) are looked for once, below
         kmax = max(kmax, float(batch.max_abs_curvature(chunk).max(initial=0.0)))
