@@ -27,8 +27,8 @@ class TestDrive:
         drive(problem(), CONFIG, Ticket(1), posted.append, lambda: False)
         assert all(type(m) is Progress for m in posted[:-1]) and type(posted[-1]) is RunFinished
         phases = [m.progress.phase for m in posted[:-1]]
-        assert list(dict.fromkeys(phases)) == ["reach", "lower bound", "GA", "polish",
-                                               "certify", "measure"]
+        assert list(dict.fromkeys(phases)) == ["reach", "lower bound", "seed", "GA",
+                                               "polish", "certify", "measure"]
         gens = [m.progress.generation for m in posted[:-1] if m.progress.phase == "GA"]
         assert gens == list(range(6))
         assert all(m.progress.best is None for m in posted[:-1] if m.progress.generation < 0)
