@@ -237,6 +237,33 @@ def test_resume_plans_only_what_is_missing_and_reports_it_all(tmp_path, capsys, 
     assert "4 runs" in err and "(2 found done by --resume)" in err
 
 
+def test_resume_removes_only_the_leftovers_of_files_it_writes(tmp_path, capsys):
+    """--resume removes what a killed batch's atomic writes left (.NAME.XXXXXXXX.tmp) -- for
+    a suite and for one query's --runs alike (nothing was removed there) -- and nothing
+    else: a file of the user's that looked like one (.results.json.backup.tmp, or a leftover
+    name of a file this batch does not write) was removed too."""
+    scen = suite(tmp_path, [(0, 15), (240, 255)])
+    out = tmp_path / "o"
+    code, recs, _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", out, "--quiet")
+    assert code == Exit.OK
+    mine = [".results.json.backup.tmp", ".notes.json.0123abcd.tmp", ".x.json.zz.tmp"]
+    ours = f".{Path(recs[1]['out']).name}.89abcdef.tmp"
+    for name in mine + [ours]:
+        (out / name).write_text("keep?")
+    code, _, _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", out, "--resume")
+    assert code == Exit.OK
+    assert sorted(n for n in os.listdir(out) if n.endswith(".tmp")) == sorted(mine)
+    single = tmp_path / "single"
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST, "--runs", "2",
+             "--out", single)
+    code, recs, _ = run(capsys, *query, "--quiet")
+    assert code == Exit.OK
+    left = single / f".{Path(recs[0]['out']).name}.00ff00ff.tmp"
+    left.write_text("cut short")
+    code, _, _ = run(capsys, *query, "--resume")
+    assert code == Exit.OK and not left.exists()
+
+
 def test_resume_with_other_settings_plans_everything_again(tmp_path, capsys):
     scen = suite(tmp_path, [(0, 15), (240, 255)])
     run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o", "--quiet")

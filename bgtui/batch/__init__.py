@@ -40,7 +40,8 @@ from bgtui.exits import CliError, Exit
 RUNS_MAX = 100_000  # each run writes its own export; a million files is not a batch, it's a bug
 WORKERS_MAX = 1024
 FIGURES_BYTES = 200  # what one run keeps in memory for the --runs summary
-_LEFTOVER = re.compile(r"^\..+\.(json|svg)\.[^.]+\.tmp$")  # an atomic write a kill cut short
+#: an atomic write a kill cut short: ``.NAME.XXXXXXXX.tmp`` (bgtui.io.atomic's own names)
+_LEFTOVER = re.compile(r"^\.(?P<name>.+\.(?:json|svg))\.[0-9a-f]{8}\.tmp$")
 
 
 def default_workers() -> int:
@@ -187,7 +188,8 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
             prob.goal_heading)
     tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None), files)
              for i, (cfg, files) in enumerate(zip(configs, layout.plans))]
-    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks))
+    folders = {Path(f).parent for task in tasks for f in _outputs(task)}
+    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders)
 
 
 def _suite(args: argparse.Namespace, seed: int) -> _Batch:
@@ -281,8 +283,7 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     from bgtui.batch.writer import Writer
     from bgtui.signals import raise_if_received
 
-    if args.resume:
-        _remove_leftovers(batch.folders)
+    leftovers = _Leftovers(batch) if args.resume else None
     writer = Writer(args, batch, is_suite)
     runner = None
     pending: deque = deque()
@@ -295,6 +296,8 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
             # after each run written: a signal whose exception was lost (in a __del__ or a
             # GC callback, where Python only reports it) ends the batch here
             for task in batch.tasks:
+                if leftovers is not None:
+                    leftovers.remove(task)
                 pending.append((task, _handle(args, batch, task, runner)))
                 while len(pending) >= runner.window:
                     writer.finish(*pending.popleft())
@@ -361,20 +364,38 @@ def _runner(args: argparse.Namespace, batch: _Batch):
     return PoolRunner(batch.maps, workers) if workers > 1 else Inline(batch.maps)
 
 
-def _remove_leftovers(folders) -> None:
-    """--resume: temporary files of exports a killed batch was writing (``.NAME.XXXX.tmp``:
-    the atomic write's own names, never a file a user made) are removed."""
-    for folder in folders:
-        try:
-            entries = list(os.scandir(folder))
-        except OSError:
-            continue
-        for entry in entries:
-            if _LEFTOVER.match(entry.name) and entry.is_file(follow_symlinks=False):
+class _Leftovers:
+    """--resume: the temporary files of exports and SVGs a killed batch was writing. Each
+    output folder is looked at once; a leftover is removed when the task that writes its
+    file comes, and only then: a file that merely looks like one (``.notes.json.bak.tmp``)
+    is the user's, and was removed by the old pattern."""
+
+    def __init__(self, batch: _Batch) -> None:
+        folders = batch.folders                    # a single query's: its files' own folders
+        self.found: dict[tuple[str, str], list[str]] = {}
+        for folder in folders:
+            try:
+                entries = list(os.scandir(folder))
+            except OSError:
+                continue
+            for entry in entries:
+                m = _LEFTOVER.match(entry.name)
+                if m and entry.is_file(follow_symlinks=False):
+                    key = (os.path.abspath(folder), m["name"])
+                    self.found.setdefault(key, []).append(entry.path)
+
+    def remove(self, task) -> None:
+        for f in _outputs(task):
+            for path in self.found.pop((os.path.abspath(Path(f).parent), Path(f).name), []):
                 try:
-                    os.unlink(entry.path)
+                    os.unlink(path)
                 except OSError:
                     pass
+
+
+def _outputs(task) -> list[str]:
+    """The files ``task`` writes: its export and its SVGs."""
+    return [task.files.export.path, *(o.path for o in task.files.svgs)]
 
 
 def emit(record: dict[str, Any]) -> None:
