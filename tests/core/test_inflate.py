@@ -137,3 +137,29 @@ def test_a_cone_through_collinear_corners_keeps_the_vertex_to_turn_at():
     exact = tangent.shortest_clearance(occ, (7.5, 3.5), (0.5, 0.5), 0.2)
     assert lo is not None and exact is not None
     assert exact[0] - 0.05 < lo.length <= exact[0] + 1e-7
+
+
+@pytest.mark.parametrize("shape, radius", [((1, 6), 0.53), ((2, 1), 0.9999), ((2, 8), 1.0),
+                                           ((1, 1), 0.6)])
+def test_a_growth_past_half_the_map_leaves_a_lattice_of_no_cells(shape, radius):
+    """A strip one cell high with the seed's radius of 0.53 cell (a robot of 0.49 and the
+    margin): the lattice had rows but no lines, and the mesh built of it raised (an
+    internal error on `--clearance 4.9` over a 6 x 1 map of 10-unit cells)."""
+    occ = np.zeros(shape, dtype=bool)
+    for grow in (inflate.conservative, inflate.relaxed):
+        lat = grow(occ, radius)
+        assert lat.free.shape == (len(lat.ys) - 1, len(lat.xs) - 1) == (0, 0)
+        build_mesh(lat.free, lat.xs, lat.ys)
+
+
+def test_a_robot_as_wide_as_a_strip_nearly_plans_along_its_middle():
+    from bgtui.core.engine import Planner
+    from bgtui.core.model.config import PlanConfig
+    from bgtui.core.model.grid import Grid
+    from bgtui.core.model.problem import Problem
+
+    strip = Grid.from_rows(["......"], cell_size=10.0)
+    for clearance in (4.7, 4.9, 4.999):
+        r = Planner(Problem(strip, (0, 0), (5, 0)),
+                    PlanConfig.for_algorithm("bgtui", seed=0, clearance=clearance)).run_to_end()
+        assert r.feasible and r.length == pytest.approx(50.0, abs=1e-9)

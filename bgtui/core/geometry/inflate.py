@@ -115,8 +115,11 @@ def _grow(occ: np.ndarray, radius: float, shapes: list[tuple[float, float]],
     xs = _lines(w, radius, gx_all)
     ys = _lines(h, radius, gy_all)
     if len(xs) < 2 or len(ys) < 2:
-        return Lattice(np.zeros((max(len(ys) - 1, 0), max(len(xs) - 1, 0)), dtype=bool),
-                       xs, ys, kind)
+        # no room across one axis (a radius over half the map's width or height): no free
+        # space at all, as a lattice of no cells (its shapes consistent: a strip one cell
+        # high with a radius of 0.53 cell had rows for a lattice with no lines)
+        return Lattice(np.zeros((0, 0), dtype=bool), xs[:1] if len(xs) else np.zeros(1),
+                       ys[:1] if len(ys) else np.zeros(1), kind)
     mx = 0.5 * (xs[:-1] + xs[1:])
     my = 0.5 * (ys[:-1] + ys[1:])
     blocked = np.zeros((len(my), len(mx)), dtype=bool)
