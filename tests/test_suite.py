@@ -264,6 +264,66 @@ def test_resume_removes_only_the_leftovers_of_files_it_writes(tmp_path, capsys):
     assert code == Exit.OK and not left.exists()
 
 
+def _edits():
+    """Hand edits of an export (a review's), each of which ended --resume in an internal
+    error or was reported as it read."""
+    def drop(*keys):
+        def edit(doc):
+            d = doc
+            for k in keys[:-1]:
+                d = d[k]
+            del d[keys[-1]]
+        return edit
+
+    def put(value, *keys):
+        def edit(doc):
+            d = doc
+            for k in keys[:-1]:
+                d = d[k]
+            d[keys[-1]] = value
+        return edit
+
+    return {"no gap": drop("gap"), "no algorithm": drop("planner", "algorithm"),
+            "timings a list": put([1], "planner", "timings"),
+            "total a string": put("abc", "planner", "timings", "total"),
+            "bound a string": put("x", "lower_bound"),
+            "generation null": put(None, "planner", "generation_found"),
+            "x of 10**400": put(10**400, "start", "x"),
+            "feasible 'no'": put("no", "feasible"),
+            "shorter than the bound": lambda doc: doc.update(length=5.0, gap=5.0 / doc[
+                "lower_bound"] - 1.0)}
+
+
+@pytest.mark.parametrize("edit", list(_edits()))
+def test_resume_plans_a_hand_edited_export_again(tmp_path, capsys, edit):
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST, "--runs", "2",
+             "--out", tmp_path / "o")
+    code, first, _ = run(capsys, *query, "--quiet")
+    assert code == Exit.OK
+    edited, kept = Path(first[0]["out"]), Path(first[1]["out"])
+    untouched = kept.read_bytes()
+    doc = json.loads(edited.read_text())
+    _edits()[edit](doc)
+    edited.write_text(json.dumps(doc))
+    code, again, err = run(capsys, *query, "--resume")
+    assert code == Exit.OK, err
+    timeless = [[{k: v for k, v in r.items() if not k.startswith("time")} for r in recs]
+                for recs in (again, first)]
+    assert timeless[0] == timeless[1]
+    again_doc = json.loads(edited.read_text())                # planned and written again
+    assert again_doc["feasible"] is True and again_doc["gap"] == first[0]["gap"]
+    assert kept.read_bytes() == untouched                     # the other one was kept
+
+
+def test_resume_plans_a_deeply_nested_file_again(tmp_path, capsys):
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST, "--out",
+             tmp_path / "o.json")
+    assert run(capsys, *query, "--quiet")[0] == Exit.OK
+    (tmp_path / "o.json").write_text("[" * 100_000)
+    code, again, err = run(capsys, *query, "--resume")
+    assert code == Exit.OK and len(again) == 1 and "found done" not in err
+
+
 def test_resume_with_other_settings_plans_everything_again(tmp_path, capsys):
     scen = suite(tmp_path, [(0, 15), (240, 255)])
     run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o", "--quiet")

@@ -201,7 +201,9 @@ def finished_export(task: Task) -> dict[str, Any] | None:
         return None
     try:
         doc = json.loads(read_text(path))
-    except (MapError, ValueError):
+    except (MapError, ValueError, RecursionError):   # (a file of 100,000 nested lists)
+        return None
+    if not _readable(doc):
         return None
     try:
         grid, problem = task.problem.grid, task.problem
@@ -218,9 +220,48 @@ def finished_export(task: Task) -> dict[str, Any] | None:
                 and _same_point(doc["start"], problem.start_xy, grid.origin)
                 and _same_point(doc["goal"], problem.goal_xy, grid.origin)
                 and isinstance(doc["length"], float) and "timings" in doc["planner"])
-    except (KeyError, TypeError):
+    except (KeyError, TypeError, ValueError, OverflowError):  # an x of 10**400
         return None
     return doc if same else None
+
+
+def _readable(doc: Any) -> bool:
+    """Whether an export holds what its report reads, of the types it has when bgtui writes
+    it, and figures that agree: a hand-edited one without a gap, with a length of "x" or of
+    NaN, ended the batch with an internal error, and one saying ``"feasible": "no"`` with a
+    length below its lower bound was reported as a feasible best. Such an export is planned
+    again."""
+    def number(v: Any, none_ok: bool = False) -> bool:
+        if v is None:
+            return none_ok
+        return isinstance(v, float) and math.isfinite(v)
+
+    def integer(v: Any) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    try:
+        planner = doc["planner"]
+        timings = planner["timings"]
+        ok = (all(isinstance(doc[k], bool) for k in ("feasible", "collision_free",
+                                                      "curvature_ok"))
+              and number(doc["length"]) and number(doc["lower_bound"], True)
+              and number(doc["gap"], True) and number(doc["max_curvature"], True)
+              and isinstance(doc["certificate"], str)
+              and integer(doc["start"]["cell"]) and integer(doc["goal"]["cell"])
+              and isinstance(planner["algorithm"], str) and integer(planner["seed"])
+              and integer(planner["generation_found"]) and isinstance(timings, dict)
+              and number(timings.get("total", 0.0)))
+        if not ok:
+            return False
+        length, bound, gap = doc["length"], doc["lower_bound"], doc["gap"]
+        if bound is not None and bound > 0 and gap is not None:
+            if not math.isclose(gap, length / bound - 1.0, rel_tol=1e-9, abs_tol=1e-12):
+                return False
+            if doc["feasible"] and length < bound * (1.0 - 1e-9):   # shorter than possible
+                return False
+        return True
+    except (KeyError, TypeError, AttributeError):
+        return False
 
 
 def _same_settings(saved: Any, config: Any) -> bool:
