@@ -15,6 +15,7 @@ import argparse
 import math
 import os
 import shlex
+import signal
 import sys
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING, Any, Sequence
@@ -244,8 +245,12 @@ class _Diagnostics:
         return getattr(self._stream, name)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run bgtui with ``argv`` (default: the process's arguments); returns the exit code."""
+def main(argv: Sequence[str] | None = None, exit_fast: bool = False) -> int:
+    """Run bgtui with ``argv`` (default: the process's arguments); returns the exit code.
+
+    With ``exit_fast`` (the ``bgtui`` command) an interrupted run ends the process as soon as
+    its line is printed (every clean-up has run by then): Python freeing what the run built
+    took 2.4 s after Ctrl+C on a 2000 x 2000 map and 14 s on a 7000 x 7000 one."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if sys.stderr is None:  # started with stderr closed: messages must not land on stdout
         sys.stderr = open(os.devnull, "w")
@@ -267,19 +272,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not args.batch:
             return _open_app(args)
         one_blas_thread()
-        from bgtui import batch
-
         with like_ctrl_c(note_sigint=True):
+            from bgtui import batch       # (a Ctrl+C while it loads is an interrupt too)
+
             return batch.run(args)
     except CliError as exc:
         print(f"bgtui: error: {exc}", file=sys.stderr)
         return int(exc.code)
     except KeyboardInterrupt:
         print("bgtui: interrupted", file=sys.stderr)
-        return int(Exit.INTERRUPTED)
+        return _interrupted(int(Exit.INTERRUPTED), exit_fast)
     except Terminated as exc:
         print(f"bgtui: interrupted by {exc.name}", file=sys.stderr)
-        return 128 + exc.signum
+        return _interrupted(128 + exc.signum, exit_fast)
     except BrokenPipeError:  # stdout's reader went away: stop quietly, as Unix tools do
         from bgtui.batch import silence_stdout
 
@@ -290,12 +295,50 @@ def main(argv: Sequence[str] | None = None) -> int:
               "--control-points", file=sys.stderr)
         return int(Exit.USAGE)
     except Exception as exc:  # a bug: still one line, and the traceback on request
+        signum = _signal_behind(exc)
+        if signum is not None:
+            # a Ctrl+C while a module loads surfaces as what the import makes of it (a
+            # RuntimeError from a class being built, numpy's ImportError): it was an interrupt
+            print("bgtui: interrupted" if signum == signal.SIGINT else
+                  f"bgtui: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+            return _interrupted(128 + signum, exit_fast)
         if os.environ.get("BGTUI_DEBUG"):
             raise
         reason = " ".join(str(exc).split())
         print(f"bgtui: internal error: {type(exc).__name__}: {reason} (please report it; "
               f"BGTUI_DEBUG=1 shows the traceback)", file=sys.stderr)
         return int(Exit.FAILURE)
+
+
+def _interrupted(code: int, exit_fast: bool) -> int:
+    """``code``, or with ``exit_fast`` the end of the process with it, now."""
+    if exit_fast:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                if stream is not None:
+                    stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+    return code
+
+
+def _signal_behind(exc: BaseException) -> int | None:
+    """The signal an exception came of: a KeyboardInterrupt or Terminated among its causes
+    and contexts, or one the batch's handler noted (see bgtui.signals.received)."""
+    from bgtui.signals import Terminated, received
+
+    seen: set[int] = set()
+    cur: BaseException | None = exc
+    while cur is not None and id(cur) not in seen:
+        seen.add(id(cur))
+        if isinstance(cur, KeyboardInterrupt):
+            return int(signal.SIGINT)
+        if isinstance(cur, Terminated):
+            return cur.signum
+        cur = cur.__cause__ or cur.__context__
+    late = received()
+    return None if late is None else int(late)
 
 
 def _open_app(args: argparse.Namespace) -> int:

@@ -18,7 +18,7 @@ def main() -> int:
     try:
         from bgtui.cli import main as run
 
-        return run()
+        return run(exit_fast=True)
     except KeyboardInterrupt:
         print("bgtui: interrupted", file=sys.stderr)
         return INTERRUPTED

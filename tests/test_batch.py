@@ -493,6 +493,55 @@ def test_an_internal_error_is_one_line_with_the_traceback_on_request(tmp_path, c
         main(["--batch", PAPER, *QUERY, "--out", str(tmp_path / "p.json")])
 
 
+def test_the_command_ends_an_interrupted_run_at_once(tmp_path, capsys, monkeypatch):
+    """The bgtui command (exit_fast) ends the process as soon as the interrupt's line is out:
+    Python freeing what a run built (a big map's search) took 2.4-14 s after Ctrl+C. In-process
+    callers (these tests) get the code back instead."""
+    from bgtui import batch, cli, launch
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    ended = []
+
+    def os_exit(code):
+        ended.append(code)
+        raise SystemExit(code)          # (the test process must go on)
+
+    monkeypatch.setattr(batch, "run", interrupted)
+    monkeypatch.setattr(cli.os, "_exit", os_exit)
+    monkeypatch.setattr(sys, "argv", ["bgtui", "--batch", str(PAPER), *QUERY, "--out",
+                                      str(tmp_path / "p.json")])
+    with pytest.raises(SystemExit):
+        launch.main()
+    assert ended == [Exit.INTERRUPTED] and one_line(capsys.readouterr().err) == \
+        "bgtui: interrupted"
+    assert main(["--batch", str(PAPER), *QUERY, "--out", str(tmp_path / "p.json")]) == \
+        Exit.INTERRUPTED and ended == [Exit.INTERRUPTED]
+
+
+@pytest.mark.parametrize("made_of", ["cause", "context"])
+def test_a_ctrl_c_that_a_loading_module_turned_into_an_error_is_an_interrupt(
+        tmp_path, capsys, monkeypatch, made_of):
+    """Ctrl+C while bgtui loads surfaced as what the import made of it -- a RuntimeError
+    from a class being built ('Error calling __set_name__'), numpy's ImportError -- and the
+    batch said 'internal error' and exited 1 (a review: 2 in 200 early signals). It is an
+    interrupt: one line, exit 130."""
+    from bgtui import batch
+
+    def loading(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            if made_of == "cause":
+                raise ImportError("Importing the numpy C-extensions failed") from exc
+            raise RuntimeError("Error calling __set_name__ on 'Field' instance")
+
+    monkeypatch.setattr(batch, "run", loading)
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--out", tmp_path / "p.json")
+    assert code == Exit.INTERRUPTED == 130 and one_line(err) == "bgtui: interrupted"
+
+
 def test_the_ros_image_is_an_input_too(tmp_path, capsys):
     from bgtui.io.maps import load_document
     from bgtui.io.ros import write_ros
