@@ -572,6 +572,23 @@ class TestRunFailures:
             await pilot.press("r")
             await settle(pilot, lambda: app.main.running or app.main.result is not None)
 
+    async def test_a_failed_run_says_the_map_shows_the_last_finished_one(self, paper):
+        """A run, then one a robot cannot make (clearance 1000): the map still draws the
+        first run's curve, and the Result panel said only why the second failed, as if the
+        curve were its."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: app.main.result is not None and not app.main.running)
+            configure(pilot, {"clearance": 1000})
+            await pilot.press("r")
+            await settle(pilot, lambda: not app.main.running
+                         and "does not fit" in app.main.result_panel.plain)
+            assert "The map and plots show the last finished run's path." in \
+                app.main.result_panel.plain
+
     async def test_a_worker_that_dies_is_a_message(self, paper, monkeypatch):
         """Even an error outside the engine loop (here the worker body itself) is shown."""
 

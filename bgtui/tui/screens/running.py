@@ -365,7 +365,11 @@ class RunActions:
             return
         self._show_finished()
         self.status.set_run("planning failed: see the Result panel")
-        self.result_panel.show_hint(message.error)
+        # the map and plots still show the last finished run: say so, or its curve passes for
+        # this query's (a review)
+        earlier = ("\n\nThe map and plots show the last finished run's path."
+                   if self._finished is not None else "")
+        self.result_panel.show_hint(message.error + earlier)
         self.show_pane("result")
         self.notify(message.error, severity="error", title="cannot plan")
 
