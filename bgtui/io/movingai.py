@@ -164,6 +164,8 @@ def read_scen(text: str) -> list[ScenQuery]:
             raise MapError(f"line {number}: optimal length must be finite, got {fields[8]!r}")
         if "\0" in fields[1]:             # no file has it in its name
             raise MapError(f"line {number}: the map name has a NUL character")
+        if not fields[1]:                 # (it was read as the scenario's own folder)
+            raise MapError(f"line {number}: the map name (the second field) is empty")
         queries.append(ScenQuery(bucket, fields[1], width, height, ends[0], ends[1], optimal))
     if not seen_version:
         raise MapError("line 1: expected 'version N'")

@@ -192,6 +192,8 @@ def test_scen_hand_checked_y_flip(tmp_path):
     ("version 1\n0\tm\t0\t3\t0\t0\t0\t2\t1\n", "line 2: map size 0x3 must be at least 1x1"),
     # (an internal error when the suite looked the map up)
     ("version 1\n0\te\x00.map\t4\t3\t0\t0\t3\t2\t1\n", "line 2: the map name has a NUL"),
+    # (read as the scenario's own folder: 'cannot read: it is a directory', no line)
+    ("version 1\n0\t\t4\t3\t0\t0\t3\t2\t1\n", "line 2: the map name (the second field) is"),
 ])
 def test_scen_errors(text, message):
     with pytest.raises(MapError) as err:
