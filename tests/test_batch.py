@@ -663,3 +663,13 @@ def test_a_summary_gives_the_gap_of_its_feasible_plans_only():
     assert mixed["feasible_rate"] == 0.4 and mixed["length_median"] == 95.0
     assert mixed["feasible_length_median"] == 103.0
     assert run_statistics([run(68.0, False), run(70.0, False)])["gap_median"] is None
+
+
+@pytest.mark.parametrize("columns", ["0", "1"])
+def test_a_console_of_no_width_still_gets_its_lines(tmp_path, capsys, monkeypatch, columns):
+    """COLUMNS=0 printed no summary line at all, and COLUMNS=1 an empty suite table (a
+    review): a console narrower than a line is taken as 80 columns."""
+    monkeypatch.setenv("COLUMNS", columns)
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--algorithm", "paper",
+                       "--out", tmp_path / "p.json")
+    assert code == Exit.OK and "-> 15 [paper, seed 0]: feasible" in err

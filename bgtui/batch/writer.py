@@ -35,6 +35,8 @@ class Writer:
             from rich.console import Console
 
             self.console = Console(stderr=True, highlight=False)
+            if self.console.width < 20:    # COLUMNS=0 printed nothing at all, 1 an empty table
+                self.console = Console(stderr=True, highlight=False, width=80)
         self.lines = None if suite else PlanLines(self.console)
         self.table = SuiteTable() if suite else None
         self.progress = None
