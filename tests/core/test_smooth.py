@@ -231,6 +231,21 @@ def test_the_reporting_weight_is_the_last_generations_capped(penalty, generation
     assert reporting_weight(penalty, 2.0, generations) == pytest.approx(want)
 
 
+def test_a_big_population_is_bred_and_set_up_a_step_at_a_time(monkeypatch):
+    """Polished in lockstep, a population was bred -- and set up for its polish -- in one
+    step each: 1 s at 20,000 (a review), which escape waited for. A step takes at most
+    BREED_STEP individuals."""
+    from bgtui.core.algorithms import smooth
+
+    monkeypatch.setattr(smooth, "BREED_STEP", 16)
+    planner = Planner(Problem(PAPER, PAPER.cell(0), PAPER.cell(255)),
+                      PlanConfig.for_algorithm("bgtui", population=40, generations=1,
+                                               stall_generations=0))
+    details = [(p.phase, p.detail) for p in planner.run()]
+    assert details.count(("seed", "the initial population")) == 2          # at 16 and 32
+    assert details.count(("GA", "generation 1: breeding the children")) == 2
+
+
 def test_the_first_polish_of_the_population_yields_after_every_individual():
     """A polish yields only once its own 0.05 s tick has passed, so quick ones yield nothing:
     the population's first polish says so after each individual, or 200 of them on a 256 x

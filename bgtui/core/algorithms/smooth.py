@@ -102,6 +102,10 @@ KMAX_IN_EFFECT = 1e9
 #: curve's children, few enough that a step stays short
 BATCH_SAMPLES = 16384
 
+#: individuals bred, set up for a polish or unpacked after it a step, at most (a population
+#: of 20,000 was bred in one 1 s step, which escape waited for)
+BREED_STEP = 256
+
 #: control points either side of a bend (or a violation) that the optimiser may move
 SPAN = 4
 #: below this share of free points a polish evaluates only the pieces they bend
@@ -295,19 +299,27 @@ class SmoothGA:
         about 1,000 samples each)."""
         # curvature excess is measured relative to the limit, so its weight is scaled
         kweight = _curvature_weight(weight, obj.kmax)
-        layouts = [layout.rebase(q) for q in qs]
         group = max(1, BATCH_SAMPLES // max(1, len(obj.threshold)))
+        layouts, starts = [], []
+        for i, q in enumerate(qs):           # (20,000 individuals took 0.2 s to set up)
+            if i % BREED_STEP == BREED_STEP - 1:
+                yield Phase(phase, detail)
+            layouts.append(layout.rebase(q))
+            starts.append(layouts[-1].pack(q))
 
         def fun(runs: list[int], xs: list[np.ndarray]) -> list[tuple[float, np.ndarray]]:
             full = np.stack([layouts[r].unpack(x) for r, x in zip(runs, xs)])
             f, g = obj.value_grad_many(full, weight, kweight)
             return [(f[j], layouts[r].grad(full[j], g[j])) for j, r in enumerate(runs)]
 
-        found = yield from relay(
-            lbfgs_many_steps(fun, [lay.pack(q) for lay, q in zip(layouts, qs)], iters,
-                             group=group),
-            Phase(phase, detail))
-        return [lay.unpack(x) for lay, (x, _) in zip(layouts, found)]
+        found = yield from relay(lbfgs_many_steps(fun, starts, iters, group=group),
+                                 Phase(phase, detail))
+        out = []
+        for i, (lay, (x, _)) in enumerate(zip(layouts, found)):
+            if i % BREED_STEP == BREED_STEP - 1:
+                yield Phase(phase, detail)
+            out.append(lay.unpack(x))
+        return out
 
     def _polish_family_wise(self, pop: list[tuple[int, np.ndarray]], weight: float,
                             iters: int, phase: str, detail: str
@@ -347,6 +359,8 @@ class SmoothGA:
         sigma = 0.15
         pop: list[tuple[int, np.ndarray]] = []          # (family, control points)
         while len(pop) < cfg.population:
+            if len(pop) % BREED_STEP == BREED_STEP - 1:    # a big population: a step a batch
+                yield Phase("seed", "the initial population")
             f = len(pop) % len(fams)
             base = fams[f].layout.base
             if len(pop) < len(fams):
@@ -371,6 +385,8 @@ class SmoothGA:
                 weight = min(weight * self.penalty_growth, MAX_WEIGHT)
                 children, child_scores = [], []
                 for _ in range(cfg.population):
+                    if len(children) % BREED_STEP == BREED_STEP - 1:
+                        yield Phase("GA", f"generation {gen}: breeding the children")
                     a, b = _tournament(scores, rng, report), _tournament(scores, rng, report)
                     f, child = pop[a][0], pop[a][1].copy()
                     if rng.random() < cfg.crossover and pop[b][0] == f:
