@@ -180,7 +180,11 @@ def test_a_scenario_naming_a_missing_map_is_an_input_error(tmp_path, capsys):
     scen.write_text("version 1\n" + scen_line(0, 15, "nowhere.map"))
     code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o")
     assert code == Exit.INPUT and recs == []
-    assert err == f"bgtui: error: {tmp_path / 'nowhere.map'}: cannot read: no such file\n"
+    assert err == (f"bgtui: error: {scen}: query 1: {tmp_path / 'nowhere.map'}: cannot read: "
+                   f"no such file\n")
+    scen.write_text("version 1\n" + scen_line(0, 15, ".."))      # it read the folder
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o")
+    assert code == Exit.INPUT and err.startswith(f"bgtui: error: {scen}: query 1: ")
 
 
 def test_two_maps_with_one_name_are_refused_before_planning(tmp_path, capsys):
@@ -253,6 +257,17 @@ def test_resume_removes_only_the_leftovers_of_files_it_writes(tmp_path, capsys):
     code, _, _ = run(capsys, "--batch", "--scen", scen, *FAST, "--out", out, "--resume")
     assert code == Exit.OK
     assert sorted(n for n in os.listdir(out) if n.endswith(".tmp")) == sorted(mine)
+    (tmp_path / "one").mkdir()
+    one = suite(tmp_path / "one", [(0, 15)])                 # one query, to files
+    (tmp_path / "lo").mkdir()
+    files = (tmp_path / "lo" / "res.json", tmp_path / "lo" / "pic.svg")
+    q1 = ("--batch", "--scen", one, *FAST, "--out", files[0], "--svg", files[1])
+    assert run(capsys, *q1, "--quiet")[0] == Exit.OK
+    cut = [f.with_name(f".{f.name}.0a0b0c0d.tmp") for f in files]
+    for f in cut:
+        f.write_text("cut short")
+    assert run(capsys, *q1, "--resume")[0] == Exit.OK
+    assert not any(f.exists() for f in cut)
     single = tmp_path / "single"
     query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST, "--runs", "2",
              "--out", single)
@@ -290,6 +305,9 @@ def _edits():
             "generation null": put(None, "planner", "generation_found"),
             "x of 10**400": put(10**400, "start", "x"),
             "feasible 'no'": put("no", "feasible"),
+            "no bound, a gap": put(None, "lower_bound"),
+            "feasible through a wall": put(False, "collision_free"),
+            "a negative time": put(-1.0, "planner", "timings", "total"),
             "shorter than the bound": lambda doc: doc.update(length=5.0, gap=5.0 / doc[
                 "lower_bound"] - 1.0)}
 
@@ -313,6 +331,20 @@ def test_resume_plans_a_hand_edited_export_again(tmp_path, capsys, edit):
     again_doc = json.loads(edited.read_text())                # planned and written again
     assert again_doc["feasible"] is True and again_doc["gap"] == first[0]["gap"]
     assert kept.read_bytes() == untouched                     # the other one was kept
+
+
+def test_a_gap_written_as_0_below_1e_9_is_read_as_bgtui_wrote_it():
+    """PlanResult.gap writes 0 for a gap under 1e-9: an export of a length 3e-12 over its
+    bound is genuine, not to be planned again on every --resume."""
+    from bgtui.batch.suite import _readable
+
+    doc = {"feasible": True, "collision_free": True, "curvature_ok": True, "length": 10.0,
+           "lower_bound": 10.0 / (1 + 3e-12), "gap": 0.0, "max_curvature": 0.0,
+           "certificate": "clear", "start": {"cell": 0}, "goal": {"cell": 5},
+           "planner": {"algorithm": "bgtui", "seed": 0, "generation_found": 2,
+                       "timings": {"total": 0.1}}}
+    assert _readable(doc)
+    assert not _readable({**doc, "gap": 1e-6})
 
 
 def test_resume_plans_a_deeply_nested_file_again(tmp_path, capsys):

@@ -283,7 +283,7 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     from bgtui.batch.writer import Writer
     from bgtui.signals import raise_if_received
 
-    leftovers = _Leftovers(batch) if args.resume else None
+    leftovers = _Leftovers(batch, args) if args.resume else None
     writer = Writer(args, batch, is_suite)
     runner = None
     pending: deque = deque()
@@ -370,8 +370,10 @@ class _Leftovers:
     file comes, and only then: a file that merely looks like one (``.notes.json.bak.tmp``)
     is the user's, and was removed by the old pattern."""
 
-    def __init__(self, batch: _Batch) -> None:
-        folders = batch.folders                    # a single query's: its files' own folders
+    def __init__(self, batch: _Batch, args: argparse.Namespace) -> None:
+        # the output folders (a single query's: its files' own), and the folders of a suite's
+        # --out and --svg files (a one-query scenario writes to files too)
+        folders = set(batch.folders) | {Path(a).parent for a in (args.out, args.svg) if a}
         self.found: dict[tuple[str, str], list[str]] = {}
         for folder in folders:
             try:

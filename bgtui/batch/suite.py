@@ -147,8 +147,11 @@ def load_suite(map_arg: str | None, scen_args: list[str], runs: int) -> Suite:
                 raise CliError(Exit.INPUT, f"{path}: no queries in the scenario file")
             keys = []
             for number, q in enumerate(queries, 1):
-                key = fixed if fixed is not None else map_key(
-                    str(Path(path).parent / q.map))
+                try:
+                    key = fixed if fixed is not None else map_key(
+                        str(Path(path).parent / q.map))
+                except CliError as exc:   # which query named it (a '..' read the folder)
+                    raise CliError(exc.code, f"{path}: query {number}: {exc}") from None
                 grid = maps[key].doc.grid
                 if (q.width, q.height) != (grid.width, grid.height):
                     raise CliError(Exit.INPUT, f"{path}: query {number} is for a "
@@ -250,12 +253,20 @@ def _readable(doc: Any) -> bool:
               and integer(doc["start"]["cell"]) and integer(doc["goal"]["cell"])
               and isinstance(planner["algorithm"], str) and integer(planner["seed"])
               and integer(planner["generation_found"]) and isinstance(timings, dict)
-              and number(timings.get("total", 0.0)))
+              and number(timings.get("total", 0.0))
+              and number(doc.get("curvature_limit"), True))
         if not ok:
             return False
         length, bound, gap = doc["length"], doc["lower_bound"], doc["gap"]
-        if bound is not None and bound > 0 and gap is not None:
-            if not math.isclose(gap, length / bound - 1.0, rel_tol=1e-9, abs_tol=1e-12):
+        if (length < 0 or timings.get("total", 0.0) < 0 or planner["generation_found"] < 0
+                or (doc["max_curvature"] or 0.0) < 0 or (bound is not None and bound <= 0)):
+            return False
+        if doc["feasible"] and not (doc["collision_free"] and doc["curvature_ok"]):
+            return False
+        if gap is not None:
+            # (a gap is written as 0 below 1e-9)
+            if bound is None or not math.isclose(gap, length / bound - 1.0, rel_tol=1e-9,
+                                                 abs_tol=1e-9):
                 return False
             if doc["feasible"] and length < bound * (1.0 - 1e-9):   # shorter than possible
                 return False
