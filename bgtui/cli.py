@@ -256,19 +256,22 @@ def main(argv: Sequence[str] | None = None, exit_fast: bool = False) -> int:
         sys.stderr = open(os.devnull, "w")
     elif not isinstance(sys.stderr, _Diagnostics):
         sys.stderr = _Diagnostics(sys.stderr)
-    from bgtui.signals import Terminated, like_ctrl_c
+    from bgtui.signals import Terminated, early_interrupt, like_ctrl_c
 
     try:
         if argv[:1] == ["reproduce"]:
             one_blas_thread()
+            early_interrupt()
             from bgtui.reproduce import main as reproduce_main
 
             with like_ctrl_c():
                 return int(reproduce_main(argv[1:]))
         if argv[:1] == ["serve"]:
+            early_interrupt()
             with like_ctrl_c():
                 return _serve(argv[1:])
         args = build_parser().parse_args(argv)
+        early_interrupt()         # (the parser loads numpy)
         if not args.batch:
             return _open_app(args)
         one_blas_thread()

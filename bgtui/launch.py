@@ -16,6 +16,9 @@ INTERRUPTED = 130
 def main() -> int:
     """Load and run :func:`bgtui.cli.main`; returns its exit code."""
     try:
+        from bgtui.signals import note_early_sigint
+
+        note_early_sigint()
         from bgtui.cli import main as run
 
         return run(exit_fast=True)

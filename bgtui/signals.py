@@ -21,10 +21,40 @@ import sys
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Terminated", "blocked", "held", "like_ctrl_c", "raise_if_received", "received"]
+__all__ = ["Terminated", "blocked", "early_interrupt", "held", "like_ctrl_c",
+           "note_early_sigint", "raise_if_received", "received"]
 
 #: the first signal :func:`like_ctrl_c`'s handlers turned into an exception (see received)
 _received: int | None = None
+
+
+#: SIGINTs the bgtui command's first handler saw (see note_early_sigint)
+_early: list[int] = []
+
+
+def _note_early(signum: int, frame: object) -> None:
+    _early.append(signum)
+    raise KeyboardInterrupt
+
+
+def note_early_sigint() -> None:
+    """SIGINT's handler while bgtui loads (the bgtui command sets it first thing): a
+    KeyboardInterrupt as Python's own, and a note of it. An import can swallow the interrupt
+    (numpy turns it into an ImportError, which a module importing something optional
+    catches): the run went on to its end and exited 0 as if no Ctrl+C had come (1 of 12 in a
+    benchmark). :func:`early_interrupt` hands SIGINT back and raises what was swallowed."""
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _note_early)
+
+
+def early_interrupt() -> None:
+    """Give SIGINT back to Python's own handler if :func:`note_early_sigint`'s is still in
+    place, and raise the KeyboardInterrupt of a Ctrl+C that came meanwhile."""
+    if signal.getsignal(signal.SIGINT) is _note_early:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if _early:
+        _early.clear()
+        raise KeyboardInterrupt
 
 
 def received() -> int | None:

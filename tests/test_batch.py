@@ -520,6 +520,34 @@ def test_the_command_ends_an_interrupted_run_at_once(tmp_path, capsys, monkeypat
         Exit.INTERRUPTED and ended == [Exit.INTERRUPTED]
 
 
+def test_a_ctrl_c_an_import_swallowed_is_raised_once_bgtui_takes_over(tmp_path, capsys,
+                                                                       monkeypatch):
+    """A Ctrl+C while bgtui loads can be swallowed by the import it interrupts (numpy makes
+    an ImportError of it, which an optional import catches): the run then went to its end
+    and exited 0 (1 of 12 signals in cancel_latency.py). The bgtui command's first handler
+    notes it, and the CLI raises it once it takes Ctrl+C over."""
+    from bgtui import signals
+
+    before = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        signals.note_early_sigint()
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+        except KeyboardInterrupt:
+            pass                                  # what the import made of it
+        assert signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+        code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--out", tmp_path / "p.json")
+        assert code == Exit.INTERRUPTED and one_line(err) == "bgtui: interrupted"
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        assert not (tmp_path / "p.json").exists()
+        code, _, _ = run(capsys, "--batch", PAPER, *QUERY, "--out", tmp_path / "p.json")
+        assert code == Exit.OK                    # it was raised once
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 @pytest.mark.parametrize("made_of", ["cause", "context"])
 def test_a_ctrl_c_that_a_loading_module_turned_into_an_error_is_an_interrupt(
         tmp_path, capsys, monkeypatch, made_of):
