@@ -114,11 +114,14 @@ def run_batch(map_path: Path, start, goal, extra: list[str],
     """One ``bgtui --batch`` process: wall seconds, peak RSS (MB) and the export."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "p.json"
-        cmd = [sys.executable, "-m", "bgtui", "--batch", str(map_path), "--start",
-               f"{start[0]},{start[1]}", "--goal", f"{goal[0]},{goal[1]}", "--out", str(out),
-               "--quiet", *extra]
+        cmd = [sys.executable, "-m", "bgtui", "--batch", str(Path(map_path).resolve()),
+               "--start", f"{start[0]},{start[1]}", "--goal", f"{goal[0]},{goal[1]}", "--out",
+               str(out), "--quiet", *extra]
         t0 = time.perf_counter()
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+        # run in the temporary folder: `python -m` puts the current folder before PYTHONPATH,
+        # so from the repository an A/B with PYTHONPATH=OLD ran the repository's bgtui twice
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                                cwd=tmp)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
         stdout, stderr = proc.stdout.read().decode(), proc.stderr.read().decode()

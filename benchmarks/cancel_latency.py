@@ -59,14 +59,18 @@ def batch_signals(map_path: Path, start: str, goal: str, count: int, seed: int,
     rng = np.random.default_rng(seed)
     out = []
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "bgtui", "--batch", str(map_path), "--start", start,
-               "--goal", goal, "--out", str(Path(tmp) / "p.json"), "--quiet", *extra]
+        cmd = [sys.executable, "-m", "bgtui", "--batch", str(Path(map_path).resolve()),
+               "--start", start, "--goal", goal, "--out", str(Path(tmp) / "p.json"), "--quiet",
+               *extra]
         t0 = time.perf_counter()
-        subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+        # (in the temporary folder: `python -m` puts the current folder before PYTHONPATH)
+        subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False,
+                       cwd=tmp)
         whole = time.perf_counter() - t0
         for _ in range(count):
             moment = float(rng.uniform(0.05, 0.95 * whole))
-            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                    cwd=tmp)
             time.sleep(moment)
             sent = time.perf_counter()
             proc.send_signal(signal.SIGINT)
