@@ -264,7 +264,7 @@ def main(argv: Sequence[str] | None = None, exit_fast: bool = False) -> int:
             early_interrupt()
             from bgtui.reproduce import main as reproduce_main
 
-            with like_ctrl_c():
+            with like_ctrl_c(note_sigint=True):
                 return int(reproduce_main(argv[1:]))
         if argv[:1] == ["serve"]:
             early_interrupt()

@@ -24,6 +24,7 @@ from typing import Any, Sequence
 from bgtui.core.model.config import PlanConfig
 from bgtui.core.engine import Planner
 from bgtui.exits import CliError, Exit, OneLineParser
+from bgtui.signals import raise_if_received
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
@@ -52,7 +53,8 @@ def measure(seeds: int, kmax: float, progress=None) -> list[dict[str, Any]]:
             results = []
             for seed in range(seeds):
                 cfg = PlanConfig.for_algorithm(algo, seed=seed, **extra)
-                results.append(Planner(prob, cfg).run_to_end())
+                # (a Ctrl+C an import's machinery swallowed stops it at its next step)
+                results.append(Planner(prob, cfg).run_to_end(raise_if_received))
                 if progress:
                     progress(f"{s} -> {g} {key} seed {seed}")
             row["lower_bound"] = results[0].lower_bound

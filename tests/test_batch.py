@@ -701,3 +701,30 @@ def test_a_console_of_no_width_still_gets_its_lines(tmp_path, capsys, monkeypatc
     code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--algorithm", "paper",
                        "--out", tmp_path / "p.json")
     assert code == Exit.OK and "-> 15 [paper, seed 0]: feasible" in err
+
+
+def test_a_noted_ctrl_c_stops_the_plan_at_its_next_step(monkeypatch):
+    """A Ctrl+C whose exception Python's import machinery swallowed (a module lock's
+    callback, where exceptions are ignored) is noted, and was raised only after the first
+    run was written: a big map's whole plan (a review). The plan stops at its next step."""
+    from bgtui import signals
+    from bgtui.batch import work
+    from bgtui.core.engine import Planner
+    from bgtui.core.model.config import PlanConfig
+    from bgtui.io.maps import load_map
+
+    steps = []
+    real = Planner.run
+
+    def counted(self):
+        for p in real(self):
+            steps.append(p)
+            yield p
+
+    monkeypatch.setattr(Planner, "run", counted)
+    monkeypatch.setattr(signals, "_received", signal.SIGINT)
+    job = work.Job(0, ((0, 0), (15, 0), None, None, None, None),
+                   PlanConfig.for_algorithm("bgtui", seed=0), False)
+    with pytest.raises(KeyboardInterrupt):
+        work.plan(load_map(str(PAPER)), job)
+    assert len(steps) == 1

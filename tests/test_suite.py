@@ -145,9 +145,9 @@ def test_the_first_plan_starts_before_the_other_queries_are_validated(tmp_path, 
         events.append("validate")
         return validate(self)
 
-    def counted_plan(self):
+    def counted_plan(self, *args):
         events.append("plan")
-        return plan(self)
+        return plan(self, *args)
 
     monkeypatch.setattr(problem.Problem, "validate", counted_validate)
     monkeypatch.setattr(engine.Planner, "run_to_end", counted_plan)
@@ -230,7 +230,7 @@ def test_resume_plans_only_what_is_missing_and_reports_it_all(tmp_path, capsys, 
     planned = []
     real = engine.Planner.run_to_end
     monkeypatch.setattr(engine.Planner, "run_to_end",
-                        lambda self: planned.append(self.problem.start) or real(self))
+                        lambda self, *a: planned.append(self.problem.start) or real(self, *a))
     code, again, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o",
                            "--resume")
     assert code == Exit.OK
@@ -405,7 +405,7 @@ def test_resume_replans_when_the_walls_or_the_headings_differ(tmp_path, capsys, 
     planned = []
     real = engine.Planner.run_to_end
     monkeypatch.setattr(engine.Planner, "run_to_end",
-                        lambda self: planned.append(1) or real(self))
+                        lambda self, *a: planned.append(1) or real(self, *a))
     empty = tmp_path / "e.map"
     empty.write_bytes(Path(path_of("empty16.map")).read_bytes())
     query = ["--batch", empty, "--start", "0,8", "--goal", "15,8", "--generations", "2",

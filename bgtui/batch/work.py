@@ -40,7 +40,7 @@ from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.exits import CliError, Exit
 from bgtui.io import export
-from bgtui.signals import blocked
+from bgtui.signals import blocked, raise_if_received
 
 try:
     import fcntl
@@ -79,7 +79,8 @@ def plan(grid: Grid, job: Job) -> Outcome:
     """Plan ``job`` on ``grid``; an impossible query (PlanError) is the outcome, not an error."""
     problem = Problem(grid, *job.ends)
     try:
-        result = Planner(problem, job.config).run_to_end()
+        # a Ctrl+C whose exception Python's import machinery swallowed stops it at its next step
+        result = Planner(problem, job.config).run_to_end(raise_if_received)
     except PlanError as exc:
         return Outcome(None, error=" ".join(str(exc).split()))
     pictures: tuple[str, ...] = ()

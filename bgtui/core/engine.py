@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Generator, Iterator
+from collections.abc import Callable, Generator, Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -381,9 +381,12 @@ class Planner:
         return self._ctx
 
     # -- results -----------------------------------------------------------------------------
-    def run_to_end(self) -> "PlanResult":
+    def run_to_end(self, between: Callable[[], None] | None = None) -> "PlanResult":
+        """The plan driven to its end, ``between`` called after every step (the batch raises
+        there a Ctrl+C whose exception was lost)."""
         for _ in self.run():
-            pass
+            if between is not None:
+                between()
         return self.result()
 
     def result(self) -> "PlanResult":
