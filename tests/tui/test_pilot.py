@@ -384,7 +384,7 @@ class TestRun:
             await start_endless_run(pilot, seen)
             await settle(pilot, lambda: main._ticket.has_best)
             await tap(pilot, "escape")
-            assert status_text(app).startswith("cancelling: certifying the best path so far")
+            assert status_text(app).startswith("cancelling, esc drops it: certifying the best")
             await tap(pilot, "escape")
             try:
                 assert not main.running and main.result is None

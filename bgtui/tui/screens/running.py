@@ -227,7 +227,8 @@ class RunActions:
         ticket.cancelling = True
         self._worker.cancel()
         # (before the first path -- a reach check, a lower bound -- there is nothing to keep)
-        self.status.set_run("cancelling: certifying the best path so far (escape drops it)..."
+        # (what matters first: a narrow status line cuts its end)
+        self.status.set_run("cancelling, esc drops it: certifying the best path so far..."
                             if ticket.has_best else "cancelling...")
 
     def _current(self, run_id: int) -> bool:
