@@ -306,13 +306,15 @@ class TestPlots:
         assert x == 3.0 and y == -value and value == (0.3 if peak is None else 0.31)
 
     @staticmethod
-    async def _fig5_text(paper, limit: float) -> str:
-        """Fig. 5 of a sine profile (peak 0.0512) under ``limit``, as the panel renders it."""
+    async def _fig5_text(paper, limit: float | None, samples: int = 50, height: float = 0.05,
+                         peak: float = 0.0512) -> str:
+        """Fig. 5 of a sine profile of ``height`` over ``samples`` points (certified peak
+        ``peak``) under ``limit``, as the panel renders it."""
         app = app_for(paper, PAPER_MAP, size=(120, 34))
         async with app.run_test() as pilot:
             plot = app.main.query_one(CurvaturePlot)
-            s = np.linspace(0, 100, 50)
-            plot.show_profile(s, 0.05 * np.sin(s / 10), limit, 0.0512)
+            s = np.linspace(0, 100, samples)
+            plot.show_profile(s, height * np.sin(s / 10), limit, peak)
             await pilot.pause()
             return plot.render().plain
 
@@ -325,13 +327,7 @@ class TestPlots:
         """The paper GA's curve with no limit: samples within 0.03, a certified peak of 420
         between two of them. The axis ran over the samples only, and the marker the title
         names was off the plot."""
-        app = app_for(paper, PAPER_MAP, size=(120, 34))
-        async with app.run_test() as pilot:
-            plot = app.main.query_one(CurvaturePlot)
-            s = np.linspace(0, 100, 82)
-            plot.show_profile(s, 0.03 * np.sin(s / 10), None, 419.8)
-            await pilot.pause()
-            text = plot.render().plain
+        text = await self._fig5_text(paper, None, samples=82, height=0.03, peak=419.8)
         assert "max |k| 420 1/u" in text
         labels = y_labels(text)                    # the sample of largest |k| is negative
         assert min(labels) <= -400 and "*" in "".join(text.splitlines()[1:])

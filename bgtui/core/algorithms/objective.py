@@ -22,6 +22,7 @@ import numpy as np
 
 from bgtui.core.curves import bezier, spline
 from bgtui.core.geometry.nearby import LocalDistance
+from bgtui.core.steps import finish
 
 #: Gauss-Legendre nodes per piece for the length: the pieces are short and smooth, and the
 #: reported length is computed adaptively on the final curve anyway
@@ -348,12 +349,7 @@ def sample_curvature(p1: np.ndarray, p2: np.ndarray) -> tuple[np.ndarray, np.nda
 def lbfgs(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,
           iters: int, memory: int = 8) -> tuple[np.ndarray, float]:
     """Minimise ``fun`` (value, gradient) from ``x`` by L-BFGS with Armijo backtracking."""
-    gen = lbfgs_steps(fun, x, iters, memory)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return finish(lbfgs_steps(fun, x, iters, memory))
 
 
 def lbfgs_steps(fun: Callable[[np.ndarray], tuple[float, np.ndarray]], x: np.ndarray,

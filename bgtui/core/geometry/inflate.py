@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bgtui.core.steps import finish
+
 #: the most lattice cells a relaxed lattice may have before the growths are coarsened
 CELL_BUDGET = 16_000_000
 
@@ -140,11 +142,7 @@ def conservative(occ: np.ndarray, radius: float) -> Lattice:
 
 
 def _run(gen: Generator[None, None, Lattice]) -> Lattice:
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return finish(gen)
 
 
 def relaxed_steps(occ: np.ndarray, radius: float,

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bgtui.core.steps import finish
+
 
 class Edges:
     """The crossable edges of one side of every rectangle: ``edges[k]`` is rectangle k's list
@@ -140,12 +142,7 @@ def build_mesh(free: np.ndarray, xs: np.ndarray | None = None,
     ``xs`` and ``ys`` default to the integers ``0 .. W`` and ``0 .. H``. Cost O(cells) in numpy
     plus O(rectangles) in Python.
     """
-    gen = build_mesh_steps(free, xs, ys)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return finish(build_mesh_steps(free, xs, ys))
 
 
 def build_mesh_steps(free: np.ndarray, xs: np.ndarray | None = None,

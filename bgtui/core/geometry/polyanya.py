@@ -35,6 +35,7 @@ from collections.abc import Generator
 from dataclasses import dataclass
 
 from bgtui.core.geometry.mesh import RectMesh
+from bgtui.core.steps import finish
 
 _GOAL = -2
 _EPS = 1e-12
@@ -52,12 +53,7 @@ class AnyAnglePath:
 def shortest_path(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
                   ) -> AnyAnglePath | None:
     """Run :func:`search` to the end."""
-    gen = search(mesh, start, goal)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return finish(search(mesh, start, goal))
 
 
 def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float],

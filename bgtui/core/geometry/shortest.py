@@ -31,7 +31,7 @@ from bgtui.core.geometry import inflate, polyanya, tangent
 from bgtui.core.geometry.mesh import build_mesh_steps
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.grid import Grid
-from bgtui.core.steps import relay
+from bgtui.core.steps import finish, relay
 
 #: smaller clearances (cell units) are computed as clearance 0, a bound within O(clearance)
 MIN_CLEARANCE = 1e-7
@@ -178,11 +178,7 @@ def tube(occ: np.ndarray, points: np.ndarray, margin: int
 
 def run(gen: Generator[int, None, ShortestPath | None]) -> ShortestPath | None:
     """Drive one of the generators above to its result."""
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return finish(gen)
 
 
 def shortest_path(grid: Grid, start_xy: Point, goal_xy: Point,

@@ -33,6 +33,7 @@ import numpy as np
 from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.geometry.visibility import Visibility, convex_corners, exact_ends
 from bgtui.core.model.grid import Grid
+from bgtui.core.steps import finish
 
 _EPS = 1e-9          # clearance tolerance in cell units
 _EPS_ANGLE = 1e-9    # tolerance for a tangent point being on a quarter circle / free arc
@@ -265,12 +266,7 @@ def shortest_clearance(occ: np.ndarray, start: tuple[float, float], goal: tuple[
     about the corner ``arcs[i]``. None when start or goal is not admissible or the goal cannot
     be reached.
     """
-    gen = shortest_clearance_steps(occ, start, goal, r)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return finish(shortest_clearance_steps(occ, start, goal, r))
 
 
 def shortest_clearance_steps(occ: np.ndarray, start: tuple[float, float],
