@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 from bgtui import __version__
 from bgtui.exits import CliError, Exit, OneLineParser
+from bgtui.printable import printable
 from bgtui.io.values import WHOLE
 
 if TYPE_CHECKING:
@@ -280,7 +281,7 @@ def main(argv: Sequence[str] | None = None, exit_fast: bool = False) -> int:
 
             return batch.run(args)
     except CliError as exc:
-        print(f"bgtui: error: {exc}", file=sys.stderr)
+        print(f"bgtui: error: {printable(str(exc))}", file=sys.stderr)
         return int(exc.code)
     except KeyboardInterrupt:
         print("bgtui: interrupted", file=sys.stderr)
@@ -307,7 +308,7 @@ def main(argv: Sequence[str] | None = None, exit_fast: bool = False) -> int:
             return _interrupted(128 + signum, exit_fast)
         if os.environ.get("BGTUI_DEBUG"):
             raise
-        reason = " ".join(str(exc).split())
+        reason = printable(" ".join(str(exc).split()))
         print(f"bgtui: internal error: {type(exc).__name__}: {reason} (please report it; "
               f"BGTUI_DEBUG=1 shows the traceback)", file=sys.stderr)
         return int(Exit.FAILURE)

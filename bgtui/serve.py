@@ -46,6 +46,7 @@ from textual_serve.app_service import AppService
 from textual_serve.server import Server, log, to_int
 
 from bgtui.exits import CliError, Exit
+from bgtui.printable import printable
 from bgtui.signals import Terminated
 
 __all__ = ["GRACE", "AppServer"]
@@ -117,8 +118,8 @@ class AppServer(Server):
         host = f"[{self.host}]" if ":" in self.host else self.host
         where = (" (every interface: browse to this machine's address)"
                  if self.host in ("0.0.0.0", "::") else "")
-        print(f"bgtui: serving {self.label} on http://{host}:{self.port}/{where}; Ctrl+C "
-              f"stops it", file=sys.stderr, flush=True)
+        print(f"bgtui: serving {printable(self.label)} on http://{host}:{self.port}/{where}; "
+              f"Ctrl+C stops it", file=sys.stderr, flush=True)
 
     def _cannot_listen(self, exc: BaseException) -> str:
         where = f"cannot listen on {self.host}:{self.port}"

@@ -147,6 +147,24 @@ def test_an_unwritable_output_is_reported(tmp_path, capsys):
     assert not target.exists()
 
 
+def test_a_file_name_is_shown_never_obeyed(tmp_path, capsys):
+    """A name's escape, newline or bidi override is printed as its escape: the error stays one
+    line, and the plan's line names the export without sending the terminal a clear-screen."""
+    missing = tmp_path / "no\x1b[2J\nsuch\u202e.map"
+    got, _, err = run(capsys, "--batch", str(missing), "--start", "0", "--goal", "15",
+                      "--out", str(tmp_path / "o.json"))
+    assert got == Exit.INPUT
+    shown = f"{tmp_path}/no\\x1b[2J\\nsuch\\u202e.map"
+    assert err == f"bgtui: error: {shown}: cannot read: no such file\n"
+    out = tmp_path / "p\x1b]0;title\x07.json"
+    got, stdout, err = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15",
+                           "--algorithm", "paper", *FAST, "--out", str(out))
+    assert got == Exit.OK and out.exists()
+    assert json.loads(stdout)["out"] == str(out)               # JSON escapes it itself
+    assert err.endswith("-> " + str(tmp_path) + "/p\\x1b]0;title\\x07.json\n")
+    assert "\x1b" not in err and "\x07" not in err
+
+
 def test_strict_exits_6_when_a_plan_is_not_certified(tmp_path, capsys):
     # two individuals, one generation: the paper's GA cannot avoid the walls on 0 -> 240
     got, stdout, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "240",

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from bgtui.printable import printable
+
 __all__ = ["Figures", "PlanLines", "SuiteTable", "failure_reason", "run_record",
            "run_statistics"]
 
@@ -108,7 +110,8 @@ class PlanLines:
         from rich.text import Text
 
         assert self.console is not None
-        self.console.print(Text.assemble(*parts), soft_wrap=True)
+        shown = [printable(p) if isinstance(p, str) else (printable(p[0]), p[1]) for p in parts]
+        self.console.print(Text.assemble(*shown), soft_wrap=True)
 
     def run(self, doc: dict[str, Any], target: str) -> None:
         if self.console is None:
@@ -206,7 +209,7 @@ class SuiteTable:
         return self.total.runs
 
     def rows(self) -> list[list[str]]:
-        rows = [[name, *tally.cells()] for name, tally in self.maps.items()]
+        rows = [[printable(name), *tally.cells()] for name, tally in self.maps.items()]
         return rows + [["all", *self.total.cells()]]
 
     def print(self, console, title: str) -> None:

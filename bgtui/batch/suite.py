@@ -28,6 +28,7 @@ from typing import Any
 
 from bgtui.batch.work import Job
 from bgtui.exits import CliError, Exit
+from bgtui.printable import printable
 from bgtui.io.outputs import Namer, Output, PlanFiles, plan_files, safe_stem
 
 __all__ = ["MapEntry", "Suite", "Task", "finished_export", "suite_seed"]
@@ -183,7 +184,7 @@ def load_map(path: str):
     except MapError as exc:
         raise CliError(Exit.INPUT, str(exc))
     for note in doc.warnings:
-        print(f"bgtui: warning: {note}", file=sys.stderr)
+        print(f"bgtui: warning: {printable(note)}", file=sys.stderr)
     return doc
 
 
