@@ -15,10 +15,12 @@ import time
 from typing import Any, Callable, Iterable
 
 from textual.app import App, SystemCommand
+from textual.notifications import SeverityLevel
 from textual.binding import Binding
 from textual.screen import Screen
 
 from bgtui.io.maps import MapDocument
+from bgtui.printable import printable
 from bgtui.tui import userstate
 from bgtui.tui.commands import main_commands
 from bgtui.tui.screens.main import MainScreen
@@ -72,6 +74,14 @@ class BgtuiApp(App[None]):
         note = userstate.save_theme(theme.name)
         if note:
             self.notify(note, severity="warning", title="bgtui settings")
+
+    def notify(self, message: str, *, title: str = "", severity: SeverityLevel = "information",
+               timeout: float | None = None, markup: bool = True) -> None:
+        """Textual's notify, with ``message`` and ``title`` shown as they are, never as markup:
+        they quote file names and what the user typed (``[/]`` in markup raises), and their
+        control characters are escaped (bgtui's own messages use no markup)."""
+        super().notify(printable(message, lines=True), title=printable(title),
+                       severity=severity, timeout=timeout, markup=False)
 
     def on_unmount(self) -> None:
         gc.unfreeze()

@@ -11,6 +11,9 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Label, Static
 
+from bgtui.printable import printable
+from bgtui.tui.widgets.safe_input import SafeInput
+
 MAX_SIDE = 1024
 
 
@@ -30,8 +33,10 @@ class UnsavedDialog(ModalScreen[str]):
 
     def compose(self) -> ComposeResult:
         with Vertical(classes="dialog"):
-            yield Static(f"{self._what} has unsaved edits.", classes="dialog-title")
-            yield Static(f"Save them before you {self._action}? Discard loses them.")
+            yield Static(f"{printable(self._what)} has unsaved edits.", classes="dialog-title",
+                         markup=False)
+            yield Static(f"Save them before you {self._action}? Discard loses them.",
+                         markup=False)
             with Horizontal(classes="dialog-buttons"):
                 yield Button("Save (s)", id="save", variant="primary", compact=True)
                 yield Button("Discard (d)", id="discard", variant="error", compact=True)
@@ -66,8 +71,8 @@ class PromptDialog(ModalScreen[str | None]):
 
     def compose(self) -> ComposeResult:
         with Vertical(classes="dialog"):
-            yield Static(self._title, classes="dialog-title")
-            inp = Input(self._value, id="prompt-input", compact=True, select_on_focus=False)
+            yield Static(printable(self._title), classes="dialog-title", markup=False)
+            inp = SafeInput(self._value, id="prompt-input", compact=True, select_on_focus=False)
             inp.cursor_blink = self._cursor_blink
             yield inp
             yield Static("", id="prompt-error", classes="dialog-error", markup=False)
@@ -91,7 +96,7 @@ class PromptDialog(ModalScreen[str | None]):
             return
         error = self._act(text) if self._act is not None else None
         if error:
-            self.query_one("#prompt-error", Static).update(error)
+            self.query_one("#prompt-error", Static).update(printable(error))
         else:
             self.dismiss(text)
 
@@ -117,7 +122,7 @@ class NewMapDialog(ModalScreen[tuple[int, int] | None]):
                     yield Label(f"{name} (cells)", classes="dialog-label")
                     # a text field: an integer one drops what is not a digit as it is typed
                     # (1e3 became 13), where the user should see what they typed refused
-                    inp = Input(str(value), id=f"new-{name}", compact=True)
+                    inp = SafeInput(str(value), id=f"new-{name}", compact=True)
                     inp.cursor_blink = self._cursor_blink
                     yield inp
             yield Static("", id="new-error", classes="dialog-error", markup=False)

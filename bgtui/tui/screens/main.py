@@ -22,10 +22,12 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.notifications import Notification
 from textual.screen import Screen
+from textual.content import Content
 from textual.widgets import Input, Select, Tab, Tabs
 
 from bgtui.core.model.config import ConfigError
 from bgtui.io.maps import MapDocument
+from bgtui.printable import printable
 from bgtui.tui.editor import MapEditor
 from bgtui.tui.screens.editing import EditActions
 from bgtui.tui.screens.files import FileActions, as_opened
@@ -209,7 +211,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         name = FsPath(self.editor.path).name if self.editor.path else (g.name or "untitled")
         mark = " *" if self.editor.dirty else ""
         view = self.grid_view
-        view.border_title = f"{name}{mark}"
+        view.border_title = Content(printable(name) + mark)    # (a str would be markup)
         flags = [f"{g.width}x{g.height}", view.zoom.label(),
                  "hull" if view.show_hull else "", "" if view.show_marks else "no points"]
         view.border_subtitle = " ".join(f for f in flags if f)

@@ -17,7 +17,11 @@ from textual.binding import Binding
 from textual.containers import Vertical
 from textual.screen import ModalScreen
 from textual.suggester import Suggester
+from rich.text import Text, TextType
 from textual.widgets import DirectoryTree, Input, Static
+
+from bgtui.printable import printable
+from bgtui.tui.widgets.safe_input import SafeInput
 
 MAP_SUFFIXES = (".map", ".json", ".yaml", ".yml")
 
@@ -40,7 +44,7 @@ class PathSuggester(Suggester):
         except OSError:
             return None
         for name in names:
-            if name == part:
+            if name == part or printable(name) != name:   # (SafeInput would show a \ufffd)
                 continue
             suffix = os.sep if (where / name).is_dir() else ""
             return value + name[len(part):] + suffix
@@ -48,7 +52,12 @@ class PathSuggester(Suggester):
 
 
 class MapTree(DirectoryTree):
-    """Folders and map files only; hidden entries left out."""
+    """Folders and map files only; hidden entries left out. A name is shown as it is: not
+    read as markup (``[red]a.map`` is that file, not ``a.map`` in red), cut at no newline, and
+    with its control characters escaped."""
+
+    def process_label(self, label: TextType) -> Text:
+        return super().process_label(Text(printable(label)) if isinstance(label, str) else label)
 
     def filter_paths(self, paths: Iterable[Path]) -> Iterable[Path]:
         return [p for p in paths if not p.name.startswith(".")
@@ -73,7 +82,7 @@ class OpenDialog(ModalScreen[None]):
     def compose(self) -> ComposeResult:
         with Vertical(classes="dialog open-dialog"):
             yield Static("Open a map (.map, .json, .yaml)", classes="dialog-title")
-            inp = Input(self._start, id="open-path", compact=True, select_on_focus=False,
+            inp = SafeInput(self._start, id="open-path", compact=True, select_on_focus=False,
                         suggester=PathSuggester(),
                         placeholder="a path, or pick a file below")
             inp.cursor_blink = self._cursor_blink
@@ -95,7 +104,7 @@ class OpenDialog(ModalScreen[None]):
 
     def show_error(self, message: str) -> None:
         """The map did not open: say why, and let the user try another."""
-        self.query_one("#open-error", Static).update(message)
+        self.query_one("#open-error", Static).update(printable(message))
         self.query_one("#open-state", Static).update("")
 
     def choose(self, text: str) -> None:
@@ -112,7 +121,7 @@ class OpenDialog(ModalScreen[None]):
             return
         self.query_one("#open-error", Static).update("")
         self.query_one("#open-state", Static).update(
-            f"opening {path} ... (escape stops waiting)")
+            f"opening {printable(path)} ... (escape stops waiting)")
         self._open_path(path)
 
     def on_input_submitted(self, event: Input.Submitted) -> None:

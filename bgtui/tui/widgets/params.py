@@ -31,6 +31,8 @@ from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
 from bgtui.core.model.problem import heading_radians
 from bgtui.io.values import FLOAT, WHOLE
+from bgtui.printable import printable
+from bgtui.tui.widgets.safe_input import SafeInput
 
 
 @dataclass(frozen=True)
@@ -145,11 +147,12 @@ class ParamsPanel(VerticalScroll, can_focus=False):
                     yield Select([(c, c) for c in f.choices], value=_default(defaults, f.name),
                                  allow_blank=False, compact=True, id=f"param-{f.name}")
                 else:
-                    inp = Input(placeholder=_shown(_default(defaults, f.name)), compact=True,
+                    inp = SafeInput(placeholder=_shown(_default(defaults, f.name)), compact=True,
                                 id=f"param-{f.name}", select_on_focus=False)
                     inp.cursor_blink = self._cursor_blink
                     yield inp
-            yield Static("", classes="param-error", id=f"error-{f.name}")
+            # (an error quotes what was typed: as markup, "[/]" crashed the app)
+            yield Static("", classes="param-error", id=f"error-{f.name}", markup=False)
 
     def on_descendant_focus(self, event) -> None:
         row = event.widget.parent
@@ -254,7 +257,7 @@ class ParamsPanel(VerticalScroll, can_focus=False):
         else:
             self.errors.pop(name, None)
         label = self.query_one(f"#error-{name}", Static)
-        label.update(error)
+        label.update(printable(error))
         label.set_class(bool(error), "-shown")
         if f.kind != "choice":
             self.query_one(f"#param-{name}", Input).set_class(bool(error), "-invalid")

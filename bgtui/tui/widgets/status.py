@@ -11,6 +11,7 @@ from textual.containers import Horizontal
 from textual.widgets import Static
 
 from bgtui.core.model.grid import Grid
+from bgtui.printable import printable
 from bgtui.tui.units import MAP_UNITS, Units
 
 
@@ -57,7 +58,7 @@ class StatusLine(Horizontal):
         """The run's state; ``clock`` replaces the elapsed time ('' hides it, None keeps it)."""
         self.run_text = text
         # 1fr wide: new text never needs a new layout
-        self.query_one("#run-status", Static).update(text, layout=False)
+        self.query_one("#run-status", Static).update(printable(text), layout=False)
         if clock is not None:
             self.set_clock(clock)
 
