@@ -28,6 +28,7 @@ from bgtui.signals import raise_if_received
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.io.bundled import path_of
 from bgtui.io.maps import load_map
+from bgtui.io.values import FLOAT, WHOLE
 
 # Table I: (start, goal) -> (min generation non-smooth, objective non-smooth,
 #                            min generation smooth, objective smooth)
@@ -81,12 +82,27 @@ def _summary(results) -> dict[str, Any]:
 
 
 def _number(kind: type, option: str):
+    """The form ``--batch`` takes (ASCII digits, no ``1_0``: int() takes both, and ``٣``)."""
+    pattern, what = (WHOLE, "an integer") if kind is int else (FLOAT, "a number")
+
     def conv(text: str):
-        try:
-            return kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{option} must be a number, got {text!r}")
+        if not pattern.fullmatch(text.strip()):
+            raise argparse.ArgumentTypeError(f"{option} must be {what}, got {text!r}")
+        return kind(text)
     return conv
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every non-finite float in it as None: the export format's rule, and what
+    JSON can hold (``Infinity``, a feasible polyline's curvature, is refused by strict
+    parsers: JavaScript's, Go's, Rust's)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
 
 
 def _f(v: float | None, fmt: str = "{:.2f}") -> str:
@@ -176,8 +192,8 @@ def main(argv: Sequence[str]) -> int:
     if sys.stderr.isatty():
         print("\r" + " " * 60 + "\r", end="", file=sys.stderr)
     if args.json:
-        print(json.dumps({"seeds": args.seeds, "max_curvature": args.kmax, "rows": rows},
-                         indent=2))
+        print(json.dumps(_finite({"seeds": args.seeds, "max_curvature": args.kmax,
+                                  "rows": rows}), indent=2, allow_nan=False))
     else:
         render(rows, args.seeds, args.kmax)
     return 0

@@ -4,6 +4,7 @@ case is about the process (signals, pipes, FIFOs, terminals)."""
 
 from __future__ import annotations
 
+import errno
 import gc
 import json
 import os
@@ -604,23 +605,51 @@ def test_an_empty_svg_name_is_a_usage_error(tmp_path, capsys):
 
 def test_a_signal_between_a_runs_pictures_and_its_export_leaves_neither(tmp_path, capsys,
                                                                          monkeypatch):
-    """The SVGs are written before the export (an export there says its run is complete): a
-    SIGTERM between them left the pictures of a run with no export and no line. They are
-    removed now. (The interrupt is raised where the export would be written.)"""
+    """The SVGs are put in place before the export (an export there says its run is
+    complete): a SIGTERM between them left the pictures of a run with no export and no line.
+    They are removed now. (The interrupt is raised where the export would be renamed into
+    place, after the pictures were.)"""
     from bgtui.io import atomic
 
-    real = atomic.atomic_write_text
+    real = os.replace
 
-    def interrupted(path, text):
-        if str(path).endswith(".json"):
+    def interrupted(src, dst):
+        if str(dst).endswith(".json"):
             raise KeyboardInterrupt
-        return real(path, text)
+        return real(src, dst)
 
-    monkeypatch.setattr(atomic, "atomic_write_text", interrupted)
+    monkeypatch.setattr(atomic.os, "replace", interrupted)
     code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json",
                          "--svg", tmp_path / "p.svg")
     assert code == Exit.INTERRUPTED and out == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_an_export_that_cannot_be_written_leaves_the_pictures_as_they_were(tmp_path, capsys,
+                                                                            monkeypatch):
+    """A run's SVGs and export are written all or nothing: a full disk at the export left
+    the run's new SVGs (over the last run's) and no export."""
+    from bgtui.io import atomic
+
+    svg = tmp_path / "p.svg"
+    for name in ("p.svg", "p.convergence.svg", "p.curvature.svg"):
+        (tmp_path / name).write_text("the last run's")
+    real = os.fsync
+
+    def full(fd):                    # the disk fills up as the export is staged
+        if Path(os.readlink(f"/proc/self/fd/{fd}")).name.startswith(".p.json."):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd)
+
+    monkeypatch.setattr(atomic.os, "fsync", full)
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json",
+                         "--svg", svg)
+    assert code == Exit.OUTPUT and out == ""
+    assert err == f"bgtui: error: {tmp_path}/p.json: cannot write the export: No space left on " \
+                  f"device\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "p.convergence.svg", "p.curvature.svg", "p.svg"]
+    assert all(p.read_text() == "the last run's" for p in tmp_path.iterdir())
 
 
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")

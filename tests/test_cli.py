@@ -322,7 +322,10 @@ def test_help_documents_exit_codes_and_signals():
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--seeds", "x"], "--seeds must be a number, got 'x' (see bgtui reproduce --help)"),
+    (["--seeds", "x"], "--seeds must be an integer, got 'x' (see bgtui reproduce --help)"),
+    (["--seeds", "1_0"], "--seeds must be an integer, got '1_0'"),       # as --batch takes it
+    (["--seeds", "\u0663"], "--seeds must be an integer, got '\u0663'"),
+    (["--max-curvature", "inf"], "--max-curvature must be a number, got 'inf'"),
     (["--seeds", "0"], "--seeds must be an integer in 1..1000, got 0"),
     (["--seeds", "1000000"], "--seeds must be an integer in 1..1000, got 1000000"),
     (["--max-curvature", "-1"], "--max-curvature must be a number > 0, got -1.0"),
@@ -335,6 +338,25 @@ def test_reproduce_errors_are_one_line(capsys, argv, words):
     code, out, err = run(capsys, "reproduce", *argv)
     assert code == Exit.USAGE and out == ""
     assert len(err.splitlines()) == 1 and err.startswith("bgtui: error: ") and words in err
+
+
+def test_reproduce_json_is_strict_json(capsys, monkeypatch):
+    """A feasible polyline's curvature is inf: printed as Infinity, which JavaScript's, Go's
+    and Rust's parsers refuse; non-finite values are null, as in an export."""
+    from bgtui import reproduce
+
+    row = {"query": "0 -> 15", "paper": {"max_curvature_max": math.inf, "gap_max": math.nan,
+                                         "rows": [1.5, -math.inf]}}
+    monkeypatch.setattr(reproduce, "measure", lambda seeds, kmax, progress=None: [row])
+    code, out, _ = run(capsys, "reproduce", "--seeds", "1", "--json")
+
+    def refuse(name):
+        raise ValueError(name)
+
+    doc = json.loads(out, parse_constant=refuse)
+    assert code == Exit.OK and doc["rows"] == [
+        {"query": "0 -> 15", "paper": {"max_curvature_max": None, "gap_max": None,
+                                       "rows": [1.5, None]}}]
 
 
 def test_numbers_are_ascii_digits(tmp_path, capsys):

@@ -279,6 +279,43 @@ def test_resume_removes_only_the_leftovers_of_files_it_writes(tmp_path, capsys):
     assert code == Exit.OK and not left.exists()
 
 
+def test_resume_finds_the_leftovers_of_long_names_and_of_links(tmp_path, capsys):
+    """A leftover lies beside the file a write replaces: a symbolic link's target, where
+    --resume did not look; and a name too long for '.NAME.XXXXXXXX.tmp' has a shortened
+    NAME, which the old pattern did not know."""
+    from bgtui.io.atomic import temp_stem
+
+    (tmp_path / "real").mkdir()
+    (tmp_path / "real" / "target.json").write_text("{}")
+    link = tmp_path / "link.json"
+    link.symlink_to(Path("real") / "target.json")
+    long = tmp_path / ("L" * 245 + ".json")
+    lefts = [tmp_path / "real" / ".target.json.0123abcd.tmp",
+             tmp_path / f".{temp_stem(long)}.0a0b0c0d.tmp"]
+    assert temp_stem(long) != long.name
+    for left in lefts:
+        left.write_text("cut short")
+    for out in (link, long):
+        code, _, _ = run(capsys, "--batch", PAPER, "--start", "0", "--goal", "15", *FAST,
+                         "--out", out, "--resume", "--quiet")
+        assert code == Exit.OK
+    assert not any(left.exists() for left in lefts)
+    assert link.is_symlink() and json.loads(link.read_text())["format"] == "bgtui.path/1"
+    assert json.loads(long.read_text())["format"] == "bgtui.path/1"
+
+
+def test_resume_keeps_an_export_whose_pictures_went_to_a_device(tmp_path, capsys):
+    """--svg /dev/null is an allowed output, and a device is never a regular file: --resume
+    planned every such run again."""
+    out = tmp_path / "p.json"
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST, "--out", out,
+             "--svg", "/dev/null")
+    assert run(capsys, *query, "--quiet")[0] == Exit.OK
+    kept = out.stat().st_mtime_ns, out.read_bytes()
+    assert run(capsys, *query, "--resume")[0] == Exit.OK
+    assert (out.stat().st_mtime_ns, out.read_bytes()) == kept     # (a plan's time differs)
+
+
 def _edits():
     """Hand edits of an export (a review's), each of which ended --resume in an internal
     error or was reported as it read."""

@@ -28,7 +28,6 @@ import argparse
 import json
 import math
 import os
-import re
 import signal
 import sys
 from collections import deque
@@ -36,12 +35,12 @@ from pathlib import Path
 from typing import Any
 
 from bgtui.exits import CliError, Exit
+from bgtui.io.atomic import temp_stem, temp_stem_of, write_target
 
 RUNS_MAX = 100_000  # each run writes its own export; a million files is not a batch, it's a bug
 WORKERS_MAX = 1024
 FIGURES_BYTES = 200  # what one run keeps in memory for the --runs summary
 #: an atomic write a kill cut short: ``.NAME.XXXXXXXX.tmp`` (bgtui.io.atomic's own names)
-_LEFTOVER = re.compile(r"^\.(?P<name>.+\.(?:json|svg))\.[0-9a-f]{8}\.tmp$")
 
 
 def default_workers() -> int:
@@ -283,7 +282,7 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
     from bgtui.batch.writer import Writer
     from bgtui.signals import raise_if_received
 
-    leftovers = _Leftovers(batch, args) if args.resume else None
+    leftovers = _Leftovers() if args.resume else None
     writer = Writer(args, batch, is_suite)
     runner = None
     pending: deque = deque()
@@ -365,32 +364,37 @@ def _runner(args: argparse.Namespace, batch: _Batch):
 
 
 class _Leftovers:
-    """--resume: the temporary files of exports and SVGs a killed batch was writing. Each
-    output folder is looked at once; a leftover is removed when the task that writes its
-    file comes, and only then: a file that merely looks like one (``.notes.json.bak.tmp``)
-    is the user's, and was removed by the old pattern."""
+    """--resume: the temporary files of exports and SVGs a killed batch was writing. A
+    leftover is removed when the task that writes its file comes, and only then, and only
+    one named as bgtui names it (:func:`~bgtui.io.atomic.temp_stem`): a file that merely
+    looks like one (``.notes.json.bak.tmp``) is the user's, and was removed by the old
+    pattern. It lies beside the file the write replaces -- a symbolic link's target, not the
+    link -- so that folder is the one looked in, each folder once."""
 
-    def __init__(self, batch: _Batch, args: argparse.Namespace) -> None:
-        # the output folders (a single query's: its files' own), and the folders of a suite's
-        # --out and --svg files (a one-query scenario writes to files too)
-        folders = set(batch.folders) | {Path(a).parent for a in (args.out, args.svg) if a}
-        self.found: dict[tuple[str, str], list[str]] = {}
-        for folder in folders:
+    def __init__(self) -> None:
+        self._index: dict[str, dict[str, list[str]]] = {}   # folder -> stem -> names
+
+    def _stems(self, folder: Path) -> dict[str, list[str]]:
+        key = os.path.abspath(folder)
+        if key not in self._index:
+            stems: dict[str, list[str]] = {}
             try:
                 entries = list(os.scandir(folder))
             except OSError:
-                continue
+                entries = []
             for entry in entries:
-                m = _LEFTOVER.match(entry.name)
-                if m and entry.is_file(follow_symlinks=False):
-                    key = (os.path.abspath(folder), m["name"])
-                    self.found.setdefault(key, []).append(entry.path)
+                stem = temp_stem_of(entry.name)
+                if stem is not None and entry.is_file(follow_symlinks=False):
+                    stems.setdefault(stem, []).append(entry.name)
+            self._index[key] = stems
+        return self._index[key]
 
     def remove(self, task) -> None:
         for f in _outputs(task):
-            for path in self.found.pop((os.path.abspath(Path(f).parent), Path(f).name), []):
+            target = write_target(f)
+            for name in self._stems(target.parent).pop(temp_stem(target), []):
                 try:
-                    os.unlink(path)
+                    os.unlink(target.parent / name)
                 except OSError:
                     pass
 

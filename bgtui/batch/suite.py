@@ -197,11 +197,14 @@ def finished_export(task: Task) -> dict[str, Any] | None:
     (headings too), or a cancelled run does not count. Nor does one without the walls'
     digest, from before exports had it."""
     from bgtui.core.model.grid import MapError
+    from bgtui.io.atomic import target_kind
     from bgtui.io.export import occupancy_digest
     from bgtui.io.reading import read_text
 
     path = task.files.export.path
-    if not os.path.isfile(path) or not all(os.path.isfile(o.path) for o in task.files.svgs):
+    # (an SVG may go to a device, /dev/null: written into, it is there as much as it can be)
+    if not os.path.isfile(path) or not all(target_kind(o.path) in ("file", "device")
+                                           for o in task.files.svgs):
         return None
     try:
         doc = json.loads(read_text(path))

@@ -89,24 +89,23 @@ class Writer:
             self.lines.run(doc, str(task.files.export.path))
 
     def _write(self, task, outcome) -> dict[str, Any]:
-        """The SVGs, then the export: an export that is there says its run is complete."""
-        from bgtui.io.atomic import atomic_write_text
+        """The SVGs, then the export, all or nothing (:func:`~bgtui.io.atomic.atomic_write_all`:
+        written one by one, a failure of the export left the run's new SVGs with no export):
+        an export that is there says its run is complete."""
+        from bgtui.io.atomic import atomic_write_all
 
         self._drawn = []
-        for out, text in zip(task.files.svgs, outcome.svgs):
-            from bgtui.io import svg             # only a run that draws pays its import
-
-            try:
-                svg.write_svg(text, str(out.path))
-                self._drawn.append(str(out.path))
-            except OSError as exc:
-                raise CliError(Exit.OUTPUT, f"{out.path}: cannot write the SVG: "
-                                            f"{exc.strerror or exc}")
-        path = task.files.export.path
+        path = str(task.files.export.path)
+        roles = {str(out.path): "the SVG" for out in task.files.svgs}
+        roles[path] = "the export"
+        files = [(str(out.path), text.encode("utf-8"))
+                 for out, text in zip(task.files.svgs, outcome.svgs)]
         try:
-            atomic_write_text(str(path), outcome.text)
+            atomic_write_all(files + [(path, outcome.text.encode("utf-8"))],
+                             replaced=self._drawn.append)
         except OSError as exc:
-            raise CliError(Exit.OUTPUT, f"{path}: cannot write the export: "
+            where = exc.filename if exc.filename in roles else path
+            raise CliError(Exit.OUTPUT, f"{where}: cannot write {roles[where]}: "
                                         f"{exc.strerror or exc}")
         return json.loads(outcome.text)
 

@@ -25,14 +25,17 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import re
 import stat
+import zlib
+from collections.abc import Callable
 from pathlib import Path
 
 from bgtui.io.reading import file_kind
 
 __all__ = ["NotRegularFileError", "atomic_write_all", "atomic_write_bytes", "atomic_write_text",
-           "creatable",
-           "target_kind", "write_target"]
+           "creatable", "name_too_long", "target_kind", "temp_stem", "temp_stem_of",
+           "write_target"]
 
 _NEW_FILE_MODE = 0o644
 
@@ -48,7 +51,9 @@ def target_kind(path: str | os.PathLike[str]) -> str:
         mode = os.stat(path).st_mode
     except FileNotFoundError:
         return "new"
-    except OSError:
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:       # (a write would fail the same way, after the plan)
+            return "a loop of symbolic links"
         return "new"  # an unreachable parent: the write itself reports it
     if stat.S_ISREG(mode):
         return _standard_stream(path) or "file"
@@ -107,12 +112,52 @@ _CREATE = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
            | getattr(os, "O_BINARY", 0))
 
 
+#: what ``.NAME.XXXXXXXX.tmp`` adds to NAME, and what a shortened NAME ends with (``~`` and 8
+#: hex digits)
+_TEMP_EXTRA = len("..12345678.tmp")
+_SHORT_TAIL = len("~12345678")
+_TEMP = re.compile(r"^\.(?P<stem>.+)\.[0-9a-f]{8}\.tmp$", re.DOTALL)
+
+
+def _name_max(folder: Path) -> int:
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        return 255
+
+
+def name_too_long(target: Path) -> bool:
+    """Whether ``target``'s name is longer than its folder allows (checked before a plan: the
+    rename onto it would fail only after the plan)."""
+    return len(os.fsencode(target.name)) > _name_max(target.parent)
+
+
+def temp_stem(target: Path) -> str:
+    """The NAME of ``target``'s temporary files, ``.NAME.XXXXXXXX.tmp``: its own name, or, where
+    that would make the temporary name longer than the folder allows (a name of 242-255
+    bytes, which is a valid name: its write failed after the plan), the longest start of it
+    that fits followed by ``~`` and 8 hex digits of the whole name's CRC-32."""
+    raw = os.fsencode(target.name)
+    room = _name_max(target.parent) - _TEMP_EXTRA
+    if len(raw) <= room:
+        return target.name
+    tail = f"~{zlib.crc32(raw):08x}"
+    return os.fsdecode(raw[: max(0, room - _SHORT_TAIL)]) + tail
+
+
+def temp_stem_of(name: str) -> str | None:
+    """The NAME of a temporary file name ``.NAME.XXXXXXXX.tmp`` (None for any other name)."""
+    m = _TEMP.match(name)
+    return m["stem"] if m else None
+
+
 def _create_beside(target: Path) -> tuple[int, str]:
-    """A new file beside ``target``, ``.NAME.XXXXXXXX.tmp``, open for writing: created
-    exclusively (never someone else's file) with mode 0o600, as :mod:`tempfile` would; a
-    single plan's batch no longer imports tempfile for it."""
+    """A new file beside ``target``, ``.NAME.XXXXXXXX.tmp`` (NAME: :func:`temp_stem`), open for
+    writing: created exclusively (never someone else's file) with mode 0o600, as
+    :mod:`tempfile` would; a single plan's batch no longer imports tempfile for it."""
+    stem = temp_stem(target)
     for _ in range(100):
-        name = os.path.join(target.parent, f".{target.name}.{os.urandom(4).hex()}.tmp")
+        name = os.path.join(target.parent, f".{stem}.{os.urandom(4).hex()}.tmp")
         try:
             return os.open(name, _CREATE, 0o600), name
         except FileExistsError:
@@ -120,13 +165,16 @@ def _create_beside(target: Path) -> tuple[int, str]:
     raise FileExistsError(errno.EEXIST, "no free temporary name", str(target.parent))
 
 
-def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
+def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]],
+                     replaced: Callable[[str], object] | None = None) -> None:
     """Replace several files so that a failure leaves all of them as they were: every file's
     data goes to its temporary file first (flushed and fsync'ed), and only when all are written
-    are they renamed over their targets. (Written one after another, a full disk or a bad name
-    for the third left the first two replaced.) Character devices are written directly, after
-    the files are staged and before they are renamed; any other non-regular target is refused
-    before anything is written (the error's ``filename`` says which)."""
+    are they renamed over their targets, in the order given. (Written one after another, a
+    full disk or a bad name for the third left the first two replaced.) Character devices are
+    written directly, after the files are staged and before they are renamed; any other
+    non-regular target is refused before anything is written. An error's ``filename`` is the
+    path given for the file it concerns; ``replaced(path)`` is called as each is in place (an
+    interruption between two renames leaves the ones before in place)."""
     kinds = [target_kind(path) for path, _ in files]
     for (path, _), kind in zip(files, kinds):
         if kind not in ("new", "file", "device"):
@@ -134,23 +182,26 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
                       else f"it is {kind}, not a regular file")
             raise NotRegularFileError(errno.EINVAL, f"{reason}; refusing to replace it",
                                       str(path))
-    staged: list[tuple[str, Path]] = []
+    staged: list[tuple[str, Path, str]] = []
     try:
         for (path, data), kind in zip(files, kinds):
             if kind == "device":
                 continue
             target = write_target(path)
             try:
-                mode = stat.S_IMODE(target.stat().st_mode)
-            except FileNotFoundError:
-                mode = _NEW_FILE_MODE
-            fd, tmp_name = _create_beside(target)
-            staged.append((tmp_name, target))
-            with open(fd, "wb") as tmp:
-                tmp.write(data)
-                tmp.flush()
-                os.fsync(tmp.fileno())
-            os.chmod(tmp_name, mode)
+                try:
+                    mode = stat.S_IMODE(target.stat().st_mode)
+                except FileNotFoundError:
+                    mode = _NEW_FILE_MODE
+                fd, tmp_name = _create_beside(target)
+                staged.append((tmp_name, target, str(path)))
+                with open(fd, "wb") as tmp:
+                    tmp.write(data)
+                    tmp.flush()
+                    os.fsync(tmp.fileno())
+                os.chmod(tmp_name, mode)
+            except OSError as exc:
+                raise OSError(exc.errno, exc.strerror, str(path)) from None
         # a device is written before anything is renamed: one that fails (/dev/full) then
         # leaves every file as it was (written after, it left them all replaced)
         for (path, data), kind in zip(files, kinds):
@@ -161,12 +212,17 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]]) -> None:
                 except OSError as exc:
                     raise OSError(exc.errno, exc.strerror, str(path)) from None
         while staged:
-            tmp_name, target = staged[0]
-            os.replace(tmp_name, target)
+            tmp_name, target, given = staged[0]
+            try:
+                os.replace(tmp_name, target)
+            except OSError as exc:
+                raise OSError(exc.errno, exc.strerror, given) from None
             staged.pop(0)
             _fsync_directory(target.parent)
+            if replaced is not None:
+                replaced(given)
     except BaseException:
-        for tmp_name, _ in staged:
+        for tmp_name, _, _ in staged:
             with contextlib.suppress(OSError):
                 os.unlink(tmp_name)
         raise

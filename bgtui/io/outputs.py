@@ -31,7 +31,7 @@ import re
 from collections.abc import Collection, Sequence
 from pathlib import Path
 
-from bgtui.io.atomic import creatable, target_kind, write_target
+from bgtui.io.atomic import creatable, name_too_long, target_kind, write_target
 
 __all__ = ["Checker", "Layout", "Namer", "Output", "OutputError", "PlanFiles", "check",
            "check_folders", "create_folders", "export_names", "lay_out", "plan_files",
@@ -253,7 +253,11 @@ def _check_file(output: Output, checked_parent: bool) -> None:
                           f"writes regular files and character devices such as /dev/null only")
     if kind == "device":
         return
-    parent = write_target(output.path).parent
+    target = write_target(output.path)
+    parent = target.parent
+    if parent.is_dir() and name_too_long(target):
+        raise OutputError(f"{output.path}: cannot write {output.role}: its name is longer "
+                          f"than {parent} allows")
     if checked_parent and parent == output.path.parent:
         return
     if not parent.exists():

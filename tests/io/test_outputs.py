@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import errno
 import os
+import zlib
 from pathlib import Path
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from bgtui.io import atomic
 from bgtui.io.outputs import (
@@ -168,3 +171,41 @@ def test_writing_several_files_is_all_or_none(tmp_path, monkeypatch):
     atomic.atomic_write_all([(a, b"new a"), (b, b"new b"), (Path("/dev/null"), b"")])
     assert a.read_text() == "new a" and b.read_text() == "new b"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.svg", "b.svg", "full"]
+
+
+@given(st.text(alphabet=st.characters(blacklist_characters="/\x00"), min_size=1,
+               max_size=300))
+def test_a_temporary_name_always_fits_and_names_its_file(name):
+    """.NAME.XXXXXXXX.tmp, with NAME the file's own name or, where that would pass the 255
+    bytes a name may have, its longest start that fits, ~, and a CRC of the whole name: the
+    write of a valid name of 242-255 bytes failed after the plan ('File name too long')."""
+    target = Path("/tmp") / name
+    stem = atomic.temp_stem(target)
+    temp = f".{stem}.0123abcd.tmp"
+    assert len(os.fsencode(temp)) <= 255
+    assert atomic.temp_stem_of(temp) == stem
+    raw = os.fsencode(name)
+    if len(raw) <= 255 - 14:
+        assert stem == name
+    else:
+        short = os.fsencode(stem)
+        assert short.endswith(b"~%08x" % zlib.crc32(raw))
+        assert raw.startswith(short[:-9]) and len(os.fsencode(temp)) >= 250
+
+
+def test_a_name_of_255_bytes_is_written_and_one_of_256_refused_before(tmp_path):
+    longest = tmp_path / ("a" * 250 + ".json")
+    atomic.atomic_write_text(longest, "{}")
+    assert longest.read_text() == "{}" and os.listdir(tmp_path) == [longest.name]
+    layout = lay_out(str(tmp_path / ("b" * 251 + ".json")), None, "m", [(0, 15, 1)])
+    with pytest.raises(OutputError, match="its name is longer than .* allows"):
+        check(layout, [])
+
+
+def test_a_loop_of_symbolic_links_is_refused_before_planning(tmp_path):
+    (tmp_path / "one").symlink_to("two")
+    (tmp_path / "two").symlink_to("one")
+    assert atomic.target_kind(tmp_path / "one") == "a loop of symbolic links"
+    layout = lay_out(str(tmp_path / "one"), None, "m", [(0, 15, 1)])
+    with pytest.raises(OutputError, match="is a loop of symbolic links, not a regular file"):
+        check(layout, [])

@@ -596,7 +596,9 @@ class TestExport:
             assert "exists" in await self._enter(pilot, app, folder / "pic.svg")
             monkeypatch.setattr(atomic.os, "fsync", fsync)
             error = await self._enter(pilot, app, folder / "pic.svg")
-            assert error.startswith("cannot write the SVG export: No space left on device")
+            # (the error names the file it concerns: the third, whose write filled the disk)
+            assert error.startswith(f"cannot write the SVG export: {folder}/pic.curvature.svg: "
+                                    f"No space left on device")
             assert error.endswith("nothing was written")
         assert (folder / "pic.svg").read_text() == "old picture"
         assert not (folder / "pic.convergence.svg").exists()
