@@ -39,7 +39,7 @@ def test_only_bgtui_stops_when_its_best_stalls():
 
 
 def test_the_default_planner_needs_a_positive_penalty():
-    """In bgtui mode the penalty is the constraints' starting weight, doubled each generation:
+    """In bgtui mode the penalty is the constraints' starting weight, grown each generation:
     0 would keep them out of the GA for good (paper mode: 0 is a fitness without a penalty)."""
     with pytest.raises(ConfigError, match="--penalty must be a number > 0"):
         PlanConfig.for_algorithm("bgtui", penalty=0.0)

@@ -196,7 +196,7 @@ def test_the_fallback_is_its_first_polish_for_a_defect_the_samples_see(monkeypat
 
 
 def test_every_generation_is_reported_at_the_last_generations_weight(monkeypatch):
-    """The GA's constraint weight doubles each generation; its objectives (Fig. 4, the
+    """The GA's constraint weight grows each generation; its objectives (Fig. 4, the
     history, the result) are all taken at the last generation's weight, so that generations
     compare. Checked on steps whose best is still infeasible, where weights tell apart."""
     from bgtui.core.algorithms import smooth
@@ -217,7 +217,7 @@ def test_every_generation_is_reported_at_the_last_generations_weight(monkeypatch
     Planner(Problem(maze, (0, 0), (maze.width - 1, maze.height - 1)), cfg).run_to_end()
     weight = smooth.reporting_weight(cfg.penalty, smooth.SmoothGA.penalty_growth,
                                      cfg.generations)
-    assert weight == cfg.penalty * 2.0 ** cfg.generations
+    assert weight == pytest.approx(cfg.penalty * 1.25 ** cfg.generations, rel=1e-12)
     assert len(seen) == cfg.generations + 1 and seen[0][2] > 0
     for objective, length, viol in seen:
         assert objective == pytest.approx(length + weight * viol, rel=1e-12)

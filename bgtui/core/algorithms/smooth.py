@@ -89,8 +89,9 @@ SEED_CLEARANCE = 0.05
 #: decide feasibility, not the ranking
 NEAR_FEASIBLE = 1e-4
 
-#: the GA's constraint weight never exceeds this (it starts at ``--penalty`` and doubles each
-#: generation): beyond it the hinge terms only lose the length's precision
+#: the GA's constraint weight never exceeds this (it starts at ``--penalty`` and grows by
+#: :attr:`SmoothGA.penalty_growth` each generation): beyond it the hinge terms only lose the
+#: length's precision
 MAX_WEIGHT = 1e7
 
 #: curvature limits (1/cell) from this one on are no limit to the optimiser: its penalty's
@@ -173,7 +174,17 @@ class Family:
 class SmoothGA:
     """The default algorithm; see the module docstring."""
 
-    penalty_growth = 2.0  # the constraint weight's factor per generation
+    #: the constraint weight's factor per generation. It was 2: the weight ranking a
+    #: generation reached 100 x 2^8 by the last, which put a near-feasible curve's last hair
+    #: of violation (fixed by the polish anyway) above centimetres of length, so the GA bred
+    #: towards curves that keep away from corners; the polish, started there, settled longer.
+    #: In paired runs 1.25 was no worse on any group and better on most: paper map 60 runs,
+    #: median gap 0.348 -> 0.297 %, worst 1.48 -> 0.90 %; with the robot (30) 0.478 -> 0.352 %;
+    #: maze.map far queries the same (18 + 18); 84 random and far queries on seven maps 0.024 %
+    #: shorter on average (0.17 % longer at worst). The stall rule then ends the GA sooner
+    #: (4.3 of 8 generations, from 6.1). A constant weight (1) did as well on the paper map
+    #: but worse on maze.map (worst 3.15 % against 2.94 %).
+    penalty_growth = 1.25
 
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
@@ -528,13 +539,13 @@ class SmoothGA:
 def reporting_weight(penalty: float, growth: float, generations: int) -> float:
     """The constraint weight of the GA's last generation, at which every generation's
     objectives are reported (Fig. 4, the history, the result's ``objective``). The weight the
-    GA works with doubles each generation, so objectives taken at it do not compare: on
-    maze-128 the best stayed at its generation-0 value while the population's best and mean
-    doubled, though the violation fell 922 -> 321 over the run."""
+    GA works with grows each generation, so objectives taken at it do not compare: on
+    maze-128, when it doubled, the best stayed at its generation-0 value while the
+    population's best and mean doubled, though the violation fell 922 -> 321 over the run."""
     weight = min(penalty, MAX_WEIGHT)
     for _ in range(generations):          # as the GA grows it, so the figures are its own
         grown = min(weight * growth, MAX_WEIGHT)
-        if grown == weight:               # at the cap (within ~1,100 doublings of any start)
+        if grown == weight:               # at the cap (within ~3,200 generations of any start)
             break
         weight = grown
     return weight

@@ -109,7 +109,7 @@ class PlanConfig:
              "a probability in [0, 1]", self.crossover)
         need(is_num(self.mutation) and 0.0 <= self.mutation <= 1.0, "mutation",
              "a probability in [0, 1]", self.mutation)
-        if self.algorithm == "bgtui":   # the constraints' starting weight, doubled each step
+        if self.algorithm == "bgtui":   # the constraints' starting weight, grown each step
             need(is_num(self.penalty) and self.penalty > 0.0, "penalty",
                  "a number > 0 (the constraints' starting weight)", self.penalty)
         else:   # the paper's fitness is 1 / (length + penalty x hits): more only overflows
@@ -198,7 +198,7 @@ class PlanConfig:
 _ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {},
     # control_points 0: chosen from the shortest path (dense at its corners); samples are the
-    # constraint checks per cubic piece; penalty is the starting weight, doubled each generation
+    # constraint checks per cubic piece; penalty is the starting weight, x1.25 each generation
     # max_curvature "cell": smooth by default -- a turning radius of one cell, the paper's
     # Fig. 5 figure (curvature below 0.1 on its 10-unit cells)
     # stall_generations 3: the final polish, not the GA, takes the last 0.1 % (see
