@@ -359,8 +359,10 @@ def _open_app(args: argparse.Namespace) -> int:
     doc = _load_map(path)
     from bgtui.tui.app import make_app
 
-    make_app(doc, path).run()
-    return int(Exit.OK)
+    app = make_app(doc, path)
+    app.run()
+    # a crash's traceback is Textual's to print; the exit says it happened (it said 0)
+    return int(Exit.FAILURE) if app.return_code else int(Exit.OK)
 
 
 def _load_map(path: str) -> MapDocument:

@@ -311,6 +311,26 @@ def test_without_batch_and_without_a_terminal_nothing_starts(tmp_path):
                         "script or a pipe use bgtui --batch\n")
 
 
+def test_an_app_that_crashed_exits_1(monkeypatch, capsys):
+    """Textual prints a crash's traceback and ends the app with return code 1; bgtui exited
+    0 after it, so a script (or serve) could not tell a crash from a quit."""
+    from bgtui.tui import app as tui_app
+
+    class Ended:
+        def __init__(self, code):
+            self.return_code = None
+            self._code = code
+
+        def run(self):
+            self.return_code = self._code
+
+    for code, want in ((1, Exit.FAILURE), (0, Exit.OK)):
+        monkeypatch.setattr(tui_app, "make_app", lambda doc, path, code=code: Ended(code))
+        monkeypatch.setattr(sys.stdin, "isatty", lambda: True, raising=False)
+        monkeypatch.setattr(sys.stdout, "isatty", lambda: True, raising=False)
+        assert main([PAPER]) == want
+
+
 def test_help_documents_exit_codes_and_signals():
     p = bgtui("--help")
     text = " ".join(p.stdout.split())

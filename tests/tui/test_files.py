@@ -428,6 +428,19 @@ class TestFiles:
             assert error == f"width must be a whole number, got {typed!r}"
             assert app.main.editor.grid.width == 16
 
+    async def test_a_pasted_size_of_thousands_of_digits_is_an_error_not_a_crash(self, paper):
+        """int() refuses more than 4,300 digits: a pasted width ended the app with a
+        traceback, and the unsaved edits with it."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("n")
+            app.screen.query_one("#new-width").value = "9" * 5000
+            await pilot.press("enter")
+            await pilot.pause()
+            error = str(app.screen.query_one("#new-error").render())
+            assert error == "width must be between 1 and 1024, got 999999999999… (5000 digits)"
+            assert app.is_running and app.main.editor.grid.width == 16
+
     async def test_new_map_of_a_chosen_size(self, paper):
         """n asks for the size and replaces the map with an empty one."""
         app = app_for(paper)

@@ -197,6 +197,14 @@ class TestParams:
             assert any("--population" in n for n in notes(seen, "error"))
             assert not app.workers
 
+    def test_a_huge_paste_is_quoted_short(self):
+        """A pasted value was quoted whole: 2,000,000 digits filled the panel, and a 2 MB
+        toast froze the app for 12 s."""
+        with pytest.raises(ConfigError) as err:
+            parse(_BY_NAME["population"], "7" * 2_000_000)
+        assert str(err.value) == (f"--population must be an integer, got {'7' * 40!r}… "
+                                  f"(2000000 characters)")
+
     async def test_empty_field_means_the_default(self, paper):
         """Untouched fields give the algorithm's defaults."""
         from bgtui.core.model.config import DEFAULT_ALGORITHM, PlanConfig
@@ -672,6 +680,20 @@ class TestQuit:
         async with app.run_test() as pilot:
             await pilot.press("q")
             assert app.return_code == 0 or not app.is_running
+
+    async def test_quit_during_a_run_drops_it(self, paper):
+        """Left to finish, a quit run's thread went on to certify its best, and the process
+        waited for it with the terminal blank (8-35 s on a 5000 x 5000 map)."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await start_endless_run(pilot, seen)
+            ticket, worker = app.main._ticket, app.main._worker
+            await pilot.press("q")                   # (the query is an unsaved edit)
+            assert isinstance(app.screen, UnsavedDialog) and ticket.keep_partial
+            await pilot.press("d")
+            assert not ticket.keep_partial and worker.is_cancelled
+            assert app.main._ticket is None
 
     async def test_quit_with_unsaved_edits_asks(self, paper):
         """q with unsaved edits asks; cancel keeps the app and the edit, discard quits."""

@@ -11,7 +11,7 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Label, Static
 
-from bgtui.printable import printable
+from bgtui.printable import printable, quoted
 from bgtui.tui.widgets.safe_input import SafeInput
 
 MAX_SIDE = 1024
@@ -136,10 +136,12 @@ class NewMapDialog(ModalScreen[tuple[int, int] | None]):
         for name in ("width", "height"):
             text = self.query_one(f"#new-{name}", Input).value.strip()
             if not (text.isascii() and text.isdigit()):    # int() also takes 1_0 and "٣"
-                return f"{name} must be a whole number, got {text!r}"
-            value = int(text)
-            if not 1 <= value <= MAX_SIDE:
-                return f"{name} must be between 1 and {MAX_SIDE}, got {value}"
+                return f"{name} must be a whole number, got {quoted(text)}"
+            # (int() refuses more than 4,300 digits: a pasted one ended the app)
+            value = int(text) if len(text) <= 9 else None
+            if value is None or not 1 <= value <= MAX_SIDE:
+                shown = text if len(text) <= 12 else f"{text[:12]}… ({len(text)} digits)"
+                return f"{name} must be between 1 and {MAX_SIDE}, got {shown}"
             out.append(value)
         return out[0], out[1]
 

@@ -396,7 +396,13 @@ class FileActions:
                              create)
 
     def action_quit(self) -> None:
-        self._guard_unsaved("quit", self.app.exit)
+        self._guard_unsaved("quit", self._quit)
+
+    def _quit(self) -> None:
+        # a run is dropped first: left to finish, its thread went on to certify its best, and
+        # the process waited for it with the terminal blank (8-35 s on a 5000 x 5000 map)
+        self._supersede_run(restore=False)
+        self.app.exit()
 
     # -- export -----------------------------------------------------------------------------------
     def _need_result(self) -> "PlanResult | None":

@@ -31,7 +31,7 @@ from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
 from bgtui.core.model.problem import heading_radians
 from bgtui.io.values import FLOAT, WHOLE
-from bgtui.printable import printable
+from bgtui.printable import printable, quoted
 from bgtui.tui.widgets.safe_input import SafeInput
 
 
@@ -90,7 +90,7 @@ def parse(field: Field, text: str) -> Any:
     # also take "1_000" and Arabic-Indic digits ("\u0663" was a population of 3)
     if field.kind == "int":
         if not WHOLE.fullmatch(text):
-            raise ConfigError(f"{field.option} must be an integer, got {text!r}")
+            raise ConfigError(f"{field.option} must be an integer, got {quoted(text)}")
         return int(text)
     if field.kind in ("float", "float?", "deg"):
         if field.kind == "float?" and text.lower() in ("none", "-", "off"):
@@ -99,7 +99,7 @@ def parse(field: Field, text: str) -> Any:
             return "cell"
         value = float(text) if FLOAT.fullmatch(text) else math.nan
         if not math.isfinite(value):
-            raise ConfigError(f"{field.option} must be a number, got {text!r}")
+            raise ConfigError(f"{field.option} must be a number, got {quoted(text)}")
         return value
     return text
 
