@@ -65,8 +65,10 @@ def judge_steps(path: Path, obstacles: Obstacles, clearance: float, limit: float
     low, worst = float("inf"), 0.0
     for first in range(0, len(segs), chunk):
         part = Path(segs[first:first + chunk])
+        # the least clearance so far bounds what the rest can matter (points far from every
+        # obstacle cost a scan of the rows within their distance: see collision.SEED_BATCH)
         c = certify(part, obstacles, clearance=clearance, unit=unit, first=first,
-                    origin=origin)
+                    origin=origin, known=low)
         low = min(low, c.min_clearance)
         if not c.feasible and col is None:
             col = c

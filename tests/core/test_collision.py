@@ -422,3 +422,53 @@ def test_certify_feasible_curves_keep_sampled_clearance(seed: int, frac: float) 
     assert cert.min_clearance <= sampled + 1e-9
     if "undecided" not in cert.reason:
         assert cert.min_clearance >= sampled - 1e-3
+
+
+@settings(max_examples=60, deadline=None)
+@given(scenes(), st.floats(0.0, 200.0))
+def test_a_clearance_known_elsewhere_changes_nothing_but_the_bound(
+        scene: tuple[Grid, Path, float], known: float) -> None:
+    """``known`` (the least clearance of the path's other parts, as judge_steps passes it)
+    starts the search lower: the decision, and a failure's witness, are the same; the clearance
+    reported is the least of the two."""
+    grid, path, clearance = scene
+    alone = certify(path, grid, clearance)
+    told = certify(path, grid, clearance, known=known)
+    assert told.feasible == alone.feasible
+    if alone.feasible and known > clearance + 1e-6:
+        assert told.min_clearance == pytest.approx(min(alone.min_clearance, known), abs=1e-6)
+    elif alone.feasible and known <= clearance:   # a failure elsewhere: not used
+        assert told.min_clearance == alone.min_clearance
+    else:
+        assert (told.reason, told.witness, told.segment) == (alone.reason, alone.witness,
+                                                            alone.segment)
+
+
+def test_seeds_far_from_everything_are_capped_by_what_was_found():
+    """A path across an empty 2000 x 2000 map: each seed point's exact distance costs a scan
+    of the rows within it, so they are taken in batches, each capped at the least found
+    before (judging it took 0.3 s a chunk of 200 pieces). Counted here: the rows scanned."""
+    from bgtui.core.geometry.obstacles import Obstacles
+
+    geo = Obstacles(np.zeros((2000, 2000), dtype=bool), 1.0)
+    scanned = []
+    real = geo._scan_rows
+
+    def counting(todo, done, reach, *rest):
+        scanned.append(len(todo) * 2 * (reach - done))
+        return real(todo, done, reach, *rest)
+
+    geo._scan_rows = counting
+    line = Path.polyline([[0.5, 0.5], [1999.5, 700.5]])
+    cert = certify(composite(line), geo, 0.0)
+    assert cert.feasible and cert.min_clearance == pytest.approx(0.5, abs=1e-6)
+    assert sum(scanned) < 2_000_000       # uncapped: every seed's ~700 rows, 14.6 million
+
+
+def composite(line: Path) -> Path:
+    """The line as 300 cubic pieces (a polished curve's shape on a long leg)."""
+    a, b = line.segments[0]
+    t = np.linspace(0.0, 1.0, 301)
+    pts = a + (b - a) * t[:, None]
+    return Path(tuple(np.array([p, p + (q - p) / 3, p + 2 * (q - p) / 3, q])
+                      for p, q in zip(pts[:-1], pts[1:])))

@@ -131,9 +131,16 @@ def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, ro
             f"(distance {_fmt(dist)}) {where}")
 
 
+#: seed points whose distances are taken at once, in path order, each batch capped at the least
+#: distance found before it: a point's exact distance costs a scan of the rows within it, and
+#: taken all at once, uncapped, a path crossing an empty 5000 x 5000 map (every point hundreds
+#: of cells from the border) took 1.1 s for 200 pieces
+SEED_BATCH = 256
+
+
 def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
             unit: float = 1.0, first: int = 0,
-            origin: tuple[float, float] = (0.0, 0.0)) -> Certificate:
+            origin: tuple[float, float] = (0.0, 0.0), known: float = np.inf) -> Certificate:
     """Decide exactly whether ``dist(path, O) > clearance``, on the curve itself.
 
     Let ``R = clearance`` and ``eps = 1e-9 * max(W cs, H cs, max |control coordinate|)``; ``eps``
@@ -151,6 +158,10 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
 
     So the only possible error is rejecting a curve whose clearance is within ``eps`` above
     ``R`` (or that the search could not settle); an accepted curve is always safe.
+
+    ``known``: a clearance some other point of the path (beyond this part of it) is known to
+    have, above ``R + eps``: the search starts from it as ``U`` (nothing farther matters to the
+    path's least clearance), and ``min_clearance`` is then at most ``known``.
 
     **Method.** Branch and bound over de Casteljau subdivisions of every segment:
 
@@ -184,14 +195,18 @@ def certify(path: Path, grid: Grid | Obstacles, clearance: float = 0.0,
                 max(float(np.abs(s).max()) for s in path.segments))
     eps = 1e-9 * scale
 
-    U, wit, wit_seg = np.inf, np.zeros(2), -1           # upper bound and where it is attained
+    if not known > R + eps:        # (a failure known elsewhere is that part's to report)
+        known = np.inf
+    U, wit, wit_seg = float(known), np.zeros(2), -1     # upper bound and where it is attained
 
     def offer(points: np.ndarray, segs: np.ndarray) -> None:
         nonlocal U, wit, wit_seg
-        d = geo.distance(points, cap=U)[0]
-        i = int(np.argmin(d))
-        if d[i] < U:
-            U, wit, wit_seg = float(d[i]), points[i], int(segs[i])
+        for lo in range(0, len(points), SEED_BATCH):
+            batch = points[lo:lo + SEED_BATCH]
+            d = geo.distance(batch, cap=U)[0]
+            i = int(np.argmin(d))
+            if d[i] < U:
+                U, wit, wit_seg = float(d[i]), batch[i], int(segs[lo + i])
 
     # live sub-curves grouped by number of control points: {m: (ctrl (K, m, 2), segment (K,))}
     groups: dict[int, tuple[np.ndarray, np.ndarray]] = {}
