@@ -8,7 +8,7 @@ import zlib
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from bgtui.io import atomic
@@ -179,6 +179,7 @@ def test_a_temporary_name_always_fits_and_names_its_file(name):
     """.NAME.XXXXXXXX.tmp, with NAME the file's own name or, where that would pass the 255
     bytes a name may have, its longest start that fits, ~, and a CRC of the whole name: the
     write of a valid name of 242-255 bytes failed after the plan ('File name too long')."""
+    assume(name not in (".", ".."))                  # (no file is named so)
     target = Path("/tmp") / name
     stem = atomic.temp_stem(target)
     temp = f".{stem}.0123abcd.tmp"
