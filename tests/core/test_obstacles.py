@@ -81,9 +81,9 @@ def test_the_model_built_in_steps_is_the_model_and_yields_per_band_of_rows(monke
         except StopIteration as stop:
             built = stop.value
             break
-    assert steps == 8                                     # ceil(50 / 7)
+    assert steps == 9                                     # ceil(50 / 7), the edge squares
     whole = Obstacles(occ, 2.0)
-    for name in ("left", "right", "edge_keys"):
+    for name in ("left", "right", "edge_keys", "block_floor"):
         assert np.array_equal(getattr(built, name), getattr(whole, name)), name
     assert (built.cs, built.extent) == (whole.cs, whole.extent)
     pts = np.random.default_rng(6).uniform(-2, 50, (500, 2))
@@ -97,3 +97,30 @@ def test_the_model_built_in_steps_is_the_model_and_yields_per_band_of_rows(monke
             break
     assert ws.occ is ws.obstacles.occ and np.array_equal(ws.occ, occ)
     assert not ws.occ.flags.writeable
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 6), st.integers(0, 2**32 - 1), st.sampled_from([1.0, 0.05]))
+def test_points_far_from_a_few_obstacles_are_exact(count, seed, cs):
+    """On a 300 x 300 map with a few occupied cells, most points are nearer the border than
+    any occupied block can be (Obstacles.block_floor): settled without a scan, they must come
+    out as the border distance they are; the rest as scanned."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((300, 300), dtype=bool)
+    occ[rng.integers(0, 300, count), rng.integers(0, 300, count)] = True
+    pts = rng.random((400, 2)) * 300 * cs
+    model = Obstacles(occ, cs)
+    np.testing.assert_allclose(model.distance(pts)[0], brute(occ, cs, pts), rtol=0,
+                               atol=1e-9 * cs)
+    if count == 0:
+        assert np.isinf(model.block_floor).all()
+
+
+def test_the_block_floor_is_the_distance_to_the_nearest_occupied_block():
+    occ = np.zeros((64, 80), dtype=bool)         # 4 x 5 blocks of 16
+    occ[0, 79] = True                            # the top-right... first row, last block
+    floor = Obstacles(occ, 2.0).block_floor
+    assert floor.shape == (4, 5)
+    # Chebyshev block distance k to block (0, 4); the floor is (k - 1) blocks of 16 cells
+    k = np.maximum(np.abs(np.arange(4)[:, None] - 0), np.abs(np.arange(5)[None, :] - 4))
+    np.testing.assert_array_equal(floor, np.maximum(k - 1, 0) * 16 * 2.0)

@@ -91,6 +91,10 @@ def sampled_hits(points: np.ndarray, occ_padded: np.ndarray, cell_size: float) -
 
 #: rows a step of :meth:`Obstacles.build_steps` takes (256 rows of 8000 cells: ~50 ms)
 BUILD_ROWS = 256
+#: cells a side of the blocks of :attr:`Obstacles.block_floor`
+BLOCK = 16
+#: growth steps of the blocks' distances a step of :meth:`Obstacles.build_steps` takes
+BLOCK_STEPS = 32
 
 
 class Obstacles:
@@ -104,6 +108,11 @@ class Obstacles:
       the map. Every point of the boundary of the occupied union inside the open workspace
       lies in such a square, so for a connected set with a point outside the union the
       distance to the union is the distance to these squares.
+    * ``block_floor[r // BLOCK, c // BLOCK]``: a lower bound on the distance from any point of
+      cell ``(c, r)`` to ``O``: ``(k - 1) * BLOCK`` cells for the nearest block holding an
+      occupied cell ``k`` blocks away (Chebyshev), ``inf`` when none does. A point whose border
+      (or cap) is nearer than that is settled without a scan of the rows within it, which is
+      what a point hundreds of cells from anything costs.
     """
 
     def __init__(self, occupied: np.ndarray, cell_size: float = 1.0) -> None:
@@ -143,6 +152,30 @@ class Obstacles:
         near_free[:, 1:] |= free[:, :-1]
         near_free[:, :-1] |= free[:, 1:]
         self.edge_keys = np.flatnonzero(occ & near_free).astype(np.int64)
+        yield
+        yield from self._build_blocks()
+
+    def _build_blocks(self) -> Generator[None, None, None]:
+        b = BLOCK
+        hb, wb = -(-self.height // b), -(-self.width // b)
+        padded = np.zeros((hb * b, wb * b), dtype=bool)
+        padded[: self.height, : self.width] = self.occ
+        reached = padded.reshape(hb, b, wb, b).any(axis=(1, 3))
+        ring = np.where(reached, 0.0, np.inf)
+        k = 0
+        while reached.any() and not reached.all():   # grown a block at a time (Chebyshev)
+            k += 1
+            grown = reached.copy()
+            grown[1:] |= reached[:-1]
+            grown[:-1] |= reached[1:]
+            wide = grown.copy()
+            wide[:, 1:] |= grown[:, :-1]
+            wide[:, :-1] |= grown[:, 1:]
+            ring[wide & ~reached] = k
+            reached = wide
+            if k % BLOCK_STEPS == 0:
+                yield
+        self.block_floor = np.maximum(ring - 1.0, 0.0) * (b * self.cs)
 
     def boundary(self, xy: np.ndarray) -> np.ndarray:
         """Signed distance to the workspace border, ``min(x, X - x, y, Y - y)`` (< 0 outside)."""
@@ -176,6 +209,9 @@ class Obstacles:
         dist[own] = 0.0
         col[own], row[own] = c[own], r[own]
         todo = np.flatnonzero(inside & ~own)
+        if len(todo):     # nearer the border (or the cap) than any occupied block can be
+            floor = self.block_floor[r[todo] // BLOCK, c[todo] // BLOCK]
+            todo = todo[floor < dist[todo]]
         # a finite cap settles every point within its rows: scan them at once
         reach = max(1, min(int(np.ceil(cap / cs)), self.height)) if np.isfinite(cap) else 1
         done = -1                        # rows |r' - r| <= done are scanned already
