@@ -472,3 +472,10 @@ def composite(line: Path) -> Path:
     pts = a + (b - a) * t[:, None]
     return Path(tuple(np.array([p, p + (q - p) / 3, p + 2 * (q - p) / 3, q])
                       for p, q in zip(pts[:-1], pts[1:])))
+
+
+def test_a_reason_writes_a_clearance_and_a_distance_apart():
+    assert collision.apart(2.0, 3.0) == ("2", "3")
+    assert collision.apart(4.99999999, 5.0) == ("4.99999999", "5")
+    assert collision.apart(0.1 + 0.2, 0.3) == ("0.30000000000000004", "0.29999999999999999")
+    assert collision.apart(1.0, 1.0) == ("1", "1")

@@ -36,6 +36,20 @@ def test_start_closer_than_the_radius_to_the_border_says_how_close():
         check(rows, (0.5, 0.5), (3.5, 3.5), 0.6, unit=10.0)
 
 
+def test_an_end_within_the_certifiers_tolerance_of_the_radius_is_refused_at_once():
+    """A robot a hair (1e-8 of 10-unit cells) under the start's distance fits by less than
+    the certifier's tolerance: planned, every curve came out NOT FEASIBLE, 'within 5 of the
+    workspace border (distance 5)'. It is an impossible query now, with the digits that
+    tell the two apart."""
+    rows = ["." * 16] * 16
+    with pytest.raises(PlanError) as err:
+        check(rows, (0.5, 0.5), (15.5, 15.5), 0.499999999, unit=10.0)
+    assert str(err.value) == ("the start (5, 5) is 5 from the map border; a robot of radius "
+                              "4.99999999 does not fit there (it is 1e-08 over it, within the "
+                              "certifier's tolerance of 1.6e-07)")
+    check(rows, (0.5, 0.5), (15.5, 15.5), 0.4999, unit=10.0)      # 1e-3 over: it fits
+
+
 def test_goal_next_to_a_wall_names_the_cell():
     rows = ["......", "......", "......", "..@...", "......", "......"]
     with pytest.raises(PlanError, match=r"goal \(2.5, 3.5\) is 0.5 from occupied cell \(2,2\)"):

@@ -100,6 +100,16 @@ def _fmt(v: float) -> str:
     return f"{v:.6g}"
 
 
+def apart(a: float, b: float, digits: int = 6) -> tuple[str, str]:
+    """``a`` and ``b`` written with as few digits (from ``digits``) as tell them apart: a
+    clearance of 4.99999999 a hair under a distance of 5 read "within 5 ... (distance 5)"."""
+    for n in (digits, 9, 12, 17):
+        sa, sb = f"{a:.{n}g}", f"{b:.{n}g}"
+        if sa != sb:
+            break
+    return sa, sb
+
+
 def _near(p: np.ndarray, unit: float, origin: tuple[float, float]) -> str:
     """``near (x, y)``: the point in the map's frame (as the user gives points: ``@x,y``)."""
     return f"near ({_fmt(p[0] * unit + origin[0])}, {_fmt(p[1] * unit + origin[1])})"
@@ -119,16 +129,18 @@ def _describe(geo: Obstacles, seg: int, p: np.ndarray, dist: float, col: int, ro
             return f"segment {seg} leaves the workspace {where}"
         if dist <= eps:
             return f"segment {seg} touches the workspace border {where}"
-        return (f"segment {seg} comes within {_fmt(clearance)} of the workspace border "
-                f"(distance {_fmt(dist)}) {where}")
+        shown, dshown = apart(clearance, dist)
+        return (f"segment {seg} comes within {shown} of the workspace border "
+                f"(distance {dshown}) {where}")
     cs = geo.cs
     depth = min(p[0] - col * cs, (col + 1) * cs - p[0], p[1] - row * cs, (row + 1) * cs - p[1])
     if depth > eps:
         return f"segment {seg} enters occupied cell ({col}, {row}) {where}"
     if dist <= eps:
         return f"segment {seg} touches occupied cell ({col}, {row}) {where}"
-    return (f"segment {seg} comes within {_fmt(clearance)} of occupied cell ({col}, {row}) "
-            f"(distance {_fmt(dist)}) {where}")
+    shown, dshown = apart(clearance, dist)
+    return (f"segment {seg} comes within {shown} of occupied cell ({col}, {row}) "
+            f"(distance {dshown}) {where}")
 
 
 #: seed points whose distances are taken at once, in path order, each batch capped at the least

@@ -19,6 +19,7 @@ from collections.abc import Generator
 
 import numpy as np
 
+from bgtui.core.geometry.collision import apart
 from bgtui.core.geometry.obstacles import Obstacles
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.problem import PlanError
@@ -47,13 +48,19 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
 
     ends = np.array([start, goal], dtype=float)
     dist, col, row = ws.obstacles.distance(ends)
+    # the certifier's tolerance (collision.certify): a curve must keep more than radius + eps,
+    # so an end within it could only be planned to a certain NOT FEASIBLE
+    eps = 1e-9 * max(ws.obstacles.extent)
     for what, p, d, c, r in zip(("start", "goal"), (start, goal), dist, col, row):
-        if d <= radius:
+        if d <= radius + eps:
             near = "the map border" if c < 0 else f"occupied cell ({c},{r})"
             if radius == 0:
                 raise PlanError(f"the {what} {where(p)} touches {near}")
-            raise PlanError(f"the {what} {where(p)} is {_fmt(d * unit)} from {near}; a robot "
-                            f"of radius {_fmt(radius * unit)} does not fit there")
+            shown, rshown = apart(d * unit, radius * unit, 4)
+            hair = (f" (it is {(d - radius) * unit:.2g} over it, within the certifier's "
+                    f"tolerance of {eps * unit:.2g})" if d > radius else "")
+            raise PlanError(f"the {what} {where(p)} is {shown} from {near}; a robot "
+                            f"of radius {rshown} does not fit there{hair}")
     yield "free space"
     mesh = yield from relay(ws.mesh_steps(), "free space")
     yield "free space"                      # (the flood fill next: a few hundredths of a second)
