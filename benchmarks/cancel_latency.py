@@ -17,6 +17,7 @@ corner. Figures, not assertions.
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import signal
 import statistics
@@ -53,6 +54,10 @@ def engine_steps(map_path: Path, start: str, goal: str, extra: dict) -> list[tup
     return steps
 
 
+#: the exit code recorded for a run that had finished before its signal was due
+FINISHED = -1000
+
+
 def batch_signals(map_path: Path, start: str, goal: str, count: int, seed: int,
                   extra: list[str]) -> list[tuple[float, float, int]]:
     """(moment of the signal, seconds to exit, exit code) per run."""
@@ -72,6 +77,9 @@ def batch_signals(map_path: Path, start: str, goal: str, count: int, seed: int,
             proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                     cwd=tmp)
             time.sleep(moment)
+            if proc.poll() is not None:    # finished before the signal (a faster run)
+                out.append((moment, 0.0, FINISHED))
+                continue
             sent = time.perf_counter()
             proc.send_signal(signal.SIGINT)
             code = proc.wait()
@@ -115,11 +123,16 @@ def main(argv: list[str] | None = None) -> int:
     runs = batch_signals(args.map, args.start, args.goal, args.signals, args.seed, cli_extra)
     if not runs:
         return 0
-    lat = [dt for _, dt, _ in runs]
-    codes = sorted({c for _, _, c in runs})
-    print(f"batch Ctrl+C: {len(runs)} signals at random moments; exit after a median "
+    lat = [dt for _, dt, c in runs if c != FINISHED] or [0.0]
+    codes = collections.Counter(c for _, _, c in runs if c != FINISHED)
+    done = sum(c == FINISHED for _, _, c in runs)
+    print(f"batch Ctrl+C: {len(runs) - done} signals at random moments; exit after a median "
           f"{statistics.median(lat) * 1000:.0f} ms, worst {max(lat) * 1000:.0f} ms; exit codes "
-          f"{codes}")
+          f"{dict(sorted(codes.items()))}" + (f"; {done} runs had finished before their moment"
+                                              if done else ""))
+    early = sorted(m for m, _, c in runs if c not in (130, FINISHED))
+    if early:      # (before the launcher's handler: Python's own start-up, or a .pth's)
+        print(f"  not 130: signals at {', '.join(f'{m:.3f}' for m in early)} s")
     return 0
 
 
