@@ -625,6 +625,21 @@ def test_a_signal_between_a_runs_pictures_and_its_export_leaves_neither(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+def test_a_batch_that_fails_before_writing_takes_away_the_folders_it_made(tmp_path, capsys):
+    """--dask's address is tried once the output folders are made: a bad one left an empty
+    new/a/b/ behind its error. A folder the user had stays."""
+    (tmp_path / "new").mkdir()
+    out = tmp_path / "new" / "a" / "b"
+    scen = tmp_path / "s.scen"
+    scen.write_text("version 1\n" + "".join(
+        f"0\t{PAPER}\t16\t16\t{a}\t0\t{b}\t0\t1\n" for a, b in ((0, 15), (1, 14))))
+    code, out_, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", f"{out}/",
+                          "--dask", "garbage:::", "--quiet")
+    assert code == Exit.USAGE and out_ == "" and err.startswith("bgtui: error: --dask")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new", "s.scen"]
+    assert list((tmp_path / "new").iterdir()) == []
+
+
 def test_an_export_that_cannot_be_written_leaves_the_pictures_as_they_were(tmp_path, capsys,
                                                                             monkeypatch):
     """A run's SVGs and export are written all or nothing: a full disk at the export left

@@ -66,9 +66,10 @@ def run(args: argparse.Namespace) -> int:
 class _Batch:
     """The tasks of a batch and what it needs to run them."""
 
-    def __init__(self, maps, stems, total, tasks, checker=None, folders=()) -> None:
+    def __init__(self, maps, stems, total, tasks, checker=None, folders=(), made=()) -> None:
         self.maps, self.stems, self.total, self.tasks = maps, stems, total, tasks
         self.checker, self.folders = checker, set(folders)
+        self.made = list(made)     # the output folders this batch made (outermost first)
 
 
 # -- before planning --------------------------------------------------------------------------
@@ -182,13 +183,13 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
         check(layout, list(zip(doc.sources or (args.map,), roles)))
     except OutputError as exc:
         raise CliError(Exit.OUTPUT, str(exc))
-    _open_outputs(layout)
+    made = _open_outputs(layout)
     ends = (prob.start, prob.goal, prob.start_point, prob.goal_point, prob.start_heading,
             prob.goal_heading)
     tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None), files)
              for i, (cfg, files) in enumerate(zip(configs, layout.plans))]
     folders = {Path(f).parent for task in tasks for f in _outputs(task)}
-    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders)
+    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders, made=made)
 
 
 def _suite(args: argparse.Namespace, seed: int) -> _Batch:
@@ -219,23 +220,24 @@ def _suite(args: argparse.Namespace, seed: int) -> _Batch:
         check_folders(layout)
     except OutputError as exc:
         raise CliError(Exit.OUTPUT, str(exc))
-    _open_outputs(layout)
+    made = _open_outputs(layout)
     tasks = suite.tasks(lambda s: _config(args, s), seed, args.out, args.svg, out_folder,
                         svg_folder)
     return _Batch({k: e.doc.grid for k, e in suite.maps.items()},
                   {k: e.stem for k, e in suite.maps.items()}, suite.total, tasks,
-                  Checker(suite.inputs), [f for f, _ in folders])
+                  Checker(suite.inputs), [f for f, _ in folders], made)
 
 
-def _open_outputs(layout) -> None:
-    """stdout must be there, and the output folders are made: the last step before planning."""
+def _open_outputs(layout) -> list[Path]:
+    """stdout must be there, and the output folders are made: the last step before planning.
+    Returns the folders made."""
     from bgtui.io.outputs import OutputError, create_folders
 
     if not _stdout_open():
         raise CliError(Exit.OUTPUT, "stdout is closed; --batch writes a JSON line there for "
                                     "each plan")
     try:
-        create_folders(layout)
+        return create_folders(layout)
     except OutputError as exc:
         raise CliError(Exit.OUTPUT, str(exc))
 
@@ -320,6 +322,14 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
         if isinstance(exc, (KeyboardInterrupt, Terminated)):
             writer.recover()
         writer.close(interrupted=True)
+        if not isinstance(exc, (KeyboardInterrupt, Terminated)):
+            # an error: the folders made for it hold nothing (--dask with a bad address, or
+            # a plan refused); an interrupted batch keeps its folder for --resume
+            for folder in reversed(batch.made):
+                try:
+                    os.rmdir(folder)             # (only an empty one: nothing is lost)
+                except OSError:
+                    break
         if exc is not sys.exc_info()[1]:
             raise exc from None
         raise

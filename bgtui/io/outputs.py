@@ -195,14 +195,20 @@ def check_folders(layout: Layout) -> None:
         _check_folder(folder, option)
 
 
-def create_folders(layout: Layout) -> None:
-    """Make the output folders (after :func:`check`); OutputError if one cannot be made."""
+def create_folders(layout: Layout) -> list[Path]:
+    """Make the output folders (after :func:`check`); OutputError if one cannot be made.
+    Returns the folders made (missing parents too), outermost first, so that a batch that
+    fails before it writes anything can take them away again."""
+    made: list[Path] = []
     for folder, option in layout.folders:
+        missing = [f for f in (folder, *folder.parents) if not f.exists()][::-1]
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise OutputError(f"{folder}: cannot create the {option} folder: "
                               f"{exc.strerror or exc}") from None
+        made += missing
+    return made
 
 
 def _identity(path: Path) -> list[object]:
