@@ -22,7 +22,7 @@ from bgtui.tui.screens import files
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.open_dialog import MapTree, OpenDialog, PathSuggester
 from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, paper_doc, set_query,
-                         settle, status_text)
+                         settle, start_endless_run, status_text)
 
 RESCUE_SECONDS = 10.0  # a read that froze the app is released after this, to fail, not hang
 
@@ -493,6 +493,26 @@ class TestExport:
         for name in ("paper_fig2.path.svg", "paper_fig2.path.convergence.svg",
                      "paper_fig2.path.curvature.svg"):
             assert (folder / name).read_text().lstrip().startswith("<")
+
+    @pytest.mark.parametrize("key, what", [("e", "path as JSON"), ("v", "SVG pictures")])
+    async def test_an_export_during_a_run_says_it_is_the_last_finished_one(self, paper, key,
+                                                                           what):
+        """During a run the map shows its best so far, and e wrote the last finished run's
+        result with nothing to say so."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await self._planned(pilot, app)
+            await pilot.press(key)
+            assert str(app.screen.query_one(".dialog-title").render()).startswith(
+                f"Export {what}")
+            await pilot.press("escape")
+            await start_endless_run(pilot, seen)
+            await pilot.press(key)
+            assert str(app.screen.query_one(".dialog-title").render()).startswith(
+                f"Export the last finished run's {what}")
+            assert ", not the running one's" in str(app.screen.query_one(".dialog-title")
+                                                    .render())
 
     async def _planned(self, pilot, app) -> None:
         configure(pilot, SMALL_RUN)

@@ -410,6 +410,13 @@ class FileActions:
             self.notify("nothing to export yet: plan first (r)", severity="warning")
         return self.result
 
+    def _export_title(self, what: str) -> str:
+        """The export prompt's title; during a run it says which result goes (the map shows
+        the running one's best, and nothing said it was not the one exported)."""
+        if self._ticket is None:
+            return f"Export {what}"
+        return f"Export the last finished run's {what}, not the running one's"
+
     def _walls_changed(self) -> str:
         """'' when the result was planned on the map as it is now (walls, cell size, origin;
         the start and goal are the export's own), else why it may not be exported: an
@@ -444,7 +451,8 @@ class FileActions:
             self.notify(f"exported {path}")
             return None
 
-        self._prompt("Export the path as JSON", str(self._beside_map(".path.json")), write)
+        self._prompt(self._export_title("path as JSON"), str(self._beside_map(".path.json")),
+                     write)
 
     def action_export_svg(self) -> None:
         result = self._need_result()
@@ -475,5 +483,5 @@ class FileActions:
             self.notify("exported " + ", ".join(t for t, _ in files))
             return None
 
-        self._prompt("Export SVG pictures (map + path; convergence and curvature beside it)",
-                     str(self._beside_map(".path.svg")), write)
+        self._prompt(self._export_title("SVG pictures (map + path; convergence and curvature "
+                                        "beside it)"), str(self._beside_map(".path.svg")), write)
