@@ -404,6 +404,39 @@ class TestRun:
             assert not any(isinstance(m, RunFinished) and main._current(m.run_id)
                            for m in seen) and main.result is None
 
+    async def test_the_result_shown_after_escape_again_is_labelled_an_earlier_runs(
+            self, paper, monkeypatch):
+        """Back to the last finished run's result, it read as the dropped run's own."""
+        release = threading.Event()
+        real = planning.Planner.result_steps
+
+        def held(planner):
+            for step in real(planner):
+                release.wait(10)
+                yield step
+            return planner.result()
+
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            main = app.main
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: main.result is not None and not main.running)
+            monkeypatch.setattr(planning.Planner, "result_steps", held)
+            await start_endless_run(pilot, seen)
+            await settle(pilot, lambda: main._ticket.has_best)
+            await tap(pilot, "escape")
+            await tap(pilot, "escape")
+            try:
+                await pilot.pause()
+                shown = " ".join(main.result_panel.plain.split())
+                assert ("an earlier run's result: the last run was stopped before its best "
+                        "path was certified") in shown
+            finally:
+                release.set()
+
     async def test_map_edit_cancels_the_run(self, paper):
         """Toggling a cell during a run stops it, and its late messages are ignored."""
         seen: list = []

@@ -181,11 +181,13 @@ class RunActions:
         self.refresh_bindings()
 
     # -- superseding and cancelling -------------------------------------------------------------
-    def _supersede_run(self, restore: bool = True, why: str = "the map changed") -> bool:
+    def _supersede_run(self, restore: bool = True, why: str = "the map changed",
+                       earlier: str = "") -> bool:
         """Stop the running plan without keeping its result (a map edit, a new run).
 
-        With ``restore`` the screen goes back to the last finished result (or to nothing).
-        Returns whether a run was stopped.
+        With ``restore`` the screen goes back to the last finished result (or to nothing),
+        labelled with ``earlier`` (see :meth:`_show_finished`). Returns whether a run was
+        stopped.
         """
         if self._ticket is None:
             return False
@@ -196,7 +198,7 @@ class RunActions:
         self._stop_clock()
         if restore:
             self.status.set_run(f"run stopped: {why}", "")
-            self._show_finished()
+            self._show_finished(earlier=earlier)
         return True
 
     def action_cancel(self) -> None:
@@ -221,7 +223,9 @@ class RunActions:
         if ticket.cancelling and ticket.has_best:
             # escape again while the best so far is certified (a second on a big map): drop
             # it, and the run ends now, as one superseded does
-            self._supersede_run(why="its best path was not certified (escape again)")
+            self._supersede_run(why="its best path was not certified (escape again)",
+                                earlier="the last run was stopped before its best path was "
+                                        "certified")
             return
         ticket.keep_partial = True
         ticket.cancelling = True
