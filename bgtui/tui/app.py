@@ -62,7 +62,7 @@ class BgtuiApp(App[None]):
     def on_mount(self) -> None:
         self.theme_changed_signal.subscribe(self, self._remember_theme)
         if self._theme_note:
-            self.notify(self._theme_note, severity="warning", title="bgtui settings")
+            self.say(self._theme_note, severity="warning", title="bgtui settings")
         # Everything built so far lives as long as the app: keep it out of the cyclic garbage
         # collector's full passes, which otherwise stall a frame for ~100 ms now and then.
         self.call_after_refresh(gc.freeze)
@@ -73,15 +73,16 @@ class BgtuiApp(App[None]):
         self._saved_theme = theme.name
         note = userstate.save_theme(theme.name)
         if note:
-            self.notify(note, severity="warning", title="bgtui settings")
+            self.say(note, severity="warning", title="bgtui settings")
 
-    def notify(self, message: str, *, title: str = "", severity: SeverityLevel = "information",
-               timeout: float | None = None, markup: bool = True) -> None:
-        """Textual's notify, with ``message`` and ``title`` shown as they are, never as markup:
-        they quote file names and what the user typed (``[/]`` in markup raises), and their
-        control characters are escaped (bgtui's own messages use no markup)."""
-        super().notify(printable(message, lines=True), title=printable(title),
-                       severity=severity, timeout=timeout, markup=False)
+    def say(self, message: str, *, title: str = "", severity: SeverityLevel = "information",
+            timeout: float | None = None) -> None:
+        """A toast of bgtui's own: shown as it is, never as markup (it quotes file names and
+        what the user typed: ``[/]`` read as markup ended the app), its control characters
+        escaped. Textual's own toasts keep their markup (ctrl+c's "Press [b]q[/b] to quit")."""
+        more = {} if timeout is None else {"timeout": timeout}
+        self.notify(printable(message, lines=True), title=printable(title), severity=severity,
+                    markup=False, **more)
 
     def on_unmount(self) -> None:
         gc.unfreeze()

@@ -441,6 +441,16 @@ class TestFiles:
             assert error == "width must be between 1 and 1024, got 999999999999… (5000 digits)"
             assert app.is_running and app.main.editor.grid.width == 16
 
+    async def test_a_size_with_leading_zeros_is_that_size(self, paper):
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("n")
+            app.screen.query_one("#new-width").value = "0000000064"
+            app.screen.query_one("#new-height").value = "8"
+            await pilot.press("enter")
+            await pilot.pause()
+            assert (app.main.editor.grid.width, app.main.editor.grid.height) == (64, 8)
+
     async def test_new_map_of_a_chosen_size(self, paper):
         """n asks for the size and replaces the map with an empty one."""
         app = app_for(paper)

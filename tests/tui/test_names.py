@@ -79,3 +79,43 @@ async def test_the_unsaved_edits_question_names_the_map_as_it_is():
         await pilot.pause()
         title = app.screen.query_one(".dialog-title", Static)
         assert str(title.render()) == f"{SHOWN} has unsaved edits."
+
+
+async def test_the_unsaved_edits_question_names_the_action_as_it_is():
+    """Opening a map with unsaved edits asks before you 'open NAME': the name went into the
+    question raw, and its escape cleared the screen above the dialog."""
+    app = app_for(paper_doc())
+    async with app.run_test() as pilot:
+        app.push_screen(UnsavedDialog("paper_fig2.map", f"open {NAME}"))
+        await pilot.pause()
+        question = [str(s.render()) for s in app.screen.query(Static)][1]
+        assert question == f"Save them before you open {SHOWN}? Discard loses them."
+
+
+async def test_a_field_draws_every_control_character_in_its_place(tmp_path):
+    """Rich's Text drops \\r, \\b, \\a, \\v and \\f: 'a\\bb\\ac' was drawn 'abc', two
+    characters short of the value, and the cursor stood off."""
+    app = app_for(paper_doc())
+    async with app.run_test() as pilot:
+        await pilot.press("o")
+        field = app.screen.query_one("#open-path", Input)
+        field.value = "a\bb\ac\rd\ve\ff"
+        await pilot.pause()
+        drawn = "".join(seg.text for seg in field.render_line(0))
+        assert drawn.startswith("a\ufffdb\ufffdc\ufffdd\ufffde\ufffdf")
+
+
+async def test_textuals_own_toasts_keep_their_markup_and_bgtuis_are_plain():
+    """bgtui's toasts are plain (they quote names and typed text); Textual's own, such as
+    ctrl+c's 'Press [b]q[/b] to quit', showed their markup once every toast was made plain."""
+    seen: list = []
+    app = app_for(paper_doc())
+    async with app.run_test(message_hook=seen.append) as pilot:
+        await pilot.press("ctrl+c")
+        app.say(f"saved {NAME}")
+        await pilot.pause()
+        toasts = {m.notification.message: m.notification.markup for m in seen
+                  if isinstance(m, Notify)}
+        textuals = [text for text in toasts if text.startswith("Press [b]")]
+        assert textuals and all(toasts[text] for text in textuals)
+        assert toasts[f"saved {SHOWN}"] is False

@@ -35,7 +35,7 @@ class UnsavedDialog(ModalScreen[str]):
         with Vertical(classes="dialog"):
             yield Static(f"{printable(self._what)} has unsaved edits.", classes="dialog-title",
                          markup=False)
-            yield Static(f"Save them before you {self._action}? Discard loses them.",
+            yield Static(f"Save them before you {printable(self._action)}? Discard loses them.",
                          markup=False)
             with Horizontal(classes="dialog-buttons"):
                 yield Button("Save (s)", id="save", variant="primary", compact=True)
@@ -138,7 +138,7 @@ class NewMapDialog(ModalScreen[tuple[int, int] | None]):
             if not (text.isascii() and text.isdigit()):    # int() also takes 1_0 and "٣"
                 return f"{name} must be a whole number, got {quoted(text)}"
             # (int() refuses more than 4,300 digits: a pasted one ended the app)
-            value = int(text) if len(text) <= 9 else None
+            value = int(text) if len(text.lstrip("0")) <= 9 else None
             if value is None or not 1 <= value <= MAX_SIDE:
                 shown = text if len(text) <= 12 else f"{text[:12]}… ({len(text)} digits)"
                 return f"{name} must be between 1 and {MAX_SIDE}, got {shown}"

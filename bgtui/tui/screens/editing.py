@@ -15,6 +15,7 @@ from contextlib import suppress
 
 from textual.notifications import Notification, Notify
 
+from bgtui.printable import printable
 from bgtui.tui.editor import EditRefused
 from bgtui.tui.widgets.grid_view import GridView
 
@@ -27,7 +28,8 @@ class EditActions:
     # -- notices ----------------------------------------------------------------------------
     def notify_undoable(self, message: str) -> None:
         """A notice about an edit; it goes away if the edit is undone."""
-        note = Notification(message, "", "information", 4.0)
+        note = Notification(printable(message, lines=True), "", "information", 4.0,
+                            markup=False)
         self._undoable.append(note)
         self.app.post_message(Notify(note))
 
@@ -57,7 +59,7 @@ class EditActions:
         self._restale()            # (an undo back to the planned map makes it fresh again)
 
     def _refused(self, reason: str) -> None:
-        self.notify(reason, severity="warning", timeout=4)
+        self.app.say(reason, severity="warning", timeout=4)
 
     def action_toggle(self) -> None:
         changed, refused = self.editor.toggle(self.grid_view.cursor)
@@ -92,7 +94,7 @@ class EditActions:
         try:
             changed = getattr(self.editor, f"set_{which}")(self.grid_view.cursor)
         except EditRefused as exc:
-            self.notify(str(exc), severity="warning", title=f"cannot put the {which} here",
+            self.app.say(str(exc), severity="warning", title=f"cannot put the {which} here",
                         timeout=4)
             return
         if changed:
@@ -109,13 +111,13 @@ class EditActions:
             self._withdraw_undoable()
             self._edited()
         else:
-            self.notify("nothing to undo", timeout=2)
+            self.app.say("nothing to undo", timeout=2)
 
     def action_redo(self) -> None:
         if self.editor.redo():
             self._edited()
         else:
-            self.notify("nothing to redo", timeout=2)
+            self.app.say("nothing to redo", timeout=2)
 
     def action_clear(self) -> None:
         if self.editor.clear():

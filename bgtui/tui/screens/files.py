@@ -191,7 +191,7 @@ class FileActions:
         note = self.queries.remember(editor.path, (doc.grid.width, doc.grid.height),
                                      doc.start, doc.goal, doc.start_heading, doc.goal_heading)
         if note:
-            self.notify(note, severity="warning", title="bgtui settings")
+            self.app.say(note, severity="warning", title="bgtui settings")
 
     # -- defaults ---------------------------------------------------------------------------------
     def _own_file(self) -> FsPath | None:
@@ -280,8 +280,8 @@ class FileActions:
                         "this file; .json keeps them in the file)")
             dropped = frame_dropped(doc.grid) if FsPath(path).suffix.lower() == ".map" else ""
             if dropped:
-                self.notify(f"{path}: {dropped}", severity="warning", timeout=NOTE_SECONDS)
-            self.notify(f"saved {path}{kept}")
+                self.app.say(f"{path}: {dropped}", severity="warning", timeout=NOTE_SECONDS)
+            self.app.say(f"saved {path}{kept}")
             return None
 
         self._prompt("Save the map as (.json keeps start and goal, .map the walls)",
@@ -347,14 +347,14 @@ class FileActions:
         doc, notes = as_opened(doc)
         doc, source = self.with_query(doc, path)
         self._replace_document(doc, path, source)
-        self.notify(f"opened {path}", timeout=4)
+        self.app.say(f"opened {path}", timeout=4)
         self.say_notes(notes, path)
 
     def say_notes(self, notes: list[str], path: str | None) -> None:
         """Warn about what opening the map's file noted (see as_opened)."""
         if notes:
             name = FsPath(path).name if path else "the map"
-            self.notify("\n".join(notes), severity="warning", title=f"{name}: check the map",
+            self.app.say("\n".join(notes), severity="warning", title=f"{name}: check the map",
                         timeout=NOTE_SECONDS)
 
     def open_failed(self, message: str) -> None:
@@ -364,7 +364,7 @@ class FileActions:
         if dialog is not None:
             dialog.show_error(message)
         else:
-            self.notify(message, severity="error", title="cannot open the map")
+            self.app.say(message, severity="error", title="cannot open the map")
 
     def cancel_open(self) -> bool:
         """Stop waiting for a map being opened; False if none is."""
@@ -390,7 +390,7 @@ class FileActions:
                 return
             self.cancel_open()  # the new map is the user's latest word
             self._replace_document(MapDocument(Grid.empty(*size, cell_size=g.cell_size)), None)
-            self.notify(f"new {size[0]}x{size[1]} map", timeout=3)
+            self.app.say(f"new {size[0]}x{size[1]} map", timeout=3)
 
         self.app.push_screen(NewMapDialog(g.width, g.height, cursor_blink=self._cursor_blink),
                              create)
@@ -407,8 +407,14 @@ class FileActions:
     # -- export -----------------------------------------------------------------------------------
     def _need_result(self) -> "PlanResult | None":
         if self.result is None:
-            self.notify("nothing to export yet: plan first (r)", severity="warning")
+            self.app.say("nothing to export yet: plan first (r)", severity="warning")
         return self.result
+
+    def _which(self, result: "PlanResult") -> str:
+        """The run an export wrote, in a few words: cells and length."""
+        grid, problem = result.problem.grid, result.problem
+        return (f"the plan {grid.number(*problem.start)} -> {grid.number(*problem.goal)}, "
+                f"length {self.units.of_length(result.length)}")
 
     def _export_title(self, what: str) -> str:
         """The export prompt's title; during a run it says which result goes (the map shows
@@ -433,7 +439,7 @@ class FileActions:
             return
         changed = self._walls_changed()
         if changed:
-            self.notify(changed, severity="warning", title="cannot export")
+            self.app.say(changed, severity="warning", title="cannot export")
             return
 
         guard = Overwrite(self._map_files())
@@ -448,7 +454,8 @@ class FileActions:
                 export.write(result, path)
             except OSError as exc:
                 return f"{path}: cannot write: {exc.strerror or exc}"
-            self.notify(f"exported {path}")
+            # (which run: one finished while the prompt was open is not the one exported)
+            self.app.say(f"exported {path}: {self._which(result)}")
             return None
 
         self._prompt(self._export_title("path as JSON"), str(self._beside_map(".path.json")),
@@ -460,7 +467,7 @@ class FileActions:
             return
         changed = self._walls_changed()
         if changed:
-            self.notify(changed, severity="warning", title="cannot export")
+            self.app.say(changed, severity="warning", title="cannot export")
             return
 
         guard = Overwrite(self._map_files())
@@ -480,7 +487,7 @@ class FileActions:
                 where = f"{exc.filename}: " if exc.filename else ""
                 return (f"cannot write the SVG export: {where}{exc.strerror or exc}; nothing "
                         f"was written")
-            self.notify("exported " + ", ".join(t for t, _ in files))
+            self.app.say("exported " + ", ".join(t for t, _ in files) + f": {self._which(result)}")
             return None
 
         self._prompt(self._export_title("SVG pictures (map + path; convergence and curvature "

@@ -131,7 +131,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         self.say_notes(self._load_notes, self.editor.path)
         for note in (self.queries.note,):
             if note:
-                self.notify(note, severity="warning", title="bgtui settings")
+                self.app.say(note, severity="warning", title="bgtui settings")
 
     def _ready_text(self, source: str = "") -> str:
         doc = self.editor.doc
@@ -320,7 +320,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         if (old.width, old.height, old.cell_size) != (g.width, g.height, g.cell_size):
             reset = self.params.reset_map_settings()
             if reset:
-                self.notify("settings back to their defaults for this "
+                self.app.say("settings back to their defaults for this "
                             f"{g.width}x{g.height} map: " + ", ".join(reset),
                             title="settings", timeout=8)
         self._show_headings(doc)

@@ -121,7 +121,7 @@ class RunActions:
         r plans" after r was refused). A run going on, or a result shown, keeps its line."""
         if pane:
             self.show_pane(pane)
-        self.notify(why, severity="error", title=title)
+        self.app.say(why, severity="error", title=title)
         if not self.running and self.status.run_text.startswith("ready:"):
             self.status.set_run(f"not planned ({title}): {why}")
 
@@ -355,7 +355,7 @@ class RunActions:
         self.status.set_run(self._finished_status)
         self.show_pane("result")
         if result.cancelled:
-            self.notify(f"cancelled at generation {result.generations_run}: "
+            self.app.say(f"cancelled at generation {result.generations_run}: "
                         f"showing the best path so far", timeout=4)
 
     def on_run_failed(self, message: RunFailed) -> None:
@@ -366,7 +366,7 @@ class RunActions:
         if message.cancelled:
             self._show_finished(earlier=f"the last run was {message.error}")
             self.status.set_run(message.error)
-            self.notify(message.error, timeout=4)
+            self.app.say(message.error, timeout=4)
             return
         self._show_finished()
         self.status.set_run("planning failed: see the Result panel")
@@ -376,7 +376,7 @@ class RunActions:
                    if self._finished is not None else "")
         self.result_panel.show_hint(message.error + earlier)
         self.show_pane("result")
-        self.notify(message.error, severity="error", title="cannot plan")
+        self.app.say(message.error, severity="error", title="cannot plan")
 
     def on_worker_state_changed(self, event: Worker.StateChanged) -> None:
         """A worker that died of an error nothing caught still ends as a message."""

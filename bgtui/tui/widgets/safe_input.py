@@ -8,29 +8,18 @@ where it is.
 
 from __future__ import annotations
 
-from typing import Any
-
-from rich.highlighter import Highlighter
 from rich.text import Text
 from textual.widgets import Input
 
 from bgtui.printable import masked
 
 
-class _Masked(Highlighter):
-    def __call__(self, text: str | Text) -> Text:
-        shown = Text(text) if isinstance(text, str) else text.copy()
-        shown.plain = masked(shown.plain)
-        return shown
-
-    def highlight(self, text: Text) -> None:   # (what __call__ does is all of it)
-        return None
-
-
-_MASKED = _Masked()
-
-
 class SafeInput(Input):
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        kwargs.setdefault("highlighter", _MASKED)
-        super().__init__(*args, **kwargs)
+    @property
+    def _value(self) -> Text:
+        # (Textual 8.2.8's own, on the value masked first: Rich's Text drops \r, \b, \a,
+        # \v and \f before a highlighter could see them, and the cursor then stood off)
+        if self.password:
+            return super()._value
+        text = Text(masked(self.value), no_wrap=True, overflow="ignore", end="")
+        return self.highlighter(text) if self.highlighter is not None else text
