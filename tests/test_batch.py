@@ -640,6 +640,30 @@ def test_a_batch_that_fails_before_writing_takes_away_the_folders_it_made(tmp_pa
     assert list((tmp_path / "new").iterdir()) == []
 
 
+def test_a_signal_as_a_picture_is_made_durable_still_takes_it_away(tmp_path, capsys,
+                                                                    monkeypatch):
+    """A picture in place is reported to the writer before its folder is synced: an interrupt
+    in that sync left an SVG with no export."""
+    from bgtui.io import atomic
+
+    def interrupted(folder):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(atomic, "_fsync_directory", interrupted)
+    code, out, _ = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "p.json",
+                       "--svg", tmp_path / "p.svg")
+    assert code == Exit.INTERRUPTED and out == ""
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_impossible_querys_scenario_is_named_as_it_is(tmp_path, capsys):
+    scen = tmp_path / "q\x1b[31mRED.scen"
+    scen.write_text(f"version 1\n0\t{PAPER}\t16\t16\t0\t0\t15\t0\t1\n")
+    code, _, err = run(capsys, "--batch", "--scen", scen, *FAST, "--clearance", "6", "--out",
+                       tmp_path / "o.json")
+    assert code == Exit.QUERY and "\x1b" not in err and "q\\x1b[31mRED.scen" in err
+
+
 def test_an_export_that_cannot_be_written_leaves_the_pictures_as_they_were(tmp_path, capsys,
                                                                             monkeypatch):
     """A run's SVGs and export are written all or nothing: a full disk at the export left

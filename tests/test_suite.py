@@ -304,6 +304,26 @@ def test_resume_finds_the_leftovers_of_long_names_and_of_links(tmp_path, capsys)
     assert json.loads(long.read_text())["format"] == "bgtui.path/1"
 
 
+@pytest.mark.parametrize("algorithm, replanned", [("bgtui", True), ("paper", False)])
+def test_resume_plans_again_what_an_older_planner_made(tmp_path, capsys, algorithm,
+                                                        replanned):
+    """Exports name their planner's revision: bgtui's default changed its GA's weight growth,
+    and --resume kept its older plans (same settings, other paths) beside new ones. An export
+    without one is revision 1: the paper's GA has not changed since."""
+    out = tmp_path / "p.json"
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", "--algorithm", algorithm,
+             "--population", "4" if algorithm == "bgtui" else "20", "--generations", "2",
+             "--out", out, "--quiet")
+    assert run(capsys, *query)[0] == Exit.OK
+    doc = json.loads(out.read_text())
+    assert doc["planner"]["revision"] == (2 if algorithm == "bgtui" else 1)
+    del doc["planner"]["revision"]                       # as an older bgtui wrote it
+    out.write_text(json.dumps(doc))
+    before = out.read_bytes()
+    assert run(capsys, *query[:-1], "--resume", "--quiet")[0] == Exit.OK
+    assert (out.read_bytes() != before) == replanned
+
+
 def test_resume_keeps_an_export_whose_pictures_went_to_a_device(tmp_path, capsys):
     """--svg /dev/null is an allowed output, and a device is never a regular file: --resume
     planned every such run again."""

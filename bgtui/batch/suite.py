@@ -196,6 +196,7 @@ def finished_export(task: Task) -> dict[str, Any] | None:
     origin: an export's ``feasible`` certifies the curve against its own walls) or query
     (headings too), or a cancelled run does not count. Nor does one without the walls'
     digest, from before exports had it."""
+    from bgtui.core.algorithms import REVISIONS
     from bgtui.core.model.grid import MapError
     from bgtui.io.atomic import target_kind
     from bgtui.io.export import occupancy_digest
@@ -214,7 +215,11 @@ def finished_export(task: Task) -> dict[str, Any] | None:
         return None
     try:
         grid, problem = task.problem.grid, task.problem
+        algorithm = task.job.config.algorithm
         same = (doc["format"] == "bgtui.path/1"
+                and doc["planner"].get("algorithm") == algorithm
+                # an older planner's plan is planned again (see algorithms.REVISIONS)
+                and doc["planner"].get("revision", 1) == REVISIONS[algorithm]
                 and _same_settings(doc["planner"]["parameters"], task.job.config)
                 and not doc["planner"]["cancelled"]
                 and (doc["map"]["name"], doc["map"]["width"], doc["map"]["height"],

@@ -20,6 +20,7 @@ from typing import Any
 
 from bgtui.batch.report import Figures, failure_reason, run_record, run_statistics
 from bgtui.exits import CliError, Exit
+from bgtui.printable import printable
 from bgtui.signals import held
 
 __all__ = ["Writer"]
@@ -175,6 +176,6 @@ class Writer:
             return int(Exit.INFEASIBLE)
         if self.impossible:
             print(f"bgtui: {len(self.impossible)} of {self.done} runs were impossible "
-                  f"queries; first {self.impossible[0]}", file=sys.stderr)
+                  f"queries; first {printable(self.impossible[0])}", file=sys.stderr)
             return int(Exit.QUERY)
         return int(Exit.OK)

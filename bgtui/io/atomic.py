@@ -218,9 +218,9 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]],
             except OSError as exc:
                 raise OSError(exc.errno, exc.strerror, given) from None
             staged.pop(0)
-            _fsync_directory(target.parent)
-            if replaced is not None:
+            if replaced is not None:          # (before anything an interrupt could cut short)
                 replaced(given)
+            _fsync_directory(target.parent)
     except BaseException:
         for tmp_name, _, _ in staged:
             with contextlib.suppress(OSError):

@@ -25,7 +25,8 @@ plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up.
 ``lower_bound_kind``, ``lower_bound_exact``  how the bound was computed: exact, or a
                 relaxation that gives the robot a little more room (still a true bound)
 ``metrics``     OMPL-style: length, smoothness, max_curvature, min/mean clearance, ...
-``planner``     {algorithm, parameters, seed, generation_found, generations_run, cancelled,
+``planner``     {algorithm, revision (raised when the planner would plan the same settings
+                 otherwise), parameters, seed, generation_found, generations_run, cancelled,
                  history: [{generation, best, population_best, mean, feasible_share}],
                  timings: seconds per phase (reach, lower bound, seed, GA, polish, certify,
                  measure) and their total}
@@ -41,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from bgtui.core.algorithms import REVISIONS
 from bgtui.core.model.grid import Grid
 from bgtui.core.model.result import PlanResult
 from bgtui.io.atomic import atomic_write_text
@@ -120,6 +122,7 @@ def to_document(result: PlanResult) -> dict[str, Any]:
         "metrics": metrics(result),
         "planner": {
             "algorithm": cfg.algorithm,
+            "revision": REVISIONS[cfg.algorithm],
             "parameters": cfg.to_json(),
             "seed": cfg.seed,
             "generation_found": result.generation_found,

@@ -75,8 +75,10 @@ def wants_folder(text: str) -> bool:
 
 def safe_stem(name: str) -> str:
     """``name`` as a file-name stem: separators, control and shell-hostile characters become
-    ``_``, no leading dot, at most 100 characters; ``map`` if nothing is left."""
-    stem = re.sub(r"[^\w.+-]", "_", name).lstrip(".")[:100]
+    ``_``, no leading dot, at most 100 bytes of UTF-8 (100 characters of CJK were 300 bytes,
+    and a plan's file name then too long to write); ``map`` if nothing is left."""
+    stem = re.sub(r"[^\w.+-]", "_", name).lstrip(".")
+    stem = stem.encode("utf-8")[:100].decode("utf-8", "ignore")
     return stem or "map"
 
 
@@ -201,13 +203,23 @@ def create_folders(layout: Layout) -> list[Path]:
     fails before it writes anything can take them away again."""
     made: list[Path] = []
     for folder, option in layout.folders:
-        missing = [f for f in (folder, *folder.parents) if not f.exists()][::-1]
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
+        # a level at a time, keeping those mkdir itself made: worked out from the path's text
+        # beforehand, 'new/../mine/sub' counted the user's own 'mine' as made (it looked
+        # missing while 'new' was), and it was taken away after an error
+        for level in [*reversed(folder.parents), folder]:
+            try:
+                os.mkdir(level)
+            except FileExistsError:
+                continue
+            except OSError as exc:
+                if level != folder and level.is_dir():      # (a root, a mount point, ...)
+                    continue
+                raise OutputError(f"{folder}: cannot create the {option} folder: "
+                                  f"{exc.strerror or exc}") from None
+            made.append(level)
+        if not folder.is_dir():
             raise OutputError(f"{folder}: cannot create the {option} folder: "
-                              f"{exc.strerror or exc}") from None
-        made += missing
+                              f"{_kind(folder)} is in the way")
     return made
 
 
@@ -261,7 +273,7 @@ def _check_file(output: Output, checked_parent: bool) -> None:
         return
     target = write_target(output.path)
     parent = target.parent
-    if parent.is_dir() and name_too_long(target):
+    if name_too_long(target):         # (in a folder still to be made too: 255 bytes)
         raise OutputError(f"{output.path}: cannot write {output.role}: its name is longer "
                           f"than {parent} allows")
     if checked_parent and parent == output.path.parent:

@@ -210,3 +210,25 @@ def test_a_loop_of_symbolic_links_is_refused_before_planning(tmp_path):
     layout = lay_out(str(tmp_path / "one"), None, "m", [(0, 15, 1)])
     with pytest.raises(OutputError, match="is a loop of symbolic links, not a regular file"):
         check(layout, [])
+
+
+def test_a_stem_is_at_most_100_bytes_and_a_name_in_a_folder_to_be_made_is_checked(tmp_path):
+    """A map named with 90 CJK characters gave a 270-byte stem: its plans' names were too
+    long to write, found after the plan (in a folder still to be made the names were not
+    checked at all)."""
+    stem = safe_stem("\u6f22" * 90)
+    assert len(stem.encode("utf-8")) <= 100 and stem == "\u6f22" * 33
+    assert safe_stem("a" * 150) == "a" * 100
+    layout = lay_out(str(tmp_path / "new" / ("b" * 251 + ".json")), None, "m", [(0, 15, 1)])
+    with pytest.raises(OutputError, match="its name is longer than"):
+        check(layout, [])
+
+
+def test_only_the_folders_mkdir_made_are_the_batchs(tmp_path):
+    """'new/../mine/sub': 'mine' looked missing while 'new' was, so it counted as made, and a
+    failed batch took the user's (empty) folder away."""
+    (tmp_path / "mine").mkdir()
+    folder = tmp_path / "new" / ".." / "mine" / "sub"
+    made = create_folders(lay_out(f"{folder}/", None, "m", [(0, 15, 1), (1, 14, 1)]))
+    assert made == [tmp_path / "new", folder]
+    assert (tmp_path / "mine" / "sub").is_dir()

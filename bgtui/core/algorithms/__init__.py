@@ -23,6 +23,12 @@ def _bgtui(ctx: Context) -> Algorithm:
 
 REGISTRY: dict[str, Callable[[Context], Algorithm]] = {"paper": _paper, "bgtui": _bgtui}
 assert tuple(sorted(REGISTRY)) == tuple(sorted(ALGORITHMS))
+#: each planner's revision, written into its exports: raised when the same settings and seed
+#: would plan otherwise, so that --resume plans again what an older planner made (an export
+#: without one is revision 1). bgtui 2: its GA's constraint weight grows by 1.25 a generation,
+#: not 2 (2026-12-24)
+REVISIONS: dict[str, int] = {"paper": 1, "bgtui": 2}
+assert REVISIONS.keys() == REGISTRY.keys()
 #: the planners that can leave and arrive along a heading (the paper's one Bezier curve through
 #: cell-centre control points has no point to pin to a heading's ray)
 WITH_HEADINGS = frozenset({"bgtui"})
