@@ -69,6 +69,13 @@ def _one_line_for_bad_requests(record: logging.LogRecord) -> bool:
     return True
 
 
+def _printable_record(record: logging.LogRecord) -> bool:
+    """A log record's message with its control characters and bidi marks escaped: a request's
+    Host (or Referer, User-Agent) is the remote side's text, and went to the terminal raw."""
+    record.msg, record.args = printable(record.getMessage()), None
+    return True
+
+
 class AppServer(Server):
     """Serve ``command`` (a shell command line) on ``host``:``port`` until a signal stops it."""
 
@@ -86,6 +93,8 @@ class AppServer(Server):
         lines with its local variables, the request's bytes among them."""
         super().initialize_logging()
         logging.getLogger("aiohttp.server").addFilter(_one_line_for_bad_requests)
+        for handler in logging.getLogger().handlers:     # what a request says, shown as it is
+            handler.addFilter(_printable_record)
 
     def run(self) -> None:
         """Serve until Ctrl+C (raises KeyboardInterrupt), SIGTERM or SIGHUP (raises

@@ -257,3 +257,16 @@ def test_bad_arguments_and_maps_are_refused_before_serving(capsys, argv, code, m
     assert main(["serve", *argv]) == code
     out, err = capsys.readouterr()
     assert out == "" and err.startswith(f"bgtui: error: {message}") and err.count("\n") == 1
+
+
+def test_a_log_line_shows_a_requests_text_as_it_is():
+    """A refused request's Host is the remote side's text: its bidi override and C1 CSI went
+    to the terminal raw in the log line (aiohttp itself refuses C0 controls there)."""
+    import logging
+
+    from bgtui.serve import _printable_record
+
+    record = logging.LogRecord("bgtui.serve", logging.WARNING, __file__, 1,
+                               "refused a request for host %s", ("evil\u202eab\x9b2J",), None)
+    assert _printable_record(record)
+    assert record.getMessage() == "refused a request for host evil\\u202eab\\x9b2J"
