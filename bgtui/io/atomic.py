@@ -142,7 +142,10 @@ def temp_stem(target: Path) -> str:
     if len(raw) <= room:
         return target.name
     tail = f"~{zlib.crc32(raw):08x}"
-    return os.fsdecode(raw[: max(0, room - _SHORT_TAIL)]) + tail
+    cut = max(0, room - _SHORT_TAIL)
+    while 0 < cut < len(raw) and raw[cut] & 0xC0 == 0x80:    # not inside a UTF-8 character
+        cut -= 1
+    return os.fsdecode(raw[:cut]) + tail
 
 
 def temp_stem_of(name: str) -> str | None:

@@ -180,6 +180,10 @@ def test_a_temporary_name_always_fits_and_names_its_file(name):
     bytes a name may have, its longest start that fits, ~, and a CRC of the whole name: the
     write of a valid name of 242-255 bytes failed after the plan ('File name too long')."""
     assume(name not in (".", ".."))                  # (no file is named so)
+    try:                                    # nor so: only \udc80-\udcff stand for bytes
+        os.fsencode(name)
+    except UnicodeEncodeError:
+        assume(False)
     target = Path("/tmp") / name
     stem = atomic.temp_stem(target)
     temp = f".{stem}.0123abcd.tmp"
@@ -191,7 +195,9 @@ def test_a_temporary_name_always_fits_and_names_its_file(name):
     else:
         short = os.fsencode(stem)
         assert short.endswith(b"~%08x" % zlib.crc32(raw))
-        assert raw.startswith(short[:-9]) and len(os.fsencode(temp)) >= 250
+        assert raw.startswith(short[:-9]) and len(os.fsencode(temp)) >= 247
+        if not any("\udc80" <= ch <= "\udcff" for ch in name):   # a UTF-8 name:
+            short[:-9].decode("utf-8")        # cut between characters, not inside one
 
 
 def test_a_name_of_255_bytes_is_written_and_one_of_256_refused_before(tmp_path):
