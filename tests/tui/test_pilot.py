@@ -24,6 +24,21 @@ from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure
                          set_query, settle, start_endless_run, status_text, tap)
 
 
+
+def hold_certification(monkeypatch) -> threading.Event:
+    """Make a stopped run's certification take its time, until the event returned is set."""
+    release = threading.Event()
+    real = planning.Planner.result_steps
+
+    def held(planner):
+        for step in real(planner):
+            release.wait(10)
+            yield step
+        return planner.result()
+
+    monkeypatch.setattr(planning.Planner, "result_steps", held)
+    return release
+
 class TestMouse:
     async def test_click_toggles_a_cell(self, paper):
         """A click makes a free cell occupied, a second click frees it again."""
@@ -375,16 +390,7 @@ class TestRun:
         big map (a review: 0.6-1.35 s on the warehouse) and more escapes did nothing. A second
         escape ends the run at once, with nothing claimed: the screen goes back to what it
         showed before the run."""
-        release = threading.Event()
-        real = planning.Planner.result_steps
-
-        def held(planner):                       # a certification that takes its time
-            for step in real(planner):
-                release.wait(10)
-                yield step
-            return planner.result()
-
-        monkeypatch.setattr(planning.Planner, "result_steps", held)
+        release = hold_certification(monkeypatch)
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
@@ -407,15 +413,6 @@ class TestRun:
     async def test_the_result_shown_after_escape_again_is_labelled_an_earlier_runs(
             self, paper, monkeypatch):
         """Back to the last finished run's result, it read as the dropped run's own."""
-        release = threading.Event()
-        real = planning.Planner.result_steps
-
-        def held(planner):
-            for step in real(planner):
-                release.wait(10)
-                yield step
-            return planner.result()
-
         seen: list = []
         app = app_for(paper)
         async with app.run_test(message_hook=seen.append) as pilot:
@@ -424,7 +421,7 @@ class TestRun:
             await set_query(pilot)
             await pilot.press("r")
             await settle(pilot, lambda: main.result is not None and not main.running)
-            monkeypatch.setattr(planning.Planner, "result_steps", held)
+            release = hold_certification(monkeypatch)
             await start_endless_run(pilot, seen)
             await settle(pilot, lambda: main._ticket.has_best)
             await tap(pilot, "escape")
