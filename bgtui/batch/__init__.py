@@ -40,7 +40,6 @@ from bgtui.io.atomic import temp_stem, temp_stem_of, write_target
 RUNS_MAX = 100_000  # each run writes its own export; a million files is not a batch, it's a bug
 WORKERS_MAX = 1024
 FIGURES_BYTES = 200  # what one run keeps in memory for the --runs summary
-#: an atomic write a kill cut short: ``.NAME.XXXXXXXX.tmp`` (bgtui.io.atomic's own names)
 
 
 def default_workers() -> int:
