@@ -22,6 +22,10 @@ from bgtui.tui.messages import Progress, RunFailed, RunFinished
 
 #: seconds between two drawings of a new best curve during a run
 RASTER_INTERVAL = 0.25
+#: seconds between two posts of steps of one phase and generation, at least: each post wakes
+#: the UI thread, which then takes the interpreter from the engine (a polish on maze-128 made
+#: hundreds of steps a second). A new phase, generation or drawing is posted at once.
+POST_INTERVAL = 0.05
 
 
 @dataclass
@@ -73,6 +77,8 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
     drawn: Candidate | None = None      # the best that overlay and curvature show
     drawn_at = -RASTER_INTERVAL
     overlay = curvature = None
+    # the last post: when, of what phase and generation, with what drawing
+    posted_at, posted_as, posted_overlay = -POST_INTERVAL, None, None
 
     def rasterised(path, points) -> raster.Overlay:
         drawn = raster.overlay(path, points, grid)
@@ -85,15 +91,18 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
         last = best or last
         if is_cancelled():              # checked before any drawing: escape stops at once
             break
+        now = time.monotonic()
         if best is not None:
-            now = time.monotonic()
             # a new best is drawn at most every RASTER_INTERVAL: drawing competes with the
             # engine and the UI for the interpreter
             if best is not drawn and (drawn is None or now - drawn_at >= RASTER_INTERVAL):
                 drawn, drawn_at = best, now
                 overlay = rasterised(progress.path, best.points)
                 curvature = raster.curvature_profile(progress.path)
-        post(Progress(ticket.run_id, progress, overlay, curvature))
+        what = (progress.phase, progress.generation)
+        if what != posted_as or overlay is not posted_overlay or now - posted_at >= POST_INTERVAL:
+            posted_at, posted_as, posted_overlay = now, what, overlay
+            post(Progress(ticket.run_id, progress, overlay, curvature))
         if is_cancelled():              # and before the engine's next step
             break
     if is_cancelled():

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 
 import pytest
 from textual.worker import WorkerState
@@ -19,7 +20,9 @@ from bgtui.tui.messages import Progress, RunFailed, RunFinished
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.help import HelpScreen
 from bgtui.tui.widgets.params import _BY_NAME, FIELDS, parse
+from bgtui.tui.widgets.plots import ConvergencePlot
 from bgtui.tui.widgets.result import verdict_text
+from bgtui.tui.widgets.status import StatusLine
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
                          set_query, settle, start_endless_run, status_text, tap)
 
@@ -305,6 +308,65 @@ class TestRun:
             assert not app.main.grid_view.overlay.is_empty  # the curve is drawn
             lines = app.main.result_panel.plain.splitlines()
             assert verdict_text(result) in lines and lines[2].startswith("collision: ")
+
+    async def test_the_status_line_takes_a_run_text_at_most_every_interval(
+            self, paper, monkeypatch):
+        """A run posts steps faster than anyone reads them: the status line takes the latest
+        run text at most every STATUS_INTERVAL (each repaint took the engine's interpreter
+        time), and a text still waiting when the run ends never covers the end's line."""
+        monkeypatch.setattr(running, "STATUS_INTERVAL", 0.2)
+        shown: list[tuple[float, str]] = []
+        real = StatusLine.set_run
+
+        def set_run(line, text, clock=None):
+            shown.append((time.monotonic(), text))
+            real(line, text, clock)
+
+        monkeypatch.setattr(StatusLine, "set_run", set_run)
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await start_endless_run(pilot, seen)
+            mark = len(shown)
+            await pilot.pause(1.0)
+            during = shown[mark:]
+            steps = sum(isinstance(m, Progress) for m in seen)
+            assert 2 <= len(during) < steps
+            gaps = [b[0] - a[0] for a, b in zip(during, during[1:])]
+            assert min(gaps) >= 0.15, gaps
+            main = app.main
+            main._run_line("a step's text, still waiting")    # within the interval
+            await tap(pilot, "escape")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            end = status_text(app)
+            assert end.startswith("cancelled: ")
+            await pilot.pause(0.4)
+            assert status_text(app) == end
+
+    async def test_a_plot_is_drawn_again_during_a_run_only_when_its_data_changed(
+            self, paper, monkeypatch):
+        """Fig. 4 is drawn again during a run only when a generation was added (a plotext
+        plot took 44 ms to draw, and a polish adds none), however many steps arrive."""
+        rows: list[int] = []
+        real = ConvergencePlot.show_history
+        app = app_for(paper)
+
+        def show_history(plot, history):
+            if app.main.running:
+                rows.append(len(history))
+            real(plot, history)
+
+        monkeypatch.setattr(ConvergencePlot, "show_history", show_history)
+        monkeypatch.setattr(running, "PLOT_INTERVAL", 0.0)     # every step may draw
+        seen: list = []
+        async with app.run_test(message_hook=seen.append) as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot)
+            await pilot.press("r")
+            await settle(pilot, lambda: any(isinstance(m, RunFinished) for m in seen))
+            steps = sum(isinstance(m, Progress) for m in seen)
+            assert rows and rows == sorted(set(rows)) and len(rows) < steps
+            assert rows[-1] == SMALL_RUN["generations"] + 1
 
     async def test_cancel_stops_the_worker_and_keeps_the_partial_result(self, paper):
         """escape cancels the run; the best path so far is certified and marked cancelled."""

@@ -43,6 +43,34 @@ class TestDrive:
         assert type(posted[-1]) is RunFinished and posted[-1].result.cancelled
         assert posted[-1].result.generations_run == 0
 
+    def test_steps_of_one_phase_and_generation_are_posted_at_most_every_interval(
+            self, monkeypatch):
+        """With an interval longer than the run, a step is posted only when its phase, its
+        generation or the drawing of the best changed: every phase and generation still
+        arrives, in order, and fewer posts than the engine's steps (each post wakes the UI
+        thread, which takes the interpreter from the engine)."""
+        monkeypatch.setattr(planning, "POST_INTERVAL", 1e9)
+        steps: list = []
+        real = planning.Planner
+
+        class Counted(real):
+            def run(self):
+                for progress in super().run():
+                    steps.append((progress.phase, progress.generation))
+                    yield progress
+
+        monkeypatch.setattr(planning, "Planner", Counted)
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1), posted.append, lambda: False)
+        sent = [m for m in posted if type(m) is Progress]
+        kinds = [(m.progress.phase, m.progress.generation) for m in sent]
+        assert list(dict.fromkeys(kinds)) == list(dict.fromkeys(steps))
+        assert len(sent) < len(steps)
+        for a, b in zip(sent, sent[1:]):
+            assert (a.progress.phase, a.progress.generation) != (
+                b.progress.phase, b.progress.generation) or a.overlay is not b.overlay
+        assert type(posted[-1]) is RunFinished
+
     def test_nothing_is_drawn_or_posted_once_cancelled(self, monkeypatch):
         """Escape pressed while the engine computes a step: the step that ends is neither
         drawn nor posted; only the result's own curve is rasterised after the cancel."""
@@ -143,7 +171,7 @@ class TestDrive:
 
             def run(self):
                 while True:
-                    yield SimpleNamespace(best=None, path=None)
+                    yield SimpleNamespace(best=None, path=None, phase="reach", generation=-1)
 
             def result(self):
                 raise AssertionError("there is no result to ask for")

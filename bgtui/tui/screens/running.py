@@ -41,6 +41,10 @@ if TYPE_CHECKING:
 
 PLOT_INTERVAL = 0.5  # seconds between live plot redraws during a run (plotext is slow)
 CLOCK_INTERVAL = 0.2  # seconds between ticks of the elapsed time
+#: seconds between the status line's run texts during a run, at least (the latest one wins):
+#: a long plan posts hundreds of steps a second, and a repaint for each took GIL time from the
+#: worker (maze-128: 746 repaints in a 10 s run, 1.9 s of the UI thread's 3 s)
+STATUS_INTERVAL = 0.1
 
 
 def samples_text(algorithm: str, hits: int) -> str:
@@ -71,10 +75,14 @@ class RunActions:
     _started = 0.0
     _last_plot = 0.0
     _plotted_curvature: object = None
+    _plotted_rows = -1  # the history rows the convergence plot shows during a run
     _plot_turn = False
     _frame_epoch = 0
     _pending_steps = 0
     _clock_timer: Timer | None = None
+    _line: tuple[Ticket, str] | None = None  # a run text waiting for its STATUS_INTERVAL
+    _line_at = 0.0  # when the last run text was shown
+    _line_timer: Timer | None = None
     _algorithm = ""
     _run_time = ""  # the finished run's elapsed time, as the status line showed it
     result: "PlanResult | None" = None
@@ -130,9 +138,10 @@ class RunActions:
         self._runs += 1
         self._ticket = Ticket(self._runs, query=self.editor.doc.query)
         self._started = self._clock()
-        self._last_plot = 0.0
+        self._last_plot, self._plotted_rows = 0.0, -1
         self._frame_epoch += 1  # drop plot updates still pending from the last result
         self._pending_steps = 0
+        self._line, self._line_at = None, 0.0
         self._algorithm = config.algorithm
         self.status.set_run(f"planning: {config.algorithm}, population {config.population}, "
                             f"{config.generations} generations", self._elapsed())
@@ -316,24 +325,52 @@ class RunActions:
         p = message.progress
         best = p.best
         if best is None or message.curvature is None:  # the engine is still preparing
-            self.status.set_run(f"{p.phase}: {p.detail}...", self._elapsed())
+            self._run_line(f"{p.phase}: {p.detail}...")
             return
         self._ticket.has_best = True
         self.grid_view.set_overlay(message.overlay)
         where = (f"gen {p.generation}/{p.generations}" if p.phase == "GA"
                  else f"{p.phase}: {p.detail}")
-        self.status.set_run(f"{where}  best {self.units.of_length(best.length)}, "
-                            f"{samples_text(self._algorithm, best.hits)}", self._elapsed())
+        self._run_line(f"{where}  best {self.units.of_length(best.length)}, "
+                       f"{samples_text(self._algorithm, best.hits)}")
+        # a plot is drawn again only when what it shows changed: a plotext plot took 44 ms to
+        # draw, and redrawing both every half second through a polish that changes neither
+        # took a second of GIL time from a 10 s run on maze-128
+        rows = len(p.history)                # a generation's row never changes once posted
+        history_new = rows != self._plotted_rows
+        curvature_new = message.curvature is not self._plotted_curvature   # the best changed
         now = time.monotonic()
-        if now - self._last_plot >= PLOT_INTERVAL / 2:
+        if now - self._last_plot >= PLOT_INTERVAL / 2 and (history_new or curvature_new):
             # the two plots take turns, so one frame never has to draw both
             self._last_plot = now
             self._plot_turn = not self._plot_turn
-            if self._plot_turn:
+            if history_new and (self._plot_turn or not curvature_new):
+                self._plotted_rows = rows
                 self.query_one(ConvergencePlot).show_history(p.history)
-            elif message.curvature is not self._plotted_curvature:  # the best changed
+            else:
                 self._plotted_curvature = message.curvature
                 self.query_one(CurvaturePlot).show_profile(*message.curvature)
+
+    def _run_line(self, text: str) -> None:
+        """The running plan's status text, shown now or, within :data:`STATUS_INTERVAL` of the
+        last one, when that has passed (whatever text is the latest then)."""
+        self._line = (self._ticket, text)
+        wait = STATUS_INTERVAL - (time.monotonic() - self._line_at)
+        if wait <= 0:
+            if self._line_timer is not None:   # late (a busy loop): it would show the next
+                self._line_timer.stop()        # text at once after this one
+            self._show_line()
+        elif self._line_timer is None:
+            self._line_timer = self.set_timer(wait, self._show_line)
+
+    def _show_line(self) -> None:
+        self._line_timer = None
+        line, self._line = self._line, None
+        # a run that ended, or is cancelling, since has put its own text there
+        if line is None or line[0] is not self._ticket or self._ticket.cancelling:
+            return
+        self._line_at = time.monotonic()
+        self.status.set_run(line[1], self._elapsed())
 
     def on_run_finished(self, message: RunFinished) -> None:
         if not self._current(message.run_id):
