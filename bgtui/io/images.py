@@ -128,18 +128,30 @@ def read_png(data: bytes) -> Raster:
 
 
 def _raster(img) -> Raster:  # noqa: ANN001 - a PIL.Image.Image
+    """The Raster of a decoded PNG. A grey image with alpha counts its grey as three equal
+    colour channels: map_server averages R, G, B and alpha (nav2's ``map_io`` and ROS 1's
+    SDL both see grey + alpha as RGBA), so trinary mode grades it by ``(3 grey + alpha) / 4``,
+    not ``(grey + alpha) / 2`` (a review: opaque greys 156-188, unknown to map_server, were
+    free)."""
     mode = img.mode
     if mode.startswith("I"):  # 16-bit grey ("I;16", "I;16B", "I")
         grey = np.asarray(img).astype(np.int64).reshape(img.size[1], img.size[0])
         if grey.size and (grey.min() < 0 or grey.max() > 65535):
             raise MapError("not a readable PNG image: grey values outside 0..65535")
-        return Raster(grey.astype(np.uint16), 1, None, 65535)
+        clear = img.info.get("transparency")
+        if not isinstance(clear, int):
+            return Raster(grey.astype(np.uint16), 1, None, 65535)
+        # a tRNS grey value: those pixels are transparent, the rest opaque (as 8-bit grey)
+        alpha = np.where(grey == clear, 0, 65535).astype(np.uint16)
+        return Raster((3 * grey).astype(np.uint32), 3, alpha, 65535)
     has_alpha = "A" in mode or "transparency" in img.info
     grey = mode in ("1", "L", "LA")
     target = ("LA" if has_alpha else "L") if grey else ("RGBA" if has_alpha else "RGB")
     pixels = np.asarray(img.convert(target))
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
+    if grey and has_alpha:
+        return Raster(3 * pixels[:, :, 0].astype(np.uint16), 3, pixels[:, :, 1].copy(), 255)
     channels = 1 if grey else 3
     colour = pixels[:, :, :channels].sum(axis=2, dtype=np.uint16)
     alpha = pixels[:, :, channels].copy() if has_alpha else None

@@ -134,6 +134,46 @@ def test_png_colour_is_averaged_and_alpha_follows_map_server(tmp_path):
     assert raw.occupied[0].tolist() == [False, True]
 
 
+@pytest.mark.parametrize("mode", ["trinary", "scale", "raw"])
+def test_grey_with_alpha_is_graded_as_the_same_rgba(tmp_path, mode):
+    """map_server averages R, G, B and alpha, so a grey + alpha pixel is graded as the RGBA
+    pixel with that grey in all three channels: every grey, at several alphas (a review: an
+    opaque grey of 160-188 read as free in trinary, though map_server calls it unknown)."""
+    grey = np.arange(256, dtype=np.uint8)
+    for a in (0, 1, 128, 254, 255):
+        la = np.stack([grey, np.full(256, a, dtype=np.uint8)], axis=1)[None]
+        rgba = np.concatenate([np.repeat(la[:, :, :1], 3, axis=2), la[:, :, 1:]], axis=2)
+        png(tmp_path / "la.png", la, "LA")
+        png(tmp_path / "rgba.png", rgba, "RGBA")
+        extra = f"mode: {mode}\n"
+        from_la = load_ros(write_yaml(tmp_path / "la.yaml", "la.png", extra=extra))
+        from_rgba = load_ros(write_yaml(tmp_path / "rgba.yaml", "rgba.png", extra=extra))
+        assert np.array_equal(from_la.occupied, from_rgba.occupied), a
+    # opaque 160: (3 * 160 + 255) / 4 = 183.75, p = 0.279: unknown, so not free
+    png(tmp_path / "one.png", np.array([[[160, 255], [254, 255]]], dtype=np.uint8), "LA")
+    assert load_ros(write_yaml(tmp_path / "one.yaml", "one.png")).to_rows() == ["@."]
+
+
+def test_a_sixteen_bit_grey_png_keeps_its_transparent_value(tmp_path):
+    """A 16-bit grey PNG's tRNS grey value is transparent, as in the 8-bit one: the two
+    pictures grade alike (a review: the 16-bit one dropped it, so transparent white was
+    free)."""
+    from PIL import PngImagePlugin  # noqa: F401 - Pillow writes tRNS from "transparency"
+
+    grey8 = np.array([[255, 255, 0, 254]], dtype=np.uint8)
+    buf = io.BytesIO()
+    Image.fromarray(grey8, mode="L").save(buf, format="PNG", transparency=255)
+    (tmp_path / "g8.png").write_bytes(buf.getvalue())
+    grey16 = grey8.astype(np.uint16) * 257
+    buf = io.BytesIO()
+    Image.fromarray(grey16).save(buf, format="PNG", transparency=65535)
+    (tmp_path / "g16.png").write_bytes(buf.getvalue())
+    eight = load_ros(write_yaml(tmp_path / "a.yaml", "g8.png"))
+    sixteen = load_ros(write_yaml(tmp_path / "b.yaml", "g16.png"))
+    # transparent white: (3 * 255 + 0) / 4 = 191.25, p = 0.25: unknown
+    assert eight.to_rows() == sixteen.to_rows() == ["@@@."]
+
+
 def test_ros_image_falls_back_to_basename(tmp_path):
     (tmp_path / "moved.pgm").write_bytes(b"P5 1 1 255\n\xfe")
     g = load_ros(write_yaml(tmp_path / "moved.yaml", "/home/robot/maps/moved.pgm"))
