@@ -2,7 +2,8 @@
 
 The YAML (http://wiki.ros.org/map_server) is a mapping; unknown keys are ignored, a key given
 twice is an error. ``image`` is relative to the YAML's directory; if nothing is there, the file
-of the same base name beside the YAML is used (maps are often moved without editing the path).
+of the same base name beside the YAML is used (maps are often moved without editing the path),
+with a warning naming it (map_server itself would fail).
 ``resolution`` becomes the cell size and ``origin[0:2]`` the origin; the yaw ``origin[2]`` is
 ignored, as the map_server documentation says most of ROS does. ``negate`` defaults to 0 (YAML
 1.1 booleans are accepted), ``occupied_thresh`` to 0.65 and ``free_thresh`` to 0.196 (what
@@ -75,11 +76,15 @@ def load_ros_document(yaml_path: str | os.PathLike[str]) -> MapDocument:
                     origin=(origin[0], origin[1]), name=yaml_path.stem)
     except MapError as exc:       # the resolution or origin the YAML gives: name the YAML
         raise MapError(f"{yaml_path}: {exc}") from None
-    notes = ()
+    notes: tuple[str, ...] = ()
+    named = yaml_path.parent / settings["image_named"]
+    if image != named:                         # the fallback: said, not done silently
+        notes += (f"{yaml_path}: image {settings['image_named']!r} is not at {named}; "
+                  f"using {image}, the file of that name beside the YAML",)
     if len(origin) == 3 and origin[2] != 0:    # said, not done silently
-        notes = (f"{yaml_path}: origin yaw {origin[2]:g} rad is ignored, as map_server's "
-                 f"users mostly do: the map is not rotated, and its coordinates (@x,y, "
-                 f"exports) are in the unrotated frame",)
+        notes += (f"{yaml_path}: origin yaw {origin[2]:g} rad is ignored, as map_server's "
+                  f"users mostly do: the map is not rotated, and its coordinates (@x,y, "
+                  f"exports) are in the unrotated frame",)
     return MapDocument(grid, warnings=notes, sources=(str(yaml_path), str(image)))
 
 
@@ -176,7 +181,7 @@ def _yaml_kind(value: object) -> str:
 
 def _settings(yaml_path: Path, meta: dict[Any, Any]) -> dict[str, Any]:
     """The values map_server reads from the YAML, checked; MapError naming the key."""
-    out: dict[str, Any] = {"image": _image_path(yaml_path, meta)}
+    out: dict[str, Any] = {"image": _image_path(yaml_path, meta), "image_named": meta["image"]}
     resolution = _number(meta, "resolution", None)
     if resolution <= 0:
         raise MapError(f"resolution must be positive, got {meta['resolution']!r}")

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bgtui.core.model.grid import MAX_CELL, MIN_CELL, ORIGIN_CELLS, Grid, MapError
+from bgtui.core.model.grid import MAX_CELL, MIN_CELL, ORIGIN_CELLS, Grid, MapError, coordinate_text
 
 
 def test_paper_numbers_cell_0_and_255_centres():
@@ -118,3 +118,22 @@ def test_a_grid_never_shares_memory_anyone_can_write():
     assert Grid(edited.occupied).occupied is edited.occupied       # no second copy
     with pytest.raises(ValueError):
         edited.occupied[0, 0] = True
+
+
+@given(origin=st.floats(-1e6, 1e6), cell=st.sampled_from([0.01, 0.025, 0.03, 0.05, 0.1, 1.0, 10.0]),
+       col=st.integers(0, 20000))
+def test_a_coordinate_text_tells_neighbouring_cell_centres_apart(origin, cell, col):
+    """Map-frame coordinates are shown in fixed point with the decimals of half a cell: two
+    neighbouring centres never read the same (``:g`` showed 500000 for every cell of a map
+    placed at x 500000 on 5 cm cells), and the text is within a quarter cell of the value."""
+    a = origin + (col + 0.5) * cell
+    ta, tb = coordinate_text(a, cell), coordinate_text(a + cell, cell)
+    assert ta != tb and "e" not in ta and "e" not in tb
+    assert abs(float(ta) - a) <= cell / 4
+
+
+def test_coordinate_text_on_hand_checked_values():
+    assert coordinate_text(500000.025, 0.05) == "500000.025"
+    assert coordinate_text(4649776.075, 0.05) == "4649776.075"
+    assert coordinate_text(25.0, 10.0) == "25" and coordinate_text(12.5, 1.0) == "12.5"
+    assert coordinate_text(-0.001, 10.0) == "0" and coordinate_text(-15.085, 0.03) == "-15.085"

@@ -12,7 +12,7 @@ from PIL import Image
 
 from bgtui.core.model.grid import Grid, MapError
 from bgtui.io.maps import load_document
-from bgtui.io.ros import load_ros, read_ros_yaml, write_ros
+from bgtui.io.ros import load_ros, load_ros_document, read_ros_yaml, write_ros
 
 SHARED_ROS = Path(__file__).resolve().parents[3] / "shared" / "maps" / "ros"
 
@@ -175,9 +175,16 @@ def test_a_sixteen_bit_grey_png_keeps_its_transparent_value(tmp_path):
 
 
 def test_ros_image_falls_back_to_basename(tmp_path):
+    """An image not where the YAML says is taken from beside the YAML, and a warning names
+    both (map_server would fail; a review found another file used silently). An image where
+    the YAML says warns of nothing."""
     (tmp_path / "moved.pgm").write_bytes(b"P5 1 1 255\n\xfe")
-    g = load_ros(write_yaml(tmp_path / "moved.yaml", "/home/robot/maps/moved.pgm"))
-    assert g.to_rows() == ["."]
+    doc = load_ros_document(write_yaml(tmp_path / "moved.yaml", "/home/robot/maps/moved.pgm"))
+    assert doc.grid.to_rows() == ["."]
+    assert doc.warnings == (f"{tmp_path / 'moved.yaml'}: image '/home/robot/maps/moved.pgm' "
+                            f"is not at /home/robot/maps/moved.pgm; using "
+                            f"{tmp_path / 'moved.pgm'}, the file of that name beside the YAML",)
+    assert load_ros_document(write_yaml(tmp_path / "here.yaml", "moved.pgm")).warnings == ()
     with pytest.raises(MapError, match=r"lost\.yaml: image 'lost\.pgm' not found"):
         load_ros(write_yaml(tmp_path / "lost.yaml", "lost.pgm"))
 
@@ -304,3 +311,23 @@ def test_real_map_server_maps(yaml, size, resolution):
     assert (g.width, g.height) == size and g.cell_size == resolution
     share = g.occupied.mean()
     assert 0.05 < share < 0.95  # walls and unknown space, and free space between them
+
+
+def test_a_georeferenced_map_shows_coordinates_that_tell_cells_apart(tmp_path):
+    """A map placed at UTM-sized coordinates (x 500000, y 4649776 on 5 cm cells): the app's
+    status line and the refusal of an @x,y outside the map give the digits of its cells
+    (``:g`` showed x 500000 y 4.64978e+06 for every cell, and the map as spanning
+    500000..500000)."""
+    from bgtui.core.model.problem import PlanError, parse_point
+    from bgtui.tui.widgets.status import cursor_text
+
+    (tmp_path / "utm.pgm").write_bytes(b"P5 4 2 255\n" + bytes([254] * 8))
+    (tmp_path / "utm.yaml").write_text("image: utm.pgm\nresolution: 0.05\n"
+                                       "origin: [500000.0, 4649776.0, 0.0]\n")
+    grid = load_ros(tmp_path / "utm.yaml")
+    first, second = cursor_text(grid, (0, 0), short=True), cursor_text(grid, (1, 1), short=True)
+    assert first.split() == ["(0,0)", "x", "500000.025", "y", "4649776.025", "u"]
+    assert second.split() == ["(1,1)", "x", "500000.075", "y", "4649776.075", "u"]
+    with pytest.raises(PlanError) as err:
+        parse_point(grid, "@500001,4649776.05")
+    assert str(err.value).endswith("spans x 500000..500000.2 and y 4649776..4649776.1")

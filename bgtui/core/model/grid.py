@@ -38,6 +38,25 @@ MAX_CELL = 1e9
 ORIGIN_CELLS = 1e9
 
 
+#: decimals a map-frame coordinate is shown with, at most
+COORDINATE_DECIMALS = 9
+
+
+def coordinate_text(value: float, cell_size: float) -> str:
+    """A map-frame coordinate in fixed point, with the decimals that tell cell centres apart
+    (those of half a cell, at most :data:`COORDINATE_DECIMALS`), trailing zeros dropped:
+    ``500000.025`` on 5 cm cells, where ``:g`` showed ``500000`` for every cell of a
+    georeferenced map (a review), and ``25`` on 10-unit cells."""
+    half = cell_size / 2
+    decimals = 0
+    while decimals < COORDINATE_DECIMALS and abs(round(half, decimals) - half) > 1e-9 * half:
+        decimals += 1
+    text = f"{value:.{decimals}f}"
+    if "." in text:
+        text = text.rstrip("0").rstrip(".")
+    return "0" if text == "-0" else text
+
+
 @dataclass(frozen=True, eq=False)
 class Grid:
     """An occupancy grid. ``occupied[row, col]`` is True for a blocked cell; row 0 is the bottom.

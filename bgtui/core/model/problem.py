@@ -8,12 +8,13 @@ the mesh it builds anyway, where it is timed, reported and can be cancelled.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from bgtui.core.model.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError, coordinate_text
 
 
 class PlanError(ValueError):
@@ -140,6 +141,7 @@ def parse_point(grid: Grid, text: str, what: str = "point") -> Point:
     w, h = grid.extent
     if not (0.0 < lx < w and 0.0 < ly < h):
         ox, oy = grid.origin
-        raise PlanError(f"{what} {text!r} is outside the map, which spans x {ox:g}..{ox + w:g} "
-                        f"and y {oy:g}..{oy + h:g}")
+        at = functools.partial(coordinate_text, cell_size=grid.cell_size)
+        raise PlanError(f"{what} {text!r} is outside the map, which spans x {at(ox)}.."
+                        f"{at(ox + w)} and y {at(oy)}..{at(oy + h)}")
     return (lx, ly)

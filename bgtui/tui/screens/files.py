@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Callable
 
 from textual import work
 
-from bgtui.core.model.grid import Grid, MapError
+from bgtui.core.model.grid import Grid, MapError, coordinate_text
 from bgtui.io.atomic import atomic_write_all, target_kind
 from bgtui.io.bundled import maps_dir
 from bgtui.io.maps import MapDocument, load_document, save_document
@@ -92,7 +92,8 @@ def frame_dropped(grid: Grid) -> str:
     ox, oy = grid.origin
     return (f"a .map keeps no cell size or origin: reopened, its cells are "
             f"{plain.cell_size:g} wide from (0, 0), not {grid.cell_size:g} from "
-            f"({ox:g}, {oy:g}); .json keeps them")
+            f"({coordinate_text(ox, grid.cell_size)}, {coordinate_text(oy, grid.cell_size)}); "
+            f".json keeps them")
 
 
 def is_bundled(path: str | os.PathLike[str]) -> bool:

@@ -10,7 +10,7 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Static
 
-from bgtui.core.model.grid import Grid
+from bgtui.core.model.grid import Grid, coordinate_text
 from bgtui.printable import printable
 from bgtui.tui.units import MAP_UNITS, Units
 
@@ -25,7 +25,8 @@ def cursor_text(grid: Grid, cell: tuple[int, int], units: Units = MAP_UNITS,
     def text(col: int, row: int) -> str:
         x, y = grid.center(col, row)
         ox, oy = grid.origin
-        where = f"x {x + ox:g} y {y + oy:g} {units.length}"
+        at = grid.cell_size
+        where = f"x {coordinate_text(x + ox, at)} y {coordinate_text(y + oy, at)} {units.length}"
         if short:
             return f"({col},{row}) {where}"
         return f"cell {grid.number(col, row)} ({col},{row}) {where}"
