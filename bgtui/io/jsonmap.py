@@ -32,6 +32,22 @@ _KEYS = ("format", "name", "width", "height", "cell_size", "origin", "rows", "st
 _REQUIRED = ("format", "width", "height", "rows")
 
 
+class _Twice(Exception):
+    def __init__(self, key: str) -> None:
+        self.key = key
+
+
+def _no_twice(pairs: list[tuple[str, object]]) -> dict[str, object]:
+    """A JSON object whose keys are all different: json keeps the last of a key given twice,
+    silently, where a map's second ``rows`` is a mistake to say (as unknown keys are)."""
+    out: dict[str, object] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _Twice(key)
+        out[key] = value
+    return out
+
+
 def read_json_map(text: str, name: str = "") -> Grid:
     """The grid of a bgtui JSON map; ``name`` is used when the file's own name is empty."""
     return read_json_document(text, name).grid
@@ -40,7 +56,9 @@ def read_json_map(text: str, name: str = "") -> Grid:
 def read_json_document(text: str, name: str = "") -> MapDocument:
     """A bgtui JSON map with its start and goal (see the module docstring)."""
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_twice)
+    except _Twice as twice:
+        raise MapError(f"key {twice.key!r} is given twice in bgtui map") from None
     except json.JSONDecodeError as exc:
         raise MapError(f"line {exc.lineno}: not valid JSON: {exc.msg}") from None
     except (ValueError, RecursionError):

@@ -88,7 +88,8 @@ def read_movingai(text: str, name: str = "", warnings: list[str] | None = None) 
     width = _positive_int(header(2, "width", "width N"), "line 3: width")
     if len(lines) < 4 or lines[3].strip() != "map":
         raise MapError("line 4: expected 'map'")
-    rows = lines[4: 4 + height]
+    # blanks after a row are no cells (editors leave them, and the header lines take them)
+    rows = [row.rstrip(" \t") for row in lines[4: 4 + height]]
     if len(rows) < height:
         raise MapError(f"line {5 + len(rows)}: expected map row {len(rows) + 1} of {height}, "
                        f"found the end of the file")
@@ -102,6 +103,7 @@ def read_movingai(text: str, name: str = "", warnings: list[str] | None = None) 
                            f"{row[col]!r} (free is . G S, blocked is @ O T W)")
     extra = 0
     for line in lines[4 + height:]:
+        line = line.rstrip(" \t")
         if len(line) != width or not _CHARS.issuperset(line):
             break
         extra += 1

@@ -99,6 +99,19 @@ def test_movingai_crlf_and_no_trailing_newline():
     assert g.to_rows() == [".@", ".."]
 
 
+def test_movingai_rows_may_end_in_blanks_as_the_header_lines_may():
+    """Spaces or tabs after a row are no cells (a review: '.@. ' was refused as 4 cells,
+    while the header lines took the same blanks); blanks before one still are an error."""
+    warnings: list[str] = []
+    g = read_movingai("type octile \nheight 2\nwidth 3\t\nmap \n.@. \n...\t \n...  \n",
+                      warnings=warnings)
+    assert g.to_rows() == [".@.", "..."]
+    assert warnings == ["line 7: the header says height 2, but a map row follows; only the "
+                        "first 2 rows are used"]
+    with pytest.raises(MapError, match="line 5, column 1: unknown map character ' '"):
+        read_movingai("type octile\nheight 1\nwidth 3\nmap\n .@\n")
+
+
 def test_movingai_and_scen_lines_may_end_in_a_lone_cr():
     """Old Mac line ends: the whole file was one line ("line 1: expected 'type octile'")."""
     g = read_movingai("type octile\rheight 2\rwidth 2\rmap\r.@\r..\r")
@@ -274,6 +287,9 @@ def test_json_validation(change, message):
     ("[1, 2]", "a bgtui map must be a JSON object"),
     ('{"format": "bgtui.map/1"}', "missing key 'width'"),
     ("[" * 100000, "not valid JSON"),
+    # a key given twice: json would keep the last, silently (a review)
+    ('{"format": "bgtui.map/1", "width": 3, "height": 1, "rows": ["..."], "rows": ["@@@"]}',
+     "key 'rows' is given twice in bgtui map"),
 ])
 def test_json_not_a_map(text, message):
     with pytest.raises(MapError) as err:
