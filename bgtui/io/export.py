@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -94,7 +95,7 @@ def to_document(result: PlanResult) -> dict[str, Any]:
     cfg = result.config
     return {
         "format": FORMAT,
-        "map": {"name": g.name, "width": g.width, "height": g.height,
+        "map": {"name": _unicode(g.name), "width": g.width, "height": g.height,
                 "cell_size": g.cell_size, "origin": [ox, oy],
                 "occupancy_sha256": occupancy_digest(g)},
         "start": _endpoint(result, "start"),
@@ -175,6 +176,16 @@ def _format(obj: Any, level: int) -> str:
         items = [pad + _format(v, level + 1) for v in obj]
         return "[\n" + ",\n".join(items) + "\n" + "  " * level + "]"
     return _FLAT(obj)
+
+
+_SURROGATES = re.compile("[\ud800-\udfff]")
+
+
+def _unicode(text: str) -> str:
+    """``text`` as valid Unicode: a lone surrogate, which is how Python reads a byte of a
+    file name that is not UTF-8, becomes U+FFFD (a review: a map named ``n\\udce9`` in an
+    export, which jq and node read as U+FFFD and Python could not encode)."""
+    return _SURROGATES.sub("\ufffd", text)
 
 
 def write(result: PlanResult, path: str) -> None:

@@ -94,6 +94,19 @@ def test_map_origin_shifts_every_exported_coordinate(tmp_path):
     assert doc["goal"]["cell"] == 7 + 3 * 8
 
 
+def test_a_map_named_with_bytes_that_are_not_utf8_exports_a_valid_name():
+    """A file name that is not UTF-8 reaches Python with lone surrogates; the export's map
+    name holds U+FFFD for them, so the export is valid Unicode (it held ``n\\udce9``, which
+    Python could not encode to UTF-8 and jq read as U+FFFD)."""
+    name = b"n\xe9-\xff".decode("utf-8", "surrogateescape")
+    grid = Grid(GRID.occupied, name=name)
+    cfg = PlanConfig.for_algorithm("paper", population=6, generations=2, control_points=2,
+                                   curve="polyline", seed=1)
+    text = export.dumps(Planner(Problem(grid, (0, 0), (7, 3)), cfg).run_to_end())
+    assert json.loads(text)["map"]["name"] == "n\ufffd-\ufffd"
+    text.encode("utf-8")                                 # no lone surrogate left anywhere
+
+
 def test_a_failed_write_leaves_the_old_file(tmp_path, monkeypatch):
     out = tmp_path / "p.json"
     out.write_text("old")
