@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     q = p.add_argument_group("query (with --batch)")
     q.add_argument("--start", type=_cell("--start"),
                    help="start: a cell number (col + row*width), col,row, or @x,y -- a point "
-                   "in the map frame (the map's units and origin; metres on a ROS map)")
+                   "in the map frame (the map's units and origin; metres on a ROS map); "
+                   "without --start and --goal, a bgtui JSON map's stored start and goal")
     q.add_argument("--goal", type=_cell("--goal"), help="goal: a cell number, col,row or @x,y")
     q.add_argument("--start-heading", type=_float("--start-heading"), dest="start_heading",
                    metavar="DEG", help="the robot's heading at the start, degrees "

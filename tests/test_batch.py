@@ -7,6 +7,7 @@ from __future__ import annotations
 import errno
 import gc
 import json
+import math
 import os
 import re
 import signal
@@ -796,3 +797,54 @@ def test_a_noted_ctrl_c_stops_the_plan_at_its_next_step(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         work.plan(load_map(str(PAPER)), job)
     assert len(steps) == 1
+
+
+# -- a map's own query ----------------------------------------------------------------------
+def _stored_query_map(tmp_path: Path, name: str, **query) -> Path:
+    from bgtui.io.jsonmap import write_json_map
+    from bgtui.io.maps import load_document
+
+    target = tmp_path / name
+    target.write_text(write_json_map(load_document(PAPER).grid, **query))
+    return target
+
+
+def test_without_start_and_goal_a_json_map_plans_its_stored_query(tmp_path, capsys):
+    """A bgtui JSON map that stores a start and a goal (as the app saves them) is planned
+    with them, and with their headings unless the options give others; a map that stores
+    none, or only one of --start and --goal, is a usage error before any plan."""
+    stored = _stored_query_map(tmp_path, "q.json", start=(0, 0), goal=(15, 1),
+                               start_heading=90.0)
+    short = ["--generations", "2"]
+    code, _, err = run(capsys, "--batch", stored, *short, "--out", tmp_path / "a.json",
+                       "--quiet")
+    assert code == Exit.OK, err
+    doc = json.loads((tmp_path / "a.json").read_text())
+    assert (doc["start"]["cell"], doc["goal"]["cell"]) == (0, 15 + 16)
+    assert doc["start"]["heading"] == pytest.approx(math.pi / 2) and "heading" not in doc["goal"]
+    code, _, err = run(capsys, "--batch", stored, *short, "--start-heading", "0",
+                       "--goal-heading", "0", "--out", tmp_path / "b.json", "--quiet")
+    assert code == Exit.OK, err
+    doc = json.loads((tmp_path / "b.json").read_text())
+    assert doc["start"]["heading"] == 0.0 and doc["goal"]["heading"] == 0.0
+    # options given: the map's query, headings and all, is not used
+    code, _, err = run(capsys, "--batch", stored, *FAST, *QUERY, "--out", tmp_path / "c.json",
+                       "--quiet")
+    doc = json.loads((tmp_path / "c.json").read_text())
+    assert code == Exit.OK and (doc["goal"]["cell"], "heading" in doc["start"]) == (15, False)
+    bare = _stored_query_map(tmp_path, "bare.json")
+    code, _, err = run(capsys, "--batch", bare, *FAST, "--out", tmp_path / "d.json")
+    assert code == Exit.USAGE and one_line(err) == (
+        f"bgtui: error: --batch needs --start and --goal (or --scen FILE): {bare} stores no "
+        f"start and goal")
+    code, _, err = run(capsys, "--batch", stored, *FAST, "--start", "0", "--out",
+                       tmp_path / "e.json")
+    assert code == Exit.USAGE and one_line(err) == (
+        "bgtui: error: --batch needs --start and --goal (or --scen FILE)")
+    # the paper's GA keeps no heading: the map's own is refused as an option's is
+    code, _, err = run(capsys, "--batch", stored, *FAST, "--out", tmp_path / "f.json")
+    assert code == Exit.USAGE and one_line(err) == (
+        f"bgtui: error: {stored} stores a start heading, which needs --algorithm bgtui: the "
+        f"paper's GA cannot leave or arrive along a heading")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json", "bare.json",
+                                                          "c.json", "q.json"]

@@ -92,7 +92,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
     if suite and (args.start or args.goal):
         raise CliError(Exit.USAGE, "give either --scen (or a folder) or --start/--goal, not "
                                    "both")
-    if not _is_suite(args) and not (args.start and args.goal):
+    if not _is_suite(args) and bool(args.start) != bool(args.goal):
+        # (neither: the map's own start and goal, if it stores them: see _single)
         raise CliError(Exit.USAGE, "--batch needs --start and --goal (or --scen FILE)")
     if suite and (args.start_heading is not None or args.goal_heading is not None):
         raise CliError(Exit.USAGE, "--start-heading and --goal-heading go with --start and "
@@ -166,10 +167,32 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
                                    f"without --start and --goal)")
     doc = load_map(args.map)
     grid = doc.grid
-    heads = [None if h is None else heading_radians(h)
-             for h in (args.start_heading, args.goal_heading)]
+    start, goal = args.start, args.goal
+    stored = (doc.start_heading, doc.goal_heading)
+    if not (start and goal):        # the map's own query (a bgtui JSON map keeps one)
+        if doc.start is None or doc.goal is None:
+            raise CliError(Exit.USAGE, f"--batch needs --start and --goal (or --scen FILE): "
+                                       f"{args.map} stores no start and goal")
+        start, goal = (f"{c},{r}" for c, r in (doc.start, doc.goal))
+    else:
+        stored = (None, None)       # its headings belong to its own start and goal
+    degrees = [h if h is not None else s
+               for h, s in zip((args.start_heading, args.goal_heading), stored)]
+    from_map = [w for w, h, s in zip(("start", "goal"), (args.start_heading, args.goal_heading),
+                                     stored) if h is None and s is not None]
+    if from_map:            # checked as the options' own are (see _check_arguments)
+        from bgtui.core import algorithms
+        from bgtui.core.model.config import DEFAULT_ALGORITHM, ConfigError
+
+        try:
+            algorithms.check_headings(args.algorithm or DEFAULT_ALGORITHM, *degrees)
+        except ConfigError:
+            raise CliError(Exit.USAGE, f"{args.map} stores a {' and a '.join(from_map)} "
+                                       f"heading, which needs --algorithm bgtui: the paper's "
+                                       f"GA cannot leave or arrive along a heading") from None
+    heads = [None if h is None else heading_radians(h) for h in degrees]
     try:
-        prob = Problem.parse(grid, args.start, args.goal, *heads)
+        prob = Problem.parse(grid, start, goal, *heads)
         prob.validate()
     except PlanError as exc:
         raise CliError(Exit.QUERY, str(exc))
