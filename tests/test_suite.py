@@ -324,6 +324,21 @@ def test_resume_plans_again_what_an_older_planner_made(tmp_path, capsys, algorit
     assert (out.read_bytes() != before) == replanned
 
 
+def test_resume_keeps_the_export_of_a_map_whose_name_is_not_utf8(tmp_path, capsys):
+    """The export holds such a name with U+FFFD for its bytes, and --resume compares the map
+    with what the export would hold: it planned every such run again."""
+    name = os.fsdecode(b"n\xe9.map")
+    target = tmp_path / name
+    target.write_bytes(PAPER.read_bytes())
+    out = tmp_path / "p.json"
+    query = ("--batch", target, "--start", "0", "--goal", "15", *FAST, "--out", out, "--quiet")
+    assert run(capsys, *query)[0] == Exit.OK
+    assert json.loads(out.read_text())["map"]["name"] == "n\ufffd"
+    before = (out.read_bytes(), out.stat().st_ino)
+    assert run(capsys, *query, "--resume")[0] == Exit.OK
+    assert (out.read_bytes(), out.stat().st_ino) == before
+
+
 def test_resume_keeps_an_export_whose_pictures_went_to_a_device(tmp_path, capsys):
     """--svg /dev/null is an allowed output, and a device is never a regular file: --resume
     planned every such run again."""

@@ -199,7 +199,7 @@ def finished_export(task: Task) -> dict[str, Any] | None:
     from bgtui.core.algorithms import REVISIONS
     from bgtui.core.model.grid import MapError
     from bgtui.io.atomic import target_kind
-    from bgtui.io.export import occupancy_digest
+    from bgtui.io.export import map_name, occupancy_digest
     from bgtui.io.reading import read_text
 
     path = task.files.export.path
@@ -224,7 +224,7 @@ def finished_export(task: Task) -> dict[str, Any] | None:
                 and not doc["planner"]["cancelled"]
                 and (doc["map"]["name"], doc["map"]["width"], doc["map"]["height"],
                      doc["map"]["cell_size"], doc["map"]["origin"])
-                == (grid.name, grid.width, grid.height, grid.cell_size, list(grid.origin))
+                == (map_name(grid), grid.width, grid.height, grid.cell_size, list(grid.origin))
                 and doc["map"].get("occupancy_sha256") == occupancy_digest(grid)
                 and (doc["start"]["cell"], doc["goal"]["cell"]) == task.cells
                 and (doc["start"].get("heading"), doc["goal"].get("heading"))

@@ -95,7 +95,7 @@ def to_document(result: PlanResult) -> dict[str, Any]:
     cfg = result.config
     return {
         "format": FORMAT,
-        "map": {"name": _unicode(g.name), "width": g.width, "height": g.height,
+        "map": {"name": map_name(g), "width": g.width, "height": g.height,
                 "cell_size": g.cell_size, "origin": [ox, oy],
                 "occupancy_sha256": occupancy_digest(g)},
         "start": _endpoint(result, "start"),
@@ -181,11 +181,12 @@ def _format(obj: Any, level: int) -> str:
 _SURROGATES = re.compile("[\ud800-\udfff]")
 
 
-def _unicode(text: str) -> str:
-    """``text`` as valid Unicode: a lone surrogate, which is how Python reads a byte of a
-    file name that is not UTF-8, becomes U+FFFD (a review: a map named ``n\\udce9`` in an
-    export, which jq and node read as U+FFFD and Python could not encode)."""
-    return _SURROGATES.sub("\ufffd", text)
+def map_name(grid: Grid) -> str:
+    """The map's name as an export holds it: valid Unicode, a lone surrogate (how Python
+    reads a byte of a file name that is not UTF-8) as U+FFFD (a review: a map named
+    ``n\\udce9`` in an export, which jq and node read as U+FFFD and Python could not
+    encode). ``--resume`` compares an export's name with this."""
+    return _SURROGATES.sub("\ufffd", grid.name)
 
 
 def write(result: PlanResult, path: str) -> None:
