@@ -120,20 +120,32 @@ def test_a_grid_never_shares_memory_anyone_can_write():
         edited.occupied[0, 0] = True
 
 
-@given(origin=st.floats(-1e6, 1e6), cell=st.sampled_from([0.01, 0.025, 0.03, 0.05, 0.1, 1.0, 10.0]),
-       col=st.integers(0, 20000))
-def test_a_coordinate_text_tells_neighbouring_cell_centres_apart(origin, cell, col):
-    """Map-frame coordinates are shown in fixed point with the decimals of half a cell: two
-    neighbouring centres never read the same (``:g`` showed 500000 for every cell of a map
-    placed at x 500000 on 5 cm cells), and the text is within a quarter cell of the value."""
-    a = origin + (col + 0.5) * cell
-    ta, tb = coordinate_text(a, cell), coordinate_text(a + cell, cell)
+@given(cells=st.floats(-1e6, 1e6), cell=st.sampled_from([1e-9, 2e-9, 0.01, 0.025, 0.03, 0.05,
+                                                         0.1, 1 / 3, 1.0, 10.0, 1e9]),
+       col=st.integers(0, 20000), shift=st.sampled_from([0.0, 0.25, 0.04, 1 / 3, 1e-4]))
+def test_a_coordinate_text_tells_neighbouring_cell_centres_apart(cells, cell, col, shift):
+    """Map-frame coordinates are shown in fixed point with the decimals of half a cell and of
+    the origin (here up to a million cells out, and a fraction of a cell off the cells' grid):
+    two neighbouring centres never read the same (``:g`` showed 500000 for every cell of a map
+    at x 500000 on 5 cm cells), and the text is within a hundredth of a cell of the value
+    (the half cell's decimals alone showed the centre 7.5 of a map at x 2.5 on 10-unit cells
+    as 8)."""
+    ox = (float(round(cells)) + shift) * cell
+    a = ox + (col + 0.5) * cell
+    ta = coordinate_text(a, cell, (ox, 0.0))
+    tb = coordinate_text(ox + (col + 1.5) * cell, cell, (ox, 0.0))
     assert ta != tb and "e" not in ta and "e" not in tb
-    assert abs(float(ta) - a) <= cell / 4
+    assert abs(float(ta) - a) <= cell / 100
 
 
 def test_coordinate_text_on_hand_checked_values():
     assert coordinate_text(500000.025, 0.05) == "500000.025"
-    assert coordinate_text(4649776.075, 0.05) == "4649776.075"
+    assert coordinate_text(4649776.075, 0.05, (500000.0, 4649776.0)) == "4649776.075"
     assert coordinate_text(25.0, 10.0) == "25" and coordinate_text(12.5, 1.0) == "12.5"
     assert coordinate_text(-0.001, 10.0) == "0" and coordinate_text(-15.085, 0.03) == "-15.085"
+    assert coordinate_text(7.5, 10.0, (2.5, 0.4)) == "7.5"        # the origin's decimals
+    assert coordinate_text(5.4, 10.0, (2.5, 0.4)) == "5.4"
+    assert coordinate_text(1.0, 0.4, (0.8, 0.0)) == "1.0"         # fixed: beside 1.4
+    assert coordinate_text(2.5e-9, 1e-9) == "0.0000000025"
+    # a float holds 15 digits: no more are shown
+    assert coordinate_text(333333333.8333333, 1 / 3, (333333333.0, 0.0)) == "333333333.833333"

@@ -330,4 +330,25 @@ def test_a_georeferenced_map_shows_coordinates_that_tell_cells_apart(tmp_path):
     assert second.split() == ["(1,1)", "x", "500000.075", "y", "4649776.075", "u"]
     with pytest.raises(PlanError) as err:
         parse_point(grid, "@500001,4649776.05")
-    assert str(err.value).endswith("spans x 500000..500000.2 and y 4649776..4649776.1")
+    assert str(err.value).endswith("spans x 500000.000..500000.200 and y 4649776.000..4649776.100")
+
+
+ROS_SHARED = Path(__file__).resolve().parents[3] / "shared" / "maps" / "ros"
+
+
+@pytest.mark.parametrize("name", ["turtlebot3/map.yaml", "nav2/tb3_sandbox.yaml"])
+def test_the_cursor_text_has_one_width_over_the_whole_map(name):
+    """The status line pads the cursor text to the longest on the map, so moving the cursor
+    never moves the layout: a middle cell's text (two minus signs, ``x -4.975 y -4.975``)
+    was longer than every corner's, which the padding was taken from (a review)."""
+    from bgtui.tui.units import Units
+    from bgtui.tui.widgets.status import cursor_text
+
+    grid = load_ros(ROS_SHARED / name)
+    metres = Units("m")
+    for short in (False, True):
+        widths = {len(cursor_text(grid, (c, r), metres, short))
+                  for c in range(0, grid.width, 7) for r in range(0, grid.height, 5)}
+        widths |= {len(cursor_text(grid, (c, r), metres, short))
+                   for c in (0, grid.width - 1) for r in (0, grid.height - 1)}
+        assert len(widths) == 1, sorted(widths)

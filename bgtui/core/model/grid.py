@@ -18,6 +18,7 @@ anything leaves the engine, so padding never reaches an export or the screen.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,23 +39,38 @@ MAX_CELL = 1e9
 ORIGIN_CELLS = 1e9
 
 
-#: decimals a map-frame coordinate is shown with, at most
-COORDINATE_DECIMALS = 9
+#: decimals a map-frame coordinate is shown with, at most (half the smallest cell, 5e-10,
+#: needs 10)
+COORDINATE_DECIMALS = 12
+#: significant digits a map-frame coordinate is shown with, at most: what a float holds
+COORDINATE_DIGITS = 15
 
 
-def coordinate_text(value: float, cell_size: float) -> str:
-    """A map-frame coordinate in fixed point, with the decimals that tell cell centres apart
-    (those of half a cell, at most :data:`COORDINATE_DECIMALS`), trailing zeros dropped:
-    ``500000.025`` on 5 cm cells, where ``:g`` showed ``500000`` for every cell of a
-    georeferenced map (a review), and ``25`` on 10-unit cells."""
-    half = cell_size / 2
-    decimals = 0
-    while decimals < COORDINATE_DECIMALS and abs(round(half, decimals) - half) > 1e-9 * half:
-        decimals += 1
+@functools.lru_cache(maxsize=64)
+def coordinate_decimals(cell_size: float, origin: tuple[float, float]) -> int:
+    """The decimals that show a map's cell centres in its frame: those of half a cell and
+    those of the origin, each to a millionth of a cell (at most :data:`COORDINATE_DECIMALS`):
+    ``:g`` showed ``500000`` for every cell of a map at x 500000 on 5 cm cells, and the half
+    cell's alone showed the centre 7.5 of a map at x 2.5 on 10-unit cells as 8 (reviews)."""
+    tolerance = 1e-6 * cell_size
+
+    def need(value: float) -> int:
+        return next((d for d in range(COORDINATE_DECIMALS)
+                     if abs(round(value, d) - value) <= tolerance), COORDINATE_DECIMALS)
+
+    return max(need(cell_size / 2), need(origin[0]), need(origin[1]))
+
+
+def coordinate_text(value: float, cell_size: float,
+                    origin: tuple[float, float] = (0.0, 0.0)) -> str:
+    """A map-frame coordinate in fixed point, with :func:`coordinate_decimals` decimals (no
+    more than a float's :data:`COORDINATE_DIGITS` digits hold): ``500000.025`` on 5 cm cells,
+    ``25`` on 10-unit cells from (0, 0)."""
+    whole = len(f"{abs(value):.0f}")
+    decimals = min(coordinate_decimals(cell_size, tuple(origin)),
+                   max(0, COORDINATE_DIGITS - whole))
     text = f"{value:.{decimals}f}"
-    if "." in text:
-        text = text.rstrip("0").rstrip(".")
-    return "0" if text == "-0" else text
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
 @dataclass(frozen=True, eq=False)

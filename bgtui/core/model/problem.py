@@ -141,7 +141,7 @@ def parse_point(grid: Grid, text: str, what: str = "point") -> Point:
     w, h = grid.extent
     if not (0.0 < lx < w and 0.0 < ly < h):
         ox, oy = grid.origin
-        at = functools.partial(coordinate_text, cell_size=grid.cell_size)
+        at = functools.partial(coordinate_text, cell_size=grid.cell_size, origin=grid.origin)
         raise PlanError(f"{what} {text!r} is outside the map, which spans x {at(ox)}.."
                         f"{at(ox + w)} and y {at(oy)}..{at(oy + h)}")
     return (lx, ly)

@@ -46,9 +46,10 @@ import os
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING, Callable
 
+import numpy as np
 from textual import work
 
-from bgtui.core.model.grid import Grid, MapError, coordinate_text
+from bgtui.core.model.grid import Grid, MapError
 from bgtui.io.atomic import atomic_write_all, target_kind
 from bgtui.io.bundled import maps_dir
 from bgtui.io.maps import MapDocument, load_document, save_document
@@ -83,6 +84,12 @@ def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
+def _plain(value: float) -> str:
+    """A number as the shortest text that reads back as it, never in exponent form (an
+    origin of 4649776 showed as 4.64978e+06)."""
+    return np.format_float_positional(value, trim="-")
+
+
 def frame_dropped(grid: Grid) -> str:
     """What a ``.map`` of ``grid`` loses ('' if nothing): it has no cell size or origin, so it
     reopens with the default cell size from (0, 0)."""
@@ -92,7 +99,7 @@ def frame_dropped(grid: Grid) -> str:
     ox, oy = grid.origin
     return (f"a .map keeps no cell size or origin: reopened, its cells are "
             f"{plain.cell_size:g} wide from (0, 0), not {grid.cell_size:g} from "
-            f"({coordinate_text(ox, grid.cell_size)}, {coordinate_text(oy, grid.cell_size)}); "
+            f"({_plain(ox)}, {_plain(oy)}); "
             f".json keeps them")
 
 

@@ -6,6 +6,8 @@ part is never cut (toasts are kept above the status line, see ``app.tcss``).
 
 from __future__ import annotations
 
+import functools
+
 from textual.app import ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Static
@@ -22,17 +24,41 @@ def cursor_text(grid: Grid, cell: tuple[int, int], units: Units = MAP_UNITS,
 
     Padded to the longest text on this map, so moving the cursor never changes the layout.
     """
-    def text(col: int, row: int) -> str:
-        x, y = grid.center(col, row)
-        ox, oy = grid.origin
-        at = grid.cell_size
-        where = f"x {coordinate_text(x + ox, at)} y {coordinate_text(y + oy, at)} {units.length}"
-        if short:
-            return f"({col},{row}) {where}"
-        return f"cell {grid.number(col, row)} ({col},{row}) {where}"
+    col, row = cell
+    text = _where(grid.cell_size, grid.origin, col, row, units.length)
+    text = f"({col},{row}) {text}"
+    if not short:
+        text = f"cell {grid.number(col, row)} {text}"
+    return text.ljust(_longest(grid.width, grid.height, grid.cell_size, grid.origin,
+                               units.length, short))
 
-    longest = max(len(text(c, r)) for c in (0, grid.width - 1) for r in (0, grid.height - 1))
-    return text(*cell).ljust(longest)
+
+def _x(cell_size: float, origin: tuple[float, float], col: int) -> str:
+    return coordinate_text((col + 0.5) * cell_size + origin[0], cell_size, origin)
+
+
+def _y(cell_size: float, origin: tuple[float, float], row: int) -> str:
+    return coordinate_text((row + 0.5) * cell_size + origin[1], cell_size, origin)
+
+
+def _where(cell_size: float, origin: tuple[float, float], col: int, row: int,
+           unit: str) -> str:
+    # (col + 0.5) * size, as Grid.center has it, then the origin
+    return f"x {_x(cell_size, origin, col)} y {_y(cell_size, origin, row)} {unit}"
+
+
+@functools.lru_cache(maxsize=16)
+def _longest(width: int, height: int, cell_size: float, origin: tuple[float, float],
+             unit: str, short: bool) -> int:
+    """The longest :func:`cursor_text` on a map of this size and frame: the longest of each
+    part, as a middle cell can have a longer coordinate than every corner (two minus signs:
+    ``x -4.975 y -4.975`` on the TurtleBot3 map was longer than each corner's text)."""
+    xs = max(len(_x(cell_size, origin, c)) for c in range(width))
+    ys = max(len(_y(cell_size, origin, r)) for r in range(height))
+    cols, rows = len(str(width - 1)), len(str(height - 1))
+    number = len(str(width * height - 1))
+    where = len("x  y  ") + xs + ys + len(unit)
+    return where + len("(,) ") + cols + rows + (0 if short else len("cell  ") + number)
 
 
 class StatusLine(Horizontal):
