@@ -846,5 +846,20 @@ def test_without_start_and_goal_a_json_map_plans_its_stored_query(tmp_path, caps
     assert code == Exit.USAGE and one_line(err) == (
         f"bgtui: error: {stored} stores a start heading, which needs --algorithm bgtui: the "
         f"paper's GA cannot leave or arrive along a heading")
+    half = _stored_query_map(tmp_path, "half.json", start=(0, 0))
+    code, _, err = run(capsys, "--batch", half, *FAST, "--out", tmp_path / "g.json")
+    assert code == Exit.USAGE and one_line(err).endswith(f"{half} stores no goal")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json", "bare.json",
-                                                          "c.json", "q.json"]
+                                                          "c.json", "half.json", "q.json"]
+
+
+def test_a_heading_with_a_folder_of_maps_is_refused(tmp_path, capsys):
+    """A folder plans its scenarios' queries, which have no headings: a heading given with
+    one was dropped, silently (it is refused with --scen)."""
+    (tmp_path / "maps").mkdir()
+    code, _, err = run(capsys, "--batch", tmp_path / "maps", "--start-heading", "90",
+                       "--out", tmp_path / "o/")
+    assert code == Exit.USAGE and one_line(err) == (
+        "bgtui: error: --start-heading and --goal-heading go with --start and --goal, not "
+        "with --scen or a folder")
+    assert not (tmp_path / "o").exists()

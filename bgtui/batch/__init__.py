@@ -95,9 +95,10 @@ def _check_arguments(args: argparse.Namespace) -> None:
     if not _is_suite(args) and bool(args.start) != bool(args.goal):
         # (neither: the map's own start and goal, if it stores them: see _single)
         raise CliError(Exit.USAGE, "--batch needs --start and --goal (or --scen FILE)")
-    if suite and (args.start_heading is not None or args.goal_heading is not None):
+    if _is_suite(args) and (args.start_heading is not None or args.goal_heading is not None):
+        # (a folder of maps too: its heading was dropped, silently)
         raise CliError(Exit.USAGE, "--start-heading and --goal-heading go with --start and "
-                                   "--goal, not with --scen")
+                                   "--goal, not with --scen or a folder")
     from bgtui.core import algorithms
     from bgtui.core.model.config import DEFAULT_ALGORITHM, ConfigError
 
@@ -171,8 +172,10 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     stored = (doc.start_heading, doc.goal_heading)
     if not (start and goal):        # the map's own query (a bgtui JSON map keeps one)
         if doc.start is None or doc.goal is None:
+            missing = " and ".join(w for w, c in (("start", doc.start), ("goal", doc.goal))
+                                   if c is None)
             raise CliError(Exit.USAGE, f"--batch needs --start and --goal (or --scen FILE): "
-                                       f"{args.map} stores no start and goal")
+                                       f"{args.map} stores no {missing}")
         start, goal = (f"{c},{r}" for c, r in (doc.start, doc.goal))
     else:
         stored = (None, None)       # its headings belong to its own start and goal

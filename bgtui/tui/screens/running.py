@@ -1,8 +1,10 @@
 """Planning from the main screen: start, stream, cancel, finish -- a mixin of MainScreen.
 
-Planning runs in a thread worker (:func:`bgtui.tui.planning.drive`) that posts one
-:class:`~bgtui.tui.messages.Progress` per engine step; a newer one replaces a queued one, so the
-UI is never flooded. A map edit, a heading typed or a new run supersedes the running one;
+Planning runs in a thread worker (:func:`bgtui.tui.planning.drive`) that posts a
+:class:`~bgtui.tui.messages.Progress` for engine steps (each new phase, generation and drawing at
+once, others at most every ``POST_INTERVAL``); a newer one replaces a queued one, so the UI is
+never flooded, and the status line takes a run text at most every :data:`STATUS_INTERVAL`.
+A map edit, a heading typed or a new run supersedes the running one;
 ``escape`` cancels it and keeps the best path found so far (a run whose thread has not begun
 yet, as in ``r r r escape``, ends at once: such a thread never posts the run's end). A result
 is shown stale while the walls or the query (start, goal, headings) differ from those it was
