@@ -119,12 +119,33 @@ def read_png(data: bytes) -> Raster:
             if width * height > MAX_PIXELS:
                 raise MapError(f"PNG image of {width}x{height} pixels is over the limit of "
                                f"{MAX_PIXELS} pixels")
+            _scale_transparency(img, data)
             return _raster(img)
     except MapError:
         raise
     except Exception as exc:  # any failure of the decoder on untrusted bytes  # noqa: BLE001
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise MapError(f"not a readable PNG image: {reason}") from None
+
+
+def _scale_transparency(img, data: bytes) -> None:  # noqa: ANN001 - a PIL.Image.Image
+    """Put a tRNS colour on the scale of the pixels Pillow gives. Pillow widens 2- and 4-bit
+    grey to 8 bits and narrows 16-bit RGB to 8 (keeping each channel's high byte) but leaves
+    the tRNS value as the file has it, so it matched no pixel: transparent white was free in
+    a 2-bit map (a review). A value already on Pillow's scale is left (1-bit grey's is; a
+    later Pillow may scale the others): a grey above the file's own range, a colour with no
+    channel above 255. A 16-bit RGB colour narrowed so may match colours that differ from it
+    in their low bytes too: those are transparent as well, so unknown, never free."""
+    clear = img.info.get("transparency")
+    if clear is None or len(data) < 26 or data[12:16] != b"IHDR":
+        return
+    depth, colour_type = data[24], data[25]
+    if colour_type == 0 and depth in (2, 4) and isinstance(clear, int):
+        top = (1 << depth) - 1
+        if clear <= top:
+            img.info["transparency"] = clear * 255 // top
+    elif colour_type == 2 and depth == 16 and isinstance(clear, tuple) and max(clear) > 255:
+        img.info["transparency"] = tuple(int(v) >> 8 for v in clear)
 
 
 def _raster(img) -> Raster:  # noqa: ANN001 - a PIL.Image.Image

@@ -115,3 +115,44 @@ def test_without_pillow_a_png_says_how_to_install_it(monkeypatch):
         read_image(data)
     assert str(err.value) == ("reading a PNG map image needs Pillow: "
                               "pip install 'bgtui[png]'")
+
+
+def raw_png(rows: list[list[int]], colour_type: int, depth: int, trns: bytes) -> bytes:
+    """A PNG written by hand (Pillow writes no 2-bit grey or 16-bit RGB with tRNS): ``rows``
+    of samples (a pixel's channels in a row), packed big-endian at ``depth`` bits."""
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return (struct.pack(">I", len(body)) + kind + body
+                + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF))
+
+    channels = 3 if colour_type == 2 else 1
+    width = len(rows[0]) // channels
+    lines = []
+    for row in rows:
+        bits = "".join(format(v, f"0{depth}b") for v in row)
+        bits += "0" * (-len(bits) % 8)
+        lines.append(b"\x00" + int(bits, 2).to_bytes(len(bits) // 8, "big"))
+    ihdr = struct.pack(">IIBBBBB", width, len(rows), depth, colour_type, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"tRNS", trns)
+            + chunk(b"IDAT", zlib.compress(b"".join(lines))) + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize("depth", [1, 2, 4])
+def test_a_low_bit_grey_png_keeps_its_transparent_value(depth):
+    """Pillow widens the pixels of 1- to 4-bit grey to 8 bits but not the tRNS value: white,
+    marked transparent, came out opaque (a review: free in a 2-bit map)."""
+    top = (1 << depth) - 1
+    r = read_png(raw_png([[0, top]], 0, depth, struct.pack(">H", top)))
+    assert r.alpha.tolist() == [[255, 0]]                  # only the white pixel is clear
+    assert r.colour.tolist() == [[0, 3 * 255]] and r.channels == 3
+
+
+def test_a_sixteen_bit_rgb_png_keeps_its_transparent_colour():
+    """Pillow narrows 16-bit RGB to each channel's high byte but not the tRNS colour, which
+    then matched no pixel (a review). A colour that differs only in its low bytes is
+    transparent too: unknown, never free."""
+    clear = (0x1234, 0x5678, 0x9ABC)
+    r = read_png(raw_png([[*clear, 0x12FF, 0x5600, 0x9A00, 0xFFFF, 0xFFFF, 0xFFFF]], 2, 16,
+                         struct.pack(">HHH", *clear)))
+    assert r.alpha.tolist() == [[0, 0, 255]]
+    assert r.colour.tolist() == [[0x12 + 0x56 + 0x9A] * 2 + [765]]
+
