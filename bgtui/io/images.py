@@ -119,7 +119,10 @@ def read_png(data: bytes) -> Raster:
             if width * height > MAX_PIXELS:
                 raise MapError(f"PNG image of {width}x{height} pixels is over the limit of "
                                f"{MAX_PIXELS} pixels")
-            _scale_transparency(img, data)
+            if _scale_transparency(img, data):     # a tRNS that matches no pixel
+                grey = _raster(img)
+                return Raster(3 * grey.colour.astype(np.uint16), 3,
+                              np.full(grey.colour.shape, 255, dtype=np.uint8), 255)
             return _raster(img)
     except MapError:
         raise
@@ -128,24 +131,56 @@ def read_png(data: bytes) -> Raster:
         raise MapError(f"not a readable PNG image: {reason}") from None
 
 
-def _scale_transparency(img, data: bytes) -> None:  # noqa: ANN001 - a PIL.Image.Image
-    """Put a tRNS colour on the scale of the pixels Pillow gives. Pillow widens 2- and 4-bit
-    grey to 8 bits and narrows 16-bit RGB to 8 (keeping each channel's high byte) but leaves
-    the tRNS value as the file has it, so it matched no pixel: transparent white was free in
-    a 2-bit map (a review). A value already on Pillow's scale is left (1-bit grey's is; a
-    later Pillow may scale the others): a grey above the file's own range, a colour with no
-    channel above 255. A 16-bit RGB colour narrowed so may match colours that differ from it
-    in their low bytes too: those are transparent as well, so unknown, never free."""
-    clear = img.info.get("transparency")
-    if clear is None or len(data) < 26 or data[12:16] != b"IHDR":
-        return
-    depth, colour_type = data[24], data[25]
-    if colour_type == 0 and depth in (2, 4) and isinstance(clear, int):
-        top = (1 << depth) - 1
-        if clear <= top:
-            img.info["transparency"] = clear * 255 // top
-    elif colour_type == 2 and depth == 16 and isinstance(clear, tuple) and max(clear) > 255:
-        img.info["transparency"] = tuple(int(v) >> 8 for v in clear)
+def _png_header(data: bytes) -> tuple[int, int, bytes | None]:
+    """(bit depth, colour type, the first tRNS chunk's body or None) of a PNG whose IHDR is
+    its first chunk and its only one (libpng, and so map_server, refuses any other file;
+    Pillow read one with a chunk before IHDR, or two IHDRs, and a review's tRNS then went
+    unscaled). libpng keeps the first tRNS of several, Pillow the last."""
+    at, seen, trns = 8, 0, None
+    while at + 8 <= len(data):
+        length = int.from_bytes(data[at : at + 4], "big")
+        kind = data[at + 4 : at + 8]
+        if kind == b"IHDR":
+            if at != 8 or seen:
+                raise MapError("not a readable PNG image: IHDR is not its first and only "
+                               "chunk")
+            seen += 1
+        elif at == 8:
+            raise MapError("not a readable PNG image: IHDR is not its first chunk")
+        elif kind == b"tRNS" and trns is None:
+            trns = data[at + 8 : at + 8 + length]
+        elif kind == b"IEND":
+            break
+        at += 12 + length
+    if len(data) < 26 or not seen:
+        raise MapError("not a readable PNG image: no IHDR")
+    return data[24], data[25], trns
+
+
+def _scale_transparency(img, data: bytes) -> bool:  # noqa: ANN001 - a PIL.Image.Image
+    """Make a grey PNG's transparency what libpng makes of its tRNS chunk (a review:
+    transparent white was free in a 2-bit map). Pillow widens 1- to 4-bit grey to 8 bits but
+    not always the tRNS value, so it matched no pixel; the value is taken from the file and
+    widened here. A tRNS grey beyond the bit depth's range makes no pixel transparent, though
+    the image still has an alpha, all opaque, which trinary mode averages in (as nav2 does):
+    True then, for the caller to add it; a tRNS of the wrong length is ignored, as libpng
+    does. Pillow narrows 16-bit RGB to 8 bits (each channel's high byte), so its tRNS colour
+    cannot be matched exactly, and such a file is refused rather than graded wrong."""
+    depth, colour_type, trns = _png_header(data)
+    if colour_type == 2 and depth == 16 and trns is not None:
+        raise MapError("a 16-bit RGB PNG with a transparent colour (tRNS) cannot be graded "
+                       "exactly (Pillow reads it as 8-bit): save it as 8-bit RGB or as grey")
+    if colour_type != 0 or depth == 16:
+        return False
+    img.info.pop("transparency", None)
+    if trns is None or len(trns) != 2:
+        return False
+    top = (1 << depth) - 1
+    raw = int.from_bytes(trns, "big")
+    if raw > top:
+        return True
+    img.info["transparency"] = raw * 255 // top
+    return False
 
 
 def _raster(img) -> Raster:  # noqa: ANN001 - a PIL.Image.Image

@@ -146,13 +146,30 @@ def test_a_low_bit_grey_png_keeps_its_transparent_value(depth):
     assert r.colour.tolist() == [[0, 3 * 255]] and r.channels == 3
 
 
-def test_a_sixteen_bit_rgb_png_keeps_its_transparent_colour():
-    """Pillow narrows 16-bit RGB to each channel's high byte but not the tRNS colour, which
-    then matched no pixel (a review). A colour that differs only in its low bytes is
-    transparent too: unknown, never free."""
+def test_a_sixteen_bit_rgb_png_with_a_transparent_colour_is_refused():
+    """Pillow narrows 16-bit RGB to each channel's high byte but not the tRNS colour: it
+    matched no pixel, and narrowed too it would match colours that differ in their low bytes
+    (free with negate, a review). Such a file cannot be graded as map_server does."""
     clear = (0x1234, 0x5678, 0x9ABC)
-    r = read_png(raw_png([[*clear, 0x12FF, 0x5600, 0x9A00, 0xFFFF, 0xFFFF, 0xFFFF]], 2, 16,
-                         struct.pack(">HHH", *clear)))
-    assert r.alpha.tolist() == [[0, 0, 255]]
-    assert r.colour.tolist() == [[0x12 + 0x56 + 0x9A] * 2 + [765]]
+    with pytest.raises(MapError, match="16-bit RGB PNG with a transparent colour"):
+        read_png(raw_png([[*clear, 0xFFFF, 0xFFFF, 0xFFFF]], 2, 16, struct.pack(">HHH", *clear)))
 
+
+def test_a_low_bit_grey_beyond_its_range_makes_nothing_transparent():
+    """A 4-bit tRNS of 17 is no 4-bit grey: libpng makes no pixel transparent, where Pillow
+    matched the widened grey 17 (pixel 1)."""
+    r = read_png(raw_png([[0, 1, 15]], 0, 4, struct.pack(">H", 17)))
+    # still an alpha, all opaque, which nav2 averages in (trinary)
+    assert r.alpha.tolist() == [[255, 255, 255]] and r.colour.tolist() == [[0, 51, 765]]
+
+
+def test_a_png_whose_ihdr_is_not_first_or_not_alone_is_refused():
+    """libpng (map_server) refuses both; Pillow read them, and the tRNS went unscaled."""
+    good = raw_png([[3, 3]], 0, 2, struct.pack(">H", 3))
+    text = struct.pack(">I", 2) + b"tEXt" + b"a\x00" + struct.pack(
+        ">I", zlib.crc32(b"tEXta\x00") & 0xFFFFFFFF)
+    ihdr = good[8:33]
+    for bad in (good[:8] + text + good[8:], good[:33] + ihdr + good[33:]):
+        with pytest.raises(MapError, match="IHDR is not its first"):
+            read_png(bad)
+    assert read_png(good).alpha.tolist() == [[0, 0]]
