@@ -147,5 +147,10 @@ def test_coordinate_text_on_hand_checked_values():
     assert coordinate_text(5.4, 10.0, (2.5, 0.4)) == "5.4"
     assert coordinate_text(1.0, 0.4, (0.8, 0.0)) == "1.0"         # fixed: beside 1.4
     assert coordinate_text(2.5e-9, 1e-9) == "0.0000000025"
-    # a float holds 15 digits: no more are shown
+    # a float holds 15 digits: no more are shown, and none past them
     assert coordinate_text(333333333.8333333, 1 / 3, (333333333.0, 0.0)) == "333333333.833333"
+    assert coordinate_text(1.00000000166666672e17, 1e9) == "100000000166667000"
+    # a cell a hair off a round size: its centres far out do not drift (they showed
+    # 500001 for 500001.25 at a tolerance of a millionth of a cell)
+    assert float(coordinate_text(500001.25000050006, 2.000001)) == pytest.approx(
+        500001.2500005, abs=1e-9)

@@ -49,10 +49,10 @@ COORDINATE_DIGITS = 15
 @functools.lru_cache(maxsize=64)
 def coordinate_decimals(cell_size: float, origin: tuple[float, float]) -> int:
     """The decimals that show a map's cell centres in its frame: those of half a cell and
-    those of the origin, each to a millionth of a cell (at most :data:`COORDINATE_DECIMALS`):
+    those of the origin, each to a billionth of a cell (at most :data:`COORDINATE_DECIMALS`):
     ``:g`` showed ``500000`` for every cell of a map at x 500000 on 5 cm cells, and the half
     cell's alone showed the centre 7.5 of a map at x 2.5 on 10-unit cells as 8 (reviews)."""
-    tolerance = 1e-6 * cell_size
+    tolerance = 1e-9 * cell_size     # (1e-6 let a 2.000001 cell's centres drift by 0.25)
 
     def need(value: float) -> int:
         return next((d for d in range(COORDINATE_DECIMALS)
@@ -67,8 +67,11 @@ def coordinate_text(value: float, cell_size: float,
     more than a float's :data:`COORDINATE_DIGITS` digits hold): ``500000.025`` on 5 cm cells,
     ``25`` on 10-unit cells from (0, 0)."""
     whole = len(f"{abs(value):.0f}")
+    if whole > COORDINATE_DIGITS:       # (1e15 and up: the digits past a float's are noise)
+        return np.format_float_positional(value + 0.0, precision=COORDINATE_DIGITS,
+                                          unique=False, fractional=False, trim="-")
     decimals = min(coordinate_decimals(cell_size, tuple(origin)),
-                   max(0, COORDINATE_DIGITS - whole))
+                   COORDINATE_DIGITS - whole)
     text = f"{value:.{decimals}f}"
     return text[1:] if text.startswith("-") and float(text) == 0 else text
 

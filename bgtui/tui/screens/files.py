@@ -87,7 +87,7 @@ def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
 def _plain(value: float) -> str:
     """A number as the shortest text that reads back as it, never in exponent form (an
     origin of 4649776 showed as 4.64978e+06)."""
-    return np.format_float_positional(value, trim="-")
+    return np.format_float_positional(value + 0.0, trim="-")   # (+ 0.0: no "-0")
 
 
 def frame_dropped(grid: Grid) -> str:
@@ -98,7 +98,7 @@ def frame_dropped(grid: Grid) -> str:
         return ""
     ox, oy = grid.origin
     return (f"a .map keeps no cell size or origin: reopened, its cells are "
-            f"{plain.cell_size:g} wide from (0, 0), not {grid.cell_size:g} from "
+            f"{_plain(plain.cell_size)} wide from (0, 0), not {_plain(grid.cell_size)} from "
             f"({_plain(ox)}, {_plain(oy)}); "
             f".json keeps them")
 

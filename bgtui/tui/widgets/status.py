@@ -51,10 +51,12 @@ def _where(cell_size: float, origin: tuple[float, float], col: int, row: int,
 def _longest(width: int, height: int, cell_size: float, origin: tuple[float, float],
              unit: str, short: bool) -> int:
     """The longest :func:`cursor_text` on a map of this size and frame: the longest of each
-    part, as a middle cell can have a longer coordinate than every corner (two minus signs:
-    ``x -4.975 y -4.975`` on the TurtleBot3 map was longer than each corner's text)."""
-    xs = max(len(_x(cell_size, origin, c)) for c in range(width))
-    ys = max(len(_y(cell_size, origin, r)) for r in range(height))
+    part, as a middle cell can have a longer text than every corner (two minus signs:
+    ``x -4.975 y -4.975`` on the TurtleBot3 map was longer than each corner's). A
+    coordinate's text grows with its magnitude and its sign, so the longest of an axis is at
+    one of its ends (over every column, a 16,000,000 x 1 map took 40 s to open)."""
+    xs = max(len(_x(cell_size, origin, c)) for c in (0, width - 1))
+    ys = max(len(_y(cell_size, origin, r)) for r in (0, height - 1))
     cols, rows = len(str(width - 1)), len(str(height - 1))
     number = len(str(width * height - 1))
     where = len("x  y  ") + xs + ys + len(unit)
