@@ -24,7 +24,9 @@ plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up.
                 clearance), and ``length / lower_bound - 1``
 ``lower_bound_kind``, ``lower_bound_exact``  how the bound was computed: exact, or a
                 relaxation that gives the robot a little more room (still a true bound)
-``metrics``     OMPL-style: length, smoothness, max_curvature, min/mean clearance, ...
+``metrics``     OMPL-style: length, smoothness, max_curvature, min/mean clearance, ...;
+                the min clearance is the certifier's lower bound on the least distance, below
+                it by at most its tolerance (a billionth of the map's extent)
 ``planner``     {algorithm, revision (raised when the planner would plan the same settings
                  otherwise), parameters, seed, generation_found, generations_run, cancelled,
                  history: [{generation, best, population_best, mean, feasible_share}],
