@@ -57,6 +57,26 @@ def test_polyline_export_bytes_are_stable(snapshot):
     assert _to_12_digits(text) == snapshot(extension_class=JSONSnapshot)
 
 
+def test_a_polyline_export_writes_null_curvature_at_every_corner_and_only_there():
+    """A polyline turns on the spot at its joins: the samples there have unbounded
+    curvature, written as null (the geometry audit found 0.0, the piece before's, at all 7
+    corners of a paper-map plan); everywhere else it is 0. A corner is where the heading
+    changes from one sample to the next (a sample at a join has the incoming heading)."""
+    from bgtui.io.bundled import path_of
+    from bgtui.io.maps import load_document
+
+    grid = load_document(path_of("paper_fig2.map")).grid
+    cfg = PlanConfig.for_algorithm("paper", curve="polyline", seed=7)
+    doc = json.loads(export.dumps(Planner(Problem(grid, (0, 0), (15, 15)), cfg).run_to_end()))
+    samples = doc["samples"]
+    turns = {i for i in range(len(samples) - 1)
+             if abs(samples[i + 1]["heading"] - samples[i]["heading"]) > 1e-9}
+    nulls = {i for i, sample in enumerate(samples) if sample["curvature"] is None}
+    assert len(turns) >= 3 and nulls == turns
+    assert all(sample["curvature"] == 0.0 for i, sample in enumerate(samples) if i not in nulls)
+    assert doc["metrics"]["max_curvature"] is None
+
+
 def test_export_figures_are_what_the_curve_really_has(tmp_path):
     r = golden_result("bezier")
     out = tmp_path / "p.json"

@@ -186,8 +186,12 @@ def integrals(ctrl: np.ndarray, cid: np.ndarray, lo: np.ndarray, hi: np.ndarray,
 
 
 def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: int = 8,
-           seg_len: np.ndarray | None = None) -> dict[str, np.ndarray]:
+           seg_len: np.ndarray | None = None,
+           corners: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Samples along the path about ``spacing`` apart: s, x, y, heading, curvature.
+
+    ``corners``: pieces whose end is a corner (:meth:`Path.corners`); the curvature of the
+    sample there is inf (a polyline's was 0, the curvature of the piece before it).
 
     Each piece gets ``max(min_per_segment, ceil(length / spacing) + 1)`` parameters nearly
     equally spaced in arc length (inverting a dense trapezoid estimate), the first one of every
@@ -258,11 +262,17 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: in
                                 heading=np.arctan2(d1[a:b, 1], d1[a:b, 0]), curvature=kap[a:b],
                                 s=offsets[k] + np.cumsum(steps[a:b]))
     out: dict[str, list[np.ndarray]] = {key: [] for key in ("s", "x", "y", "heading", "curvature")}
+    ends, count = [], 0
     for k, piece in enumerate(per_piece):
         cut = slice(1, None) if k > 0 else slice(None)
         for key in out:
             out[key].append(piece[key][cut])
-    return {key: np.concatenate(v) for key, v in out.items()}
+        count += len(out["s"][-1])
+        ends.append(count - 1)                      # the piece's last sample
+    result = {key: np.concatenate(v) for key, v in out.items()}
+    if corners is not None and len(corners):
+        result["curvature"][np.asarray(ends)[np.asarray(corners, dtype=np.int64)]] = np.inf
+    return result
 
 
 def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,

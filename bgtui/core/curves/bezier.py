@@ -348,9 +348,16 @@ class Path:
         points' coordinates, over the lengths of the two tangents (a C2 spline's joins, built
         from the same points, differ by about one; a 1e-6 radian kink between unit-length
         pieces is ten million times that), and never more than :data:`CORNER_MAX`."""
+        joins, degrees = self._corner_joins()
+        if not len(joins):
+            return None
+        return int(joins[0]), float(degrees[0])
+
+    def _corner_joins(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joins that are corners (see :meth:`first_corner`) and their angles (degrees)."""
         segs = self.segments
         if len(segs) < 2:
-            return None
+            return np.empty(0, dtype=np.int64), np.empty(0)
         pts = self.control_points()
         # runs of equal consecutive control points: a join's tangents reach out of its run
         same = np.all(pts[1:] == pts[:-1], axis=1)
@@ -380,10 +387,12 @@ class Path:
             # one behind a leg of 1e-13 did): no jump above CORNER_MAX is ever rounding
             tol = np.fmin(tol, CORNER_MAX)            # (fmin: 0 * inf at subnormal scale)
         bad = np.flatnonzero(angle > tol)                   # NaN (no direction) is no corner
-        if not len(bad):
-            return None
-        i = int(bad[0])
-        return int(k_ok[i]), float(np.degrees(angle[i]))
+        return k_ok[bad].astype(np.int64), np.degrees(angle[bad])
+
+    def corners(self) -> np.ndarray:
+        """Every join where :meth:`first_corner` finds a corner: join ``k`` is the end of
+        segment ``k`` (a polyline's samples there have unbounded curvature)."""
+        return self._corner_joins()[0]
 
     def max_abs_curvature(self) -> float:
         """max |kappa| over the whole path; ``inf`` at a cusp or a corner between pieces."""

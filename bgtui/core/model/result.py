@@ -110,12 +110,14 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
     segs = path_cells.segments
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("s", "x", "y", "heading", "curvature")}
     clear_parts, kmax, total = [], 0.0, 0.0
+    corners = path_cells.corners()                # their samples' curvature is inf
     for first in range(0, len(segs), CHUNK):      # a long path a few hundred pieces a step
         chunk = segs[first:first + CHUNK]
         which = f"pieces {first + 1}-{first + len(chunk)} of {len(segs)}"
         yield f"samples for the export ({which})"
         seg_len = batch.lengths(chunk)
-        smp = batch.sample(chunk, 1.0 / 4.0, seg_len=seg_len)
+        here = corners[(corners >= first) & (corners < first + len(chunk))] - first
+        smp = batch.sample(chunk, 1.0 / 4.0, seg_len=seg_len, corners=here)
         cut = slice(1, None) if first else slice(None)       # a join is sampled once
         for k in parts:
             parts[k].append(smp[k][cut] + (total if k == "s" else 0.0))
@@ -125,7 +127,7 @@ def measure(problem: Problem, config: PlanConfig, path_cells: Path, points_cells
         kmax = max(kmax, float(batch.max_abs_curvature(chunk).max(initial=0.0)))
         total += math.fsum(seg_len.tolist())                  # as Path.length sums them
     samples = {k: np.concatenate(v) for k, v in parts.items()}
-    if path_cells.first_corner() is not None:
+    if len(corners):
         kmax = float("inf")
     xy = np.column_stack([samples["x"], samples["y"]])
     clear = np.concatenate(clear_parts)
