@@ -48,7 +48,10 @@ class Step:
 @dataclass(frozen=True)
 class HistoryRow:
     generation: int
-    best: float  # best objective so far (Fig. 4)
+    # the objective of the best-ranked candidate so far (Fig. 4), never rising: bgtui ranks
+    # feasible first, so it can be above population_best, the least objective, when that one
+    # is infeasible (the geometry audit found 17 such rows in 224 exports)
+    best: float
     population_best: float  # best objective in this generation's population
     mean: float  # mean objective of this generation's population
     feasible_share: float

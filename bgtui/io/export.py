@@ -29,7 +29,9 @@ plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up.
                 it by at most its tolerance (a billionth of the map's extent)
 ``planner``     {algorithm, revision (raised when the planner would plan the same settings
                  otherwise), parameters, seed, generation_found, generations_run, cancelled,
-                 history: [{generation, best, population_best, mean, feasible_share}],
+                 history: [{generation, best, population_best, mean, feasible_share}]
+                 (best: the best-ranked candidate's objective so far; ranked feasible first,
+                 it can be above population_best, the least objective of the generation),
                  timings: seconds per phase (reach, lower bound, seed, GA, polish, certify,
                  measure) and their total}
 
