@@ -441,25 +441,26 @@ class TestFiles:
             assert error == "width must be between 1 and 1024, got 999999999999… (5000 digits)"
             assert app.is_running and app.main.editor.grid.width == 16
 
+    @staticmethod
+    async def _new_map(pilot, width: str, height: str) -> None:
+        """n, the size typed into the dialog, enter."""
+        await pilot.press("n")
+        pilot.app.screen.query_one("#new-width").value = width
+        pilot.app.screen.query_one("#new-height").value = height
+        await pilot.press("enter")
+        await pilot.pause()
+
     async def test_a_size_with_leading_zeros_is_that_size(self, paper):
         app = app_for(paper)
         async with app.run_test() as pilot:
-            await pilot.press("n")
-            app.screen.query_one("#new-width").value = "0000000064"
-            app.screen.query_one("#new-height").value = "8"
-            await pilot.press("enter")
-            await pilot.pause()
+            await self._new_map(pilot, "0000000064", "8")
             assert (app.main.editor.grid.width, app.main.editor.grid.height) == (64, 8)
 
     async def test_new_map_of_a_chosen_size(self, paper):
         """n asks for the size and replaces the map with an empty one."""
         app = app_for(paper)
         async with app.run_test() as pilot:
-            await pilot.press("n")
-            app.screen.query_one("#new-width").value = "40"
-            app.screen.query_one("#new-height").value = "20"
-            await pilot.press("enter")
-            await pilot.pause()
+            await self._new_map(pilot, "40", "20")
             grid = app.main.editor.grid
             assert (grid.width, grid.height) == (40, 20) and not grid.occupied.any()
 
