@@ -360,7 +360,7 @@ class Planner:
         self.phase = "measure"
         path = self._algorithm.build_path(points)
         steps = measure(self.problem, self.config, path, points, verdict, ctx.ws.obstacles,
-                        self._best_shown, tuple(self.history), ctx.bound.length,
+                        self._best_shown, tuple(self.history), ctx.bound.lower_bound,
                         ctx.bound.kind, ctx.bound.exact, ctx.kappa, self._limit_source,
                         dict(self.timings), cancelled)
         while True:

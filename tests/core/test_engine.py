@@ -332,3 +332,26 @@ def test_a_tiny_penalty_does_not_make_a_best_through_a_wall_a_stall():
             for n in (0, 3)]
     assert all(r.feasible for r in runs)
     assert runs[1].length == runs[0].length
+
+
+def test_a_lower_bound_search_past_its_budget_reports_the_bound_it_proved(monkeypatch):
+    """On a map of scattered cells the exact search is long: stopped at its budget, the plan's
+    bound is that search's open list's least f, below the shortest length, the export says
+    so, and the gap is taken against it; the seed follows weighted A*'s path."""
+    from bgtui.core.geometry import shortest
+
+    occ = np.random.default_rng(2).random((100, 100)) < 0.1
+    occ[0, 0] = occ[-1, -1] = False
+    grid = Grid(occ, cell_size=10.0)
+    prob = Problem(grid, (0, 0), (99, 99))
+    cfg = PlanConfig.for_algorithm("bgtui", **QUICK)
+    whole = Planner(prob, cfg).run_to_end()
+    assert whole.lower_bound_exact and whole.lower_bound_kind == "exact shortest path"
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 2000)
+    cut = Planner(prob, cfg).run_to_end()
+    assert not cut.lower_bound_exact
+    assert cut.lower_bound_kind.startswith("a bound from the search for the exact shortest "
+                                           "path, stopped after 2,000 nodes")
+    assert whole.lower_bound * (1 - 1e-2) < cut.lower_bound < whole.lower_bound
+    assert cut.feasible and cut.gap == pytest.approx(cut.length / cut.lower_bound - 1, rel=1e-12)
+    assert cut.length >= whole.lower_bound

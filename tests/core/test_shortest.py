@@ -503,3 +503,65 @@ def test_a_tube_with_no_route_falls_back_to_the_whole_map():
     fallback = _conservative(ws, start, goal, 0.3, decoy)
     assert whole is not None and fallback.length == whole.length
     assert fallback.points == whole.points
+
+
+# -- a search too long for its budget -----------------------------------------------------------
+def _cluttered() -> tuple[Workspace, tuple[float, float], tuple[float, float]]:
+    occ = np.random.default_rng(2).random((100, 100)) < 0.1
+    occ[0, 0] = occ[-1, -1] = False
+    return Workspace(occ), (0.5, 0.5), (99.5, 99.5)
+
+
+def test_a_bound_whose_search_runs_past_its_budget_is_the_least_f_it_reached(monkeypatch):
+    """The exact search takes 8,343 nodes here; stopped at 2,000 the bound is its open list's
+    least f, below the shortest length, and the path is weighted A*'s: a true path, visible
+    leg by leg, within the weight of the shortest; ``exact`` is False and the kind says why."""
+    from bgtui.core.geometry import shortest
+
+    ws, s, t = _cluttered()
+    exact = run(shortest.lower_bound_path(ws, s, t, 0.0))
+    assert exact.exact and exact.proven is None and exact.lower_bound == exact.length
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 2000)
+    got = run(shortest.lower_bound_path(ws, s, t, 0.0))
+    assert not got.exact
+    assert got.kind == ("a bound from the search for the exact shortest path, stopped after "
+                        "2,000 nodes (the least f on its open list)")
+    assert exact.length * (1 - 1e-2) < got.lower_bound == got.proven < exact.length
+    assert exact.length <= got.length <= shortest.PATH_WEIGHTS[0] * exact.length
+    pts = [(Fraction(x), Fraction(y)) for x, y in got.points]
+    assert all(ref_visible(ws.occ, p, q) for p, q in pairwise(pts))
+    assert got.points[0] == s and got.points[-1] == t
+    grid = Grid(ws.occ, cell_size=10.0)
+    assert lower_bound(grid, (5.0, 5.0), (995.0, 995.0)) == pytest.approx(got.proven * 10)
+
+
+def test_weighted_a_star_climbs_its_weights_until_one_gets_there(monkeypatch):
+    """With LADDER_NODES 1 every weight but the last stops at once: the path is the last
+    weight's, and the kind says how far from the shortest it may be."""
+    from bgtui.core.geometry import shortest
+
+    ws, s, t = _cluttered()
+    exact = run(shortest.lower_bound_path(ws, s, t, 0.0))
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 100)
+    monkeypatch.setattr(shortest, "LADDER_NODES", 1)
+    got = run(shortest._path(ws.mesh(), s, t, "exact shortest path", True))
+    assert got.kind == "exact shortest path, by weighted A* (at most 100.0% longer)"
+    assert not got.exact and got.proven is None
+    assert exact.length <= got.length <= 2.0 * exact.length
+    pts = [(Fraction(x), Fraction(y)) for x, y in got.points]
+    assert all(ref_visible(ws.occ, p, q) for p, q in pairwise(pts))
+
+
+def test_a_seed_search_past_its_budget_still_keeps_its_clearance(monkeypatch):
+    from bgtui.core.geometry import shortest
+
+    ws, s, t = _cluttered()
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 50)
+    near = np.array(run(shortest.lower_bound_path(ws, s, t, 0.0)).points)
+    got = _conservative(ws, s, t, 0.05, near)
+    assert got is not None and not got.exact and "weighted A*" in got.kind
+    assert min_clearance(Grid(ws.occ, cell_size=1.0), got) >= 0.05 - 1e-9
+    monkeypatch.undo()
+    full = _conservative(ws, s, t, 0.05, near)
+    assert full.exact is False and "weighted" not in full.kind
+    assert full.length <= got.length * (1 + 1e-12)

@@ -25,6 +25,18 @@ arrivals, except at pinches, where the two free quadrants are different places.
 When a node's next rectangle holds the goal, the node is replaced by the goal itself at the exact
 cost of its best completion (straight inside the convex rectangle); the first goal popped is the
 shortest path. Coordinates are lattice coordinates (cell units).
+
+Two ways to spend less than a whole search, for maps where it is long (in open space scattered
+with single cells every corner near the line to the goal is a root whose cone goes on row by
+row: a diagonal across a 1000 x 1000 map at 2 % clutter expanded 2 million nodes, 12 s):
+
+* a ``budget`` of expansions: the search stops there and returns :class:`Unfinished` with the
+  least ``f`` on its open list, which no path is shorter than (``f`` never overstates a path
+  through its node, and some open node stands for every shortest path); on that map it was
+  within 0.003 % of the shortest length after 50,000 nodes;
+* a ``weight`` on the heuristic (weighted A*, ``f = g + weight * h``): a path at most
+  ``weight`` times the shortest, found greedily (1,537 nodes there at 1.001, 0.016 % longer;
+  but on a 512 x 512 map at 10 % clutter 1.001 was past 2 million nodes, 1.01 done in 865).
 """
 
 from __future__ import annotations
@@ -50,6 +62,19 @@ class AnyAnglePath:
     expanded: int  # search nodes expanded
 
 
+@dataclass(frozen=True)
+class Unfinished:
+    """A search stopped at its budget. ``bound`` is the least ``f`` on its open list over the
+    weight, less a relative 1e-12 for the rounding of the sums it is made of: no path is
+    shorter (``g + h >= (g + weight * h) / weight``)."""
+    bound: float
+    expanded: int
+
+
+#: the share of a stopped search's least f it reports as its bound (see Unfinished)
+_ROUNDING = 1.0 - 1e-12
+
+
 def shortest_path(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
                   ) -> AnyAnglePath | None:
     """Run :func:`search` to the end."""
@@ -57,13 +82,22 @@ def shortest_path(mesh: RectMesh, start: tuple[float, float], goal: tuple[float,
 
 
 def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float],
-           tick: int = 1000) -> Generator[int, None, AnyAnglePath | None]:
+           tick: int = 1000, budget: int | None = None, weight: float = 1.0
+           ) -> Generator[int, None, AnyAnglePath | Unfinished | None]:
     """The shortest path from ``start`` to ``goal`` inside the mesh, or None if there is none.
+
+    With ``budget``, a search that would expand more nodes stops and returns
+    :class:`Unfinished`; with ``weight`` above 1 the path is at most that factor longer than
+    the shortest (see the module docstring).
 
     A generator: it yields the number of nodes expanded so far every ``tick`` expansions, so a
     driver can report progress and stop it; its return value (``StopIteration.value``) is the
     result.
     """
+    if not 1.0 <= weight < math.inf:
+        raise ValueError(f"weight must be at least 1 and finite, got {weight!r}")
+    if budget is not None and budget < 1:
+        raise ValueError(f"a budget is at least one node, got {budget!r}")
     sx, sy = float(start[0]), float(start[1])
     tx, ty = float(goal[0]), float(goal[1])
     s_rects = mesh.rects_at(sx, sy)
@@ -135,7 +169,7 @@ def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
                 else:
                     h = hypot(xb - rx, y - ry) + hypot(tx - xb, ty - y)
         seq += 1
-        push_heap(heap, (g + h, seq, g, rx, ry, rv, rec, j, xa, xb, ia, ib, poly, d))
+        push_heap(heap, (g + weight * h, seq, g, rx, ry, rv, rec, j, xa, xb, ia, ib, poly, d))
 
     def along_line(g: float, rx: float, ry: float, rv: int, rec: tuple, j: int,
                    edges: list[tuple[int, int, int]], skip_a: float, skip_b: float, d: int,
@@ -192,6 +226,8 @@ def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
             return AnyAnglePath(length, tuple(pts), expanded)
         if rv >= 0 and not pinch[rv] and best_root.get(rv, g) < g - _EPS * (1.0 + g):
             continue                                  # a better arrival at this root since
+        if expanded == budget:
+            return Unfinished(node[0] / weight * _ROUNDING, expanded)
         expanded += 1
         if expanded % tick == 0:
             yield expanded

@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from bgtui.core.geometry import inflate, polyanya, tangent
-from bgtui.core.geometry.mesh import build_mesh_steps
+from bgtui.core.geometry.mesh import RectMesh, build_mesh_steps
 from bgtui.core.geometry.workspace import Workspace
 from bgtui.core.model.grid import Grid
 from bgtui.core.steps import finish, relay
@@ -54,36 +54,96 @@ class ShortestPath:
     arcs: tuple[Point | None, ...]
     kind: str  # how it was computed, for the record
     exact: bool  # the true shortest length for this query, not a relaxation
+    #: a search stopped at its budget (:data:`SEARCH_NODES`): the bound it proved, at most
+    #: ``length``, which is then the length of a near-shortest path (see lower_bound_path)
+    proven: float | None = None
+
+    @property
+    def lower_bound(self) -> float:
+        """The length no path of the query is shorter than."""
+        return self.length if self.proven is None else self.proven
 
     def shifted(self, dx: float, dy: float) -> "ShortestPath":
         pts = tuple((x + dx, y + dy) for x, y in self.points)
         arcs = tuple(None if a is None else (a[0] + dx, a[1] + dy) for a in self.arcs)
-        return ShortestPath(self.length, pts, arcs, self.kind, self.exact)
+        return ShortestPath(self.length, pts, arcs, self.kind, self.exact, self.proven)
 
     def scaled(self, factor: float) -> "ShortestPath":
         pts = tuple((x * factor, y * factor) for x, y in self.points)
         arcs = tuple(None if a is None else (a[0] * factor, a[1] * factor) for a in self.arcs)
-        return ShortestPath(self.length * factor, pts, arcs, self.kind, self.exact)
+        return ShortestPath(self.length * factor, pts, arcs, self.kind, self.exact,
+                            None if self.proven is None else self.proven * factor)
 
 
-def _from_search(gen: Generator[int, None, polyanya.AnyAnglePath | None], kind: str,
-                 exact: bool) -> Generator[int, None, ShortestPath | None]:
-    found = yield from gen
-    if found is None:
-        return None
-    return ShortestPath(found.length, found.points, (None,) * (len(found.points) - 1), kind, exact)
+#: nodes a Polyanya search expands at most before it settles for less (about a second): the
+#: shared maps' far queries take up to 67,000 for a bound and 105,000 for a seed's path, a
+#: diagonal across a 1000 x 1000 map of random single cells 2 million at 2 % clutter, and more
+#: than 40 million at 5 % (not done in 300 s)
+SEARCH_NODES = 150_000
+#: weighted A* (f = g + w h) for a path when the exact search stops at SEARCH_NODES: the
+#: weights tried in turn, each but the last for at most LADDER_NODES nodes. A search at a
+#: given weight either ends in a few thousand nodes or runs away: across a 512 x 512 map of
+#: random cells, 1.01 ended in 865 nodes at 10 % clutter and ran past 2 million at 20 %, 1.03
+#: ended in 1,694 there and ran away at 30 %, where 1.1 ended in 2,300 (a path 4 % longer
+#: than the bound); the bigger the weight, the longer the path (1.5: 15 %)
+PATH_WEIGHTS = (1.001, 1.01, 1.03, 1.1, 1.3, 2.0)
+LADDER_NODES = 20_000
+
+
+def _search_ladder(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: bool
+                   ) -> Generator[int, None, tuple[ShortestPath | None, float | None]]:
+    """The shortest path and None, or if its search would take more than
+    :data:`SEARCH_NODES` nodes, the bound that search proved and a path of weighted A* at the
+    first of :data:`PATH_WEIGHTS` that gets there (``exact`` then False and the kind saying
+    how it was found)."""
+    found = yield from polyanya.search(mesh, start, goal, budget=SEARCH_NODES)
+    proven = None
+    if isinstance(found, polyanya.Unfinished):
+        proven = found.bound
+        for i, weight in enumerate(PATH_WEIGHTS):
+            last = i == len(PATH_WEIGHTS) - 1
+            found = yield from polyanya.search(mesh, start, goal, weight=weight,
+                                               budget=None if last else LADDER_NODES)
+            if not isinstance(found, polyanya.Unfinished):
+                break
+        kind, exact = f"{kind}, by weighted A* (at most {weight - 1:.1%} longer)", False
+    if not isinstance(found, polyanya.AnyAnglePath):
+        return None, None
+    return ShortestPath(found.length, found.points, (None,) * (len(found.points) - 1), kind,
+                        exact), proven
+
+
+def _path(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: bool
+          ) -> Generator[int, None, ShortestPath | None]:
+    """A seed's guide: the shortest path, or a near one (see :func:`_search_ladder`)."""
+    path, _ = yield from _search_ladder(mesh, start, goal, kind, exact)
+    return path
+
+
+def _bound_search(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: bool
+                  ) -> Generator[int, None, ShortestPath | None]:
+    """Polyanya for a lower bound: the shortest path, or if that takes more than
+    :data:`SEARCH_NODES` nodes, the bound the search proved there (``proven``, the kind
+    saying so) with a near-shortest path for the seed to follow (:func:`_search_ladder`)."""
+    path, proven = yield from _search_ladder(mesh, start, goal, kind, exact)
+    if path is None or proven is None:
+        return path
+    return replace(
+        path, kind=f"a bound from the search for the {kind}, stopped after {SEARCH_NODES:,} "
+                   f"nodes (the least f on its open list)", proven=min(proven, path.length))
 
 
 def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
                      ) -> Generator[int, None, ShortestPath | None]:
     """The bound's path for clearance ``radius`` (cell units); None if there is no path.
+    Its ``lower_bound`` is the bound: its length, unless the search would have taken more
+    than :data:`SEARCH_NODES` nodes (see :func:`_bound_search`).
 
     A generator (yields now and then, for progress and cancelling); the path is its return
     value.
     """
     if radius < MIN_CLEARANCE:
-        return (yield from _from_search(polyanya.search(ws.mesh(), start, goal),
-                                        "exact shortest path", True))
+        return (yield from _bound_search(ws.mesh(), start, goal, "exact shortest path", True))
     if ws.corner_count() <= EXACT_CORNERS:
         yield 0
         found = yield from tangent.shortest_clearance_steps(ws.occ, start, goal, radius,
@@ -94,9 +154,8 @@ def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
         return ShortestPath(length, tuple(points), tuple(arcs),
                             "exact shortest path keeping the clearance", True)
     lattice, mesh = yield from relay(ws.grown_steps("relaxed", radius), 0)
-    return (yield from _from_search(polyanya.search(mesh, start, goal),
-                                    f"shortest path around obstacles grown by a {lattice.kind}",
-                                    False))
+    return (yield from _bound_search(
+        mesh, start, goal, f"shortest path around obstacles grown by a {lattice.kind}", False))
 
 
 def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float,
@@ -112,8 +171,7 @@ def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float,
     the whole map searched. (A seed two cells long on a 2000 x 2000 grid of pillars grew the
     obstacles of all 4 million cells: 3.7 s.)"""
     if radius < MIN_CLEARANCE:
-        return (yield from _from_search(polyanya.search(ws.mesh(), start, goal),
-                                        "exact shortest path", True))
+        return (yield from _path(ws.mesh(), start, goal, "exact shortest path", True))
     found_in = tube(ws.occ, np.asarray(near, dtype=float), TUBE + math.ceil(4.0 * radius)) \
         if near is not None else None
     if found_in is not None:      # (None too when the tube is the whole map: search it once)
@@ -121,15 +179,15 @@ def conservative_path(ws: Workspace, start: Point, goal: Point, radius: float,
         lattice = yield from relay(inflate.conservative_steps(window, radius), 0)
         yield 0
         mesh = yield from relay(build_mesh_steps(lattice.free, lattice.xs, lattice.ys), 0)
-        found = yield from _from_search(
-            polyanya.search(mesh, (start[0] - c0, start[1] - r0), (goal[0] - c0, goal[1] - r0)),
-            f"shortest path around obstacles grown by a {lattice.kind}", False)
+        found = yield from _path(mesh, (start[0] - c0, start[1] - r0),
+                                 (goal[0] - c0, goal[1] - r0),
+                                 f"shortest path around obstacles grown by a {lattice.kind}",
+                                 False)
         if found is not None:
             return found.shifted(c0, r0)
     lattice, mesh = yield from relay(ws.grown_steps("conservative", radius), 0)
-    return (yield from _from_search(polyanya.search(mesh, start, goal),
-                                    f"shortest path around obstacles grown by a {lattice.kind}",
-                                    False))
+    return (yield from _path(mesh, start, goal,
+                             f"shortest path around obstacles grown by a {lattice.kind}", False))
 
 
 #: cells either side of the lower bound's path that a seed's search keeps to (see
@@ -200,4 +258,4 @@ def shortest_path(grid: Grid, start_xy: Point, goal_xy: Point,
 def lower_bound(grid: Grid, start_xy: Point, goal_xy: Point, clearance: float = 0.0) -> float:
     """Length of :func:`shortest_path`, ``inf`` when there is none."""
     path = shortest_path(grid, start_xy, goal_xy, clearance)
-    return math.inf if path is None else path.length
+    return math.inf if path is None else path.lower_bound
