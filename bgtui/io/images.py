@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import re
+import zlib
 
 import numpy as np
 
@@ -127,8 +128,33 @@ def read_png(data: bytes) -> Raster:
     except MapError:
         raise
     except Exception as exc:  # any failure of the decoder on untrusted bytes  # noqa: BLE001
-        reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise MapError(f"not a readable PNG image: {reason}") from None
+        reason = _damage(data) or _OBJECT.sub("", " ".join(str(exc).split())).strip()
+        raise MapError(f"not a readable PNG image: {reason or type(exc).__name__}") from None
+
+
+#: an object's repr in a decoder's message ("cannot identify image file <_io.BytesIO object
+#: at 0x7f...>"): an address that changes from run to run says nothing to the user
+_OBJECT = re.compile(r"<[^<>]* at 0x[0-9a-fA-F]+>")
+
+
+def _damage(data: bytes) -> str | None:
+    """What is wrong with a PNG's chunks up to its first image data, if anything: a chunk cut
+    short, one whose checksum does not match, or no image data at all (Pillow's message for a
+    damaged IHDR is only that it cannot identify the file)."""
+    at = 8
+    while at + 8 <= len(data):
+        length = int.from_bytes(data[at : at + 4], "big")
+        kind = data[at + 4 : at + 8]
+        name = kind.decode("ascii", "replace")
+        if at + 12 + length > len(data):
+            return f"the file ends inside its {name!r} chunk"
+        if zlib.crc32(data[at + 4 : at + 8 + length]) != int.from_bytes(
+                data[at + 8 + length : at + 12 + length], "big"):
+            return f"the checksum of its {name!r} chunk is wrong (a damaged file)"
+        if kind in (b"IDAT", b"IEND"):
+            return None
+        at += 12 + length
+    return "the file ends before its image data"
 
 
 def _png_header(data: bytes) -> tuple[int, int, bytes | None]:

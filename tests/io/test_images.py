@@ -102,6 +102,26 @@ def test_png_errors_are_one_line():
         read_png(truncated)
 
 
+def test_a_damaged_png_says_which_chunk_and_never_an_object_address():
+    """Pillow's message for a damaged IHDR was 'cannot identify image file <_io.BytesIO
+    object at 0x7f...>': an address that changes every run and says nothing."""
+    good = png_bytes(Image.new("L", (8, 8), 255))
+    ihdr = bytearray(good)
+    ihdr[29] ^= 0xFF                                   # the IHDR's checksum
+    idat = bytearray(good)
+    at = idat.find(b"IDAT")
+    idat[at + 6] ^= 0x55                               # a byte of the image data
+    cases = {bytes(ihdr): "the checksum of its 'IHDR' chunk is wrong (a damaged file)",
+             bytes(idat): "the checksum of its 'IDAT' chunk is wrong (a damaged file)",
+             good[:20]: "the file ends inside its 'IHDR' chunk",
+             good[:33]: "the file ends before its image data"}
+    for data, reason in cases.items():
+        with pytest.raises(MapError) as err:
+            read_png(data)
+        assert str(err.value) == f"not a readable PNG image: {reason}"
+        assert " at 0x" not in str(err.value)
+
+
 def test_a_huge_png_is_refused_by_its_header_before_decoding():
     side = int(MAX_PIXELS ** 0.5) + 1
     with pytest.raises(MapError, match=f"{side}x{side} pixels is over the limit"):
