@@ -347,11 +347,11 @@ def test_a_lower_bound_search_past_its_budget_reports_the_bound_it_proved(monkey
     cfg = PlanConfig.for_algorithm("bgtui", **QUICK)
     whole = Planner(prob, cfg).run_to_end()
     assert whole.lower_bound_exact and whole.lower_bound_kind == "exact shortest path"
-    monkeypatch.setattr(shortest, "SEARCH_NODES", 2000)
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 6000)
     cut = Planner(prob, cfg).run_to_end()
     assert not cut.lower_bound_exact
-    assert cut.lower_bound_kind.startswith("a bound from the search for the exact shortest "
-                                           "path, stopped after 2,000 nodes")
+    assert cut.lower_bound_kind == ("a bound from the search for the exact shortest path, "
+                                    "stopped after 6,000 nodes (the least f on its open list)")
     assert whole.lower_bound * (1 - 1e-2) < cut.lower_bound < whole.lower_bound
     assert cut.feasible and cut.gap == pytest.approx(cut.length / cut.lower_bound - 1, rel=1e-12)
     assert cut.length >= whole.lower_bound

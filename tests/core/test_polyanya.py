@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bgtui.core.geometry.mesh import build_mesh
-from bgtui.core.geometry.polyanya import Unfinished, search, shortest_path
+from bgtui.core.geometry.polyanya import Unfinished, search, shortest_path, until_pause
 from bgtui.core.model.grid import Grid
 from bgtui.core.steps import finish
 from test_shortest import ref_length, ref_visible
@@ -83,26 +83,28 @@ def test_a_blocked_or_outside_end_has_no_path():
     assert shortest_path(mesh, (-0.5, 0.5), (0.5, 0.5)) is None
 
 
-# -- a budget of nodes, and weighted A* -------------------------------------------------------
+# -- a pause after so many nodes, and weighted A* ------------------------------------------------
 @settings(max_examples=120, deadline=None)
 @given(scenes(), st.integers(1, 12), st.sampled_from([1.0, 1.01, 1.5, 3.0]))
-def test_a_stopped_search_bounds_the_shortest_length_and_a_weighted_one_is_within_its_factor(
-        scene, budget, weight):
+def test_a_paused_search_bounds_the_shortest_length_and_a_weighted_one_is_within_its_factor(
+        scene, pause, weight):
     occ, s, t = scene
     ref = ref_length(Grid(occ, cell_size=1.0), s, t)
     mesh = build_mesh(~occ)
-    stopped = finish(search(mesh, s, t, budget=budget, weight=weight))
-    if math.isinf(ref):              # (stopped: not known yet, and any bound is below inf)
-        assert stopped is None or isinstance(stopped, Unfinished)
-        assert finish(search(mesh, s, t, weight=weight)) is None
-        return
-    if isinstance(stopped, Unfinished):
-        assert stopped.expanded == budget
-        assert math.dist(s, t) / weight * (1 - 1e-9) <= stopped.bound <= ref
+    gen = search(mesh, s, t, pause=pause, weight=weight)
+    paused = finish(until_pause(gen))
+    if isinstance(paused, Unfinished):
+        assert paused.expanded == pause
+        assert paused.bound <= ref                  # inf when there is no path
+        assert math.dist(s, t) / weight * (1 - 1e-9) <= paused.bound
+        rest = finish(until_pause(gen))             # driven on, it goes on to its end
     else:
-        assert stopped is not None
-        assert ref * (1 - 1e-12) <= stopped.length <= weight * ref * (1 + 1e-12)
+        rest = paused
     got = finish(search(mesh, s, t, weight=weight))
+    assert rest == got
+    if math.isinf(ref):
+        assert got is None
+        return
     assert ref * (1 - 1e-12) <= got.length <= weight * ref * (1 + 1e-12)
     exact = [(Fraction(x), Fraction(y)) for x, y in got.points]
     assert all(ref_visible(occ, p, q) for p, q in pairwise(exact))
@@ -115,26 +117,28 @@ def _clutter(side: int, share: float, seed: int) -> np.ndarray:
     return occ
 
 
-def test_on_a_cluttered_map_the_bound_of_a_stopped_search_is_close_and_below():
+def test_on_a_cluttered_map_the_bound_at_a_pause_is_close_and_below():
     """Scattered single cells: every corner near the line to the goal is a root whose cone
-    goes on row by row, so the exact search is long; stopped halfway its open list's least f
+    goes on row by row, so the exact search is long; paused halfway its open list's least f
     is within 0.2 % of the length, and below it; weighted A* is quick and within its factor."""
     occ = _clutter(100, 0.1, 2)
     mesh = build_mesh(~occ)
     s, t = (0.5, 0.5), (99.5, 99.5)
     exact = shortest_path(mesh, s, t)
     assert exact.expanded > 5000                      # a long search, for 100 x 100 cells
-    half = finish(search(mesh, s, t, budget=exact.expanded // 2))
+    gen = search(mesh, s, t, pause=exact.expanded // 2)
+    half = finish(until_pause(gen))
     assert isinstance(half, Unfinished) and half.expanded == exact.expanded // 2
     assert exact.length * (1 - 2e-3) < half.bound <= exact.length * (1 - 1e-12)
+    assert finish(until_pause(gen)) == exact          # and then on to the same end
     quick = finish(search(mesh, s, t, weight=1.01))
     assert quick.expanded < exact.expanded / 10
     assert exact.length <= quick.length <= 1.01 * exact.length
 
 
 @pytest.mark.parametrize("kwargs", [{"weight": 0.99}, {"weight": math.nan},
-                                    {"weight": math.inf}, {"budget": 0}])
-def test_a_weight_below_one_or_a_budget_of_no_nodes_is_refused(kwargs):
+                                    {"weight": math.inf}, {"pause": 0}])
+def test_a_weight_below_one_or_a_pause_before_any_node_is_refused(kwargs):
     mesh = build_mesh(np.ones((3, 3), dtype=bool))
     with pytest.raises(ValueError):
         finish(search(mesh, (0.5, 0.5), (2.5, 2.5), **kwargs))

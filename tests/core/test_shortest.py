@@ -513,20 +513,22 @@ def _cluttered() -> tuple[Workspace, tuple[float, float], tuple[float, float]]:
 
 
 def test_a_bound_whose_search_runs_past_its_budget_is_the_least_f_it_reached(monkeypatch):
-    """The exact search takes 8,343 nodes here; stopped at 2,000 the bound is its open list's
-    least f, below the shortest length, and the path is weighted A*'s: a true path, visible
-    leg by leg, within the weight of the shortest; ``exact`` is False and the kind says why."""
+    """The exact search takes 8,343 nodes here; at 6,000 weighted A* gets there first, and
+    the bound is the exact search's open list's least f then, below the shortest length; the
+    path is weighted A*'s: a true path, visible leg by leg, within the weight of the shortest;
+    ``exact`` is False and the kind says why."""
     from bgtui.core.geometry import shortest
 
     ws, s, t = _cluttered()
     exact = run(shortest.lower_bound_path(ws, s, t, 0.0))
     assert exact.exact and exact.proven is None and exact.lower_bound == exact.length
-    monkeypatch.setattr(shortest, "SEARCH_NODES", 2000)
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 6000)
     got = run(shortest.lower_bound_path(ws, s, t, 0.0))
     assert not got.exact
     assert got.kind == ("a bound from the search for the exact shortest path, stopped after "
-                        "2,000 nodes (the least f on its open list)")
+                        "6,000 nodes (the least f on its open list)")
     assert exact.length * (1 - 1e-2) < got.lower_bound == got.proven < exact.length
+    assert got.proven >= got.length / shortest.PATH_WEIGHTS[0]      # the better of the two
     assert exact.length <= got.length <= shortest.PATH_WEIGHTS[0] * exact.length
     pts = [(Fraction(x), Fraction(y)) for x, y in got.points]
     assert all(ref_visible(ws.occ, p, q) for p, q in pairwise(pts))
@@ -535,21 +537,37 @@ def test_a_bound_whose_search_runs_past_its_budget_is_the_least_f_it_reached(mon
     assert lower_bound(grid, (5.0, 5.0), (995.0, 995.0)) == pytest.approx(got.proven * 10)
 
 
-def test_weighted_a_star_climbs_its_weights_until_one_gets_there(monkeypatch):
-    """With LADDER_NODES 1 every weight but the last stops at once: the path is the last
-    weight's, and the kind says how far from the shortest it may be."""
+def test_early_on_the_weighted_paths_length_over_its_weight_is_the_better_bound(monkeypatch):
+    """After 3 nodes the least f is barely more than the straight line; weighted A*'s path
+    over its weight (1.001) is a bound too (it is at most that factor above the shortest),
+    and here the better one."""
+    from bgtui.core.geometry import polyanya, shortest
+
+    ws, s, t = _cluttered()
+    exact = run(shortest.lower_bound_path(ws, s, t, 0.0))
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 3)
+    got = run(shortest.lower_bound_path(ws, s, t, 0.0))
+    assert got.kind.endswith("stopped after 3 nodes (its weighted A* path's length over "
+                             "1.001)")
+    assert got.proven == got.length / 1.001 * polyanya.ROUNDING < exact.length
+    assert got.proven > math.dist(s, t) * 1.0005
+
+
+def test_when_every_weight_runs_away_the_exact_search_goes_on_to_its_end(monkeypatch):
+    """With LADDER_NODES 1 no weighted search gets anywhere (as in a maze scattered with
+    cells, where even a weight of 2 took 5.6 million nodes against the exact search's
+    632,000): the exact search, paused at SEARCH_NODES, goes on, and its path and bound are
+    the exact ones."""
     from bgtui.core.geometry import shortest
 
     ws, s, t = _cluttered()
     exact = run(shortest.lower_bound_path(ws, s, t, 0.0))
     monkeypatch.setattr(shortest, "SEARCH_NODES", 100)
     monkeypatch.setattr(shortest, "LADDER_NODES", 1)
-    got = run(shortest._path(ws.mesh(), s, t, "exact shortest path", True))
-    assert got.kind == "exact shortest path, by weighted A* (at most 100.0% longer)"
-    assert not got.exact and got.proven is None
-    assert exact.length <= got.length <= 2.0 * exact.length
-    pts = [(Fraction(x), Fraction(y)) for x, y in got.points]
-    assert all(ref_visible(ws.occ, p, q) for p, q in pairwise(pts))
+    got = run(shortest.lower_bound_path(ws, s, t, 0.0))
+    assert got == exact and got.exact and got.kind == "exact shortest path"
+    seed = run(shortest._path(ws.mesh(), s, t, "exact shortest path", True))
+    assert seed == exact
 
 
 def test_a_seed_search_past_its_budget_still_keeps_its_clearance(monkeypatch):

@@ -30,13 +30,16 @@ Two ways to spend less than a whole search, for maps where it is long (in open s
 with single cells every corner near the line to the goal is a root whose cone goes on row by
 row: a diagonal across a 1000 x 1000 map at 2 % clutter expanded 2 million nodes, 12 s):
 
-* a ``budget`` of expansions: the search stops there and returns :class:`Unfinished` with the
+* a ``pause`` after so many expansions: the search yields an :class:`Unfinished` there with the
   least ``f`` on its open list, which no path is shorter than (``f`` never overstates a path
-  through its node, and some open node stands for every shortest path); on that map it was
-  within 0.003 % of the shortest length after 50,000 nodes;
+  through its node, and some open node stands for every shortest path), and goes on to the end
+  if it is driven on; on that map the bound was within 0.003 % of the shortest length after
+  50,000 nodes (at high clutter it is weaker: 9.4 % below on a 256 x 256 map at 35 %);
 * a ``weight`` on the heuristic (weighted A*, ``f = g + weight * h``): a path at most
-  ``weight`` times the shortest, found greedily (1,537 nodes there at 1.001, 0.016 % longer;
-  but on a 512 x 512 map at 10 % clutter 1.001 was past 2 million nodes, 1.01 done in 865).
+  ``weight`` times the shortest, found greedily (1,537 nodes there at 1.001, 0.016 % longer).
+  It either ends in a few thousand nodes or runs away: on a 512 x 512 map at 10 % clutter
+  1.001 was past 2 million nodes where 1.01 ended in 865, and in a maze scattered with cells
+  even 2.0 took 5.6 million where the exact search ends in 632,000.
 """
 
 from __future__ import annotations
@@ -64,15 +67,16 @@ class AnyAnglePath:
 
 @dataclass(frozen=True)
 class Unfinished:
-    """A search stopped at its budget. ``bound`` is the least ``f`` on its open list over the
-    weight, less a relative 1e-12 for the rounding of the sums it is made of: no path is
-    shorter (``g + h >= (g + weight * h) / weight``)."""
+    """A search at its pause. ``bound`` is the least ``f`` on its open list over the weight,
+    less a relative 1e-12 for the rounding of the sums it is made of: no path is shorter
+    (``g + h >= (g + weight * h) / weight``)."""
     bound: float
     expanded: int
 
 
-#: the share of a stopped search's least f it reports as its bound (see Unfinished)
-_ROUNDING = 1.0 - 1e-12
+#: the share of a least f (or a length over its weight) reported as a bound: the sums
+#: they are made of are rounded (see Unfinished)
+ROUNDING = 1.0 - 1e-12
 
 
 def shortest_path(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
@@ -81,14 +85,28 @@ def shortest_path(mesh: RectMesh, start: tuple[float, float], goal: tuple[float,
     return finish(search(mesh, start, goal))
 
 
+def until_pause(gen: Generator[int | Unfinished, None, AnyAnglePath | None]
+                ) -> Generator[int, None, AnyAnglePath | Unfinished | None]:
+    """Drive a :func:`search` on, passing its ticks through, to its pause (its
+    :class:`Unfinished`) or its end (its result); driven again, it goes on from there."""
+    while True:
+        try:
+            tick = next(gen)
+        except StopIteration as stop:
+            return stop.value
+        if isinstance(tick, Unfinished):
+            return tick
+        yield tick
+
+
 def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float],
-           tick: int = 1000, budget: int | None = None, weight: float = 1.0
-           ) -> Generator[int, None, AnyAnglePath | Unfinished | None]:
+           tick: int = 1000, pause: int | None = None, weight: float = 1.0
+           ) -> Generator[int | Unfinished, None, AnyAnglePath | None]:
     """The shortest path from ``start`` to ``goal`` inside the mesh, or None if there is none.
 
-    With ``budget``, a search that would expand more nodes stops and returns
-    :class:`Unfinished`; with ``weight`` above 1 the path is at most that factor longer than
-    the shortest (see the module docstring).
+    With ``pause``, a search that reaches that many expansions yields an :class:`Unfinished`
+    there, once (:func:`until_pause` drives it to there); with ``weight`` above 1 the path is at
+    most that factor longer than the shortest (see the module docstring).
 
     A generator: it yields the number of nodes expanded so far every ``tick`` expansions, so a
     driver can report progress and stop it; its return value (``StopIteration.value``) is the
@@ -96,8 +114,8 @@ def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
     """
     if not 1.0 <= weight < math.inf:
         raise ValueError(f"weight must be at least 1 and finite, got {weight!r}")
-    if budget is not None and budget < 1:
-        raise ValueError(f"a budget is at least one node, got {budget!r}")
+    if pause is not None and pause < 1:
+        raise ValueError(f"a pause comes after one node at least, got {pause!r}")
     sx, sy = float(start[0]), float(start[1])
     tx, ty = float(goal[0]), float(goal[1])
     s_rects = mesh.rects_at(sx, sy)
@@ -226,8 +244,8 @@ def search(mesh: RectMesh, start: tuple[float, float], goal: tuple[float, float]
             return AnyAnglePath(length, tuple(pts), expanded)
         if rv >= 0 and not pinch[rv] and best_root.get(rv, g) < g - _EPS * (1.0 + g):
             continue                                  # a better arrival at this root since
-        if expanded == budget:
-            return Unfinished(node[0] / weight * _ROUNDING, expanded)
+        if expanded == pause:
+            yield Unfinished(node[0] / weight * ROUNDING, expanded)
         expanded += 1
         if expanded % tick == 0:
             yield expanded

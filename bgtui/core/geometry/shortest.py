@@ -75,69 +75,80 @@ class ShortestPath:
                             None if self.proven is None else self.proven * factor)
 
 
-#: nodes a Polyanya search expands at most before it settles for less (about a second): the
-#: shared maps' far queries take up to 67,000 for a bound and 105,000 for a seed's path, a
-#: diagonal across a 1000 x 1000 map of random single cells 2 million at 2 % clutter, and more
-#: than 40 million at 5 % (not done in 300 s)
+#: nodes a Polyanya search expands before it tries for less (about a second): the shared
+#: maps' far queries take up to 67,000 for a bound and 105,000 for a seed's path, a diagonal
+#: across a 1000 x 1000 map of random single cells 2 million at 2 % clutter, and more than 40
+#: million at 5 % (not done in 300 s)
 SEARCH_NODES = 150_000
-#: weighted A* (f = g + w h) for a path when the exact search stops at SEARCH_NODES: the
-#: weights tried in turn, each but the last for at most LADDER_NODES nodes. A search at a
-#: given weight either ends in a few thousand nodes or runs away: across a 512 x 512 map of
-#: random cells, 1.01 ended in 865 nodes at 10 % clutter and ran past 2 million at 20 %, 1.03
-#: ended in 1,694 there and ran away at 30 %, where 1.1 ended in 2,300 (a path 4 % longer
-#: than the bound); the bigger the weight, the longer the path (1.5: 15 %)
-PATH_WEIGHTS = (1.001, 1.01, 1.03, 1.1, 1.3, 2.0)
+#: weighted A* (f = g + w h) for a path when the exact search reaches SEARCH_NODES: the
+#: weights tried in turn, each for at most LADDER_NODES nodes; if none gets there, the exact
+#: search goes on to its end. A search at a given weight either ends in a few thousand nodes or
+#: runs away: across a 512 x 512 map of random cells, 1.01 ended in 865 nodes at 10 % clutter
+#: and ran past 2 million at 20 %, 1.03 ended in 1,694 there and ran away at 30 %, where 1.1
+#: ended in 2,300 (a path 4 % longer than the bound); the bigger the weight, the longer the
+#: path (1.5: 15 %); in a maze scattered with cells every weight ran away
+PATH_WEIGHTS = (1.001, 1.01, 1.03, 1.1, 1.3)
 LADDER_NODES = 20_000
 
 
 def _search_ladder(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: bool
-                   ) -> Generator[int, None, tuple[ShortestPath | None, float | None]]:
-    """The shortest path and None, or if its search would take more than
-    :data:`SEARCH_NODES` nodes, the bound that search proved and a path of weighted A* at the
-    first of :data:`PATH_WEIGHTS` that gets there (``exact`` then False and the kind saying
-    how it was found)."""
-    found = yield from polyanya.search(mesh, start, goal, budget=SEARCH_NODES)
-    proven = None
+                   ) -> Generator[int, None, tuple[ShortestPath | None, float | None, str]]:
+    """(path, bound, what the bound is). The shortest path and None, or if its search reaches
+    :data:`SEARCH_NODES` nodes, a path of weighted A* at the first of :data:`PATH_WEIGHTS`
+    that gets there (``exact`` then False, the kind saying how it was found) and the better of
+    two bounds: the exact search's least f there, and the path's length over its weight. If no
+    weight gets there, the exact search goes on to its end."""
+    full = polyanya.search(mesh, start, goal, pause=SEARCH_NODES)
+    found = yield from polyanya.until_pause(full)
+    proven, what = None, ""
     if isinstance(found, polyanya.Unfinished):
-        proven = found.bound
-        for i, weight in enumerate(PATH_WEIGHTS):
-            last = i == len(PATH_WEIGHTS) - 1
-            found = yield from polyanya.search(mesh, start, goal, weight=weight,
-                                               budget=None if last else LADDER_NODES)
+        least = found.bound
+        for weight in PATH_WEIGHTS:
+            quick = polyanya.search(mesh, start, goal, weight=weight, pause=LADDER_NODES)
+            found = yield from polyanya.until_pause(quick)
+            quick.close()
             if not isinstance(found, polyanya.Unfinished):
                 break
-        kind, exact = f"{kind}, by weighted A* (at most {weight - 1:.1%} longer)", False
+        if isinstance(found, polyanya.Unfinished):
+            found = yield from polyanya.until_pause(full)         # to its end, after all
+        else:
+            kind, exact = f"{kind}, by weighted A* (at most {weight - 1:.1%} longer)", False
+            if found is not None:
+                over = found.length / weight * polyanya.ROUNDING
+                proven, what = ((least, "the least f on its open list") if least >= over else
+                                (over, f"its weighted A* path's length over {weight:g}"))
+    full.close()
     if not isinstance(found, polyanya.AnyAnglePath):
-        return None, None
+        return None, None, ""
     return ShortestPath(found.length, found.points, (None,) * (len(found.points) - 1), kind,
-                        exact), proven
+                        exact), proven, what
 
 
 def _path(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: bool
           ) -> Generator[int, None, ShortestPath | None]:
     """A seed's guide: the shortest path, or a near one (see :func:`_search_ladder`)."""
-    path, _ = yield from _search_ladder(mesh, start, goal, kind, exact)
+    path, _, _ = yield from _search_ladder(mesh, start, goal, kind, exact)
     return path
 
 
 def _bound_search(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: bool
                   ) -> Generator[int, None, ShortestPath | None]:
-    """Polyanya for a lower bound: the shortest path, or if that takes more than
-    :data:`SEARCH_NODES` nodes, the bound the search proved there (``proven``, the kind
-    saying so) with a near-shortest path for the seed to follow (:func:`_search_ladder`)."""
-    path, proven = yield from _search_ladder(mesh, start, goal, kind, exact)
+    """Polyanya for a lower bound: the shortest path, or if its search reaches
+    :data:`SEARCH_NODES` nodes and weighted A* gets there sooner, the bound proved on the way
+    (``proven``, the kind saying so) with that near-shortest path for the seed to follow
+    (:func:`_search_ladder`)."""
+    path, proven, what = yield from _search_ladder(mesh, start, goal, kind, exact)
     if path is None or proven is None:
         return path
-    return replace(
-        path, kind=f"a bound from the search for the {kind}, stopped after {SEARCH_NODES:,} "
-                   f"nodes (the least f on its open list)", proven=min(proven, path.length))
+    return replace(path, kind=f"a bound from the search for the {kind}, stopped after "
+                              f"{SEARCH_NODES:,} nodes ({what})", proven=min(proven, path.length))
 
 
 def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
                      ) -> Generator[int, None, ShortestPath | None]:
     """The bound's path for clearance ``radius`` (cell units); None if there is no path.
-    Its ``lower_bound`` is the bound: its length, unless the search would have taken more
-    than :data:`SEARCH_NODES` nodes (see :func:`_bound_search`).
+    Its ``lower_bound`` is the bound: its length, unless its search reached
+    :data:`SEARCH_NODES` nodes and weighted A* got there first (see :func:`_bound_search`).
 
     A generator (yields now and then, for progress and cancelling); the path is its return
     value.
@@ -256,6 +267,7 @@ def shortest_path(grid: Grid, start_xy: Point, goal_xy: Point,
 
 
 def lower_bound(grid: Grid, start_xy: Point, goal_xy: Point, clearance: float = 0.0) -> float:
-    """Length of :func:`shortest_path`, ``inf`` when there is none."""
+    """The lower bound of :func:`shortest_path` (its length, unless its search was cut short),
+    ``inf`` when there is none."""
     path = shortest_path(grid, start_xy, goal_xy, clearance)
     return math.inf if path is None else path.lower_bound
