@@ -547,8 +547,8 @@ def test_early_on_the_weighted_paths_length_over_its_weight_is_the_better_bound(
     exact = run(shortest.lower_bound_path(ws, s, t, 0.0))
     monkeypatch.setattr(shortest, "SEARCH_NODES", 3)
     got = run(shortest.lower_bound_path(ws, s, t, 0.0))
-    assert got.kind.endswith("stopped after 3 nodes (its weighted A* path's length over "
-                             "1.001)")
+    assert got.kind.endswith("stopped after 3 nodes (then weighted A*'s path, at most 1.001 "
+                             "times the shortest: its length over 1.001)")
     assert got.proven == got.length / 1.001 * polyanya.ROUNDING < exact.length
     assert got.proven > math.dist(s, t) * 1.0005
 

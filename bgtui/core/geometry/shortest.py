@@ -54,8 +54,9 @@ class ShortestPath:
     arcs: tuple[Point | None, ...]
     kind: str  # how it was computed, for the record
     exact: bool  # the true shortest length for this query, not a relaxation
-    #: a search stopped at its budget (:data:`SEARCH_NODES`): the bound it proved, at most
-    #: ``length``, which is then the length of a near-shortest path (see lower_bound_path)
+    #: a search paused at :data:`SEARCH_NODES` nodes, and weighted A* got there first: the
+    #: bound proved on the way, at most ``length``, which is then the length of weighted
+    #: A*'s near-shortest path (see :func:`_search_ladder`)
     proven: float | None = None
 
     @property
@@ -86,8 +87,10 @@ SEARCH_NODES = 150_000
 #: runs away: across a 512 x 512 map of random cells, 1.01 ended in 865 nodes at 10 % clutter
 #: and ran past 2 million at 20 %, 1.03 ended in 1,694 there and ran away at 30 %, where 1.1
 #: ended in 2,300 (a path 4 % longer than the bound); the bigger the weight, the longer the
-#: path (1.5: 15 %); in a maze scattered with cells every weight ran away
-PATH_WEIGHTS = (1.001, 1.01, 1.03, 1.1, 1.3)
+#: path (1.5: 15 %); in a maze scattered with cells every weight ran away. At 30-35 % clutter
+#: only 1.3 got there, once in 17,284 nodes; 2.0 is the last resort before the exact search
+#: goes on (which took 20 million nodes, 199 s, on a 256 x 256 map at 35 %)
+PATH_WEIGHTS = (1.001, 1.01, 1.03, 1.1, 1.3, 2.0)
 LADDER_NODES = 20_000
 
 
@@ -115,8 +118,10 @@ def _search_ladder(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: 
             kind, exact = f"{kind}, by weighted A* (at most {weight - 1:.1%} longer)", False
             if found is not None:
                 over = found.length / weight * polyanya.ROUNDING
-                proven, what = ((least, "the least f on its open list") if least >= over else
-                                (over, f"its weighted A* path's length over {weight:g}"))
+                proven, what = (
+                    (least, "the least f on its open list") if least >= over else
+                    (over, f"then weighted A*'s path, at most {weight:g} times the shortest: "
+                           f"its length over {weight:g}"))
     full.close()
     if not isinstance(found, polyanya.AnyAnglePath):
         return None, None, ""
@@ -140,8 +145,9 @@ def _bound_search(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: b
     path, proven, what = yield from _search_ladder(mesh, start, goal, kind, exact)
     if path is None or proven is None:
         return path
-    return replace(path, kind=f"a bound from the search for the {kind}, stopped after "
-                              f"{SEARCH_NODES:,} nodes ({what})", proven=min(proven, path.length))
+    nodes = f"{SEARCH_NODES:,} node{'s' if SEARCH_NODES != 1 else ''}"
+    return replace(path, kind=f"a bound from the search for the {kind}, stopped after {nodes} "
+                              f"({what})", proven=min(proven, path.length))
 
 
 def lower_bound_path(ws: Workspace, start: Point, goal: Point, radius: float
