@@ -18,6 +18,7 @@ import dataclasses
 import io
 import re
 import zlib
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -137,14 +138,21 @@ def read_png(data: bytes) -> Raster:
 _OBJECT = re.compile(r"<[^<>]* at 0x[0-9a-fA-F]+>")
 
 
+def _chunks(data: bytes) -> Iterator[tuple[int, int, bytes]]:
+    """(offset, body length, type) of each chunk of a PNG, in order, as far as their length
+    fields lead (the last may run past the end of ``data``)."""
+    at = 8
+    while at + 8 <= len(data):
+        length = int.from_bytes(data[at : at + 4], "big")
+        yield at, length, data[at + 4 : at + 8]
+        at += 12 + length
+
+
 def _damage(data: bytes) -> str | None:
     """What is wrong with a PNG's chunks up to its first image data, if anything: a chunk cut
     short, one whose checksum does not match, or no image data at all (Pillow's message for a
     damaged IHDR is only that it cannot identify the file)."""
-    at = 8
-    while at + 8 <= len(data):
-        length = int.from_bytes(data[at : at + 4], "big")
-        kind = data[at + 4 : at + 8]
+    for at, length, kind in _chunks(data):
         name = kind.decode("ascii", "replace")
         if at + 12 + length > len(data):
             return f"the file ends inside its {name!r} chunk"
@@ -153,7 +161,6 @@ def _damage(data: bytes) -> str | None:
             return f"the checksum of its {name!r} chunk is wrong (a damaged file)"
         if kind in (b"IDAT", b"IEND"):
             return None
-        at += 12 + length
     return "the file ends before its image data"
 
 
@@ -162,10 +169,8 @@ def _png_header(data: bytes) -> tuple[int, int, bytes | None]:
     its first chunk and its only one (libpng, and so map_server, refuses any other file;
     Pillow read one with a chunk before IHDR, or two IHDRs, and a review's tRNS then went
     unscaled). libpng keeps the first tRNS of several, Pillow the last."""
-    at, seen, trns = 8, 0, None
-    while at + 8 <= len(data):
-        length = int.from_bytes(data[at : at + 4], "big")
-        kind = data[at + 4 : at + 8]
+    seen, trns = 0, None
+    for at, length, kind in _chunks(data):
         if kind == b"IHDR":
             if at != 8 or seen:
                 raise MapError("not a readable PNG image: IHDR is not its first and only "
@@ -177,7 +182,6 @@ def _png_header(data: bytes) -> tuple[int, int, bytes | None]:
             trns = data[at + 8 : at + 8 + length]
         elif kind == b"IEND":
             break
-        at += 12 + length
     if len(data) < 26 or not seen:
         raise MapError("not a readable PNG image: no IHDR")
     return data[24], data[25], trns
