@@ -23,8 +23,9 @@ plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up.
 ``lower_bound``, ``gap``  the shortest length any plan can have, for this query (with the
                 clearance), and ``length / lower_bound - 1``
 ``lower_bound_kind``, ``lower_bound_exact``  how the bound was computed: exact, or a
-                relaxation that gives the robot a little more room, or the least f of a
-                search stopped at its budget of nodes (still a true bound)
+                relaxation that gives the robot a little more room, or one proved by a
+                search cut short at its budget of nodes: the least f of its open list, or
+                weighted A*'s path length over its weight (still a true bound)
 ``metrics``     OMPL-style: length, smoothness, max_curvature, min/mean clearance, ...;
                 the min clearance is the certifier's lower bound on the least distance, below
                 it by at most its tolerance (a billionth of the map's extent)
