@@ -4,9 +4,11 @@ brute force over every square, on random maps (sparse ones send the row scan far
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from bgtui.core.geometry import obstacles
 from bgtui.core.geometry.obstacles import Obstacles
 
 
@@ -124,3 +126,72 @@ def test_the_block_floor_is_the_distance_to_the_nearest_occupied_block():
     # Chebyshev block distance k to block (0, 4); the floor is (k - 1) blocks of 16 cells
     k = np.maximum(np.abs(np.arange(4)[:, None] - 0), np.abs(np.arange(5)[None, :] - 4))
     np.testing.assert_array_equal(floor, np.maximum(k - 1, 0) * 16 * 2.0)
+
+
+class RowScan(Obstacles):
+    """The model without the cells' kept candidates: every capped call scans the rows."""
+
+    def _scan_cells(self, todo, reach, c, r, x, y, dist, col, row):
+        self._scan_rows(todo, -1, reach, c, r, x, y, dist, col, row)
+
+
+@st.composite
+def clustered(draw):
+    """A random map and points crowded into a few cells (as the optimiser's are), a tenth of
+    them on vertical cell edges, a tenth on horizontal ones and a tenth on corners."""
+    occ, cs, _ = draw(maps())
+    h, w = occ.shape
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    cells = rng.integers(0, [w, h], (draw(st.integers(1, 12)), 2))
+    n = draw(st.integers(1, 300))
+    pts = (cells[rng.integers(0, len(cells), n)] + rng.random((n, 2))) * cs
+    for axes in ([0], [1], [0, 1]):                    # on vertical, horizontal edges, corners
+        on = np.flatnonzero(rng.random(n) < 0.1)
+        pts[np.ix_(on, axes)] = np.round(pts[np.ix_(on, axes)] / cs) * cs
+    return occ, cs, pts
+
+
+@settings(max_examples=150, deadline=None)
+@given(clustered(), st.sampled_from([0.3, 1.0, 2.5, 11.0, 40.0]),
+       st.sampled_from([1 << 19, 300]))
+def test_the_cells_candidates_give_the_row_scans_floats_and_squares(case, cap_cells, budget):
+    """Bit for bit: the same distances, and the same square for each (the gradient is taken
+    from it), on a first call, on the same points again, and on a part of them -- also when
+    the kept lists overflow their budget and are forgotten."""
+    occ, cs, pts = case
+    model, scan = Obstacles(occ, cs), RowScan(occ, cs)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(obstacles, "CELL_CANDIDATES", budget)
+        for some in (pts, pts, pts[::3], pts[::-1]):
+            for got, want in zip(model.distance(some, cap_cells * cs),
+                                 scan.distance(some, cap_cells * cs)):
+                np.testing.assert_array_equal(got, want)
+
+
+def test_a_cell_beside_a_wall_keeps_three_squares_of_the_rows_scan():
+    """A wall along column 0, the points in cell (10, 20), the cap 11 cells: the scan weighs the
+    wall's square in each of 23 rows; only the cell's own row and the rows just above and below
+    (which tie with it on the cell's edge) can be nearest. The distances are still exact."""
+    occ = np.zeros((41, 40), dtype=bool)
+    occ[:, 0] = True
+    model = Obstacles(occ, 1.0)
+    rng = np.random.default_rng(3)
+    pts = np.array([10.0, 20.0]) + rng.random((50, 2))
+    d, col, row = model.distance(pts, cap=11.0)
+    np.testing.assert_allclose(d, pts[:, 0] - 1.0, rtol=0, atol=1e-12)
+    assert (col == 0).all() and (row == 20).all()
+    keys, cols, rows, count = model._cells[11][:4]
+    assert keys.tolist() == [20 * 40 + 10] and count.tolist() == [3]
+    assert cols[0, :3].tolist() == [0, 0, 0] and rows[0, :3].tolist() == [19, 20, 21]
+
+
+def test_a_call_of_few_points_a_cell_scans_rows_and_keeps_nothing():
+    """A check of scattered points (the certifier's, the reachability test's) is not worth
+    lists made for each cell: it is the row scan's, and nothing is kept."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[5:35, 20] = True
+    model = Obstacles(occ, 1.0)
+    pts = np.random.default_rng(4).random((30, 2)) * 40
+    for got, want in zip(model.distance(pts, cap=6.0), RowScan(occ, 1.0).distance(pts, 6.0)):
+        np.testing.assert_array_equal(got, want)
+    assert not model._cells

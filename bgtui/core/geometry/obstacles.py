@@ -95,6 +95,13 @@ BUILD_ROWS = 256
 BLOCK = 16
 #: growth steps of the blocks' distances a step of :meth:`Obstacles.build_steps` takes
 BLOCK_STEPS = 32
+#: candidate squares :meth:`Obstacles.distance` keeps per cell for capped calls, all caps
+#: together (33 bytes each), before it forgets them and starts again
+CELL_CANDIDATES = 1 << 19
+#: slack (cells) in the tests that drop a cell's candidate: far above rounding, far below a cell
+_PRUNE_SLACK = 1e-6
+#: points a new cell must average in a call for its candidates to be made and kept
+_POINTS_PER_CELL = 4
 
 
 class Obstacles:
@@ -113,6 +120,11 @@ class Obstacles:
       occupied cell ``k`` blocks away (Chebyshev), ``inf`` when none does. A point whose border
       (or cap) is nearer than that is settled without a scan of the rows within it, which is
       what a point hundreds of cells from anything costs.
+
+    A capped call (the optimiser's, the certifier's) asks about the same few thousand cells
+    hundreds of thousands of times, so it keeps, per cell and reach, the squares of the row scan
+    that can be nearest to some point of the cell (:meth:`_merge`): none to four on the nav2
+    warehouse at a 0.3 m radius, of the 46 its scan of 23 rows weighs.
     """
 
     def __init__(self, occupied: np.ndarray, cell_size: float = 1.0) -> None:
@@ -152,6 +164,8 @@ class Obstacles:
         near_free[:, 1:] |= free[:, :-1]
         near_free[:, :-1] |= free[:, 1:]
         self.edge_keys = np.flatnonzero(occ & near_free).astype(np.int64)
+        # reach -> sorted cell keys and their candidate squares (see _merge)
+        self._cells: dict[int, tuple[np.ndarray, ...]] = {}
         yield
         yield from self._build_blocks()
 
@@ -214,6 +228,9 @@ class Obstacles:
             todo = todo[floor < dist[todo]]
         # a finite cap settles every point within its rows: scan them at once
         reach = max(1, min(int(np.ceil(cap / cs)), self.height)) if np.isfinite(cap) else 1
+        if np.isfinite(cap) and len(todo):   # one pass settles them all: from the cells' lists
+            self._scan_cells(todo, reach, c, r, x, y, dist, col, row)
+            return dist, col, row
         done = -1                        # rows |r' - r| <= done are scanned already
         while len(todo):
             self._scan_rows(todo, done, reach, c, r, x, y, dist, col, row)
@@ -240,7 +257,8 @@ class Obstacles:
             valid = (rows >= 0) & (rows < self.height)
             rows = np.clip(rows, 0, self.height - 1)
             dy = np.maximum(np.maximum(rows * cs - py, py - (rows + 1) * cs), 0.0)
-            cl, cr = self.left[rows, pc], self.right[rows, pc]
+            flat = rows * self.width + pc                # np.take: faster than [rows, pc]
+            cl, cr = np.take(self.left, flat), np.take(self.right, flat)
             dxl = np.maximum(px - (cl + 1.0) * cs, 0.0)
             dxr = np.maximum(cr * cs - px, 0.0)
             right_nearer = dxr < dxl
@@ -254,6 +272,171 @@ class Obstacles:
             dist[hit] = best[better]
             row[hit] = rows[lane, k]
             col[hit] = np.where(right_nearer[lane, k], cr[lane, k], cl[lane, k]).astype(np.int64)
+
+    def _scan_cells(self, todo: np.ndarray, reach: int, c: np.ndarray, r: np.ndarray,
+                    x: np.ndarray, y: np.ndarray, dist: np.ndarray, col: np.ndarray,
+                    row: np.ndarray) -> None:
+        """What ``_scan_rows(todo, -1, reach, ...)`` does, bit for bit, from the candidate
+        squares of the points' cells (:meth:`_merge`): the same distances to the same squares,
+        compared in the same order, without the squares no point of the cell can have nearest.
+
+        A cell is looked at once: its list is kept for later calls. Cells new to a call that
+        holds fewer than :data:`_POINTS_PER_CELL` points a cell on average (a check of a few
+        points, not the optimiser's thousands) are scanned row by row as before."""
+        keys = r[todo] * self.width + c[todo]
+        store = self._cells.get(reach)
+        at, known = self._look_up(store, keys)
+        if not known.all():
+            cells = np.unique(keys[~known])
+            raw = len(cells) * (4 * reach + 2)             # what the rows hold for them
+            if (~known).sum() >= _POINTS_PER_CELL * len(cells) and raw <= CELL_CANDIDATES:
+                if sum(v[1].size for v in self._cells.values()) + raw > CELL_CANDIDATES:
+                    self._cells.clear()                    # forget, rather than grow past it
+                    store = None
+                store = self._merge(reach, store, cells)
+                at, known = self._look_up(store, keys)
+        if not known.all():
+            self._scan_rows(todo[~known], -1, reach, c, r, x, y, dist, col, row)
+            if not known.any():
+                return
+            todo, at = todo[known], at[known]
+        _, cand_c, cand_r, count, *floats = store
+        width = int(count[at].max())                  # the lists are packed to the left
+        if width == 0:
+            return
+        # a column at a time (numpy's reductions along a short last axis are slow), with
+        # np.take (a gather ten times faster than indexing)
+        columns = [[np.ascontiguousarray(f[:, j]) for f in floats] for j in range(width)]
+        chunk = 1 << 16
+        for s in range(0, len(todo), chunk):
+            idx, k_ = todo[s:s + chunk], at[s:s + chunk]
+            px, py = x[idx], y[idx]
+            best = np.full(len(idx), np.inf)
+            pick = np.zeros(len(idx), dtype=np.intp)
+            for j, (edge, left, below, above) in enumerate(columns):
+                # the scan's dxr = max(cc cs - px, 0), dxl = max(px - (cc + 1) cs, 0): an
+                # edge minus px, negated on the left (exactly), so every float is the scan's
+                dx = np.take(edge, k_) - px
+                np.negative(dx, out=dx, where=np.take(left, k_))
+                np.maximum(dx, 0.0, out=dx)
+                dy = np.maximum(np.maximum(np.take(below, k_) - py, py - np.take(above, k_)),
+                                0.0)
+                d2 = dx * dx
+                d2 += dy * dy
+                nearer = d2 < best                 # strictly: the first of equals, as argmin
+                np.copyto(best, d2, where=nearer)
+                pick[nearer] = j
+            best = np.sqrt(best)
+            better = best < dist[idx]
+            hit, k_, pick = idx[better], k_[better], pick[better]
+            dist[hit] = best[better]
+            row[hit] = cand_r[k_, pick]
+            col[hit] = cand_c[k_, pick].astype(np.int64)
+
+    @staticmethod
+    def _look_up(store: tuple | None, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each key's row in ``store`` and whether it is there."""
+        if store is None:
+            return np.zeros(len(keys), dtype=np.intp), np.zeros(len(keys), dtype=bool)
+        at = np.minimum(np.searchsorted(store[0], keys), len(store[0]) - 1)
+        return at, store[0][at] == keys
+
+    def _merge(self, reach: int, store: tuple | None, new: np.ndarray
+               ) -> tuple[np.ndarray, ...]:
+        """The kept lists for ``reach`` (``store``: sorted cell keys ``row * W + col``; a row
+        per cell of candidate columns and rows, packed to the left and padded with a square at
+        infinity; each cell's count; and per candidate the scan's floats: the x of its edge
+        facing the cell, whether it is on the left, its bottom and top y) with the cells ``new``
+        added.
+
+        A cell's candidates are the squares the row scan within ``reach`` weighs for its
+        points -- each row's nearest occupied column left and right -- in the scan's order,
+        less those that are nearest to no point of the cell: a square farther from the whole
+        cell than another square is from the cell's farthest corner, ``reach`` cells or more
+        from it (beyond the cap), or shadowed (:meth:`_shadowed`)."""
+        step = max(1, (1 << 18) // (4 * reach + 2))
+        parts = [self._kept(reach, new[i:i + step]) for i in range(0, len(new), step)]
+        if store is not None:
+            parts.append(store[1:])
+        width = max(p[0].shape[1] for p in parts)
+        keys = np.concatenate([new] + ([store[0]] if store is not None else []))
+        order = np.argsort(keys, kind="stable")
+        merged = [keys[order]]
+        for j, pad in enumerate((np.inf, 0, None, np.inf, False, 0.0, 0.0)):
+            if pad is None:                                 # the counts
+                merged.append(np.concatenate([p[j] for p in parts])[order])
+                continue
+            merged.append(np.concatenate([np.pad(p[j], ((0, 0), (0, width - p[j].shape[1])),
+                                                 constant_values=pad) for p in parts])[order])
+        self._cells[reach] = merged = tuple(merged)
+        return merged
+
+    def _kept(self, reach: int, new: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The candidate lists of the cells ``new`` (see :meth:`_merge`)."""
+        r, c = new // self.width, new % self.width
+        rows = r[:, None] + np.arange(-reach, reach + 1)
+        valid = (rows >= 0) & (rows < self.height)
+        rows = np.clip(rows, 0, self.height - 1)
+        cand_c = np.stack([self.left[rows, c[:, None]], self.right[rows, c[:, None]]],
+                          axis=2).reshape(len(new), -1)        # per row: left, then right
+        cand_r = np.repeat(rows, 2, axis=1)
+        right = np.zeros(cand_c.shape, dtype=bool)
+        right[:, 1::2] = True
+        ok = np.repeat(valid, 2, axis=1) & np.isfinite(cand_c)
+        cc = np.where(ok, cand_c, c[:, None])
+        # in cells: the cell is [c, c+1] x [r, r+1], a candidate [cc, cc+1] x [rr, rr+1]
+        gap_x = np.maximum(np.abs(cc - c[:, None]) - 1.0, 0.0)
+        gap_y = np.maximum(np.abs(cand_r - r[:, None]) - 1.0, 0.0)
+        near = np.hypot(gap_x, gap_y)
+        far = np.zeros(cc.shape)
+        for ax in (0.0, 1.0):                 # a square's distance is largest at a corner
+            px = c[:, None] + ax
+            dx = np.maximum(np.maximum(cc - px, px - cc - 1.0), 0.0)
+            for ay in (0.0, 1.0):
+                py = r[:, None] + ay
+                dy = np.maximum(np.maximum(cand_r - py, py - cand_r - 1.0), 0.0)
+                far = np.maximum(far, np.hypot(dx, dy))
+        bound = np.where(ok, far, np.inf).min(axis=1, keepdims=True) + _PRUNE_SLACK
+        keep = ok & (near <= bound) & (near < reach + _PRUNE_SLACK) & ~self._shadowed(
+            cand_c.reshape(len(new), -1, 2), reach).reshape(len(new), -1)
+        count = keep.sum(axis=1)
+        width = int(count.max(initial=0))
+        order = np.argsort(~keep, axis=1, kind="stable")[:, :width]   # kept ones, in order
+        lane = np.arange(len(new))[:, None]
+        kept = keep[lane, order]
+        cc = np.where(kept, cand_c[lane, order], np.inf)   # padding: a square at infinity
+        rr = np.where(kept, cand_r[lane, order], 0)
+        rt = np.where(kept, right[lane, order], True)
+        cs = self.cs
+        return (cc.astype(np.float32), rr.astype(np.int32), count,
+                np.where(rt, cc * cs, (cc + 1.0) * cs), ~rt, rr * cs, (rr + 1) * cs)
+
+    @staticmethod
+    def _shadowed(cand: np.ndarray, reach: int) -> np.ndarray:
+        """Which of the candidates ``cand[:, i, side]`` (rows ``r - reach .. r + reach`` of a
+        cell in row ``r``, side 0 the nearest occupied column left of it, 1 right) are farther
+        from every point of the cell than another, so never nearest (or tied).
+
+        A square in a row on the same side of the cell (above, or below) but nearer to it, and
+        in a column on the same side as near or nearer, is no farther in x from any point of
+        the cell and a whole cell nearer in y; so is the cell's own row's square for rows two or
+        more away. (Rows one away can tie with the own row's square, on the cell's edge, and
+        stay: the scan, which weighs them first below the cell, would pick them.)"""
+        own = cand[:, reach]                                      # (n, 2)
+        out = np.zeros(cand.shape, dtype=bool)
+        for rows in (slice(reach + 1, None), slice(reach - 1, None, -1) if reach else
+                     slice(0, 0)):                               # above, below: outward
+            side = cand[:, rows]
+            if not side.shape[1]:
+                continue
+            for k, acc in ((0, np.maximum), (1, np.minimum)):     # left: larger is nearer
+                reach_ = acc.accumulate(side[:, :, k], axis=1)    # nearest up to each row
+                best = np.empty_like(reach_)
+                best[:, 0] = -np.inf if k == 0 else np.inf        # nothing is nearer than row 1
+                best[:, 1:] = acc(reach_[:, :-1], own[:, k, None])
+                worse = side[:, :, k] <= best if k == 0 else side[:, :, k] >= best
+                out[:, rows, k] = worse
+        return out
 
     def signed(self, xy: np.ndarray, cap: float) -> tuple[np.ndarray, np.ndarray]:
         """Signed distance to ``O`` capped at ``cap`` (negative inside a square or outside the
