@@ -331,6 +331,31 @@ def test_many_polygons_at_once_are_each_what_one_alone_gives(seeds, pieces, kmax
         assert f == f1 and np.array_equal(g, g1)
 
 
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(4, 40), batch=st.integers(1, 4), seed=st.integers(0, 2**32 - 1),
+       subset=st.sampled_from(["all", "window", "scattered", "chunk"]),
+       kmax=st.sampled_from([None, 0.8]))
+def test_the_runs_of_pieces_give_each_pieces_own_products(n, batch, seed, subset, kmax):
+    """Samples and gradients are made a run of pieces sharing a basis at a time (the three end
+    pieces each side alone, odd runs' last piece alone for the gradient); they must be what
+    each piece's own (S, 4) by (4, 2) and (4, S) by (S, 2) products give, on every subset of
+    pieces an objective is made for, and on the views it is cut into."""
+    rng = np.random.default_rng(seed)
+    k = n - 3
+    pieces = {"all": None, "window": np.arange(k // 3, k - k // 4),
+              "scattered": np.unique(rng.integers(0, k, max(1, k // 2))),
+              "chunk": None}[subset]
+    obj = Objective(n, LocalDistance(BLOCKED, 1.0, 1), 0.3, kmax, 5, pieces)
+    if subset == "chunk":
+        lo = int(rng.integers(0, k))
+        obj = obj._view(lo, int(rng.integers(lo + 1, k + 1)))
+    qs = rng.normal(0.0, 20.0, (batch, n, 2))
+    np.testing.assert_allclose(obj._samples(qs), obj.w @ qs[:, obj.idx], rtol=1e-13,
+                               atol=1e-11)
+    gy = rng.normal(0.0, 1.0, (batch, len(obj.pieces), obj.w.shape[1], 2))
+    np.testing.assert_allclose(obj._gather(gy), obj.wt @ gy, rtol=1e-13, atol=1e-12)
+
+
 def _rosenbrock(shift: float):
     """A Rosenbrock valley (value, gradient) whose start may sit where it is not finite."""
     def fun(x: np.ndarray) -> tuple[float, np.ndarray]:

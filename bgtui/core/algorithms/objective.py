@@ -79,6 +79,7 @@ class Objective:
         self.w = basis[None] @ spline.local_extraction(n_ctrl)[self.pieces]  # (K, S, 4)
         self.wt = np.ascontiguousarray(self.w.transpose(0, 2, 1))
         self.idx = self.pieces[:, None] + np.arange(4)[None, :]
+        self._group()
         # pieces k0 .. k0 + K - 1 (the usual case): the gradient is gathered by slices
         self.first = (int(self.pieces[0]) if k and np.array_equal(
             self.pieces, np.arange(self.pieces[0], self.pieces[0] + k)) else None)
@@ -102,6 +103,7 @@ class Objective:
         nl, nc = self.nl, self.nc
         part.pieces = self.pieces[lo:hi]
         part.w, part.wt, part.idx = self.w[lo:hi], self.wt[lo:hi], self.idx[lo:hi]
+        part._group()
         part.threshold = self.threshold[lo * nc : hi * nc]
         if self.kvec is not None:
             part.kvec = self.kvec[lo * nc : hi * nc]
@@ -137,8 +139,60 @@ class Objective:
             yield
         return f, g, np.concatenate(hs)
 
+    def _group(self) -> None:
+        """The pieces cut into runs that share a basis (S, 4): a uniform spline has one run for
+        all pieces but the three at either end. The samples and the gradient are then two
+        products of a run's pieces with its basis (one per coordinate), where ``w @ q`` was a
+        product of (S, 4) by (4, 2) per piece: five to seven times faster on 2,660 pieces."""
+        k = len(self.w)
+        same = np.flatnonzero((self.w[1:] != self.w[:-1]).any(axis=(1, 2))) + 1
+        edges = np.concatenate([[0], same, [k]]) if k else np.zeros(1, dtype=np.int64)
+        runs = [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
+        # a lone piece keeps its own product: numpy makes a (1, 4) by (4, S) one a
+        # matrix-vector product, whose rounding is not the (S, 4) by (4, 2) product's; and for
+        # the gradient (a sum over S) so does a run's last piece when the run is odd: OpenBLAS
+        # gives an odd last row of (K, S) by (S, 4) to an edge kernel that rounds otherwise.
+        # So the samples and gradients, and the plans, are bit for bit what they were.
+        self._runs = [(np.ascontiguousarray(self.w[a]), slice(a, b)) for a, b in runs
+                      if b - a > 1]
+        self._even = [(basis, slice(at.start, at.start + (at.stop - at.start) // 2 * 2))
+                      for basis, at in self._runs]
+        self._lone = np.array([a for a, b in runs if b - a == 1], dtype=np.int64)
+        self._odd = np.array(sorted([a for a, b in runs if b - a == 1] +
+                                    [b - 1 for a, b in runs if b - a > 1 and (b - a) % 2]),
+                             dtype=np.int64)
+
+    def _samples(self, qs: np.ndarray) -> np.ndarray:
+        """``self.w @ qs[:, self.idx]``: every piece's samples (B, K, S, 2) of the polygons
+        ``qs`` (B, N, 2), a run of pieces and a coordinate at a time."""
+        qk = np.take(qs, self.idx, axis=1)                             # (B, K, 4, 2)
+        qd = np.ascontiguousarray(np.moveaxis(qk, -1, 0))
+        if len(self._runs) == 1 and not len(self._lone):
+            return np.moveaxis(qd @ self._runs[0][0].T, 0, -1)
+        y = np.empty(qd.shape[:3] + (self.w.shape[1],))             # (2, B, K, S)
+        for basis, at in self._runs:           # out=: no temporary (its pages cost more)
+            np.matmul(qd[:, :, at], basis.T, out=y[:, :, at])
+        y = np.moveaxis(y, 0, -1)
+        if len(self._lone):
+            y[:, self._lone] = self.w[self._lone] @ qk[:, self._lone]
+        return y
+
+    def _gather(self, gy: np.ndarray) -> np.ndarray:
+        """``self.wt @ gy``: the gradient (B, K, 4, 2) at each piece's four control points
+        from the gradient at its samples ``gy`` (B, K, S, 2)."""
+        gd = np.ascontiguousarray(np.moveaxis(gy, -1, 0))              # (2, B, K, S)
+        if len(self._runs) == 1 and not len(self._odd):
+            return np.moveaxis(gd @ self._runs[0][0], 0, -1)
+        gw = np.empty(gd.shape[:3] + (4,))
+        for basis, at in self._even:
+            np.matmul(gd[:, :, at], basis, out=gw[:, :, at])
+        gw = np.moveaxis(gw, 0, -1)
+        if len(self._odd):
+            gw[:, self._odd] = self.wt[self._odd] @ gy[:, self._odd]
+        return gw
+
     def _parts(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        y = self.w @ q[self.idx]  # (K, S, 2)
+        y = self._samples(q[None])[0]  # (K, S, 2)
         nl, nc = self.nl, self.nc
         flat = lambda a: a.reshape(-1, 2)  # noqa: E731
         return (y, flat(y[:, :nl]), flat(y[:, nl : nl + nc]),
@@ -231,7 +285,7 @@ class Objective:
         if hess and nb != 1:
             raise ValueError("piece Hessians are for one polygon at a time")
         k, nl, nc = len(self.pieces), self.nl, self.nc
-        y = (self.w @ qs[:, self.idx]).reshape(nb * k, -1, 2)  # (B K, S, 2)
+        y = self._samples(qs).reshape(nb * k, -1, 2)  # (B K, S, 2)
         flat = lambda a: a.reshape(-1, 2)  # noqa: E731
         v, pts = flat(y[:, :nl]), flat(y[:, nl : nl + nc])
         p1, p2 = flat(y[:, nl + nc : nl + 2 * nc]), flat(y[:, nl + 2 * nc :])
@@ -292,7 +346,7 @@ class Objective:
                                                        s2[near])
                     sg = np.sign(kap[near])[:, None]
                     kgrad = (near, sg * d1, sg * rot / s15)
-        gw = self.wt @ gy.reshape(nb, k, -1, 2)  # (B, K, 4, 2)
+        gw = self._gather(gy.reshape(nb, k, -1, 2))  # (B, K, 4, 2)
         g = np.zeros((nb, self.n_ctrl, 2))
         k0 = self.first
         for j in range(4):                 # pieces are distinct, so each column's rows are too
