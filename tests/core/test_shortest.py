@@ -570,6 +570,39 @@ def test_when_every_weight_runs_away_the_exact_search_goes_on_to_its_end(monkeyp
     assert seed == exact
 
 
+@pytest.mark.parametrize("rung", [1, 3])
+def test_closing_the_bound_mid_ladder_closes_the_paused_search_and_the_weighted_one(
+        monkeypatch, rung):
+    """Escape or Ctrl+C while weighted A* runs, on its first rung or a later one: the bound's
+    generator closes at once, and so do the exact search waiting at its pause and the weighted
+    search it was driving (each holds an open list); none is left suspended."""
+    from bgtui.core.geometry import polyanya, shortest
+
+    ws, s, t = _cluttered()
+    monkeypatch.setattr(shortest, "SEARCH_NODES", 100)
+    monkeypatch.setattr(shortest, "LADDER_NODES", 5000)
+    monkeypatch.setattr(shortest, "PATH_WEIGHTS", (1.0, 1.0, 1.0))     # each rung runs away
+    made = []
+    real = polyanya.search
+
+    def search(*args, **kwargs):
+        gen = real(*args, tick=50, **kwargs)
+        made.append((kwargs.get("weight"), gen))
+        return gen
+
+    monkeypatch.setattr(polyanya, "search", search)
+    steps = shortest.lower_bound_path(ws, s, t, 0.0)
+    ticks = 0
+    for _ in steps:
+        ticks += 1
+        if len([w for w, _ in made if w is not None]) == rung and ticks % 7 == 0:
+            break
+    running = [gen for _, gen in made if gen.gi_frame is not None]
+    assert len(running) == 2                       # the paused exact search and one rung
+    steps.close()
+    assert all(gen.gi_frame is None for _, gen in made)
+
+
 def test_a_seed_search_past_its_budget_still_keeps_its_clearance(monkeypatch):
     from bgtui.core.geometry import shortest
 

@@ -102,27 +102,32 @@ def _search_ladder(mesh: RectMesh, start: Point, goal: Point, kind: str, exact: 
     two bounds: the exact search's least f there, and the path's length over its weight. If no
     weight gets there, the exact search goes on to its end."""
     full = polyanya.search(mesh, start, goal, pause=SEARCH_NODES)
-    found = yield from polyanya.until_pause(full)
-    proven, what = None, ""
-    if isinstance(found, polyanya.Unfinished):
-        least = found.bound
-        for weight in PATH_WEIGHTS:
-            quick = polyanya.search(mesh, start, goal, weight=weight, pause=LADDER_NODES)
-            found = yield from polyanya.until_pause(quick)
-            quick.close()
-            if not isinstance(found, polyanya.Unfinished):
-                break
+    quick = None
+    try:          # closed here, even when this is (escape, Ctrl+C): each holds its open list
+        found = yield from polyanya.until_pause(full)
+        proven, what = None, ""
         if isinstance(found, polyanya.Unfinished):
-            found = yield from polyanya.until_pause(full)         # to its end, after all
-        else:
-            kind, exact = f"{kind}, by weighted A* (at most {weight - 1:.1%} longer)", False
-            if found is not None:
-                over = found.length / weight * polyanya.ROUNDING
-                proven, what = (
-                    (least, "the least f on its open list") if least >= over else
-                    (over, f"then weighted A*'s path, at most {weight:g} times the shortest: "
-                           f"its length over {weight:g}"))
-    full.close()
+            least = found.bound
+            for weight in PATH_WEIGHTS:
+                quick = polyanya.search(mesh, start, goal, weight=weight, pause=LADDER_NODES)
+                found = yield from polyanya.until_pause(quick)
+                quick.close()
+                if not isinstance(found, polyanya.Unfinished):
+                    break
+            if isinstance(found, polyanya.Unfinished):
+                found = yield from polyanya.until_pause(full)     # to its end, after all
+            else:
+                kind, exact = f"{kind}, by weighted A* (at most {weight - 1:.1%} longer)", False
+                if found is not None:
+                    over = found.length / weight * polyanya.ROUNDING
+                    proven, what = (
+                        (least, "the least f on its open list") if least >= over else
+                        (over, f"then weighted A*'s path, at most {weight:g} times the "
+                               f"shortest: its length over {weight:g}"))
+    finally:
+        full.close()
+        if quick is not None:
+            quick.close()
     if not isinstance(found, polyanya.AnyAnglePath):
         return None, None, ""
     return ShortestPath(found.length, found.points, (None,) * (len(found.points) - 1), kind,
