@@ -336,10 +336,10 @@ def test_many_polygons_at_once_are_each_what_one_alone_gives(seeds, pieces, kmax
        subset=st.sampled_from(["all", "window", "scattered", "chunk"]),
        kmax=st.sampled_from([None, 0.8]))
 def test_the_runs_of_pieces_give_each_pieces_own_products(n, batch, seed, subset, kmax):
-    """Samples and gradients are made a run of pieces sharing a basis at a time (the three end
-    pieces each side alone, odd runs' last piece alone for the gradient); they must be what
-    each piece's own (S, 4) by (4, 2) and (4, S) by (S, 2) products give, on every subset of
-    pieces an objective is made for, and on the views it is cut into."""
+    """Samples and gradients are made a run of pieces sharing a basis at a time (the two end
+    pieces each side alone, the gradient in even blocks with odd runs' last piece alone); they
+    must be what each piece's own (S, 4) by (4, 2) and (4, S) by (S, 2) products give, on
+    every subset of pieces an objective is made for, and on the views it is cut into."""
     rng = np.random.default_rng(seed)
     k = n - 3
     pieces = {"all": None, "window": np.arange(k // 3, k - k // 4),

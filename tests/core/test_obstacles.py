@@ -177,21 +177,73 @@ def test_a_cell_beside_a_wall_keeps_three_squares_of_the_rows_scan():
     model = Obstacles(occ, 1.0)
     rng = np.random.default_rng(3)
     pts = np.array([10.0, 20.0]) + rng.random((50, 2))
+    model.distance(pts[:10], cap=11.0)           # the first time: the rows are scanned
+    assert not model._cells
     d, col, row = model.distance(pts, cap=11.0)
     np.testing.assert_allclose(d, pts[:, 0] - 1.0, rtol=0, atol=1e-12)
     assert (col == 0).all() and (row == 20).all()
-    keys, cols, rows, count = model._cells[11][:4]
+    keys, count, cols, rows = model._cells[11][:4]
     assert keys.tolist() == [20 * 40 + 10] and count.tolist() == [3]
-    assert cols[0, :3].tolist() == [0, 0, 0] and rows[0, :3].tolist() == [19, 20, 21]
+    assert cols[:3, 0].tolist() == [0, 0, 0] and rows[:3, 0].tolist() == [19, 20, 21]
 
 
-def test_a_call_of_few_points_a_cell_scans_rows_and_keeps_nothing():
-    """A check of scattered points (the certifier's, the reachability test's) is not worth
-    lists made for each cell: it is the row scan's, and nothing is kept."""
+def test_a_cell_gets_its_list_the_second_time_it_is_asked_about():
+    """A check of points never asked about again (the certifier's, the reachability test's)
+    is not worth a list per cell: the first call on a cell is the row scan's and keeps
+    nothing; the second makes the lists, and gives the same floats and squares."""
     occ = np.zeros((40, 40), dtype=bool)
     occ[5:35, 20] = True
-    model = Obstacles(occ, 1.0)
-    pts = np.random.default_rng(4).random((30, 2)) * 40
-    for got, want in zip(model.distance(pts, cap=6.0), RowScan(occ, 1.0).distance(pts, 6.0)):
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    pts = np.random.default_rng(4).random((300, 2)) * 40
+    for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
         np.testing.assert_array_equal(got, want)
     assert not model._cells
+    for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
+        np.testing.assert_array_equal(got, want)
+    keys = model._cells[6][0]
+    assert len(keys) and set(keys) <= set((pts[:, 1].astype(int) * 40 + pts[:, 0].astype(int)))
+
+
+def test_the_lists_stay_within_their_budget_and_a_crowded_cell_is_scanned(monkeypatch):
+    """Every list is padded to the longest, so a cell at the centre of a ring (every row's
+    squares about as near) keeps none and is scanned row by row; and however many cells are
+    asked about, the lists never hold more than CELL_CANDIDATES places."""
+    monkeypatch.setattr(obstacles, "CELL_CANDIDATES", 20000)
+    yy, xx = np.mgrid[0:200, 0:200]
+    occ = np.abs(np.hypot(yy + 0.5 - 100, xx + 0.5 - 100) - 20) < 0.6
+    occ[::17, ::17] |= np.hypot(yy + 0.5 - 100, xx + 0.5 - 100)[::17, ::17] > 30
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    rng = np.random.default_rng(5)
+    most = 0
+    for _ in range(20):                            # 150 new cells a round: 3,000 in all
+        cells = rng.integers(0, 200, (150, 2))
+        pts = (cells[rng.integers(0, 150, 3000)] + rng.random((3000, 2))).astype(float)
+        pts[:40] = [100.3, 100.6]
+        for _ in range(2):
+            for got, want in zip(model.distance(pts, 25.0), scan.distance(pts, 25.0)):
+                np.testing.assert_array_equal(got, want)
+            held = sum(v[2].size + 2 * len(v[0]) for v in model._cells.values())
+            assert held <= 20000
+            most = max(most, held)
+    assert most > 10000                            # the budget, not a lack of cells, held it
+    keys, count = model._cells[25][:2]
+    centre = np.searchsorted(keys, 100 * 200 + 100)
+    assert keys[centre] == 100 * 200 + 100 and count[centre] == -1
+
+
+def test_in_a_row_the_square_nearer_in_x_wins_when_the_squared_distances_round_equal():
+    """Squares in columns 9 and 11 of row 10, a point a hair right of x = 10.5 and six rows
+    below: the right square is nearer in x (0.4999... against 0.5000...), but with dy = 4.5
+    both squared distances round to the same float. The row scan takes the right one; so must
+    the cells' lists, or the gradient (from the square) points the wrong way in x."""
+    occ = np.zeros((20, 21), dtype=bool)
+    occ[10, 9] = occ[10, 11] = True
+    pts = np.array([[np.nextafter(10.5, 11.0), 5.5]] * 4)
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    for _ in range(2):                             # the row scan, then the cell's list
+        d, col, row = model.distance(pts, cap=6.0)
+        assert (col == 11).all() and (row == 10).all()
+        for got, want in zip((d, col, row), scan.distance(pts, cap=6.0)):
+            np.testing.assert_array_equal(got, want)
+    assert model._cells
+    assert model.signed(pts, 6.0)[1][0, 0] < 0     # away from the square on the right

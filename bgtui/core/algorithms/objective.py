@@ -141,22 +141,25 @@ class Objective:
 
     def _group(self) -> None:
         """The pieces cut into runs that share a basis (S, 4): a uniform spline has one run for
-        all pieces but the three at either end. The samples and the gradient are then two
-        products of a run's pieces with its basis (one per coordinate), where ``w @ q`` was a
-        product of (S, 4) by (4, 2) per piece: five to seven times faster on 2,660 pieces."""
-        k = len(self.w)
+        all pieces but the two at either end. The samples and the gradient are then products
+        of a run's pieces with its basis (one per coordinate), where ``w @ q`` was a product of
+        (S, 4) by (4, 2) per piece: five to seven times faster on 2,660 pieces."""
+        k, rows = self.w.shape[:2]
         same = np.flatnonzero((self.w[1:] != self.w[:-1]).any(axis=(1, 2))) + 1
         edges = np.concatenate([[0], same, [k]]) if k else np.zeros(1, dtype=np.int64)
         runs = [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
-        # a lone piece keeps its own product: numpy makes a (1, 4) by (4, S) one a
-        # matrix-vector product, whose rounding is not the (S, 4) by (4, 2) product's; and for
-        # the gradient (a sum over S) so does a run's last piece when the run is odd: OpenBLAS
-        # gives an odd last row of (K, S) by (S, 4) to an edge kernel that rounds otherwise.
-        # So the samples and gradients, and the plans, are bit for bit what they were.
+        # so that the samples, gradients and plans are bit for bit what the per-piece products
+        # gave: a lone piece keeps its own product (numpy makes a (1, 4) by (4, S) one a
+        # matrix-vector product, which rounds otherwise); and the gradient's sums over S are
+        # taken in blocks of an even number of pieces, small enough for one thread, with an
+        # odd run's last piece alone (OpenBLAS gives an odd last row of (K, S) by (S, 4) to an
+        # edge kernel, and splits a big product between threads into blocks that may be odd)
+        block = max(2, (1 << 16) // max(rows, 1) // 2 * 2)
         self._runs = [(np.ascontiguousarray(self.w[a]), slice(a, b)) for a, b in runs
                       if b - a > 1]
-        self._even = [(basis, slice(at.start, at.start + (at.stop - at.start) // 2 * 2))
-                      for basis, at in self._runs]
+        self._even = [(basis, slice(lo, min(lo + block, at.start + (at.stop - at.start) // 2 * 2)))
+                      for basis, at in self._runs
+                      for lo in range(at.start, at.start + (at.stop - at.start) // 2 * 2, block)]
         self._lone = np.array([a for a, b in runs if b - a == 1], dtype=np.int64)
         self._odd = np.array(sorted([a for a, b in runs if b - a == 1] +
                                     [b - 1 for a, b in runs if b - a > 1 and (b - a) % 2]),
@@ -181,8 +184,6 @@ class Objective:
         """``self.wt @ gy``: the gradient (B, K, 4, 2) at each piece's four control points
         from the gradient at its samples ``gy`` (B, K, S, 2)."""
         gd = np.ascontiguousarray(np.moveaxis(gy, -1, 0))              # (2, B, K, S)
-        if len(self._runs) == 1 and not len(self._odd):
-            return np.moveaxis(gd @ self._runs[0][0], 0, -1)
         gw = np.empty(gd.shape[:3] + (4,))
         for basis, at in self._even:
             np.matmul(gd[:, :, at], basis, out=gw[:, :, at])

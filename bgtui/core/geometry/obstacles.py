@@ -95,13 +95,14 @@ BUILD_ROWS = 256
 BLOCK = 16
 #: growth steps of the blocks' distances a step of :meth:`Obstacles.build_steps` takes
 BLOCK_STEPS = 32
-#: candidate squares :meth:`Obstacles.distance` keeps per cell for capped calls, all caps
-#: together (33 bytes each), before it forgets them and starts again
+#: places in the candidate lists :meth:`Obstacles.distance` keeps per cell for capped calls
+#: (38 bytes each, a cell two more), all caps together, before it forgets them and starts again
 CELL_CANDIDATES = 1 << 19
+#: candidates a cell may keep; one with more is left to the row scan (it saves little there,
+#: and every list is padded to the longest)
+_MOST_CANDIDATES = 8
 #: slack (cells) in the tests that drop a cell's candidate: far above rounding, far below a cell
 _PRUNE_SLACK = 1e-6
-#: points a new cell must average in a call for its candidates to be made and kept
-_POINTS_PER_CELL = 4
 
 
 class Obstacles:
@@ -121,10 +122,11 @@ class Obstacles:
       (or cap) is nearer than that is settled without a scan of the rows within it, which is
       what a point hundreds of cells from anything costs.
 
-    A capped call (the optimiser's, the certifier's) asks about the same few thousand cells
-    hundreds of thousands of times, so it keeps, per cell and reach, the squares of the row scan
-    that can be nearest to some point of the cell (:meth:`_merge`): none to four on the nav2
-    warehouse at a 0.3 m radius, of the 46 its scan of 23 rows weighs.
+    A capped call (the optimiser's) asks about the same few thousand cells hundreds of
+    thousands of times, so it keeps, per cell and reach, the squares of the row scan that can be
+    nearest to some point of the cell (:meth:`_merge`): none to four on the nav2 warehouse at a
+    0.3 m radius, of the 46 its scan of 23 rows weighs. They are made the second time a cell is
+    asked about, which a byte per cell of the map records.
     """
 
     def __init__(self, occupied: np.ndarray, cell_size: float = 1.0) -> None:
@@ -164,8 +166,10 @@ class Obstacles:
         near_free[:, 1:] |= free[:, :-1]
         near_free[:, :-1] |= free[:, 1:]
         self.edge_keys = np.flatnonzero(occ & near_free).astype(np.int64)
-        # reach -> sorted cell keys and their candidate squares (see _merge)
+        # reach -> sorted cell keys and their candidate squares (see _merge); and the cells a
+        # capped call asked about before (a byte a cell, made at the first such call)
         self._cells: dict[int, tuple[np.ndarray, ...]] = {}
+        self._seen: np.ndarray | None = None
         yield
         yield from self._build_blocks()
 
@@ -257,7 +261,7 @@ class Obstacles:
             valid = (rows >= 0) & (rows < self.height)
             rows = np.clip(rows, 0, self.height - 1)
             dy = np.maximum(np.maximum(rows * cs - py, py - (rows + 1) * cs), 0.0)
-            flat = rows * self.width + pc                # np.take: faster than [rows, pc]
+            flat = rows * self.width + pc        # np.take: three times faster than [rows, pc]
             cl, cr = np.take(self.left, flat), np.take(self.right, flat)
             dxl = np.maximum(px - (cl + 1.0) * cs, 0.0)
             dxr = np.maximum(cr * cs - px, 0.0)
@@ -278,64 +282,85 @@ class Obstacles:
                     row: np.ndarray) -> None:
         """What ``_scan_rows(todo, -1, reach, ...)`` does, bit for bit, from the candidate
         squares of the points' cells (:meth:`_merge`): the same distances to the same squares,
-        compared in the same order, without the squares no point of the cell can have nearest.
+        chosen as the scan chooses (within a row by the x distance, between rows the first
+        least), without the squares no point of the cell can have nearest.
 
-        A cell is looked at once: its list is kept for later calls. Cells new to a call that
-        holds fewer than :data:`_POINTS_PER_CELL` points a cell on average (a check of a few
-        points, not the optimiser's thousands) are scanned row by row as before."""
+        A cell's list is made the second time a call asks about the cell, and kept (until the
+        lists outgrow their budget): the first time its points are scanned row by row, so a
+        check of points never asked about again costs what it did. So are the points of a cell
+        with more than :data:`_MOST_CANDIDATES` candidates."""
         keys = r[todo] * self.width + c[todo]
         store = self._cells.get(reach)
         at, known = self._look_up(store, keys)
         if not known.all():
+            if self._seen is None:
+                self._seen = np.zeros(self.height * self.width, dtype=bool)
             cells = np.unique(keys[~known])
-            raw = len(cells) * (4 * reach + 2)             # what the rows hold for them
-            if (~known).sum() >= _POINTS_PER_CELL * len(cells) and raw <= CELL_CANDIDATES:
-                if sum(v[1].size for v in self._cells.values()) + raw > CELL_CANDIDATES:
+            again = cells[self._seen[cells]]               # asked about before: worth a list
+            self._seen[cells] = True
+            if len(again) and len(again) * (4 * reach + 2) <= CELL_CANDIDATES:
+                others = sum(self._size(v) for k, v in list(self._cells.items()) if k != reach)
+                held = len(again) + (0 if store is None else len(store[0]))
+                if others + held * (_MOST_CANDIDATES + 2) > CELL_CANDIDATES:
                     self._cells.clear()                    # forget, rather than grow past it
                     store = None
-                store = self._merge(reach, store, cells)
+                store = self._merge(reach, store, again)
                 at, known = self._look_up(store, keys)
-        if not known.all():
-            self._scan_rows(todo[~known], -1, reach, c, r, x, y, dist, col, row)
-            if not known.any():
+        listed = known.copy()
+        if listed.any():
+            listed[listed] = store[1][at[listed]] >= 0     # not too many candidates
+        if not listed.all():
+            self._scan_rows(todo[~listed], -1, reach, c, r, x, y, dist, col, row)
+            if not listed.any():
                 return
-            todo, at = todo[known], at[known]
-        _, cand_c, cand_r, count, *floats = store
+            todo, at = todo[listed], at[listed]
+        _, count, cand_c, cand_r, pair, edge, left, below, above = store
         width = int(count[at].max())                  # the lists are packed to the left
-        if width == 0:
-            return
-        # a column at a time (numpy's reductions along a short last axis are slow), with
-        # np.take (a gather ten times faster than indexing)
-        columns = [[np.ascontiguousarray(f[:, j]) for f in floats] for j in range(width)]
         chunk = 1 << 16
         for s in range(0, len(todo), chunk):
             idx, k_ = todo[s:s + chunk], at[s:s + chunk]
             px, py = x[idx], y[idx]
             best = np.full(len(idx), np.inf)
-            pick = np.zeros(len(idx), dtype=np.intp)
-            for j, (edge, left, below, above) in enumerate(columns):
+            pick = np.full(len(idx), -1, dtype=np.intp)
+            last = np.zeros(len(idx))
+            # a column at a time (numpy's reductions along a short last axis are slow); each
+            # column of the store is contiguous, so np.take gathers only what it needs
+            for j in range(width):
                 # the scan's dxr = max(cc cs - px, 0), dxl = max(px - (cc + 1) cs, 0): an
                 # edge minus px, negated on the left (exactly), so every float is the scan's
-                dx = np.take(edge, k_) - px
-                np.negative(dx, out=dx, where=np.take(left, k_))
+                dx = np.take(edge[j], k_) - px
+                np.negative(dx, out=dx, where=np.take(left[j], k_))
                 np.maximum(dx, 0.0, out=dx)
-                dy = np.maximum(np.maximum(np.take(below, k_) - py, py - np.take(above, k_)),
-                                0.0)
+                dy = np.maximum(np.maximum(np.take(below[j], k_) - py,
+                                           py - np.take(above[j], k_)), 0.0)
                 d2 = dx * dx
                 d2 += dy * dy
-                nearer = d2 < best                 # strictly: the first of equals, as argmin
+                # between rows the first least, as argmin; a row's right square follows its
+                # left one and replaces it when nearer in x, as the scan picks (its d2 may
+                # round to the left one's)
+                paired = np.take(pair[j], k_)
+                nearer = d2 < best
+                if paired.any():
+                    right = paired & (dx < last)
+                    nearer = np.where(paired, right & (nearer | (pick == j - 1)), nearer)
                 np.copyto(best, d2, where=nearer)
                 pick[nearer] = j
+                last = dx
             best = np.sqrt(best)
             better = best < dist[idx]
             hit, k_, pick = idx[better], k_[better], pick[better]
             dist[hit] = best[better]
-            row[hit] = cand_r[k_, pick]
-            col[hit] = cand_c[k_, pick].astype(np.int64)
+            row[hit] = cand_r[pick, k_]
+            col[hit] = cand_c[pick, k_]
+
+    @staticmethod
+    def _size(store: tuple) -> int:
+        """What a store holds against :data:`CELL_CANDIDATES`: its slots and two per cell."""
+        return store[2].size + 2 * len(store[0])
 
     @staticmethod
     def _look_up(store: tuple | None, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each key's row in ``store`` and whether it is there."""
+        """Each key's place in ``store`` and whether it is there."""
         if store is None:
             return np.zeros(len(keys), dtype=np.intp), np.zeros(len(keys), dtype=bool)
         at = np.minimum(np.searchsorted(store[0], keys), len(store[0]) - 1)
@@ -343,11 +368,13 @@ class Obstacles:
 
     def _merge(self, reach: int, store: tuple | None, new: np.ndarray
                ) -> tuple[np.ndarray, ...]:
-        """The kept lists for ``reach`` (``store``: sorted cell keys ``row * W + col``; a row
-        per cell of candidate columns and rows, packed to the left and padded with a square at
-        infinity; each cell's count; and per candidate the scan's floats: the x of its edge
-        facing the cell, whether it is on the left, its bottom and top y) with the cells ``new``
-        added.
+        """The kept lists for ``reach`` with the cells ``new`` added. A store is the sorted
+        cell keys ``row * W + col``, each cell's count (-1: more than
+        :data:`_MOST_CANDIDATES`, left to the row scan), and per place in the lists, a
+        contiguous array over the cells of: the candidate's column and row; whether it is the
+        right square of the row whose left square is the place before; and the scan's floats
+        for it: the x of its edge facing the cell, whether it is left of the cell, its bottom
+        and top y. A list is packed to the left and padded (column -1, its edge at infinity).
 
         A cell's candidates are the squares the row scan within ``reach`` weighs for its
         points -- each row's nearest occupied column left and right -- in the scan's order,
@@ -358,21 +385,20 @@ class Obstacles:
         parts = [self._kept(reach, new[i:i + step]) for i in range(0, len(new), step)]
         if store is not None:
             parts.append(store[1:])
-        width = max(p[0].shape[1] for p in parts)
+        width = max(p[1].shape[0] for p in parts)
         keys = np.concatenate([new] + ([store[0]] if store is not None else []))
         order = np.argsort(keys, kind="stable")
-        merged = [keys[order]]
-        for j, pad in enumerate((np.inf, 0, None, np.inf, False, 0.0, 0.0)):
-            if pad is None:                                 # the counts
-                merged.append(np.concatenate([p[j] for p in parts])[order])
-                continue
-            merged.append(np.concatenate([np.pad(p[j], ((0, 0), (0, width - p[j].shape[1])),
-                                                 constant_values=pad) for p in parts])[order])
+        merged = [keys[order], np.concatenate([p[0] for p in parts])[order]]
+        for j, pad in enumerate((-1, 0, False, np.inf, False, 0.0, 0.0), start=1):
+            merged.append(np.concatenate(
+                [np.pad(p[j], ((0, width - p[j].shape[0]), (0, 0)), constant_values=pad)
+                 for p in parts], axis=1)[:, order])
         self._cells[reach] = merged = tuple(merged)
         return merged
 
     def _kept(self, reach: int, new: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The candidate lists of the cells ``new`` (see :meth:`_merge`)."""
+        """The counts and candidate lists of the cells ``new``, places first (see
+        :meth:`_merge`)."""
         r, c = new // self.width, new % self.width
         rows = r[:, None] + np.arange(-reach, reach + 1)
         valid = (rows >= 0) & (rows < self.height)
@@ -400,16 +426,21 @@ class Obstacles:
         keep = ok & (near <= bound) & (near < reach + _PRUNE_SLACK) & ~self._shadowed(
             cand_c.reshape(len(new), -1, 2), reach).reshape(len(new), -1)
         count = keep.sum(axis=1)
-        width = int(count.max(initial=0))
+        wide = count > _MOST_CANDIDATES
+        keep[wide] = False                    # left to the row scan
+        width = int(count[~wide].max(initial=0))
         order = np.argsort(~keep, axis=1, kind="stable")[:, :width]   # kept ones, in order
         lane = np.arange(len(new))[:, None]
         kept = keep[lane, order]
-        cc = np.where(kept, cand_c[lane, order], np.inf)   # padding: a square at infinity
+        cc = np.where(kept, cand_c[lane, order], np.inf)   # padding: its edge at infinity
         rr = np.where(kept, cand_r[lane, order], 0)
         rt = np.where(kept, right[lane, order], True)
+        pair = np.zeros(kept.shape, dtype=bool)            # right after its row's left
+        pair[:, 1:] = kept[:, 1:] & rt[:, 1:] & ~rt[:, :-1] & (rr[:, 1:] == rr[:, :-1])
         cs = self.cs
-        return (cc.astype(np.float32), rr.astype(np.int32), count,
-                np.where(rt, cc * cs, (cc + 1.0) * cs), ~rt, rr * cs, (rr + 1) * cs)
+        places = (np.where(kept, cc, -1).astype(np.int64), rr.astype(np.int32), pair,
+                  np.where(rt, cc * cs, (cc + 1.0) * cs), ~rt, rr * cs, (rr + 1) * cs)
+        return (np.where(wide, -1, count),) + tuple(np.ascontiguousarray(a.T) for a in places)
 
     @staticmethod
     def _shadowed(cand: np.ndarray, reach: int) -> np.ndarray:
