@@ -155,15 +155,19 @@ class Objective:
         # odd run's last piece alone (OpenBLAS gives an odd last row of (K, S) by (S, 4) to an
         # edge kernel, and splits a big product between threads into blocks that may be odd)
         block = max(2, (1 << 16) // max(rows, 1) // 2 * 2)
-        self._runs = [(np.ascontiguousarray(self.w[a]), slice(a, b)) for a, b in runs
-                      if b - a > 1]
-        self._even = [(basis, slice(lo, min(lo + block, at.start + (at.stop - at.start) // 2 * 2)))
-                      for basis, at in self._runs
-                      for lo in range(at.start, at.start + (at.stop - at.start) // 2 * 2, block)]
-        self._lone = np.array([a for a, b in runs if b - a == 1], dtype=np.int64)
-        self._odd = np.array(sorted([a for a, b in runs if b - a == 1] +
-                                    [b - 1 for a, b in runs if b - a > 1 and (b - a) % 2]),
-                             dtype=np.int64)
+        self._runs, self._even, lone, odd = [], [], [], []
+        for a, b in runs:
+            if b - a == 1:
+                lone.append(a)
+                continue
+            basis = np.ascontiguousarray(self.w[a])
+            self._runs.append((basis, slice(a, b)))
+            even = a + (b - a) // 2 * 2
+            self._even += [(basis, slice(lo, min(lo + block, even)))
+                           for lo in range(a, even, block)]
+            odd += [b - 1] if even < b else []
+        self._lone = np.array(lone, dtype=np.int64)
+        self._odd = np.array(sorted(lone + odd), dtype=np.int64)
 
     def _samples(self, qs: np.ndarray) -> np.ndarray:
         """``self.w @ qs[:, self.idx]``: every piece's samples (B, K, S, 2) of the polygons

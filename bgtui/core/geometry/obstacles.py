@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Generator
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -105,6 +105,23 @@ _MOST_CANDIDATES = 8
 _PRUNE_SLACK = 1e-6
 
 
+class _Lists(NamedTuple):
+    """The candidate lists of one reach (see :meth:`Obstacles._merge`)."""
+    keys: np.ndarray    # sorted cell keys row * W + col
+    count: np.ndarray   # candidates per cell; -1: more than _MOST_CANDIDATES, left to the scan
+    col: np.ndarray     # (places, cells) from here on, each row contiguous
+    row: np.ndarray
+    pair: np.ndarray    # the right square of the row whose left square is the place before
+    edge: np.ndarray    # the scan's floats: the x of the square's edge facing the cell,
+    left: np.ndarray    # whether it is left of the cell,
+    below: np.ndarray   # its bottom y
+    above: np.ndarray   # and its top y
+
+    def size(self) -> int:
+        """What it holds against :data:`CELL_CANDIDATES`: its places and two per cell."""
+        return self.col.size + 2 * len(self.keys)
+
+
 class Obstacles:
     """Precomputed look-ups for distances to ``O`` on one grid.
 
@@ -168,7 +185,7 @@ class Obstacles:
         self.edge_keys = np.flatnonzero(occ & near_free).astype(np.int64)
         # reach -> sorted cell keys and their candidate squares (see _merge); and the cells a
         # capped call asked about before (a byte a cell, made at the first such call)
-        self._cells: dict[int, tuple[np.ndarray, ...]] = {}
+        self._cells: dict[int, _Lists] = {}
         self._seen: np.ndarray | None = None
         yield
         yield from self._build_blocks()
@@ -299,8 +316,8 @@ class Obstacles:
             again = cells[self._seen[cells]]               # asked about before: worth a list
             self._seen[cells] = True
             if len(again) and len(again) * (4 * reach + 2) <= CELL_CANDIDATES:
-                others = sum(self._size(v) for k, v in list(self._cells.items()) if k != reach)
-                held = len(again) + (0 if store is None else len(store[0]))
+                others = sum(v.size() for k, v in list(self._cells.items()) if k != reach)
+                held = len(again) + (0 if store is None else len(store.keys))
                 if others + held * (_MOST_CANDIDATES + 2) > CELL_CANDIDATES:
                     self._cells.clear()                    # forget, rather than grow past it
                     store = None
@@ -308,14 +325,15 @@ class Obstacles:
                 at, known = self._look_up(store, keys)
         listed = known.copy()
         if listed.any():
-            listed[listed] = store[1][at[listed]] >= 0     # not too many candidates
+            listed[listed] = store.count[at[listed]] >= 0  # not too many candidates
         if not listed.all():
             self._scan_rows(todo[~listed], -1, reach, c, r, x, y, dist, col, row)
             if not listed.any():
                 return
             todo, at = todo[listed], at[listed]
-        _, count, cand_c, cand_r, pair, edge, left, below, above = store
-        width = int(count[at].max())                  # the lists are packed to the left
+        edge, left, below, above = store.edge, store.left, store.below, store.above
+        pair = store.pair
+        width = int(store.count[at].max())            # the lists are packed to the left
         chunk = 1 << 16
         for s in range(0, len(todo), chunk):
             idx, k_ = todo[s:s + chunk], at[s:s + chunk]
@@ -350,31 +368,20 @@ class Obstacles:
             better = best < dist[idx]
             hit, k_, pick = idx[better], k_[better], pick[better]
             dist[hit] = best[better]
-            row[hit] = cand_r[pick, k_]
-            col[hit] = cand_c[pick, k_]
+            row[hit] = store.row[pick, k_]
+            col[hit] = store.col[pick, k_]
 
     @staticmethod
-    def _size(store: tuple) -> int:
-        """What a store holds against :data:`CELL_CANDIDATES`: its slots and two per cell."""
-        return store[2].size + 2 * len(store[0])
-
-    @staticmethod
-    def _look_up(store: tuple | None, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _look_up(store: _Lists | None, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each key's place in ``store`` and whether it is there."""
         if store is None:
             return np.zeros(len(keys), dtype=np.intp), np.zeros(len(keys), dtype=bool)
-        at = np.minimum(np.searchsorted(store[0], keys), len(store[0]) - 1)
-        return at, store[0][at] == keys
+        at = np.minimum(np.searchsorted(store.keys, keys), len(store.keys) - 1)
+        return at, store.keys[at] == keys
 
-    def _merge(self, reach: int, store: tuple | None, new: np.ndarray
-               ) -> tuple[np.ndarray, ...]:
-        """The kept lists for ``reach`` with the cells ``new`` added. A store is the sorted
-        cell keys ``row * W + col``, each cell's count (-1: more than
-        :data:`_MOST_CANDIDATES`, left to the row scan), and per place in the lists, a
-        contiguous array over the cells of: the candidate's column and row; whether it is the
-        right square of the row whose left square is the place before; and the scan's floats
-        for it: the x of its edge facing the cell, whether it is left of the cell, its bottom
-        and top y. A list is packed to the left and padded (column -1, its edge at infinity).
+    def _merge(self, reach: int, store: _Lists | None, new: np.ndarray) -> _Lists:
+        """The kept lists for ``reach`` (:class:`_Lists`) with the cells ``new`` added. A list
+        is packed to the left and padded (column -1, its edge at infinity).
 
         A cell's candidates are the squares the row scan within ``reach`` weighs for its
         points -- each row's nearest occupied column left and right -- in the scan's order,
@@ -384,21 +391,20 @@ class Obstacles:
         step = max(1, (1 << 18) // (4 * reach + 2))
         parts = [self._kept(reach, new[i:i + step]) for i in range(0, len(new), step)]
         if store is not None:
-            parts.append(store[1:])
+            parts.append(store[1:])              # every field but the keys
         width = max(p[1].shape[0] for p in parts)
-        keys = np.concatenate([new] + ([store[0]] if store is not None else []))
+        keys = np.concatenate([new] + ([store.keys] if store is not None else []))
         order = np.argsort(keys, kind="stable")
         merged = [keys[order], np.concatenate([p[0] for p in parts])[order]]
         for j, pad in enumerate((-1, 0, False, np.inf, False, 0.0, 0.0), start=1):
             merged.append(np.concatenate(
                 [np.pad(p[j], ((0, width - p[j].shape[0]), (0, 0)), constant_values=pad)
                  for p in parts], axis=1)[:, order])
-        self._cells[reach] = merged = tuple(merged)
-        return merged
+        self._cells[reach] = lists = _Lists(*merged)
+        return lists
 
     def _kept(self, reach: int, new: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The counts and candidate lists of the cells ``new``, places first (see
-        :meth:`_merge`)."""
+        """The fields of :class:`_Lists` but the keys for the cells ``new``."""
         r, c = new // self.width, new % self.width
         rows = r[:, None] + np.arange(-reach, reach + 1)
         valid = (rows >= 0) & (rows < self.height)
