@@ -135,6 +135,18 @@ class RowScan(Obstacles):
         self._scan_rows(todo, -1, reach, c, r, x, y, dist, col, row)
 
 
+def make_lists_at_once(mp: pytest.MonkeyPatch) -> None:
+    """Every call tracked, and a cell's list made the second time it is asked about."""
+    mp.setattr(obstacles, "FEW_POINTS", 0)
+    mp.setattr(obstacles, "MERGE_ROWS", 0)
+    mp.setattr(obstacles, "MERGE_ROWS_PER_CELL", 0)
+
+
+@pytest.fixture
+def at_once(monkeypatch):
+    make_lists_at_once(monkeypatch)
+
+
 @st.composite
 def clustered(draw):
     """A random map and points crowded into a few cells (as the optimiser's are), a tenth of
@@ -153,22 +165,26 @@ def clustered(draw):
 
 @settings(max_examples=150, deadline=None)
 @given(clustered(), st.sampled_from([0.3, 1.0, 2.5, 11.0, 40.0]),
-       st.sampled_from([1 << 19, 300]))
-def test_the_cells_candidates_give_the_row_scans_floats_and_squares(case, cap_cells, budget):
+       st.sampled_from([1 << 19, 300]), st.booleans())
+def test_the_cells_candidates_give_the_row_scans_floats_and_squares(case, cap_cells, budget,
+                                                                    at_once):
     """Bit for bit: the same distances, and the same square for each (the gradient is taken
     from it), on a first call, on the same points again, and on a part of them -- also when
-    the kept lists overflow their budget and are forgotten."""
+    the kept lists overflow their budget and are forgotten; with the lists made at a cell's
+    second call, and as they are made by default (cells waiting, few points scanned)."""
     occ, cs, pts = case
     model, scan = Obstacles(occ, cs), RowScan(occ, cs)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(obstacles, "CELL_CANDIDATES", budget)
-        for some in (pts, pts, pts[::3], pts[::-1]):
+        if at_once:
+            make_lists_at_once(mp)
+        for some in (pts, pts, pts[::3], pts[::-1], pts, pts):
             for got, want in zip(model.distance(some, cap_cells * cs),
                                  scan.distance(some, cap_cells * cs)):
                 np.testing.assert_array_equal(got, want)
 
 
-def test_a_cell_beside_a_wall_keeps_three_squares_of_the_rows_scan():
+def test_a_cell_beside_a_wall_keeps_three_squares_of_the_rows_scan(at_once):
     """A wall along column 0, the points in cell (10, 20), the cap 11 cells: the scan weighs the
     wall's square in each of 23 rows; only the cell's own row and the rows just above and below
     (which tie with it on the cell's edge) can be nearest. The distances are still exact."""
@@ -187,51 +203,77 @@ def test_a_cell_beside_a_wall_keeps_three_squares_of_the_rows_scan():
     assert cols[:3, 0].tolist() == [0, 0, 0] and rows[:3, 0].tolist() == [19, 20, 21]
 
 
-def test_a_cell_gets_its_list_the_second_time_it_is_asked_about():
+def test_a_cell_gets_its_list_once_its_scans_since_its_second_call_cost_a_merge():
     """A check of points never asked about again (the certifier's, the reachability test's)
     is not worth a list per cell: the first call on a cell is the row scan's and keeps
-    nothing; the second makes the lists, and gives the same floats and squares."""
+    nothing. From the second, the cells wait, scanned row by row, until the rows scanned for
+    their points add up to what a merge costs: 12,000 plus 40 a cell. Here 291 points (and 9
+    in the wall) in 259 free cells at a cap of 6 cells (13 rows): 3,783 rows a call against
+    22,360, so the seventh call makes the lists. Every call gives the row scan's floats and
+    squares."""
     occ = np.zeros((40, 40), dtype=bool)
     occ[5:35, 20] = True
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
     pts = np.random.default_rng(4).random((300, 2)) * 40
-    for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
-        np.testing.assert_array_equal(got, want)
-    assert not model._cells
-    for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
-        np.testing.assert_array_equal(got, want)
-    keys = model._cells[6][0]
-    assert len(keys) and set(keys) <= set((pts[:, 1].astype(int) * 40 + pts[:, 0].astype(int)))
+    col, row = pts.astype(int).T
+    free = ~occ[row, col]
+    cells = set((row * 40 + col)[free].tolist())
+    assert free.sum() == 291 and len(cells) == 259
+    assert obstacles.MERGE_ROWS + obstacles.MERGE_ROWS_PER_CELL * 259 == 22_360
+    for call in range(1, 9):
+        for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
+            np.testing.assert_array_equal(got, want)
+        if call in (2, 6):
+            waiting, rows = model._waiting[6]
+            assert len(waiting) == 259 and rows == 3_783 * (call - 1)
+        assert bool(model._cells) == (call >= 7), call
+    assert set(model._cells[6][0].tolist()) == cells and not model._waiting
 
 
-def test_the_lists_stay_within_their_budget_and_a_crowded_cell_is_scanned(monkeypatch):
-    """Every list is padded to the longest, so a cell at the centre of a ring (every row's
-    squares about as near) keeps none and is scanned row by row; and however many cells are
-    asked about, the lists never hold more than CELL_CANDIDATES places."""
-    monkeypatch.setattr(obstacles, "CELL_CANDIDATES", 20000)
-    yy, xx = np.mgrid[0:200, 0:200]
-    occ = np.abs(np.hypot(yy + 0.5 - 100, xx + 0.5 - 100) - 20) < 0.6
-    occ[::17, ::17] |= np.hypot(yy + 0.5 - 100, xx + 0.5 - 100)[::17, ::17] > 30
+def test_a_search_s_many_small_checks_are_scanned_without_book_keeping():
+    """The tangent graph checks a few points at a time (388 calls of 7 on cluttered64): a call
+    on at most FEW_POINTS points scans their rows and records nothing."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[5:35, 20] = True
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
-    rng = np.random.default_rng(5)
-    most = 0
-    for _ in range(20):                            # 150 new cells a round: 3,000 in all
-        cells = rng.integers(0, 200, (150, 2))
-        pts = (cells[rng.integers(0, 150, 3000)] + rng.random((3000, 2))).astype(float)
-        pts[:40] = [100.3, 100.6]
-        for _ in range(2):
-            for got, want in zip(model.distance(pts, 25.0), scan.distance(pts, 25.0)):
-                np.testing.assert_array_equal(got, want)
-            held = sum(v[2].size + 2 * len(v[0]) for v in model._cells.values())
-            assert held <= 20000
-            most = max(most, held)
-    assert most > 10000                            # the budget, not a lack of cells, held it
-    keys, count = model._cells[25][:2]
-    centre = np.searchsorted(keys, 100 * 200 + 100)
-    assert keys[centre] == 100 * 200 + 100 and count[centre] == -1
+    pts = np.array([18.5, 20.5]) + np.random.default_rng(6).random((obstacles.FEW_POINTS, 2))
+    for _ in range(50):
+        for got, want in zip(model.distance(pts, cap=3.0), scan.distance(pts, 3.0)):
+            np.testing.assert_array_equal(got, want)
+    assert model._seen is None and not model._cells and not model._waiting
 
 
-def test_in_a_row_the_square_nearer_in_x_wins_when_the_squared_distances_round_equal():
+def test_cells_asked_about_again_a_few_at_a_time_are_merged_rarely(monkeypatch):
+    """Calls of 200 points: 190 in 19 cells asked about every time, 5 in a new cell and 5 in
+    the one the call before asked about first. Made at once, every call from the second
+    would merge (its one cell again) and copy the whole store, 1.2 ms against the call's
+    0.1 ms scan. Waiting, the 19 cells and the six a-second-time cells of calls 1-6 have
+    cost 6 x 2,535 rows (195 points, 13 rows) by call 6, against 12,000 + 40 x 25: one
+    merge, of 25 cells. Each later call then adds one waiting cell at 65 rows, far from
+    another merge's 12,000 + 40 x 26 and up, in the 90 calls."""
+    occ = np.zeros((100, 100), dtype=bool)
+    occ[[14, 74], :] = True                      # walls 3.5 cells above each set of points
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    merges = []
+    merge = Obstacles._merge
+
+    def counted(self, reach, store, new):
+        merges.append(len(new))
+        return merge(self, reach, store, new)
+    monkeypatch.setattr(Obstacles, "_merge", counted)
+    rng = np.random.default_rng(7)
+    hot = np.array([[10.5 + i, 10.5] for i in range(19)])
+    for call in range(90):
+        fresh = [[2.5 + call, 70.5], [1.5 + call, 70.5]]
+        pts = np.concatenate([np.repeat(hot, 10, axis=0), np.repeat(fresh, 5, axis=0)])
+        pts += rng.random(pts.shape) * 0.9 - 0.45
+        for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
+            np.testing.assert_array_equal(got, want)
+        assert len(merges) == (call >= 6), call
+    assert merges == [25] and len(model._waiting[6][0]) == 83       # calls 7-89
+
+
+def test_in_a_row_the_square_nearer_in_x_wins_when_the_squared_distances_round_equal(at_once):
     """Squares in columns 9 and 11 of row 10, a point a hair right of x = 10.5 and six rows
     below: the right square is nearer in x (0.4999... against 0.5000...), but with dy = 4.5
     both squared distances round to the same float. The row scan takes the right one; so must

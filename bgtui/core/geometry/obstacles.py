@@ -103,6 +103,18 @@ CELL_CANDIDATES = 1 << 19
 _MOST_CANDIDATES = 8
 #: slack (cells) in the tests that drop a cell's candidate: far above rounding, far below a cell
 _PRUNE_SLACK = 1e-6
+#: what adding cells to the kept lists costs, in the row scan's unit (a point weighed against a
+#: row: about 45 ns here): about 12,000 whatever the size (a merge is some thirty numpy calls,
+#: 0.55 ms), and 40 more for each cell the lists then hold (they are copied whole). Cells asked
+#: about again wait until the row scans spent on them since the last merge cost as much: a
+#: search's many small checks (the tangent graph: 388 calls of 7 points on cluttered64) had
+#: merged at nearly every call, at 0.55-1.5 ms each, for scans of 0.1 ms
+MERGE_ROWS = 12_000
+MERGE_ROWS_PER_CELL = 40
+#: a capped call on this many points or fewer scans their rows and keeps no record: the lists'
+#: book-keeping (look-ups, the cells asked about, those waiting) cost 0.15 ms a call there,
+#: more than the scan of a few points (0.1 ms)
+FEW_POINTS = 128
 
 
 class _Lists(NamedTuple):
@@ -183,10 +195,13 @@ class Obstacles:
         near_free[:, 1:] |= free[:, :-1]
         near_free[:, :-1] |= free[:, 1:]
         self.edge_keys = np.flatnonzero(occ & near_free).astype(np.int64)
-        # reach -> sorted cell keys and their candidate squares (see _merge); and the cells a
-        # capped call asked about before (a byte a cell, made at the first such call)
+        # reach -> sorted cell keys and their candidate squares (see _merge); the cells a
+        # capped call asked about before (a byte a cell, made at the first such call); and,
+        # per reach, the cells asked about again that wait for a list, with the row scans
+        # spent on them since (see _scan_cells)
         self._cells: dict[int, _Lists] = {}
         self._seen: np.ndarray | None = None
+        self._waiting: dict[int, tuple[np.ndarray, int]] = {}
         yield
         yield from self._build_blocks()
 
@@ -302,26 +317,28 @@ class Obstacles:
         chosen as the scan chooses (within a row by the x distance, between rows the first
         least), without the squares no point of the cell can have nearest.
 
-        A cell's list is made the second time a call asks about the cell, and kept (until the
-        lists outgrow their budget): the first time its points are scanned row by row, so a
-        check of points never asked about again costs what it did. So are the points of a cell
-        with more than :data:`_MOST_CANDIDATES` candidates."""
+        Points of a cell without a list are scanned row by row, so a check of points never
+        asked about again costs what it did. A cell asked about a second time waits for its
+        list; the waiting cells get theirs at once when the row scans spent on them since the
+        last merge reach what the merge costs (:data:`MERGE_ROWS`): a merge costs no more than
+        the scans its cells had while they waited. The lists are kept until they outgrow their
+        budget. Points of a cell with more than :data:`_MOST_CANDIDATES` candidates are
+        scanned too, and so are those of a call on :data:`FEW_POINTS` or fewer."""
+        if len(todo) <= FEW_POINTS:
+            self._scan_rows(todo, -1, reach, c, r, x, y, dist, col, row)
+            return
         keys = r[todo] * self.width + c[todo]
         store = self._cells.get(reach)
         at, known = self._look_up(store, keys)
         if not known.all():
             if self._seen is None:
                 self._seen = np.zeros(self.height * self.width, dtype=bool)
-            cells = np.unique(keys[~known])
-            again = cells[self._seen[cells]]               # asked about before: worth a list
+            cells, points = np.unique(keys[~known], return_counts=True)
+            before = self._seen[cells]
             self._seen[cells] = True
-            if len(again) and len(again) * (4 * reach + 2) <= CELL_CANDIDATES:
-                others = sum(v.size() for k, v in list(self._cells.items()) if k != reach)
-                held = len(again) + (0 if store is None else len(store.keys))
-                if others + held * (_MOST_CANDIDATES + 2) > CELL_CANDIDATES:
-                    self._cells.clear()                    # forget, rather than grow past it
-                    store = None
-                store = self._merge(reach, store, again)
+            if before.any():                               # asked about before: worth a list
+                store = self._offer(reach, store, cells[before],
+                                    int(points[before].sum()) * (2 * reach + 1))
                 at, known = self._look_up(store, keys)
         listed = known.copy()
         if listed.any():
@@ -370,6 +387,30 @@ class Obstacles:
             dist[hit] = best[better]
             row[hit] = store.row[pick, k_]
             col[hit] = store.col[pick, k_]
+
+    def _offer(self, reach: int, store: _Lists | None, again: np.ndarray,
+               rows: int) -> _Lists | None:
+        """Add the cells ``again`` (asked about before, with no list) to those waiting for a
+        list at ``reach``, and ``rows`` (the row scans their points are about to cost) to what
+        the waiting cells have cost; once that reaches a merge's cost, give them their lists.
+        Returns the store to use (the same one, unless it merged)."""
+        waiting, spent = self._waiting.get(reach, (again[:0], 0))
+        waiting = np.union1d(waiting, again)
+        spent += rows
+        held = 0 if store is None else len(store.keys)
+        if spent < MERGE_ROWS + MERGE_ROWS_PER_CELL * (held + len(waiting)):
+            self._waiting[reach] = (waiting, spent)
+            return store
+        self._waiting.pop(reach, None)
+        if store is not None:                # another thread may have listed some meanwhile
+            waiting = waiting[~self._look_up(store, waiting)[1]]
+        if not len(waiting) or len(waiting) * (4 * reach + 2) > CELL_CANDIDATES:
+            return store                     # too many at once to be worth their lists
+        others = sum(v.size() for k, v in list(self._cells.items()) if k != reach)
+        if others + (held + len(waiting)) * (_MOST_CANDIDATES + 2) > CELL_CANDIDATES:
+            self._cells.clear()              # forget, rather than grow past it
+            store = None
+        return self._merge(reach, store, waiting)
 
     @staticmethod
     def _look_up(store: _Lists | None, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
