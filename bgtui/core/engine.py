@@ -85,16 +85,21 @@ class Planner:
     def curvature_limit(self) -> tuple[float | None, str]:
         """The curvature limit every result is held to (1/cell) and where it comes from.
 
-        The setting (``"cell"``: one turning radius of one cell); with a clearance R and no
-        limit set, 1/R: the shortest path with clearance bends on arcs of radius R, so a
-        sharper bend would be a defect of the optimiser, not something the query needs.
+        The setting (``"cell"``: one turning radius of one cell). With a clearance R and no
+        limit of the robot's own (none, or the one-cell default), at most 1/R: the shortest
+        path with clearance bends on arcs of radius R, so a sharper bend would be a defect of
+        the optimiser, not something the query needs. A limit the user gives is the robot's
+        and stands, even above 1/R: a heading may need a turn that tight, and a plan within
+        it is one the robot can drive (held to 1/R, such plans were reported not feasible).
         """
         cfg = self.config
         k = self._set_limit()
         src = ("default: a turning radius of one cell" if cfg.max_curvature == CELL
                else "none" if k is None else "--max-curvature")
         radius = cfg.clearance / self.cs
-        if radius > 0 and cfg.algorithm != "paper" and (k is None or 1.0 / radius < k):
+        own = cfg.max_curvature not in (None, CELL)
+        if (radius > 0 and cfg.algorithm != "paper" and not own
+                and (k is None or 1.0 / radius < k)):
             k, src = 1.0 / radius, "1 / clearance: the radius of the shortest path's arcs"
         return k, src
 

@@ -165,6 +165,17 @@ def test_the_default_limit_is_one_turn_per_cell_and_a_clearance_caps_it_at_its_r
     assert plan(algorithm="paper").curvature_limit is None
 
 
+def test_a_turning_radius_the_user_gives_stands_even_when_it_is_tighter_than_the_clearance():
+    """A robot of radius 4 that turns on a radius of 2 (the TurtleBot3 Burger's proportions:
+    0.105 m and 0.2 m, or a 0.3 m robot on 0.2 m): facing away from the goal it turns round
+    tighter than 1 / clearance, and within its own limit. That limit is the verdict's; held to
+    1 / clearance (0.25), the plan was NOT FEASIBLE and --strict exited 6."""
+    prob = Problem(ROOM, (2, 2), (9, 5), start_heading=math.pi)
+    r = plan(problem=prob, clearance=4.0, max_curvature=0.5)
+    assert r.curvature_limit == 0.5 and r.curvature_limit_source == "--max-curvature"
+    assert r.feasible and 0.25 < r.max_curvature <= 0.5
+
+
 def test_clearance_and_turning_radius_together_are_certified():
     r = plan(clearance=3.0, max_curvature=0.08, generations=4)
     assert r.feasible and r.min_clearance > 3.0 and r.max_curvature <= 0.08
