@@ -137,9 +137,8 @@ class RowScan(Obstacles):
 
 def make_lists_at_once(mp: pytest.MonkeyPatch) -> None:
     """Every call tracked, and a cell's list made the second time it is asked about."""
-    mp.setattr(obstacles, "FEW_POINTS", 0)
-    mp.setattr(obstacles, "MERGE_ROWS", 0)
-    mp.setattr(obstacles, "MERGE_ROWS_PER_CELL", 0)
+    for name in ("FEW_ROWS", "MERGE_ROWS", "MERGE_ROWS_PER_HELD", "MERGE_ROWS_PER_PLACE"):
+        mp.setattr(obstacles, name, 0)
 
 
 @pytest.fixture
@@ -207,50 +206,74 @@ def test_a_cell_gets_its_list_once_its_scans_since_its_second_call_cost_a_merge(
     """A check of points never asked about again (the certifier's, the reachability test's)
     is not worth a list per cell: the first call on a cell is the row scan's and keeps
     nothing. From the second, the cells wait, scanned row by row, until the rows scanned for
-    their points add up to what a merge costs: 12,000 plus 40 a cell. Here 291 points (and 9
-    in the wall) in 259 free cells at a cap of 6 cells (13 rows): 3,783 rows a call against
-    22,360, so the seventh call makes the lists. Every call gives the row scan's floats and
-    squares."""
+    their points add up to what their merge costs: 20,000, plus 4 a place of each new cell's
+    scan (26 at a reach of 6). Here 583 points (and 17 in the wall) in 480 free cells at a cap
+    of 6 cells (13 rows): 7,579 rows a call against 69,920, so the eleventh call makes the
+    lists. Every call gives the row scan's floats and squares."""
     occ = np.zeros((40, 40), dtype=bool)
     occ[5:35, 20] = True
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
-    pts = np.random.default_rng(4).random((300, 2)) * 40
+    pts = np.random.default_rng(4).random((600, 2)) * 40
     col, row = pts.astype(int).T
     free = ~occ[row, col]
     cells = set((row * 40 + col)[free].tolist())
-    assert free.sum() == 291 and len(cells) == 259
-    assert obstacles.MERGE_ROWS + obstacles.MERGE_ROWS_PER_CELL * 259 == 22_360
-    for call in range(1, 9):
+    assert free.sum() == 583 and len(cells) == 480
+    assert obstacles.MERGE_ROWS + obstacles.MERGE_ROWS_PER_PLACE * 26 * 480 == 69_920
+    for call in range(1, 13):
         for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
             np.testing.assert_array_equal(got, want)
-        if call in (2, 6):
+        if call in (2, 10):
             waiting, rows = model._waiting[6]
-            assert len(waiting) == 259 and rows == 3_783 * (call - 1)
-        assert bool(model._cells) == (call >= 7), call
+            assert len(waiting) == 480 and rows == 7_579 * (call - 1)
+        assert bool(model._cells) == (call >= 11), call
     assert set(model._cells[6][0].tolist()) == cells and not model._waiting
 
 
 def test_a_search_s_many_small_checks_are_scanned_without_book_keeping():
-    """The tangent graph checks a few points at a time (388 calls of 7 on cluttered64): a call
-    on at most FEW_POINTS points scans their rows and records nothing."""
+    """The tangent graph checks a few points at a time (a median of 7 over 388 calls on
+    cluttered64): a call whose scan weighs at most FEW_ROWS point-rows (571 points at a cap of
+    3 cells, 7 rows) scans them and records nothing."""
     occ = np.zeros((40, 40), dtype=bool)
     occ[5:35, 20] = True
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
-    pts = np.array([18.5, 20.5]) + np.random.default_rng(6).random((obstacles.FEW_POINTS, 2))
-    for _ in range(50):
-        for got, want in zip(model.distance(pts, cap=3.0), scan.distance(pts, 3.0)):
-            np.testing.assert_array_equal(got, want)
+    rng = np.random.default_rng(6)
+    for n in (7, obstacles.FEW_ROWS // 7):
+        pts = np.array([18.5, 20.5]) + rng.random((n, 2))
+        for _ in range(50):
+            for got, want in zip(model.distance(pts, cap=3.0), scan.distance(pts, 3.0)):
+                np.testing.assert_array_equal(got, want)
     assert model._seen is None and not model._cells and not model._waiting
 
 
+def test_a_stream_of_cells_asked_about_twice_keeps_no_growing_record(monkeypatch):
+    """Each call asks about 400 new cells and the 400 of the call before: no cell is asked
+    about a third time, so no list would pay. At most MOST_WAITING cells wait; past it they
+    are forgotten (the review found 400,000 waiting after 4,000 calls, each call 155 ms)."""
+    monkeypatch.setattr(obstacles, "MOST_WAITING", 1000)
+    occ = np.zeros((200, 200), dtype=bool)
+    occ[::7, :] = True
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    rng = np.random.default_rng(8)
+    free = np.argwhere(~occ)[:, ::-1]                       # (col, row) of the free cells
+    most = 0
+    for call in range(40):
+        cells = np.concatenate([free[400 * call:400 * (call + 1)],
+                                free[400 * (call - 1):400 * call]])
+        pts = cells + rng.random(cells.shape)
+        for got, want in zip(model.distance(pts, cap=3.0), scan.distance(pts, 3.0)):
+            np.testing.assert_array_equal(got, want)
+        most = max(most, len(model._waiting.get(3, ([],))[0]))
+    assert 400 <= most <= 1000 and not model._cells
+
+
 def test_cells_asked_about_again_a_few_at_a_time_are_merged_rarely(monkeypatch):
-    """Calls of 200 points: 190 in 19 cells asked about every time, 5 in a new cell and 5 in
+    """Calls of 770 points: 760 in 19 cells asked about every time, 5 in a new cell and 5 in
     the one the call before asked about first. Made at once, every call from the second
     would merge (its one cell again) and copy the whole store, 1.2 ms against the call's
-    0.1 ms scan. Waiting, the 19 cells and the six a-second-time cells of calls 1-6 have
-    cost 6 x 2,535 rows (195 points, 13 rows) by call 6, against 12,000 + 40 x 25: one
-    merge, of 25 cells. Each later call then adds one waiting cell at 65 rows, far from
-    another merge's 12,000 + 40 x 26 and up, in the 90 calls."""
+    0.1 ms scan. Waiting, the 19 cells and the a-second-time cells of calls 1-3 have cost
+    3 x 9,945 rows (765 points, 13 rows) by call 3, against 20,000 + 4 x 26 x 22: one merge,
+    of 22 cells. Each later call then adds one waiting cell at 65 rows, far from another
+    merge's 20,000 and up, in the 90 calls."""
     occ = np.zeros((100, 100), dtype=bool)
     occ[[14, 74], :] = True                      # walls 3.5 cells above each set of points
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
@@ -265,12 +288,60 @@ def test_cells_asked_about_again_a_few_at_a_time_are_merged_rarely(monkeypatch):
     hot = np.array([[10.5 + i, 10.5] for i in range(19)])
     for call in range(90):
         fresh = [[2.5 + call, 70.5], [1.5 + call, 70.5]]
-        pts = np.concatenate([np.repeat(hot, 10, axis=0), np.repeat(fresh, 5, axis=0)])
+        pts = np.concatenate([np.repeat(hot, 40, axis=0), np.repeat(fresh, 5, axis=0)])
         pts += rng.random(pts.shape) * 0.9 - 0.45
         for got, want in zip(model.distance(pts, cap=6.0), scan.distance(pts, 6.0)):
             np.testing.assert_array_equal(got, want)
-        assert len(merges) == (call >= 6), call
-    assert merges == [25] and len(model._waiting[6][0]) == 83       # calls 7-89
+        assert len(merges) == (call >= 3), call
+        if call == 2:
+            assert model._waiting[6][1] == 2 * 9_945
+    assert merges == [22] and len(model._waiting[6][0]) == 86       # calls 4-89
+    assert model._waiting[6][1] == 86 * 65
+
+
+def test_the_lists_stay_within_their_budget_and_a_crowded_cell_is_scanned(monkeypatch):
+    """Every list is padded to the longest, so a cell at the centre of a ring (every row's
+    squares about as near) keeps none and is scanned row by row; and however many cells are
+    asked about, the lists never hold more than CELL_CANDIDATES places."""
+    monkeypatch.setattr(obstacles, "CELL_CANDIDATES", 20000)
+    yy, xx = np.mgrid[0:200, 0:200]
+    occ = np.abs(np.hypot(yy + 0.5 - 100, xx + 0.5 - 100) - 20) < 0.6
+    occ[::17, ::17] |= np.hypot(yy + 0.5 - 100, xx + 0.5 - 100)[::17, ::17] > 30
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    rng = np.random.default_rng(5)
+    most = 0
+    for _ in range(20):                            # 150 new cells a round: 3,000 in all
+        cells = rng.integers(0, 200, (150, 2))
+        pts = (cells[rng.integers(0, 150, 3000)] + rng.random((3000, 2))).astype(float)
+        pts[:40] = [100.3, 100.6]
+        for _ in range(2):
+            for got, want in zip(model.distance(pts, 25.0), scan.distance(pts, 25.0)):
+                np.testing.assert_array_equal(got, want)
+            held = sum(v[2].size + 2 * len(v[0]) for v in model._cells.values())
+            assert held <= 20000
+            most = max(most, held)
+    assert most > 10000                            # the budget, not a lack of cells, held it
+    keys, count = model._cells[25][:2]
+    centre = np.searchsorted(keys, 100 * 200 + 100)
+    assert keys[centre] == 100 * 200 + 100 and count[centre] == -1
+
+
+def test_at_a_reach_of_one_the_budget_holds_too(monkeypatch):
+    """A cell at a reach of one weighs 6 squares and may keep all of them, 8 places with its
+    key and count: the budget counts that, not the 10 of the widest lists only before a
+    clear (the review held 400 places against a budget of 300)."""
+    make_lists_at_once(monkeypatch)
+    monkeypatch.setattr(obstacles, "CELL_CANDIDATES", 300)
+    rng = np.random.default_rng(9)
+    occ = rng.random((60, 60)) < 0.3
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    for _ in range(30):
+        cells = rng.integers(0, 60, (40, 2))
+        pts = cells[rng.integers(0, 40, 400)] + rng.random((400, 2))
+        for _ in range(2):
+            for got, want in zip(model.distance(pts, 1.0), scan.distance(pts, 1.0)):
+                np.testing.assert_array_equal(got, want)
+            assert sum(v.size() for v in model._cells.values()) <= 300
 
 
 def test_in_a_row_the_square_nearer_in_x_wins_when_the_squared_distances_round_equal(at_once):

@@ -104,17 +104,23 @@ _MOST_CANDIDATES = 8
 #: slack (cells) in the tests that drop a cell's candidate: far above rounding, far below a cell
 _PRUNE_SLACK = 1e-6
 #: what adding cells to the kept lists costs, in the row scan's unit (a point weighed against a
-#: row: about 45 ns here): about 12,000 whatever the size (a merge is some thirty numpy calls,
-#: 0.55 ms), and 40 more for each cell the lists then hold (they are copied whole). Cells asked
-#: about again wait until the row scans spent on them since the last merge cost as much: a
-#: search's many small checks (the tangent graph: 388 calls of 7 points on cluttered64) had
-#: merged at nearly every call, at 0.55-1.5 ms each, for scans of 0.1 ms
-MERGE_ROWS = 12_000
-MERGE_ROWS_PER_CELL = 40
-#: a capped call on this many points or fewer scans their rows and keeps no record: the lists'
-#: book-keeping (look-ups, the cells asked about, those waiting) cost 0.15 ms a call there,
-#: more than the scan of a few points (0.1 ms)
-FEW_POINTS = 128
+#: row, about 45 ns): about 20,000 whatever the size (a merge is some thirty numpy calls, about
+#: 1 ms), 5 for each cell already held (their lists are copied) and 4 for each place of a new
+#: cell's scan (``4 reach + 2`` candidates are weighed). Cells asked about again wait until the
+#: row scans spent on the waiting cells since the last merge cost as much: a search's many
+#: small checks had merged at nearly every call, at 0.55-1.5 ms each, for scans of 0.1 ms
+MERGE_ROWS = 20_000
+MERGE_ROWS_PER_HELD = 5
+MERGE_ROWS_PER_PLACE = 4
+#: cells that may wait for a list, all reaches together; past it those of the reach that grew
+#: are forgotten (they are asked about again if they are worth it), so a stream of cells asked
+#: about twice keeps no growing record
+MOST_WAITING = 4096
+#: a capped call whose row scan weighs this many point-rows or fewer scans them and keeps no
+#: record: the lists' book-keeping (look-ups, the cells asked about, those waiting) costs about
+#: 0.15 ms a call, what such a scan costs (the tangent graph checks 7 points at a time, a
+#: median over 388 calls on cluttered64)
+FEW_ROWS = 4_000
 
 
 class _Lists(NamedTuple):
@@ -154,8 +160,9 @@ class Obstacles:
     A capped call (the optimiser's) asks about the same few thousand cells hundreds of
     thousands of times, so it keeps, per cell and reach, the squares of the row scan that can be
     nearest to some point of the cell (:meth:`_merge`): none to four on the nav2 warehouse at a
-    0.3 m radius, of the 46 its scan of 23 rows weighs. They are made the second time a cell is
-    asked about, which a byte per cell of the map records.
+    0.3 m radius, of the 46 its scan of 23 rows weighs. A cell asked about a second time (a
+    byte per cell of the map records the first) waits for its list until the row scans of the
+    waiting cells have cost what making their lists does (see :meth:`_scan_cells`).
     """
 
     def __init__(self, occupied: np.ndarray, cell_size: float = 1.0) -> None:
@@ -319,12 +326,14 @@ class Obstacles:
 
         Points of a cell without a list are scanned row by row, so a check of points never
         asked about again costs what it did. A cell asked about a second time waits for its
-        list; the waiting cells get theirs at once when the row scans spent on them since the
-        last merge reach what the merge costs (:data:`MERGE_ROWS`): a merge costs no more than
-        the scans its cells had while they waited. The lists are kept until they outgrow their
-        budget. Points of a cell with more than :data:`_MOST_CANDIDATES` candidates are
-        scanned too, and so are those of a call on :data:`FEW_POINTS` or fewer."""
-        if len(todo) <= FEW_POINTS:
+        list, with the others of its reach; they get theirs together once the row scans of
+        their points since the last merge (this call's included) reach what the merge costs
+        (:data:`MERGE_ROWS`), so that merging costs about what waiting did. At most
+        :data:`MOST_WAITING` cells wait, all reaches together. The lists are kept until they
+        outgrow their budget. Points of a cell with more than :data:`_MOST_CANDIDATES`
+        candidates are scanned too, and so are those of a call whose scan is small
+        (:data:`FEW_ROWS`)."""
+        if len(todo) * (2 * reach + 1) <= FEW_ROWS:
             self._scan_rows(todo, -1, reach, c, r, x, y, dist, col, row)
             return
         keys = r[todo] * self.width + c[todo]
@@ -390,24 +399,34 @@ class Obstacles:
 
     def _offer(self, reach: int, store: _Lists | None, again: np.ndarray,
                rows: int) -> _Lists | None:
-        """Add the cells ``again`` (asked about before, with no list) to those waiting for a
-        list at ``reach``, and ``rows`` (the row scans their points are about to cost) to what
-        the waiting cells have cost; once that reaches a merge's cost, give them their lists.
-        Returns the store to use (the same one, unless it merged)."""
+        """Add the cells ``again`` (asked about before, with no list; sorted, distinct) to those
+        waiting for a list at ``reach``, and ``rows`` (what scanning their points costs) to
+        what the waiting cells have cost; once that reaches a merge's cost, give them their
+        lists. Returns the store to use (the same one, unless it merged)."""
         waiting, spent = self._waiting.get(reach, (again[:0], 0))
-        waiting = np.union1d(waiting, again)
+        waiting = np.concatenate([waiting, again])
+        waiting.sort()                  # (np.union1d takes unique's slow path: 30x slower)
+        waiting = waiting[np.r_[True, waiting[1:] != waiting[:-1]]]
         spent += rows
         held = 0 if store is None else len(store.keys)
-        if spent < MERGE_ROWS + MERGE_ROWS_PER_CELL * (held + len(waiting)):
-            self._waiting[reach] = (waiting, spent)
+        cost = (MERGE_ROWS + MERGE_ROWS_PER_HELD * held
+                + MERGE_ROWS_PER_PLACE * (4 * reach + 2) * len(waiting))
+        if spent < cost:
+            others = sum(len(w) for k, (w, _) in list(self._waiting.items()) if k != reach)
+            if others + len(waiting) > MOST_WAITING:
+                self._waiting.pop(reach, None)         # a stream of cells: forget them
+            else:
+                self._waiting[reach] = (waiting, spent)
             return store
         self._waiting.pop(reach, None)
         if store is not None:                # another thread may have listed some meanwhile
             waiting = waiting[~self._look_up(store, waiting)[1]]
-        if not len(waiting) or len(waiting) * (4 * reach + 2) > CELL_CANDIDATES:
-            return store                     # too many at once to be worth their lists
+        # a cell holds at most this many places: its candidates, its key and its count
+        per_cell = min(_MOST_CANDIDATES, 4 * reach + 2) + 2
+        if not len(waiting) or len(waiting) * per_cell > CELL_CANDIDATES:
+            return store
         others = sum(v.size() for k, v in list(self._cells.items()) if k != reach)
-        if others + (held + len(waiting)) * (_MOST_CANDIDATES + 2) > CELL_CANDIDATES:
+        if others + (held + len(waiting)) * per_cell > CELL_CANDIDATES:
             self._cells.clear()              # forget, rather than grow past it
             store = None
         return self._merge(reach, store, waiting)
