@@ -68,10 +68,52 @@ def test_a_corridor_too_narrow_names_its_width_and_place():
             pass
     msg = str(err.value)
     assert "no route for a robot of radius 0.7" in msg
-    width = float(msg.split("a radius of about ")[1].split(" ")[0])
-    assert 0.45 <= width <= 0.5 + 1e-9
+    # five halvings of [0, 0.7]: the test lets 0.4813 through and stops 0.5031, so the
+    # widest passage is below 0.5031 (a bound, printed rounded up), about 0.4813
+    below = float(msg.split("a radius below ")[1].split(" ")[0])
+    about = float(msg.split("more room lets ")[1].split(" ")[0])
+    assert below == 0.5032 and about == 0.4812
     x, y = (float(v) for v in msg.split("near (")[1].rstrip(")").split(", "))
     assert 4.0 <= x <= 5.0 and 3.0 <= y <= 4.0
+
+
+def test_the_widest_passage_s_bound_is_true_on_both_sides_of_the_door():
+    """Below the printed bound a robot gets through the test (a 0.4999 robot fits the
+    one-cell door); at it, none does. The review found "about 0.2422 at most" where 0.249 fit."""
+    rows = ["." * 9] * 3 + ["@@@@.@@@@"] + ["." * 9] * 3
+    ws = Workspace(Grid.from_rows(rows).occupied)
+    s, g = (4.5, 1.5), (4.5, 5.5)
+    for radius in (0.52, 0.6, 0.9, 1.4):
+        with pytest.raises(PlanError) as err:
+            for _ in reach.check(ws, s, g, radius):
+                pass
+        below = float(str(err.value).split("a radius below ")[1].split(" ")[0])
+        assert 0.5 <= below <= 0.5 + radius / 32 + 1e-3, (radius, below)
+        for _ in reach.check(ws, s, g, 0.4999):
+            pass
+
+
+def test_on_a_big_map_fewer_lattices_measure_the_passage(monkeypatch):
+    """A lattice grows over the whole map (0.3 s on the nav2 warehouse; five of them made an
+    impossible robot take 2.2 s there): past BISECT_CELLS cells none is grown, and the message
+    says where the passage closes at the radius asked."""
+    monkeypatch.setattr(reach, "BISECT_CELLS", 62)              # the map has 63 cells
+    rows = ["." * 9] * 3 + ["@@@@.@@@@"] + ["." * 9] * 3
+    ws = Workspace(Grid.from_rows(rows).occupied)
+    grown = []
+    real = Workspace.grown_steps
+
+    def counted(self, how, radius, keep=True):
+        grown.append(radius)
+        return real(self, how, radius, keep)
+    monkeypatch.setattr(Workspace, "grown_steps", counted)
+    with pytest.raises(PlanError) as err:
+        for _ in reach.check(ws, (4.5, 1.5), (4.5, 5.5), 0.7):
+            pass
+    assert grown == [0.7]
+    msg = str(err.value)
+    assert msg.startswith("no route for a robot of radius 0.7: the passages between the start "
+                          "(4.5, 1.5) and the goal (4.5, 5.5) are too narrow for it near (")
 
 
 def test_working_out_how_narrow_the_passage_is_can_be_stopped_between_its_lattices():
@@ -85,7 +127,7 @@ def test_working_out_how_narrow_the_passage_is_can_be_stopped_between_its_lattic
             said.append(step)
     measuring = said[said.index("how wide the widest passage is"):]
     assert set(measuring) == {"how wide the widest passage is"}
-    # at least one step per lattice grown (five to bisect, one to place it) and per flood fill
+    # at least one step per lattice grown (five to bisect) and per flood fill
     assert len(measuring) >= 12
 
 

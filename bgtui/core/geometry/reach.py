@@ -80,45 +80,69 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
         yield "room for the robot"
     if ws.connected(mesh, start, goal):
         return
-    message = yield from _too_narrow(ws, start, goal, radius, where, unit)
+    message = yield from _too_narrow(ws, start, goal, radius, where, unit, mesh)
     raise PlanError(message)
 
 
 #: what the check says while it works out how narrow the widest passage is
 _MEASURING = "how wide the widest passage is"
+#: bisection steps on the radius that bound the widest passage, at most; and the map cells all
+#: of them may grow lattices over together (a lattice of the nav2 warehouse's 1.7 million
+#: cells takes about 0.35 s, and five made an impossible robot take 2.2 s there: none there
+#: now, nor on a 1024 x 1024 map; three on 512 x 512, five on 256 x 256)
+BISECT_STEPS = 5
+BISECT_CELLS = 1_000_000
+
+
+def _above(v: float) -> str:
+    """``v`` to four significant digits, rounded up: a bound stays a bound when printed."""
+    if not v > 0 or not math.isfinite(v):
+        return _fmt(v)
+    q = 10.0 ** (math.floor(math.log10(v)) - 3)
+    return _fmt(math.ceil(v / q) * q)
 
 
 def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
-                unit: float) -> Generator[str, None, str]:
-    """The message for a route that exists but is too narrow: how wide it gets, and where.
+                unit: float, mesh) -> Generator[str, None, str]:
+    """The message for a route that exists but is too narrow: how wide it can be, and where.
 
-    The widest route is bracketed by bisection on the radius with the same relaxed test (five
-    more lattices); its narrowest place is where the piece
-    of free space around the start, at a radius just too big, comes closest to the goal's.
-    A generator, like :func:`check`: on a big map the lattices take seconds, and escape or
-    Ctrl+C must be able to stop it between their steps.
+    ``mesh`` is the free space the relaxed test left at ``radius`` (start and goal apart). The
+    widest passage is bracketed by bisection on the radius with the same test: where it
+    leaves start and goal apart, no robot that wide gets through (the test gives the robot
+    more room than it has), so the widest passage is narrower than the smallest such radius,
+    a bound; the largest radius the test lets through is an estimate, which may be a little
+    wide. Its narrowest place is where the piece of free space around the start, at that
+    bound, comes closest to the goal's. Each step grows a lattice over the whole map, so a big
+    map takes fewer (:data:`BISECT_CELLS`). A generator, like :func:`check`: escape or Ctrl+C
+    must be able to stop it between the lattices' steps.
     """
-    lo, hi = 0.0, radius
-    for _ in range(5):
+    cells = int(ws.occ.size)
+    steps = min(BISECT_STEPS, BISECT_CELLS // max(1, cells))
+    lo, hi, apart_at = 0.0, radius, mesh
+    for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        _, mesh = yield from relay(ws.grown_steps("relaxed", mid, keep=False), _MEASURING)
+        _, grown = yield from relay(ws.grown_steps("relaxed", mid, keep=False), _MEASURING)
         yield _MEASURING
-        if ws.connected(mesh, start, goal):
+        if ws.connected(grown, start, goal):
             lo = mid
         else:
-            hi = mid
+            hi, apart_at = mid, grown
         yield _MEASURING
-    _, mesh = yield from relay(ws.grown_steps("relaxed", hi, keep=False), _MEASURING)
+    labels = ws.components(apart_at)
     yield _MEASURING
-    labels = ws.components(mesh)
-    yield _MEASURING
-    a = {labels[k] for k in mesh.rects_at(*start)}
-    b = {labels[k] for k in mesh.rects_at(*goal)}
-    spot = yield from _closest_approach(mesh, labels, a, b)
+    a = {labels[k] for k in apart_at.rects_at(*start)}
+    b = {labels[k] for k in apart_at.rects_at(*goal)}
+    spot = yield from _closest_approach(apart_at, labels, a, b)
     at = f" near {where(spot)}" if spot is not None else ""
-    return (f"no route for a robot of radius {_fmt(radius * unit)}: the widest passage between "
-            f"the start {where(start)} and the goal {where(goal)} leaves room for a radius of "
-            f"about {_fmt(lo * unit)} at most{at}")
+    ends = f"the start {where(start)} and the goal {where(goal)}"
+    head = f"no route for a robot of radius {_fmt(radius * unit)}"
+    # the estimate: what a test that gives the robot more room than it has lets through
+    through = (f" (a test that gives the robot a little more room lets {_fmt(lo * unit)} "
+               f"through)" if lo > 0 else "")
+    if hi >= radius:                 # no radius tried was stopped: the bound is the one asked
+        return f"{head}: the passages between {ends} are too narrow for it{through}{at}"
+    return (f"{head}: the widest passage between {ends} leaves room for a radius below "
+            f"{_above(hi * unit)}{through}{at}")
 
 
 def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]
