@@ -65,6 +65,12 @@ def read_json_document(text: str, name: str = "") -> MapDocument:
         raise MapError("not valid JSON") from None
     if not isinstance(data, dict):
         raise MapError("a bgtui map must be a JSON object")
+    fmt = data.get("format")
+    if isinstance(fmt, str) and fmt.startswith("bgtui.path/"):
+        planned = data.get("map", {}).get("name") if isinstance(data.get("map"), dict) else None
+        on = f" (planned on the map {planned!r})" if isinstance(planned, str) and planned else ""
+        raise MapError(f"this is a bgtui path export ({fmt}), not a map{on}: open the map "
+                       f"it was planned on")
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise MapError(f"unknown key {unknown[0]!r} in bgtui map")

@@ -150,6 +150,20 @@ class TestResultPanel:
             assert verdict_text(bad) == "NOT FEASIBLE: collision not cleared"
             assert rows["collision"] == "NOT certified: segment 0 enters occupied cell (3, 4)"
 
+    async def test_a_clearance_a_hair_under_the_robot_is_not_written_as_the_robot(self, paper):
+        """A cancelled warehouse run kept 0.299665 m from a wall for a 0.3 m robot: the panel
+        read "min 0.3 m" beside NOT FEASIBLE (a review). It takes the digits that tell them
+        apart, and no more where the figures differ anyway."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            config = dataclasses.replace(done.result.config, clearance=3.0)
+            for value, shown in ((2.99967, "min 2.99967 u"), (3.0000004, "min 3.0000004 u"),
+                                 (3.0, "min 3.00 u"), (3.5, "min 3.50 u"), (0.3, "min 0.3 u")):
+                r = dataclasses.replace(done.result, config=config, min_clearance=value)
+                assert dict(result_rows(r, app.main.units))["clearance"] == shown, value
+
     async def test_a_path_shorter_than_the_shortest_says_it_is_not_clear(self, paper):
         """A failed plan through walls read "gap -2.69 %" as if it beat the shortest path."""
         seen: list = []

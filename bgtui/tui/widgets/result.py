@@ -57,7 +57,7 @@ def result_rows(result: "PlanResult", units: Units,
         below = " (below the shortest clear path: this one is not clear)" if result.gap < 0 else ""
         rows.append(("gap", f"{result.gap * 100:.2f} %{below}"))
     if math.isfinite(result.min_clearance):
-        rows.append(("clearance", f"min {units.of_length(result.min_clearance)}"))
+        rows.append(("clearance", f"min {_beside(result.min_clearance, clearance, units)}"))
     if not result.cancelled and result.generations_run < cfg.generations:
         # the GA stopped once its best no longer gained (--stall-generations)
         rows.append(("found at", f"generation {result.generation_found}"))
@@ -68,6 +68,21 @@ def result_rows(result: "PlanResult", units: Units,
     if elapsed:
         rows.append(("time", elapsed))
     return rows
+
+
+def _beside(value: float, limit: float, units: Units) -> str:
+    """``value`` (a length) as the panel writes lengths, with more digits where that would put
+    it on the other side of ``limit`` or on it: a clearance of 0.299665 m under a robot of
+    0.3 m read "min 0.3 m" beside NOT FEASIBLE."""
+    text = units.of_length(value)
+    if limit <= 0:
+        return text
+    for n in (4, 6, 9, 17):
+        shown = float(text.split()[0])
+        if (shown > limit) == (value > limit) and (shown == limit) == (value == limit):
+            break
+        text = f"{value:.{n}g} {units.length}"
+    return text
 
 
 class ResultPanel(Static):
