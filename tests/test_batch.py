@@ -425,18 +425,31 @@ def test_strict_quiet_still_says_why(tmp_path, capsys):
                         r"\(--max-curvature\)", one_line(err))
 
 
-def test_strict_names_the_limit_a_clearance_implies(tmp_path, capsys):
+def test_strict_names_the_limit_a_clearance_implies():
     """With a clearance and --max-curvature none the limit is 1 / clearance (the radius of the
     shortest path's arcs), which the settings alone do not give: saying why the plan failed
-    was an internal error (formatting None), exit 1, after the export was written."""
+    was an internal error (formatting None), exit 1, after the export was written. The
+    reason takes the limit the export says the verdict applied."""
+    from bgtui.batch.report import failure_reason
+    doc = {"collision_free": True, "curvature_ok": False, "max_curvature": 0.3,
+           "curvature_limit": 0.24226,
+           "curvature_limit_source": "1 / clearance: the radius of the shortest path's arcs"}
+    assert failure_reason(doc) == ("max |curvature| 0.3000 is over the limit 0.24226 (1 / "
+                                   "clearance: the radius of the shortest path's arcs)")
+
+
+def test_with_a_heading_none_is_no_limit_at_all(tmp_path, capsys):
+    """The query that failed against 1 / clearance (0.24226) when --max-curvature none still
+    capped it: arriving along a heading may need a tighter turn, so with one, none is no limit
+    and the plan is certified (exit 0 under --strict)."""
     code, out, err = run(capsys, "--batch", path_of("cluttered64.map"),
                          "--start", "37,62", "--goal", "22,36", "--seed", "345",
                          "--clearance", "4.1278", "--max-curvature", "none",
                          "--goal-heading", "-107", "--workers", "1", "--strict", "--quiet",
                          "--out", tmp_path / "p.json")
-    assert code == Exit.INFEASIBLE and json.loads(out)["feasible"] is False
-    assert one_line(err).endswith("is over the limit 0.24226 (1 / clearance: the radius of "
-                                  "the shortest path's arcs)")
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert code == Exit.OK and json.loads(out)["feasible"] is True
+    assert doc["curvature_limit"] is None and doc["curvature_limit_source"] == "none"
 
 
 def test_a_curvature_failure_never_reads_clear(tmp_path, capsys):

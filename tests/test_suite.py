@@ -316,7 +316,7 @@ def test_resume_plans_again_what_an_older_planner_made(tmp_path, capsys, algorit
              "--out", out, "--quiet")
     assert run(capsys, *query)[0] == Exit.OK
     doc = json.loads(out.read_text())
-    assert doc["planner"]["revision"] == (2 if algorithm == "bgtui" else 1)
+    assert doc["planner"]["revision"] == (3 if algorithm == "bgtui" else 1)
     del doc["planner"]["revision"]                       # as an older bgtui wrote it
     out.write_text(json.dumps(doc))
     before = out.read_bytes()

@@ -85,12 +85,13 @@ class Planner:
     def curvature_limit(self) -> tuple[float | None, str]:
         """The curvature limit every result is held to (1/cell) and where it comes from.
 
-        The setting (``"cell"``: one turning radius of one cell). With a clearance R and no
-        limit of the robot's own (none, or the one-cell default), at most 1/R: the shortest
-        path with clearance bends on arcs of radius R, so a sharper bend would be a defect of
-        the optimiser, not something the query needs. A limit the user gives is the robot's
-        and stands, even above 1/R: a heading may need a turn that tight, and a plan within
-        it is one the robot can drive (held to 1/R, such plans were reported not feasible).
+        The setting (``"cell"``: one turning radius of one cell). With a clearance R, no
+        limit of the robot's own (none, or the one-cell default) and no heading, at most 1/R:
+        the shortest path with clearance bends on arcs of radius R, so a sharper bend would be
+        a defect of the optimiser, not something the query needs. A limit the user gives is
+        the robot's and stands, even above 1/R; so does any limit when a heading is pinned,
+        since leaving or arriving along it may need a turn that tight (held to 1/R, such
+        plans were reported not feasible, and the headings' own check used the setting).
         """
         cfg = self.config
         k = self._set_limit()
@@ -98,7 +99,8 @@ class Planner:
                else "none" if k is None else "--max-curvature")
         radius = cfg.clearance / self.cs
         own = cfg.max_curvature not in (None, CELL)
-        if (radius > 0 and cfg.algorithm != "paper" and not own
+        headed = self.problem.start_heading is not None or self.problem.goal_heading is not None
+        if (radius > 0 and cfg.algorithm != "paper" and not own and not headed
                 and (k is None or 1.0 / radius < k)):
             k, src = 1.0 / radius, "1 / clearance: the radius of the shortest path's arcs"
         return k, src

@@ -53,6 +53,12 @@ def read_json_map(text: str, name: str = "") -> Grid:
     return read_json_document(text, name).grid
 
 
+def _short(text: str, most: int = 80) -> str:
+    """``text``, cut to ``most`` characters with an ellipsis (a 200 KB name went whole into a
+    one-line error)."""
+    return text if len(text) <= most else text[: most - 3] + "..."
+
+
 def read_json_document(text: str, name: str = "") -> MapDocument:
     """A bgtui JSON map with its start and goal (see the module docstring)."""
     try:
@@ -68,9 +74,10 @@ def read_json_document(text: str, name: str = "") -> MapDocument:
     fmt = data.get("format")
     if isinstance(fmt, str) and fmt.startswith("bgtui.path/"):
         planned = data.get("map", {}).get("name") if isinstance(data.get("map"), dict) else None
-        on = f" (planned on the map {planned!r})" if isinstance(planned, str) and planned else ""
-        raise MapError(f"this is a bgtui path export ({fmt}), not a map{on}: open the map "
-                       f"it was planned on")
+        on = (f" (planned on the map {_short(planned)!r})"
+              if isinstance(planned, str) and planned else "")
+        raise MapError(f"this is a bgtui path export ({_short(fmt)}), not a map{on}: open the "
+                       f"map it was planned on")
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise MapError(f"unknown key {unknown[0]!r} in bgtui map")

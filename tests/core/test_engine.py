@@ -176,6 +176,24 @@ def test_a_turning_radius_the_user_gives_stands_even_when_it_is_tighter_than_the
     assert r.feasible and 0.25 < r.max_curvature <= 0.5
 
 
+def test_with_a_heading_no_limit_is_capped_at_the_clearance():
+    """Leaving along a heading may need a turn tighter than the robot's radius: with one, the
+    one-cell default and --max-curvature none are not capped at 1 / clearance (a review: on
+    the TurtleBot map, 3 of 4 such plans were NOT FEASIBLE against 1 / 0.3 m that a typed
+    limit equal to the default certified). Without one they are."""
+    def limit(problem, **kw):
+        return Planner(problem, PlanConfig.for_algorithm("bgtui", **kw)).curvature_limit()
+    plain = Problem(ROOM, (2, 2), (9, 5))
+    headed = Problem(ROOM, (2, 2), (9, 5), start_heading=math.pi)
+    arriving = Problem(ROOM, (2, 2), (9, 5), goal_heading=0.0)
+    assert limit(plain, clearance=20.0) == (0.5, "1 / clearance: the radius of the shortest "
+                                                 "path's arcs")     # 20 units: 2 cells
+    assert limit(headed, clearance=20.0) == (1.0, "default: a turning radius of one cell")
+    assert limit(arriving, clearance=20.0)[0] == 1.0
+    assert limit(plain, clearance=4.0, max_curvature="none")[0] == 2.5
+    assert limit(headed, clearance=4.0, max_curvature="none") == (None, "none")
+
+
 def test_clearance_and_turning_radius_together_are_certified():
     r = plan(clearance=3.0, max_curvature=0.08, generations=4)
     assert r.feasible and r.min_clearance > 3.0 and r.max_curvature <= 0.08

@@ -247,14 +247,22 @@ def test_a_search_s_many_small_checks_are_scanned_without_book_keeping():
 
 def test_a_stream_of_cells_asked_about_twice_keeps_no_growing_record(monkeypatch):
     """Each call asks about 400 new cells and the 400 of the call before: no cell is asked
-    about a third time, so no list would pay. At most MOST_WAITING cells wait; past it they
-    are forgotten (the review found 400,000 waiting after 4,000 calls, each call 155 ms)."""
+    about a third time, so no list would pay. At most MOST_WAITING cells wait; past it the
+    oldest are forgotten (the review found 400,000 waiting after 4,000 calls, each call
+    155 ms). The waiting ones are merged only as their scans pay for it: rarely."""
     monkeypatch.setattr(obstacles, "MOST_WAITING", 1000)
     occ = np.zeros((200, 200), dtype=bool)
     occ[::7, :] = True
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
     rng = np.random.default_rng(8)
     free = np.argwhere(~occ)[:, ::-1]                       # (col, row) of the free cells
+    merges = []
+    merge = Obstacles._merge
+
+    def counted(self, reach, store, new):
+        merges.append(len(new))
+        return merge(self, reach, store, new)
+    monkeypatch.setattr(Obstacles, "_merge", counted)
     most = 0
     for call in range(40):
         cells = np.concatenate([free[400 * call:400 * (call + 1)],
@@ -263,7 +271,25 @@ def test_a_stream_of_cells_asked_about_twice_keeps_no_growing_record(monkeypatch
         for got, want in zip(model.distance(pts, cap=3.0), scan.distance(pts, 3.0)):
             np.testing.assert_array_equal(got, want)
         most = max(most, len(model._waiting.get(3, ([],))[0]))
-    assert 400 <= most <= 1000 and not model._cells
+    assert 400 <= most <= 1000 and len(merges) <= 3, (most, merges)
+
+
+def test_more_cells_asked_about_at_every_call_than_may_wait_still_get_lists(monkeypatch):
+    """5,000 cells asked about at every call, past MOST_WAITING (here 1,000): those that fit
+    wait and are listed, then the next ones (the review's set, dropped whole at every call,
+    was never listed and cost 7 times the code before)."""
+    monkeypatch.setattr(obstacles, "MOST_WAITING", 1000)
+    occ = np.zeros((200, 200), dtype=bool)
+    occ[::7, :] = True
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    rng = np.random.default_rng(10)
+    cells = np.argwhere(~occ)[:5000, ::-1]
+    pts = np.repeat(cells, 4, axis=0) + 0.05
+    for _ in range(30):
+        some = pts + rng.random(pts.shape) * 0.9
+        for got, want in zip(model.distance(some, cap=3.0), scan.distance(some, 3.0)):
+            np.testing.assert_array_equal(got, want)
+    assert len(model._cells[3].keys) == 5000
 
 
 def test_cells_asked_about_again_a_few_at_a_time_are_merged_rarely(monkeypatch):
@@ -332,6 +358,14 @@ def test_at_a_reach_of_one_the_budget_holds_too(monkeypatch):
     clear (the review held 400 places against a budget of 300)."""
     make_lists_at_once(monkeypatch)
     monkeypatch.setattr(obstacles, "CELL_CANDIDATES", 300)
+    occ = np.zeros((60, 60), dtype=bool)
+    occ[:, [12, 14]] = True                      # 40 cells between two walls: 6 squares each
+    model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
+    pts = np.array([[13.5, r + 0.5] for r in range(5, 45)])
+    for _ in range(3):
+        for got, want in zip(model.distance(pts, 1.0), scan.distance(pts, 1.0)):
+            np.testing.assert_array_equal(got, want)
+        assert sum(v.size() for v in model._cells.values()) <= 300     # 40 x 8 would be 320
     rng = np.random.default_rng(9)
     occ = rng.random((60, 60)) < 0.3
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)

@@ -113,7 +113,8 @@ def test_on_a_big_map_fewer_lattices_measure_the_passage(monkeypatch):
     assert grown == [0.7]
     msg = str(err.value)
     assert msg.startswith("no route for a robot of radius 0.7: the passages between the start "
-                          "(4.5, 1.5) and the goal (4.5, 5.5) are too narrow for it near (")
+                          "(4.5, 1.5) and the goal (4.5, 5.5) are too narrow for it; the start's "
+                          "side and the goal's come closest near (")
 
 
 def test_working_out_how_narrow_the_passage_is_can_be_stopped_between_its_lattices():

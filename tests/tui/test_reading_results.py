@@ -159,8 +159,9 @@ class TestResultPanel:
         async with app.run_test(message_hook=seen.append) as pilot:
             done = await finished(pilot, seen)
             config = dataclasses.replace(done.result.config, clearance=3.0)
-            for value, shown in ((2.99967, "min 2.99967 u"), (3.0000004, "min 3.0000004 u"),
-                                 (3.0, "min 3.00 u"), (3.5, "min 3.50 u"), (0.3, "min 0.3 u")):
+            for value, shown in ((2.99967, "min 2.9997 u"), (3.0000004, "min 3.000000400 u"),
+                                 (3.0, "min 3.00 u"), (3.5, "min 3.50 u"), (0.3, "min 0.3 u"),
+                                 (2.9999999, "min 2.999999900 u")):
                 r = dataclasses.replace(done.result, config=config, min_clearance=value)
                 assert dict(result_rows(r, app.main.units))["clearance"] == shown, value
 

@@ -26,8 +26,9 @@ assert tuple(sorted(REGISTRY)) == tuple(sorted(ALGORITHMS))
 #: each planner's revision, written into its exports: raised when the same settings and seed
 #: would plan otherwise, so that --resume plans again what an older planner made (an export
 #: without one is revision 1). bgtui 2: its GA's constraint weight grows by 1.25 a generation,
-#: not 2 (2026-12-24)
-REVISIONS: dict[str, int] = {"paper": 1, "bgtui": 2}
+#: not 2 (2026-12-24). bgtui 3: a curvature limit the user gives is not capped at 1 / clearance,
+#: nor is any limit when a heading is pinned (2026-12-25)
+REVISIONS: dict[str, int] = {"paper": 1, "bgtui": 3}
 assert REVISIONS.keys() == REGISTRY.keys()
 #: the planners that can leave and arrive along a heading (the paper's one Bezier curve through
 #: cell-centre control points has no point to pin to a heading's ray)

@@ -112,9 +112,9 @@ _PRUNE_SLACK = 1e-6
 MERGE_ROWS = 20_000
 MERGE_ROWS_PER_HELD = 5
 MERGE_ROWS_PER_PLACE = 4
-#: cells that may wait for a list, all reaches together; past it those of the reach that grew
-#: are forgotten (they are asked about again if they are worth it), so a stream of cells asked
-#: about twice keeps no growing record
+#: cells that may wait for a list, all reaches together; past it the cells the growing reach
+#: has no room for are forgotten (they are asked about again if they are worth it), so a
+#: stream of cells asked about twice keeps no growing record
 MOST_WAITING = 4096
 #: a capped call whose row scan weighs this many point-rows or fewer scans them and keeps no
 #: record: the lists' book-keeping (look-ups, the cells asked about, those waiting) costs about
@@ -403,8 +403,8 @@ class Obstacles:
         waiting for a list at ``reach``, and ``rows`` (what scanning their points costs) to
         what the waiting cells have cost; once that reaches a merge's cost, give them their
         lists. Returns the store to use (the same one, unless it merged)."""
-        waiting, spent = self._waiting.get(reach, (again[:0], 0))
-        waiting = np.concatenate([waiting, again])
+        before, spent = self._waiting.get(reach, (again[:0], 0))
+        waiting = np.concatenate([before, again])
         waiting.sort()                  # (np.union1d takes unique's slow path: 30x slower)
         waiting = waiting[np.r_[True, waiting[1:] != waiting[:-1]]]
         spent += rows
@@ -413,10 +413,14 @@ class Obstacles:
                 + MERGE_ROWS_PER_PLACE * (4 * reach + 2) * len(waiting))
         if spent < cost:
             others = sum(len(w) for k, (w, _) in list(self._waiting.items()) if k != reach)
-            if others + len(waiting) > MOST_WAITING:
-                self._waiting.pop(reach, None)         # a stream of cells: forget them
-            else:
-                self._waiting[reach] = (waiting, spent)
+            room = max(0, MOST_WAITING - others)
+            if len(waiting) > room:
+                # keep this call's cells first, then older ones, as many as fit: dropping
+                # them all, 5,000 cells asked about at every call were never listed
+                older = before[~np.isin(before, again)]
+                waiting = np.sort(np.concatenate([again[:room],
+                                                  older[:max(0, room - len(again))]]))
+            self._waiting[reach] = (waiting, spent)
             return store
         self._waiting.pop(reach, None)
         if store is not None:                # another thread may have listed some meanwhile

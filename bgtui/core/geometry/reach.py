@@ -96,7 +96,7 @@ BISECT_CELLS = 1_000_000
 
 def _above(v: float) -> str:
     """``v`` to four significant digits, rounded up: a bound stays a bound when printed."""
-    if not v > 0 or not math.isfinite(v):
+    if not v > 0 or not math.isfinite(v) or float(_fmt(v)) >= v:
         return _fmt(v)
     q = 10.0 ** (math.floor(math.log10(v)) - 3)
     return _fmt(math.ceil(v / q) * q)
@@ -133,7 +133,8 @@ def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
     a = {labels[k] for k in apart_at.rects_at(*start)}
     b = {labels[k] for k in apart_at.rects_at(*goal)}
     spot = yield from _closest_approach(apart_at, labels, a, b)
-    at = f" near {where(spot)}" if spot is not None else ""
+    at = f"; the start's side and the goal's come closest near {where(spot)}" if (
+        spot is not None) else ""
     ends = f"the start {where(start)} and the goal {where(goal)}"
     head = f"no route for a robot of radius {_fmt(radius * unit)}"
     # the estimate: what a test that gives the robot more room than it has lets through
@@ -145,10 +146,16 @@ def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
             f"{_above(hi * unit)}{through}{at}")
 
 
+#: rectangle pairs the closest approach of the start's side and the goal's may weigh (it weighs
+#: them all: a cluttered 400 x 400 map took 10 s, a 1024 x 1024 one minutes); past it the
+#: message names no place
+CLOSEST_PAIRS = 20_000_000
+
+
 def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]
                       ) -> Generator[str, None, Point | None]:
     """The midpoint of the closest pair of rectangles, one from components a and one from b
-    (a generator: it yields between blocks of pairs)."""
+    (a generator: it yields between blocks of pairs); None past :data:`CLOSEST_PAIRS`."""
     lab = np.asarray(labels)
     xs, ys = np.asarray(mesh.xs, dtype=float), np.asarray(mesh.ys, dtype=float)
     x0, y0 = np.asarray(mesh.x0), np.asarray(mesh.y0)
@@ -158,7 +165,7 @@ def _closest_approach(mesh, labels: list[int], a: set[int], b: set[int]
         ks = np.flatnonzero(np.isin(lab, sorted(which)))
         return np.column_stack([xs[x0[ks]], ys[y0[ks]], xs[x1[ks]], ys[y1[ks]]]).reshape(-1, 4)
     ba, bb = boxes(a), boxes(b)
-    if not len(ba) or not len(bb):
+    if not len(ba) or not len(bb) or len(ba) * len(bb) > CLOSEST_PAIRS:
         return None
     best, spot = np.inf, None
     rows = max(1, 2_000_000 // len(bb))            # pairs a block: a few hundredths of a second

@@ -81,7 +81,9 @@ def _beside(value: float, limit: float, units: Units) -> str:
         shown = float(text.split()[0])
         if (shown > limit) == (value > limit) and (shown == limit) == (value == limit):
             break
-        text = f"{value:.{n}g} {units.length}"
+        # more decimals, never fewer than the panel's own (1234.499 was "1234" by 4 digits)
+        text = (f"{value:.{n}g} {units.length}" if abs(value) < 1
+                else f"{value:.{n}f} {units.length}")
     return text
 
 
