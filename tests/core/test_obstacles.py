@@ -146,6 +146,18 @@ def at_once(monkeypatch):
     make_lists_at_once(monkeypatch)
 
 
+def count_merges(mp: pytest.MonkeyPatch) -> list[int]:
+    """The number of cells each merge adds, as they happen."""
+    merges: list[int] = []
+    merge = Obstacles._merge
+
+    def counted(self, reach, store, new):
+        merges.append(len(new))
+        return merge(self, reach, store, new)
+    mp.setattr(Obstacles, "_merge", counted)
+    return merges
+
+
 @st.composite
 def clustered(draw):
     """A random map and points crowded into a few cells (as the optimiser's are), a tenth of
@@ -256,13 +268,7 @@ def test_a_stream_of_cells_asked_about_twice_keeps_no_growing_record(monkeypatch
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
     rng = np.random.default_rng(8)
     free = np.argwhere(~occ)[:, ::-1]                       # (col, row) of the free cells
-    merges = []
-    merge = Obstacles._merge
-
-    def counted(self, reach, store, new):
-        merges.append(len(new))
-        return merge(self, reach, store, new)
-    monkeypatch.setattr(Obstacles, "_merge", counted)
+    merges = count_merges(monkeypatch)
     most = 0
     for call in range(40):
         cells = np.concatenate([free[400 * call:400 * (call + 1)],
@@ -303,13 +309,7 @@ def test_cells_asked_about_again_a_few_at_a_time_are_merged_rarely(monkeypatch):
     occ = np.zeros((100, 100), dtype=bool)
     occ[[14, 74], :] = True                      # walls 3.5 cells above each set of points
     model, scan = Obstacles(occ, 1.0), RowScan(occ, 1.0)
-    merges = []
-    merge = Obstacles._merge
-
-    def counted(self, reach, store, new):
-        merges.append(len(new))
-        return merge(self, reach, store, new)
-    monkeypatch.setattr(Obstacles, "_merge", counted)
+    merges = count_merges(monkeypatch)
     rng = np.random.default_rng(7)
     hot = np.array([[10.5 + i, 10.5] for i in range(19)])
     for call in range(90):
