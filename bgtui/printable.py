@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["masked", "printable", "quoted"]
+__all__ = ["masked", "printable"]
 
 #: besides the C0 controls: DEL, the C1 controls, the bidirectional marks, embeddings,
 #: overrides and isolates, and lone surrogates (the bytes of a name that is not UTF-8)
@@ -42,11 +42,3 @@ def masked(text: str) -> str:
     """``text`` with each character :func:`printable` would escape replaced by ``\\ufffd``:
     as long as ``text`` (for a field whose cursor counts characters)."""
     return _UNSAFE.sub("\ufffd", text)
-
-
-def quoted(text: str, limit: int = 40) -> str:
-    """``repr(text)`` for a message, cut after ``limit`` characters (``'77777…' (2000000
-    characters)``): a pasted value quoted whole filled the panel and a toast with 2 MB."""
-    if len(text) <= limit:
-        return repr(text)
-    return f"{text[:limit]!r}… ({len(text)} characters)"

@@ -22,7 +22,7 @@ import json
 
 from bgtui.core.model.grid import Grid, MapError
 from bgtui.io.document import Cell, MapDocument, check_cell
-from bgtui.io.values import is_finite
+from bgtui.io.values import is_finite, quoted
 
 __all__ = ["JSON_FORMAT", "read_json_document", "read_json_map", "write_json_map"]
 
@@ -53,12 +53,6 @@ def read_json_map(text: str, name: str = "") -> Grid:
     return read_json_document(text, name).grid
 
 
-def _short(text: str, most: int = 80) -> str:
-    """``text``, cut to ``most`` characters with an ellipsis (a 200 KB name went whole into a
-    one-line error)."""
-    return text if len(text) <= most else text[: most - 3] + "..."
-
-
 def read_json_document(text: str, name: str = "") -> MapDocument:
     """A bgtui JSON map with its start and goal (see the module docstring)."""
     try:
@@ -74,9 +68,9 @@ def read_json_document(text: str, name: str = "") -> MapDocument:
     fmt = data.get("format")
     if isinstance(fmt, str) and fmt.startswith("bgtui.path/"):
         planned = data.get("map", {}).get("name") if isinstance(data.get("map"), dict) else None
-        on = (f" (planned on the map {_short(planned)!r})"
+        on = (f" (planned on the map {quoted(planned)})"
               if isinstance(planned, str) and planned else "")
-        raise MapError(f"this is a bgtui path export ({_short(fmt)}), not a map{on}: open the "
+        raise MapError(f"this is a bgtui path export ({quoted(fmt)}), not a map{on}: open the "
                        f"map it was planned on")
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["FLOAT", "INT", "WHOLE", "is_finite"]
+__all__ = ["FLOAT", "INT", "WHOLE", "is_finite", "quoted"]
 
 # ASCII digits only: Python's int() and float() also take "1_0" and other scripts' digits
 INT = re.compile(r"[-+]?[0-9]{1,18}")
@@ -24,3 +24,11 @@ def is_finite(value: object) -> bool:
         return math.isfinite(float(value))
     except OverflowError:
         return False
+
+
+def quoted(text: str, limit: int = 40) -> str:
+    """``repr(text)`` for a message, cut after ``limit`` characters (``'77777…' (2000000
+    characters)``): a pasted value quoted whole filled the panel and a toast with 2 MB."""
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}… ({len(text)} characters)"

@@ -292,10 +292,10 @@ def test_json_validation(change, message):
      "key 'rows' is given twice in bgtui map"),
     # a plan's export opened as a map said "unknown key 'certificate' in bgtui map" (a review)
     ('{"format": "bgtui.path/1", "map": {"name": "paper_fig2"}, "certificate": "clear"}',
-     "this is a bgtui path export (bgtui.path/1), not a map (planned on the map "
+     "this is a bgtui path export ('bgtui.path/1'), not a map (planned on the map "
      "'paper_fig2'): open the map it was planned on"),
     ('{"format": "bgtui.path/1", "map": 3}',
-     "this is a bgtui path export (bgtui.path/1), not a map: open the map"),
+     "this is a bgtui path export ('bgtui.path/1'), not a map: open the map"),
 ])
 def test_json_not_a_map(text, message):
     with pytest.raises(MapError) as err:

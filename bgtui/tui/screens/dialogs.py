@@ -11,7 +11,8 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Label, Static
 
-from bgtui.printable import printable, quoted
+from bgtui.io.values import quoted
+from bgtui.printable import printable
 from bgtui.tui.widgets.safe_input import SafeInput
 
 MAX_SIDE = 1024

@@ -31,7 +31,8 @@ from bgtui.core import algorithms
 from bgtui.core.model.config import ALGORITHMS, CURVES, DEFAULT_ALGORITHM, ConfigError, PlanConfig
 from bgtui.core.model.problem import heading_radians
 from bgtui.io.values import FLOAT, WHOLE
-from bgtui.printable import printable, quoted
+from bgtui.io.values import quoted
+from bgtui.printable import printable
 from bgtui.tui.widgets.safe_input import SafeInput
 
 
