@@ -9,8 +9,8 @@ KeyboardInterrupt (so no ``except Exception`` swallows it), and the CLI exits wi
 is ignored, so it cannot interrupt the clean-up itself.
 
 :func:`held` keeps Ctrl+C, SIGTERM and SIGHUP waiting for the length of a block that must not
-be cut in two (a batch reporting a run: its JSON line and its count in the summary); they are
-delivered as soon as the block ends.
+be cut in two (a batch reporting a run: its JSON line and its count in the summary; a Dask
+cluster starting); they are delivered as soon as the block ends.
 """
 
 from __future__ import annotations
@@ -150,10 +150,26 @@ def blocked(*names: str) -> Iterator[None]:
 
 @contextlib.contextmanager
 def held() -> Iterator[None]:
-    """Within the block, SIGINT, SIGTERM and SIGHUP wait (main thread); a signal that came
-    meanwhile is handled when the block ends."""
+    """Within the block, SIGINT, SIGTERM and SIGHUP are only noted (main thread); when it ends
+    their handlers are back and the first one noted is raised again, so it is handled then.
+
+    Not a signal mask: a signal to the process goes to any thread that does not block it, and
+    Python runs its handler in the main thread all the same. With a pool's or Dask's threads
+    about, a masked Ctrl+C still broke into a batch's report of a run between its JSON line
+    and the note that the line was out, and the run was reported twice (CI: 2 lines for 1
+    export). Nor would a mask do while threads or processes start: they keep it for life."""
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    with blocked("SIGINT", "SIGTERM", "SIGHUP"):
+    noted: list[int] = []
+    before = {n: signal.getsignal(getattr(signal, n)) for n in names}
+    for n in names:
+        signal.signal(getattr(signal, n), lambda signum, frame: noted.append(signum))
+    try:
         yield
+    finally:
+        for n, handler in before.items():
+            signal.signal(getattr(signal, n), handler)
+        if noted:
+            signal.raise_signal(noted[0])

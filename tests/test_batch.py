@@ -732,6 +732,34 @@ def test_a_signal_whose_exception_was_lost_is_still_known():
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+def test_a_held_block_is_not_cut_by_a_signal_another_thread_takes():
+    """A batch reports a run (its JSON line, then the note that it is out) in a held block.
+    With a pool's or Dask's threads about, the held block masked the signal in the main thread
+    only: the kernel gave a Ctrl+C to another thread, Python ran its handler in the main thread
+    all the same, inside the block, and the run was reported twice (2 lines for 1 export, in
+    CI). The signal waits for the block's end, whichever thread takes it."""
+    import threading
+    import time
+
+    from bgtui.signals import held
+
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    done = []
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with held():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.2)               # the handler would run here, were it not held
+                done.append("the block's end")
+    finally:
+        stop.set()
+        other.join()
+    assert done == ["the block's end"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_batch_whose_signal_was_lost_still_stops(tmp_path, capsys, monkeypatch):
     """A Ctrl+C whose KeyboardInterrupt was raised in a ``__del__`` (Dask's futures have

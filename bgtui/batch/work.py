@@ -20,7 +20,6 @@ of at most PIPE_BUF bytes is all or nothing.
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import os
 import pickle
@@ -30,7 +29,7 @@ import signal
 import tempfile
 import threading
 import traceback
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,7 +39,7 @@ from bgtui.core.model.grid import Grid
 from bgtui.core.model.problem import PlanError, Problem
 from bgtui.exits import CliError, Exit
 from bgtui.io import export
-from bgtui.signals import blocked, raise_if_received
+from bgtui.signals import blocked, held, raise_if_received
 
 try:
     import fcntl
@@ -392,28 +391,6 @@ def _start_resource_tracker() -> None:
         resource_tracker.ensure_running()
 
 
-@contextlib.contextmanager
-def _deferred_signals() -> Iterator[None]:
-    """Within the block SIGINT, SIGTERM and SIGHUP are only noted (main thread); when it ends
-    the handlers are back and the first one noted is raised again, so it is handled then.
-    (Not a signal mask: threads and processes started meanwhile would keep it for life.)"""
-    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    noted: list[int] = []
-    before = {n: signal.getsignal(getattr(signal, n)) for n in names}
-    for n in names:
-        signal.signal(getattr(signal, n), lambda signum, frame: noted.append(signum))
-    try:
-        yield
-    finally:
-        for n, handler in before.items():
-            signal.signal(getattr(signal, n), handler)
-        if noted:
-            signal.raise_signal(noted[0])
-
-
 class DaskRunner:
     """Jobs on a Dask distributed scheduler at ``address``, or on a LocalCluster of
     ``workers`` single-threaded processes on loopback when ``address`` is ``"local"``."""
@@ -442,7 +419,7 @@ class DaskRunner:
                 # keep SIGHUP blocked, and Ctrl+C or a hang-up to the whole process group
                 # reaches the batch alone, which stops them; each worker died of it,
                 # printing its traceback, and the batch could fail on their lost plans)
-                with _deferred_signals(), blocked("SIGINT", "SIGHUP"):
+                with held(), blocked("SIGINT", "SIGHUP"):
                     self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                                 processes=True, host="127.0.0.1",
                                                 dashboard_address=None,
