@@ -22,6 +22,7 @@ from bgtui.tui.app import make_app
 from bgtui.tui.messages import RunFinished
 from bgtui.tui.screens.running import samples_text
 from bgtui.tui.units import METRES, units_for
+from bgtui.tui.widgets.params import FIELDS
 from bgtui.tui.widgets.plots import (ConvergencePlot, CurvaturePlot, clip_band, min_max_thin,
                                      peak_marker)
 from bgtui.tui.widgets.result import result_rows, verdict_text
@@ -221,12 +222,46 @@ class TestResultPanel:
         app = app_for(paper, size=(60, 20))
         async with app.run_test(message_hook=seen.append) as pilot:
             await finished(pilot, seen)
-            panel = app.main.result_panel
+            body = app.main.result_panel.query_one("#result-body")
             assert app.main.query_one("#side-tabs").active == "result"
-            shown = " ".join(panel.render_line(y).text.strip()
-                             for y in range(panel.size.height))
+            shown = " ".join(body.render_line(y).text.strip()
+                             for y in range(body.size.height))
             gap = dict(result_rows(app.main.result, app.main.units))["gap"]
             assert gap in shown and "…" not in shown
+
+
+    async def test_a_result_taller_than_the_panel_scrolls_to_its_last_row(self, paper):
+        """At 120x34 the panel has 15 rows; a cancelled plan with a changed query and a long
+        certificate has more, and its last rows were cut off with no way to see them. The
+        panel scrolls: tab reaches it (only then) and end shows its last row."""
+        seen: list = []
+        app = app_for(paper, size=(120, 34))
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            panel = app.main.result_panel
+            await pilot.pause()
+            assert panel.max_scroll_y == 0 and not panel.allow_focus()   # a plain result fits
+            long = dataclasses.replace(
+                done.result, cancelled=True, collision_free=False,
+                certificate="segment 12 comes within 1.049 of occupied cell (10, 11), "
+                            "and within 1.2 of occupied cells (3, 4), (5, 6) and (7, 8)")
+            panel.show_result(long, stale="the start, goal or a heading changed since",
+                              units=app.main.units, elapsed="3.1 s")
+            await pilot.pause()
+            assert panel.max_scroll_y > 0 and panel.allow_focus()
+
+            for _ in range(len(FIELDS) + 1):
+                await pilot.press("tab")
+                if app.focused is panel:
+                    break
+            assert app.focused is panel
+            await pilot.press("end")
+            await pilot.pause()
+            assert panel.scroll_y == panel.max_scroll_y > 0
+            body = panel.query_one("#result-body")
+            last = body.render_line(body.size.height - 1).text.strip()
+            assert last.split() == ["time", "3.1", "s"]
+            assert panel.region.y < body.region.bottom <= panel.region.bottom  # on screen
 
 
 class TestUnits:

@@ -158,6 +158,28 @@ class TestRun:
         assert snap_compare(light_app(paper_doc(), PAPER_MAP, WIDE), terminal_size=WIDE,
                             run_before=seeded_run)
 
+    def test_a_result_taller_than_its_panel_scrolls_120x34(self, snap_compare):
+        """A cancelled plan, stale, with a long certificate: more rows than the panel's 15.
+        A scrollbar says there is more; tab reaches the panel and end shows the last rows."""
+        import dataclasses
+
+        async def tall_result(pilot):
+            await seeded_run(pilot)
+            main = pilot.app.main
+            tall = dataclasses.replace(
+                main.result, cancelled=True, collision_free=False,
+                certificate="segment 12 comes within 1.049 of occupied cell (10, 11), "
+                            "and within 1.2 of occupied cells (3, 4), (5, 6) and (7, 8)")
+            main.result_panel.show_result(tall, stale="the start, goal or a heading changed "
+                                          "since", units=main.units, elapsed="3.1 s")
+            await pilot.pause()
+            while pilot.app.focused is not main.result_panel:
+                await pilot.press("tab")
+            await pilot.press("end")
+            await pilot.pause()
+
+        assert snap_compare(app_at(WIDE), terminal_size=WIDE, run_before=tall_result)
+
 
 class TestHelp:
     def test_help_screen(self, snap_compare):

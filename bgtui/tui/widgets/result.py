@@ -2,7 +2,9 @@
 
 Collision and curvature are shown apart, so "clear of obstacles" never stands alone beside
 NOT FEASIBLE: the verdict line says which part failed. Rows wrap, so a narrow panel (60x20)
-shows every figure whole.
+shows every figure whole, and a result taller than the panel scrolls: a robot's cancelled plan
+with a changed query has 16 rows and more, where 120x34 leaves the panel 15 (its last ones were
+cut off, with no way to see them). Then tab reaches the panel too, and the arrows scroll it.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import TYPE_CHECKING
 from rich.console import Group
 from rich.table import Table
 from rich.text import Text
+from textual.containers import VerticalScroll
 from textual.widgets import Static
 
 from bgtui.tui.units import MAP_UNITS, Units
@@ -87,12 +90,20 @@ def _beside(value: float, limit: float, units: Units) -> str:
     return text
 
 
-class ResultPanel(Static):
+class ResultPanel(VerticalScroll):
     DEFAULT_CSS = """
-    ResultPanel { height: 1fr; padding: 0 1; }
+    ResultPanel { height: 1fr; padding: 0 1; scrollbar-size-vertical: 1; }
+    ResultPanel > Static { height: auto; }
     """
 
     _shown: tuple | None = None  # the last show_result arguments, redrawn in a new theme
+
+    def compose(self):
+        yield Static(id="result-body")
+
+    def allow_focus(self) -> bool:
+        """Focusable when there is more than it shows, so the keys can scroll it."""
+        return self.max_scroll_y > 0
 
     def on_mount(self) -> None:
         self.show_hint("No plan yet: r plans (s and g move the start and the goal).")
@@ -112,7 +123,7 @@ class ResultPanel(Static):
     def show_hint(self, text: str) -> None:
         self.plain = text
         self._shown = None
-        self.update(Text(text, style="italic"), layout=False)  # 1fr high: no new layout
+        self._body(Text(text, style="italic"))
 
     def show_result(self, result: "PlanResult", stale: str = "",
                     units: Units = MAP_UNITS, elapsed: str = "") -> None:
@@ -134,4 +145,8 @@ class ResultPanel(Static):
         for name, value in rows:
             table.add_row(name, value)
         self.plain = "\n".join([head.plain, verdict] + [f"{a}: {b}" for a, b in rows])
-        self.update(Group(head, Text(verdict, style=style), table), layout=False)
+        self._body(Group(head, Text(verdict, style=style), table))
+
+    def _body(self, content) -> None:
+        self.query_one("#result-body", Static).update(content)
+        self.scroll_home(animate=False, immediate=True)
