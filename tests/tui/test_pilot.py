@@ -198,6 +198,56 @@ class TestParams:
                 await pilot.press("tab")
             assert {"param-start_heading", "param-goal_heading"} <= set(seen)
 
+    @pytest.mark.parametrize("size,pane", [((120, 34), None), ((80, 24), "result")])
+    async def test_tabs_typed_fast_from_the_map_each_move_on(self, paper, size, pane):
+        """Twelve tabs sent at once from the map reached only the first field: its focus came
+        after the next refresh, behind the other tabs, which each found the map focused and
+        went to the first field again. Below the wide layout the settings were also still
+        hidden while another pane was in front. Five tabs at once reach the fifth field."""
+        from textual import events
+
+        app = app_for(paper, size=size)
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            if pane is not None:
+                app.main.show_pane(pane)
+                await pilot.pause()
+            assert app.focused is app.main.grid_view
+            for _ in range(5):
+                app._driver.send_message(events.Key("tab", None))
+            await settle(pilot, lambda: app.focused is not app.main.grid_view)
+            await pilot.pause(0.1)
+            assert app.focused.id == f"param-{FIELDS[4].name}"
+
+    @pytest.mark.parametrize("keys,typed", [
+        # a backspace and arrows among characters: "9", backspace, "0.9" gave "90."
+        (["tab"] * 5 + ["9", "backspace", "0", ".", "9", "left", "left", "backspace", "7"],
+         {"crossover": "7.9"}),
+        # a tab among characters: what followed it went to the field it left
+        (["tab", "tab", "7", "tab", "4", "5", "backspace", "6", "tab", "1"],
+         {"population": "7", "generations": "46", "stall_generations": "1"}),
+    ])
+    async def test_keys_typed_fast_go_in_in_their_order(self, paper, keys, typed):
+        """Keys that come together (an SSH link sends them in one packet) ran out of order:
+        Textual ran a bound key (backspace, an arrow, tab) only once it had bubbled up to the
+        app, after the characters behind it, and kept sending keys to the field a tab left."""
+        from textual import events
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            for key in keys:
+                name = {".": "full_stop"}.get(key, key)
+                app._driver.send_message(events.Key(name, key if len(key) == 1 else None))
+            await pilot.pause(0.3)
+
+            def text(name: str) -> str:
+                return app.main.params.query_one(f"#param-{name}").value
+
+            assert {name: text(name) for name in typed} == typed
+            untouched = {f.name for f in FIELDS if f.kind != "choice"} - set(typed)
+            assert all(text(name) == "" for name in untouched)
+
     async def test_bad_value_is_shown_beside_its_field(self, paper):
         """A population of 1 shows the engine's message under the field and blocks the run."""
         seen: list = []

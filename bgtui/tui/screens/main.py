@@ -192,6 +192,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         tabs = self.query_one("#side-tabs", Tabs)
         if tabs.active != pane:
             tabs.active = pane
+            self._show_panes()  # now, not when the tab's message comes: a focus waits on it
 
     def on_tabs_tab_activated(self, event: Tabs.TabActivated) -> None:
         self._show_panes()
@@ -202,9 +203,12 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         self.show_pane(PANES[(i + 1) % len(PANES)])
 
     def action_focus_settings(self) -> None:
-        """tab on the map: the settings come forward and their first field takes the focus."""
+        """tab on the map: the settings come forward and their first field takes the focus,
+        at once: a focus after the next refresh came after the other keys of a burst, which
+        each found the map still focused and went to the first field again (twelve tabs
+        typed fast reached only the first)."""
         self.show_pane("plan")
-        self.call_after_refresh(self.params.first_field().focus)
+        self.set_focus(self.params.first_field())
 
     def _update_title(self) -> None:
         g = self.editor.grid

@@ -3,7 +3,7 @@
 Textual's Input draws its value as it is, so a path with an escape in it (a file's name, or
 pasted text) was sent to the terminal, which obeyed it. The value itself is kept whole (a file
 name must stay exact); only what is drawn changes, one character for one, so the cursor stays
-where it is.
+where it is. Keys typed fast stay in the order they were typed (:mod:`bgtui.tui.widgets.keys`).
 """
 
 from __future__ import annotations
@@ -12,9 +12,12 @@ from rich.text import Text
 from textual.widgets import Input
 
 from bgtui.printable import masked
+from bgtui.tui.widgets.keys import KeysInOrder
 
 
-class SafeInput(Input):
+class SafeInput(KeysInOrder, Input):
+    takes_text = True
+
     @property
     def _value(self) -> Text:
         # (Textual 8.2.8's own, on the value masked first: Rich's Text drops \r, \b, \a,
