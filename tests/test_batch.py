@@ -392,13 +392,39 @@ def test_a_closed_stdout_is_found_before_planning(tmp_path, how):
     ("1,2,3", Exit.USAGE, "got '1,2,3'"),
     ("300", Exit.QUERY, "--start '300': cell 300 is outside the 16x16 map"),
     ("16,0", Exit.QUERY, "--start '16,0' is outside the 16x16 map"),
-    ("7", Exit.QUERY, "start cell 7 (7,0) is occupied"),
 ])
 def test_a_malformed_cell_is_a_bad_argument_and_a_missing_one_an_impossible_query(
         tmp_path, capsys, cell, code, words):
     got, out, err = run(capsys, "--batch", PAPER, "--start", cell, "--goal", "15", *FAST,
                         "--out", tmp_path / "p.json")
     assert got == code and out == "" and words in one_line(err)
+
+
+@pytest.mark.parametrize("start, goal, error", [
+    ("7", "15", "start cell 7 (7,0) is occupied"),
+    ("0", "0", "start and goal are the same cell"),
+])
+def test_a_single_impossible_query_is_its_runs_result_as_in_a_suite(
+        tmp_path, capsys, start, goal, error):
+    """An occupied start printed its error with nothing on stdout, where a robot too wide
+    (found by the engine) and every impossible query of a suite have an "impossible" line:
+    a script reading the lines had a record for some impossible queries and not others. Each
+    run has its line now, the batch exits 4, and the folder made for them is left empty no
+    more. --strict refuses the query before anything, as it refuses a suite."""
+    code, out, err = run(capsys, "--batch", PAPER, "--start", start, "--goal", goal, *FAST,
+                         "--runs", "2", "--out", tmp_path / "runs" / "deep/")
+    assert code == Exit.QUERY
+    records = [json.loads(line) for line in out.splitlines()]
+    assert [(r["type"], r["seed"], r["error"]) for r in records] == [
+        ("impossible", 0, error), ("impossible", 1, error)]
+    assert records[0]["start"] == int(start) and records[0]["goal"] == int(goal)
+    assert one_line(err) == f"bgtui: 2 of 2 runs were impossible queries; first {start} -> " \
+                            f"{goal}: {error}"
+    assert list(tmp_path.iterdir()) == []
+    code, out, err = run(capsys, "--batch", PAPER, "--start", start, "--goal", goal, *FAST,
+                         "--strict", "--out", tmp_path / "p.json")
+    assert code == Exit.QUERY and out == "" and one_line(err) == f"bgtui: error: {error}"
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_seed_states_its_real_range(tmp_path, capsys):

@@ -100,8 +100,8 @@ def test_scen_file_plans_every_query(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, code, words", [
     (["--batch", "nope.map", "--start", "0", "--goal", "1"], Exit.INPUT, "nope.map"),
-    (["--batch", PAPER, "--start", "7", "--goal", "0"], Exit.QUERY, "occupied"),
-    (["--batch", PAPER, "--start", "0", "--goal", "0"], Exit.QUERY, "same cell"),
+    # (an occupied start or start == goal: an impossible query, with its "impossible" line;
+    # test_batch.test_a_single_impossible_query_is_its_runs_result_as_in_a_suite)
     (["--batch", PAPER, "--start", "0", "--goal", "999"], Exit.QUERY, "--goal"),
     (["--batch", PAPER, "--start", "0", "--goal", "15", "--population", "1"], Exit.USAGE,
      "--population"),

@@ -65,10 +65,12 @@ def run(args: argparse.Namespace) -> int:
 class _Batch:
     """The tasks of a batch and what it needs to run them."""
 
-    def __init__(self, maps, stems, total, tasks, checker=None, folders=(), made=()) -> None:
+    def __init__(self, maps, stems, total, tasks, checker=None, folders=(), made=(),
+                 refused: str | None = None) -> None:
         self.maps, self.stems, self.total, self.tasks = maps, stems, total, tasks
         self.checker, self.folders = checker, set(folders)
         self.made = list(made)     # the output folders this batch made (outermost first)
+        self.refused = refused     # why a single query is impossible, found before planning
 
 
 # -- before planning --------------------------------------------------------------------------
@@ -196,9 +198,18 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     heads = [None if h is None else heading_radians(h) for h in degrees]
     try:
         prob = Problem.parse(grid, start, goal, *heads)
+    except PlanError as exc:              # not a point of this map: a bad argument
+        raise CliError(Exit.QUERY, str(exc))
+    refused = None
+    try:
         prob.validate()
     except PlanError as exc:
-        raise CliError(Exit.QUERY, str(exc))
+        # an impossible query is its runs' result, as in a suite and as when the engine
+        # finds it (a robot too wide): an "impossible" line each, and exit 4; --strict
+        # refuses it before anything is written
+        if args.strict:
+            raise CliError(Exit.QUERY, str(exc))
+        refused = " ".join(str(exc).split())
     _check_memory(configs[0], [grid], args.runs, _workers(args, args.runs))
     stem = safe_stem(grid.name or Path(args.map).stem)
     cells = (grid.number(*prob.start), grid.number(*prob.goal))
@@ -214,7 +225,8 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None), files)
              for i, (cfg, files) in enumerate(zip(configs, layout.plans))]
     folders = {Path(f).parent for task in tasks for f in _outputs(task)}
-    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders, made=made)
+    return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders, made=made,
+                  refused=refused)
 
 
 def _suite(args: argparse.Namespace, seed: int) -> _Batch:
@@ -350,18 +362,24 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
         if not isinstance(exc, (KeyboardInterrupt, Terminated)):
             # an error: the folders made for it hold nothing (--dask with a bad address, or
             # a plan refused); an interrupted batch keeps its folder for --resume
-            for folder in reversed(batch.made):
-                try:
-                    os.rmdir(folder)             # (only an empty one: nothing is lost)
-                except OSError:
-                    break
+            _remove_empty(batch.made)
         if exc is not sys.exc_info()[1]:
             raise exc from None
         raise
     finally:
         if runner is not None:
             runner.close(abort=not ok)
+    _remove_empty(batch.made)       # every query impossible: nothing went in them
     return writer.close(interrupted=False)
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """The output folders this batch made, innermost first, while they are empty."""
+    for folder in reversed(folders):
+        try:
+            os.rmdir(folder)             # (only an empty one: nothing is lost)
+        except OSError:
+            break
 
 
 def _handle(args: argparse.Namespace, batch: _Batch, task, runner):
@@ -382,6 +400,9 @@ def _handle(args: argparse.Namespace, batch: _Batch, task, runner):
         except PlanError as exc:
             outcome = Outcome(None, error=" ".join(str(exc).split()))
             return lambda: outcome
+    if batch.refused is not None:
+        outcome = Outcome(None, error=batch.refused)
+        return lambda: outcome
     if args.resume:
         doc = finished_export(task)
         if doc is not None:
