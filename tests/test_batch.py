@@ -427,6 +427,18 @@ def test_a_single_impossible_query_is_its_runs_result_as_in_a_suite(
     assert list(tmp_path.iterdir()) == []
 
 
+def test_out_dash_is_refused_not_a_file_named_dash(tmp_path, capsys, monkeypatch):
+    """--out - wrote a file named '-' (a review); most tools read '-' as stdout, which here
+    carries the JSON lines. It is refused, and ./- still names such a file."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", "-")
+    assert code == Exit.USAGE and out == "" and list(tmp_path.iterdir()) == []
+    assert one_line(err).startswith("bgtui: error: --out -: stdout carries the JSON lines")
+    code, out, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", "./-")
+    doc = json.loads((tmp_path / "-").read_text())
+    assert code == Exit.OK and (doc["start"]["cell"], doc["goal"]["cell"]) == (0, 15)
+
+
 def test_seed_states_its_real_range(tmp_path, capsys):
     for seed in ("-1", "9223372036854775808"):
         code, _, err = run(capsys, "--batch", PAPER, *QUERY, "--seed", seed,
@@ -827,6 +839,30 @@ def test_a_summary_gives_the_gap_of_its_feasible_plans_only():
     assert mixed["feasible_rate"] == 0.4 and mixed["length_median"] == 95.0
     assert mixed["feasible_length_median"] == 103.0
     assert run_statistics([run(68.0, False), run(70.0, False)])["gap_median"] is None
+
+
+def test_a_plan_shorter_than_the_shortest_says_it_is_not_clear(tmp_path, capsys):
+    """A plan through a wall read "gap -0.72% over ..." on its line, as if it beat the
+    shortest path (a review); the app's panel already said why. The line says it too."""
+    import io
+
+    from rich.console import Console
+
+    from bgtui.batch.report import PlanLines
+
+    code, _, _ = run(capsys, "--batch", PAPER, *QUERY, "--algorithm", "paper", *FAST,
+                     "--out", tmp_path / "p.json")
+    doc = json.loads((tmp_path / "p.json").read_text())
+    lines = io.StringIO()
+    said = PlanLines(Console(file=lines, width=400, highlight=False))
+    said.run(doc, "p.json")
+    assert doc["gap"] > 0 and "not clear" not in lines.getvalue()
+    doc.update(feasible=False, collision_free=False, length=0.9928 * doc["lower_bound"],
+               gap=0.9928 - 1.0, certificate="segment 3 enters occupied cell (4, 5)")
+    said.run(doc, "p.json")
+    last = lines.getvalue().splitlines()[-1]
+    assert (f"gap -0.72% over {doc['lower_bound']:.2f} (below the shortest clear path: this "
+            f"one is not clear)") in last
 
 
 @pytest.mark.parametrize("columns", ["0", "1"])

@@ -115,6 +115,10 @@ def test_scen_file_plans_every_query(tmp_path, capsys):
      Exit.USAGE, "--stall-generations must be an integer in 0..1000000"),
     (["--batch", PAPER, "--goal", "15"], Exit.USAGE, "--start"),
     (["--bogus"], Exit.USAGE, "--bogus"),
+    # "-" is stdout to most tools, and wrote a file named "-"
+    (["--batch", PAPER, "--start", "0", "--goal", "15", "--svg", "-"], Exit.USAGE,
+     "--svg -: stdout carries the JSON lines, not the files; give a file name (./- for one "
+     "named '-')"),
     # a value in exponent notation is a value, not an option ("expected one argument")
     (["--batch", PAPER, "--start", "0", "--goal", "15", "--clearance", "-1e-3"], Exit.USAGE,
      "--clearance must be a number >= 0, got -0.001"),

@@ -81,6 +81,10 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise CliError(Exit.USAGE, "--batch needs --out FILE (or --out FOLDER/)")
     if args.svg == "":
         raise CliError(Exit.USAGE, "--svg needs a file name (or FOLDER/), got an empty one")
+    for option, value in (("--out", args.out), ("--svg", args.svg)):
+        if value == "-":     # (it wrote a file named '-', where most tools mean stdout)
+            raise CliError(Exit.USAGE, f"{option} -: stdout carries the JSON lines, not the "
+                                       f"files; give a file name (./- for one named '-')")
     if not 1 <= args.runs <= RUNS_MAX:
         raise CliError(Exit.USAGE, f"--runs must be an integer in 1..{RUNS_MAX} (each run "
                                    f"writes its own export), got {args.runs}")

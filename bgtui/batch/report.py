@@ -124,6 +124,8 @@ class PlanLines:
         gap = ""
         if doc["gap"] is not None:
             gap = f", gap {doc['gap'] * 100:.2f}% over {doc['lower_bound']:.2f}"
+            if doc["gap"] < 0:   # (as the app says it: not a better path, one through walls)
+                gap += " (below the shortest clear path: this one is not clear)"
         planner = doc["planner"]
         self._print(
             f"{doc['start']['cell']} -> {doc['goal']['cell']} "

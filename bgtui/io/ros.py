@@ -63,11 +63,14 @@ def load_ros_document(yaml_path: str | os.PathLike[str]) -> MapDocument:
     except MapError as exc:
         raise MapError(f"{yaml_path}: {exc}") from None
     image = settings["image"]
-    data = read_bytes(image)
+    try:       # (the YAML named too: an image that is a folder did not say whose it was)
+        data = read_bytes(image)
+    except MapError as exc:
+        raise MapError(f"{yaml_path}: its image {exc}") from None
     try:
         raster = read_image(data)
     except MapError as exc:
-        raise MapError(f"{image}: {exc}") from None
+        raise MapError(f"{yaml_path}: its image {image}: {exc}") from None
     occupied = occupancy(raster, settings["mode"], settings["negate"],
                          settings["occupied_thresh"], settings["free_thresh"])
     origin = settings["origin"]

@@ -200,7 +200,8 @@ def test_a_folder_or_device_as_the_image_is_named_for_what_it_is(tmp_path):
     (tmp_path / "img.pgm").mkdir()
     with pytest.raises(MapError) as err:
         load_ros(write_yaml(tmp_path / "d.yaml", "img.pgm"))
-    assert str(err.value) == f"{tmp_path / 'img.pgm'}: cannot read: it is a directory"
+    assert str(err.value) == (f"{tmp_path / 'd.yaml'}: its image {tmp_path / 'img.pgm'}: "
+                              f"cannot read: it is a directory")   # (whose image it is, too)
     with pytest.raises(MapError, match=r"/dev/null: cannot read: it is a character device"):
         load_ros(write_yaml(tmp_path / "n.yaml", "/dev/null"))
     os.mkfifo(tmp_path / "pipe.pgm")
@@ -210,7 +211,7 @@ def test_a_folder_or_device_as_the_image_is_named_for_what_it_is(tmp_path):
 
 def test_ros_bad_image_names_the_image(tmp_path):
     (tmp_path / "cut.pgm").write_bytes(b"P5\n# truncated\n4 4\n255\n\xfe\xfe")
-    with pytest.raises(MapError, match=r"cut\.pgm: truncated PGM"):
+    with pytest.raises(MapError, match=r"cut\.yaml: its image .*cut\.pgm: truncated PGM"):
         load_ros(write_yaml(tmp_path / "cut.yaml", "cut.pgm"))
     (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\nnot really")
     with pytest.raises(MapError, match=r"bad\.png: not a readable PNG image"):
