@@ -7,9 +7,12 @@ import math
 
 from bgtui.core.model.grid import Grid, MapError
 
-__all__ = ["Cell", "MapDocument", "check_cell"]
+__all__ = ["UNITS", "Cell", "MapDocument", "check_cell"]
 
 Cell = tuple[int, int]
+
+#: the units a map can say it is in: metres, or none named (map units)
+UNITS = ("m", None)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,6 +33,9 @@ class MapDocument:
     #: the query's headings, degrees in the map frame as the user gave them (None: none)
     start_heading: float | None = None
     goal_heading: float | None = None
+    #: "m" when the map's units are metres (a ROS map, or a JSON map saved from one); None:
+    #: map units, which have no name
+    units: str | None = dataclasses.field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", check_cell(self.grid, self.start, "start"))
@@ -42,6 +48,9 @@ class MapDocument:
                     raise MapError(f"{name} must be a finite number of degrees or null, got "
                                    f"{value!r}")
                 object.__setattr__(self, name, float(value))
+        if self.units not in UNITS:
+            raise MapError(f"units must be 'm' (metres) or null (map units), got "
+                           f"{self.units!r}")
 
     @property
     def query(self) -> tuple[Cell | None, Cell | None, float | None, float | None]:

@@ -1,15 +1,17 @@
 """bgtui's own JSON map (``.json``), the one format that also stores a planning query::
 
     {"format": "bgtui.map/1", "name": str, "width": int, "height": int, "cell_size": float,
-     "origin": [x, y], "rows": [str, ...], "start": [col, row] | null, "goal": [col, row] | null,
-     "start_heading": degrees | null, "goal_heading": degrees | null}
+     "origin": [x, y], "units": "m", "rows": [str, ...], "start": [col, row] | null,
+     "goal": [col, row] | null, "start_heading": degrees | null, "goal_heading": degrees | null}
 
 ``rows`` are listed top row first, ``.`` free and ``@`` blocked. ``format``, ``width``,
 ``height`` and ``rows`` are required; a missing ``name`` is empty (the file stem when loaded from
 a file), ``cell_size`` and ``origin`` default to the Grid defaults, ``start``/``goal`` and the
 headings to null. A heading (degrees, map frame) needs its end: a ``start_heading`` without a
 ``start`` is an error. The writer writes a heading's key only when it has one, so a map without
-headings is written as before.
+headings is written as before. ``units`` is ``"m"`` for a map in metres (one saved from a ROS
+map, so that it reopens in metres) and absent (or null) for map units; it is written only when
+it is "m".
 Unknown keys are errors, so a typo is not silently dropped. :func:`write_json_map` is
 deterministic (2-space indentation, fixed key order, one row per line, trailing newline, floats
 written with ``repr`` so they read back exactly).
@@ -21,14 +23,14 @@ import dataclasses
 import json
 
 from bgtui.core.model.grid import Grid, MapError
-from bgtui.io.document import Cell, MapDocument, check_cell
+from bgtui.io.document import UNITS, Cell, MapDocument, check_cell
 from bgtui.io.values import is_finite, quoted
 
 __all__ = ["JSON_FORMAT", "read_json_document", "read_json_map", "write_json_map"]
 
 JSON_FORMAT = "bgtui.map/1"
-_KEYS = ("format", "name", "width", "height", "cell_size", "origin", "rows", "start", "goal",
-         "start_heading", "goal_heading")
+_KEYS = ("format", "name", "width", "height", "cell_size", "origin", "units", "rows", "start",
+         "goal", "start_heading", "goal_heading")
 _REQUIRED = ("format", "width", "height", "rows")
 
 
@@ -110,6 +112,9 @@ def read_json_document(text: str, name: str = "") -> MapDocument:
     if not (isinstance(origin, list) and len(origin) == 2
             and all(is_finite(v) for v in origin)):
         raise MapError(f"origin must be [x, y] with finite numbers, got {origin!r}")
+    units = data.get("units")
+    if units not in UNITS:
+        raise MapError(f"units must be \"m\" (metres) or absent (map units), got {units!r}")
     grid = dataclasses.replace(Grid.from_rows(rows, cell_size=cell_size, name=file_name or name),
                                origin=(origin[0], origin[1]))
     ends = []
@@ -128,12 +133,16 @@ def read_json_document(text: str, name: str = "") -> MapDocument:
         if value is not None and end is None:
             raise MapError(f"{key} is given but {key.split('_')[0]} is null")
         heads.append(None if value is None else float(value))
-    return MapDocument(grid, ends[0], ends[1], start_heading=heads[0], goal_heading=heads[1])
+    return MapDocument(grid, ends[0], ends[1], start_heading=heads[0], goal_heading=heads[1],
+                       units=units)
 
 
 def write_json_map(grid: Grid, start: Cell | None = None, goal: Cell | None = None,
-                   start_heading: float | None = None, goal_heading: float | None = None) -> str:
+                   start_heading: float | None = None, goal_heading: float | None = None,
+                   units: str | None = None) -> str:
     """The bgtui JSON text of ``grid`` and an optional query; deterministic, exact round trip."""
+    if units not in UNITS:
+        raise MapError(f"units must be 'm' (metres) or None (map units), got {units!r}")
     start = check_cell(grid, start, "start")
     goal = check_cell(grid, goal, "goal")
     heads = {"start_heading": start_heading, "goal_heading": goal_heading}
@@ -149,6 +158,7 @@ def write_json_map(grid: Grid, start: Cell | None = None, goal: Cell | None = No
         "height": str(grid.height),
         "cell_size": json.dumps(grid.cell_size),
         "origin": json.dumps(list(grid.origin)),
+        **({"units": json.dumps(units)} if units is not None else {}),
         "rows": f"[\n{rows}\n  ]",
         "start": json.dumps(None if start is None else list(start)),
         "goal": json.dumps(None if goal is None else list(goal)),

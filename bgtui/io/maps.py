@@ -92,7 +92,7 @@ def save_document(doc: MapDocument, path: PathLike) -> None:
     ext = Path(path).suffix.lower()
     if ext == ".json":
         text = write_json_map(doc.grid, doc.start, doc.goal, doc.start_heading,
-                              doc.goal_heading)
+                              doc.goal_heading, doc.units)
     elif ext == ".map":
         text = write_movingai(doc.grid)
     else:

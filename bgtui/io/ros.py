@@ -88,7 +88,7 @@ def load_ros_document(yaml_path: str | os.PathLike[str]) -> MapDocument:
         notes += (f"{yaml_path}: origin yaw {origin[2]:g} rad is ignored, as map_server's "
                   f"users mostly do: the map is not rotated, and its coordinates (@x,y, "
                   f"exports) are in the unrotated frame",)
-    return MapDocument(grid, warnings=notes, sources=(str(yaml_path), str(image)))
+    return MapDocument(grid, warnings=notes, sources=(str(yaml_path), str(image)), units="m")
 
 
 def occupancy(raster: Raster, mode: str, negate: bool, occupied_thresh: float,

@@ -10,6 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from bgtui.io.document import MapDocument
 
 
 @dataclass(frozen=True)
@@ -37,8 +41,9 @@ METRES = Units("m")
 MAP_UNITS = Units("u")
 
 
-def units_for(path: str | None) -> Units:
-    """Metres for a map opened from a ROS ``.yaml``; map units otherwise. (The app decides
-    when a map is opened and keeps it: saved as JSON, a ROS map is still in metres.)"""
+def units_for(path: str | None, doc: "MapDocument | None" = None) -> Units:
+    """Metres for a map opened from a ROS ``.yaml`` or one that says it is in metres (a JSON
+    map saved from a ROS map); map units otherwise. (The app decides when a map is opened and
+    keeps it: a new map made from a ROS map is in metres too, and saved so.)"""
     ros = path is not None and Path(path).suffix.lower() in (".yaml", ".yml")
-    return METRES if ros else MAP_UNITS
+    return METRES if ros or (doc is not None and doc.units == "m") else MAP_UNITS

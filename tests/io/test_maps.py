@@ -272,6 +272,8 @@ def test_json_defaults_and_name_fallback():
                                                "null, got 'east'"),
     ({"start": [0, 0], "start_heading": True}, "start_heading must be a number of degrees"),
     ({"start": [0, 0], "start_heading": 1e400}, "start_heading must be a number of degrees"),
+    ({"units": "cm"}, 'units must be "m" (metres) or absent (map units), got \'cm\''),
+    ({"units": 1}, 'units must be "m" (metres) or absent (map units), got 1'),
 ])
 def test_json_validation(change, message):
     data = {"format": "bgtui.map/1", "name": "", "width": 2, "height": 2, "cell_size": 1.0,
@@ -409,13 +411,16 @@ def test_json_round_trip(g, data):
     start, goal = data.draw(st.none() | cell), data.draw(st.none() | cell)
     degrees = st.none() | st.floats(allow_nan=False, allow_infinity=False)
     heads = [data.draw(degrees) if end is not None else None for end in (start, goal)]
-    text = write_json_map(g, start, goal, *heads)
+    units = data.draw(st.sampled_from(["m", None]))
+    text = write_json_map(g, start, goal, *heads, units=units)
     assert read_json_map(text) == g
     doc = read_json_document(text)
     assert doc == MapDocument(g, start, goal, start_heading=heads[0], goal_heading=heads[1])
-    assert write_json_map(read_json_map(text), start, goal, *heads) == text
-    # a map without headings is written as it always was: no heading keys at all
+    assert doc.units == units
+    assert write_json_map(read_json_map(text), start, goal, *heads, units=units) == text
+    # a map without headings or units is written as it always was: no such keys at all
     assert ("_heading" in text) == any(h is not None for h in heads)
+    assert ('"units"' in text) == (units is not None)
 
 
 def test_a_heading_is_written_only_with_its_end():

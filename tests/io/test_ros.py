@@ -196,6 +196,20 @@ def test_ros_image_relative_to_the_yaml_directory(tmp_path):
     assert load_ros(write_yaml(tmp_path / "a.yaml", "img/a.pgm")).to_rows() == ["@"]
 
 
+def test_a_ros_map_is_in_metres_and_its_json_says_so(tmp_path):
+    """A ROS map saved as a bgtui JSON map reopened in map units (a review): the document
+    says it is in metres, and its JSON keeps that."""
+    from bgtui.io.maps import load_document, save_document
+
+    (tmp_path / "a.pgm").write_bytes(b"P5 2 1 255\n\x00\xfe")
+    doc = load_ros_document(write_yaml(tmp_path / "a.yaml", "a.pgm"))
+    assert doc.units == "m"
+    save_document(doc, tmp_path / "a.json")
+    again = load_document(str(tmp_path / "a.json"))
+    assert again.units == "m" and again == doc
+    assert '"units": "m"' in (tmp_path / "a.json").read_text()
+
+
 def test_a_folder_or_device_as_the_image_is_named_for_what_it_is(tmp_path):
     (tmp_path / "img.pgm").mkdir()
     with pytest.raises(MapError) as err:

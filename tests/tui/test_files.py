@@ -374,6 +374,36 @@ class TestFiles:
         grid = load_document(str(target)).grid
         assert (grid.cell_size, grid.origin) == (10.0, (0.0, 0.0))
 
+    async def test_a_ros_map_saved_as_json_reopens_in_metres(self, tmp_path):
+        """A ROS map saved as a bgtui JSON map reopened in map units: "clearance u", cursor
+        and results in u (a review). The JSON says "m", and the app opens it in metres; a new
+        map made from it is saved in metres too."""
+        (tmp_path / "tiny.pgm").write_bytes(b"P5\n8 4\n255\n" + bytes([254] * 32))
+        (tmp_path / "tiny.yaml").write_text("image: tiny.pgm\nresolution: 0.05\n"
+                                            "origin: [-1.0, -2.0, 0.0]\nnegate: 0\n"
+                                            "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        path = str(tmp_path / "tiny.yaml")
+        app = app_for(load_document(path), path)
+        async with app.run_test() as pilot:
+            await pilot.press("w")
+            assert await save_as(pilot, tmp_path / "tiny.json") == ""
+            await pilot.press("n")
+            app.screen.query_one("#new-width").value = "6"
+            app.screen.query_one("#new-height").value = "3"
+            await pilot.press("enter")
+            await pilot.pause()
+            assert app.main.editor.grid.width == 6
+            await pilot.press("w")
+            assert await save_as(pilot, tmp_path / "new.json") == ""
+        for name in ("tiny.json", "new.json"):
+            saved = str(tmp_path / name)
+            assert load_document(saved).units == "m"
+            app = app_for(load_document(saved), saved)
+            async with app.run_test() as pilot:
+                await pilot.pause()
+                assert str(app.main.query_one("#label-clearance").render()) == "clearance m"
+                assert app.main.units.length == "m"
+
     async def test_a_save_refuses_a_heading_field_that_is_not_a_number(self, paper, tmp_path):
         """The query keeps the last heading that was a number: a save with 'abc' in the field
         wrote that one (or none) while the field showed another. It says so in the prompt."""

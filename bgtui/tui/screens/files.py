@@ -274,8 +274,9 @@ class FileActions:
             if unread:
                 return f"{unread}: fix it or clear it before saving"
             doc = self.editor.doc
-            try:
-                save_document(doc, path)
+            try:      # (in the units it is shown in: a ROS map's JSON reopens in metres)
+                save_document(dataclasses.replace(
+                    doc, units="m" if self.units.length == "m" else None), path)
             except MapError as exc:
                 return str(exc)
             self._saved_to = path

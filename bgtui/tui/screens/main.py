@@ -95,7 +95,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         doc, self._load_notes = as_opened(doc)
         doc, self._query_source = self.with_query(doc, path)
         self.editor = MapEditor(doc, path)
-        self.units = units_for(path)
+        self.units = units_for(path, doc)
         self._clock = clock
         self._cursor_blink = cursor_blink
         self._undoable: list[Notification] = []
@@ -304,7 +304,7 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         old = self.editor.grid
         self.editor.replace(doc, path)
         if path is not None:
-            self.units = units_for(path)
+            self.units = units_for(path, doc)
             self.params.set_units(self.units.length)
         view = self.grid_view
         view.set_document(doc)
