@@ -526,7 +526,8 @@ def test_a_folder_as_a_ros_image_is_not_not_found(tmp_path, capsys):
     code, _, err = run(capsys, "--batch", tmp_path / "m.yaml", *QUERY,
                        "--out", tmp_path / "p.json")
     assert code == Exit.INPUT
-    assert one_line(err) == f"bgtui: error: {tmp_path / 'img.pgm'}: cannot read: it is a directory"
+    assert one_line(err) == (f"bgtui: error: {tmp_path / 'm.yaml'}: its image "
+                             f"{tmp_path / 'img.pgm'}: cannot read: it is a directory")
 
 
 def test_an_internal_error_is_one_line_with_the_traceback_on_request(tmp_path, capsys,
