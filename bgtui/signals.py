@@ -163,13 +163,15 @@ def held() -> Iterator[None]:
         yield
         return
     noted: list[int] = []
-    before = {n: signal.getsignal(getattr(signal, n)) for n in names}
-    for n in names:
-        signal.signal(getattr(signal, n), lambda signum, frame: noted.append(signum))
-    try:
+    before: dict[str, object] = {}
+    try:      # (inside: a signal between two of these still finds every handler put back)
+        for n in names:
+            before[n] = signal.signal(getattr(signal, n), lambda signum, frame:
+                                      noted.append(signum))
         yield
     finally:
-        for n, handler in before.items():
-            signal.signal(getattr(signal, n), handler)
+        # SIGINT's last: its own handler raises at once, and the others must be back by then
+        for n in sorted(before, key=lambda n: n == "SIGINT"):
+            signal.signal(getattr(signal, n), before[n])
         if noted:
             signal.raise_signal(noted[0])

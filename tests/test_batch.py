@@ -799,6 +799,38 @@ def test_a_held_block_is_not_cut_by_a_signal_another_thread_takes():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+def test_a_ctrl_c_as_a_held_block_ends_leaves_every_handler_as_it_was(monkeypatch):
+    """A review: a Ctrl+C just after SIGINT's own handler was put back raised out of the
+    block with SIGTERM's still the one that only notes, so every later SIGTERM was noted and
+    dropped. SIGINT's is put back last."""
+    from bgtui import signals
+
+    real = signal.signal
+    ran = []
+    before = real(signal.SIGTERM, lambda signum, frame: ran.append(signum))
+
+    class Interrupting:               # signal, but a Ctrl+C comes as SIGINT's handler is back
+        def __getattr__(self, name):
+            return getattr(signal, name)
+
+        def signal(self, sig, handler):
+            old = real(sig, handler)
+            if sig == signal.SIGINT and handler is signal.default_int_handler:
+                os.kill(os.getpid(), signal.SIGINT)
+            return old
+
+    monkeypatch.setattr(signals, "signal", Interrupting())
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with signals.held():
+                pass
+        monkeypatch.setattr(signals, "signal", signal)
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert ran == [signal.SIGTERM]
+    finally:
+        real(signal.SIGTERM, before)
+
+
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_batch_whose_signal_was_lost_still_stops(tmp_path, capsys, monkeypatch):
     """A Ctrl+C whose KeyboardInterrupt was raised in a ``__del__`` (Dask's futures have

@@ -9,6 +9,7 @@ import threading
 import time
 
 import pytest
+from textual.widgets import Select
 from textual.worker import WorkerState
 
 from bgtui.core.model.config import ConfigError
@@ -220,22 +221,26 @@ class TestParams:
             assert app.focused.id == f"param-{FIELDS[4].name}"
 
     @pytest.mark.parametrize("keys,typed", [
-        # a backspace and arrows among characters: "9", backspace, "0.9" gave "90."
-        (["tab"] * 5 + ["9", "backspace", "0", ".", "9", "left", "left", "backspace", "7"],
+        # "9", backspace, "0.9" gave "90."
+        (["9", "backspace", "0", ".", "9"], {"crossover": "0.9"}),
+        # the arrows, home, end, delete and ctrl+k among characters
+        (["9", "backspace", "0", ".", "9", "left", "left", "backspace", "7"],
          {"crossover": "7.9"}),
-        # a tab among characters: what followed it went to the field it left
-        (["tab", "tab", "7", "tab", "4", "5", "backspace", "6", "tab", "1"],
-         {"population": "7", "generations": "46", "stall_generations": "1"}),
+        (["1", "2", "home", "3", "end", "4", "left", "delete", "5", "home", "ctrl+k", "6"],
+         {"crossover": "6"}),
     ])
-    async def test_keys_typed_fast_go_in_in_their_order(self, paper, keys, typed):
+    async def test_keys_typed_fast_in_a_field_go_in_in_their_order(self, paper, keys, typed):
         """Keys that come together (an SSH link sends them in one packet) ran out of order:
-        Textual ran a bound key (backspace, an arrow, tab) only once it had bubbled up to the
-        app, after the characters behind it, and kept sending keys to the field a tab left."""
+        Textual ran a key the Input binds (backspace, an arrow) once it had bubbled up to the
+        app, after the characters behind it (Textual's issue 6605)."""
         from textual import events
 
         app = app_for(paper)
         async with app.run_test() as pilot:
             await pilot.pause()
+            for _ in range(5):                 # to the crossover field, one key at a time
+                await pilot.press("tab")
+            assert app.focused.id == "param-crossover"
             for key in keys:
                 name = {".": "full_stop"}.get(key, key)
                 app._driver.send_message(events.Key(name, key if len(key) == 1 else None))
@@ -247,6 +252,45 @@ class TestParams:
             assert {name: text(name) for name in typed} == typed
             untouched = {f.name for f in FIELDS if f.kind != "choice"} - set(typed)
             assert all(text(name) == "" for name in untouched)
+
+    async def test_a_dropdown_opens_picks_and_closes_with_its_keys(self, paper):
+        """A review of the first fix for keys typed fast: with the dropdown open, its keys went
+        round between the list and the field for ever (100 % CPU); enter picked nothing and
+        escape closed nothing. Enter opens it, down and enter pick, escape closes it."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("tab")
+            field = app.main.params.query_one("#param-algorithm", Select)
+            assert app.focused is field and not field.expanded
+            await pilot.press("enter")
+            assert field.expanded
+            await pilot.press("down", "enter")
+            await pilot.pause()
+            assert field.value == "paper" and not field.expanded
+            await pilot.press("enter")
+            assert field.expanded
+            await pilot.press("escape")
+            await pilot.pause()
+            assert not field.expanded and field.value == "paper"
+
+    @pytest.mark.parametrize("keys,dialog", [(["o", "escape", "escape"], "OpenDialog"),
+                                             (["n", "escape", "escape"], "NewMapDialog"),
+                                             (["o", "escape", "right"], "OpenDialog")])
+    async def test_a_dialog_closed_by_the_keys_behind_it_does_not_crash(self, paper, keys,
+                                                                       dialog):
+        """The same review: "o" and an escape in one burst ran the dialog's escape before the
+        dialog had mounted, and the app died of NoMatches. Sent together, they open it and
+        close it (or leave it open), and the app goes on."""
+        from textual import events
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            for key in keys:
+                app._driver.send_message(events.Key(key, key if len(key) == 1 else None))
+            await pilot.pause(0.5)
+            assert app.is_running and app.main.editor.grid.width == 16
+            assert type(app.screen).__name__ in ("MainScreen", dialog)
 
     async def test_bad_value_is_shown_beside_its_field(self, paper):
         """A population of 1 shows the engine's message under the field and blocks the run."""

@@ -262,6 +262,36 @@ class TestResultPanel:
             last = body.render_line(body.size.height - 1).text.strip()
             assert last.split() == ["time", "3.1", "s"]
             assert panel.region.y < body.region.bottom <= panel.region.bottom  # on screen
+            # a new theme redraws it where it was (it went back to the top: a review)
+            app.theme = "textual-light"
+            await pilot.pause()
+            await pilot.pause()
+            assert panel.scroll_y == panel.max_scroll_y > 0
+            # short again (a new run's hint), it gives the focus back to the map: it kept it,
+            # and the arrows did nothing
+            panel.show_hint("Planning...")
+            await settle(pilot, lambda: app.focused is app.main.grid_view, timeout=2)
+
+    async def test_a_pane_hidden_with_the_focus_in_it_gives_it_to_the_map(self, paper):
+        """Below 120x34, with the tall result focused (shift+tab from the map), t hid it and
+        the focus went nowhere: keys were dropped until tab (a review)."""
+        seen: list = []
+        app = app_for(paper, size=(60, 20))
+        async with app.run_test(message_hook=seen.append) as pilot:
+            done = await finished(pilot, seen)
+            panel = app.main.result_panel
+            tall = dataclasses.replace(done.result, cancelled=True, collision_free=False,
+                                       certificate="far too close " * 12)
+            panel.show_result(tall, units=app.main.units)
+            app.main.show_pane("result")
+            await pilot.pause()
+            app.main.grid_view.focus()
+            await pilot.pause()
+            await pilot.press("shift+tab")
+            assert app.focused is panel and panel.max_scroll_y > 0
+            await pilot.press("t")                       # the plots come forward
+            await pilot.pause()
+            assert not panel.display and app.focused is app.main.grid_view
 
 
 class TestUnits:

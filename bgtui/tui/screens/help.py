@@ -36,7 +36,8 @@ KEYS: tuple[tuple[str, str], ...] = (
     ("h", "show/hide the control points' convex hull"),
     ("p", "show/hide the control points"),
     ("t", "next side panel: settings, result, plots (below 120x34)"),
-    ("tab", "from the map to the settings; next setting; the result when it scrolls"),
+    ("tab", "from the map to the settings; next setting; then the result, when it scrolls "
+            "(below 120x34: shift+tab from the map, with the result in front)"),
     ("ctrl+p", "command palette: every action by name, and the themes (light ones too)"),
     ("?", "this help"),
     ("q, ctrl+q", "quit (asks first if there are unsaved edits)"),

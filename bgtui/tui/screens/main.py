@@ -169,7 +169,12 @@ class MainScreen(EditActions, FileActions, RunActions, Screen):
         # every field of the settings, which is slow enough to stall the UI
         active = self.query_one("#side-tabs", Tabs).active
         for name, pane in zip(PANES, ("#params", "#result-panel", "#plots-panel")):
-            self.query_one(pane).display = self.wide or name == active
+            widget = self.query_one(pane)
+            widget.display = self.wide or name == active
+            focused = self.focused
+            if not widget.display and focused is not None and (
+                    focused is widget or widget in focused.ancestors):
+                self.set_focus(self.grid_view)  # (hidden with the focus in it: keys went nowhere)
 
     @property
     def grid_view(self) -> GridView:

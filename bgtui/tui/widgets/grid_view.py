@@ -31,7 +31,6 @@ from bgtui.tui.cells import STYLE_NAMES, Scene, detail_line, overview_line, runs
 from bgtui.tui.pyramid import Pyramid
 from bgtui.tui.raster import Overlay
 from bgtui.tui.widgets.grid_input import GridInput
-from bgtui.tui.widgets.keys import KeysInOrder
 from bgtui.tui.zoom import Zoom
 
 Cell = tuple[int, int]
@@ -40,7 +39,7 @@ _FULL_REFRESH_CELLS = 400  # beyond this many changed cells, repaint the whole v
 _WARM_CELLS = 1 << 20  # maps this big get their overview built ahead, in a thread
 
 
-class GridView(KeysInOrder, GridInput, ScrollView, can_focus=True):
+class GridView(GridInput, ScrollView, can_focus=True):
     """The editable map with the planned curve drawn over it."""
 
     COMPONENT_CLASSES = {f"grid-view--{name}" for name in STYLE_NAMES}

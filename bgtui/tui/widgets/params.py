@@ -33,7 +33,6 @@ from bgtui.core.model.problem import heading_radians
 from bgtui.io.values import FLOAT, WHOLE
 from bgtui.io.values import quoted
 from bgtui.printable import printable
-from bgtui.tui.widgets.keys import KeysInOrder
 from bgtui.tui.widgets.safe_input import SafeInput
 
 
@@ -106,10 +105,6 @@ def parse(field: Field, text: str) -> Any:
     return text
 
 
-class ChoiceField(KeysInOrder, Select):
-    """A setting's choices; keys typed fast after a tab to it go on in order."""
-
-
 class ParamsPanel(VerticalScroll, can_focus=False):
     """Inputs for every planner setting, with the error beside each field."""
 
@@ -150,9 +145,8 @@ class ParamsPanel(VerticalScroll, can_focus=False):
                 yield Label(label_of(f, self._unit), classes="param-label",
                             id=f"label-{f.name}")
                 if f.kind == "choice":
-                    yield ChoiceField([(c, c) for c in f.choices],
-                                      value=_default(defaults, f.name), allow_blank=False,
-                                      compact=True, id=f"param-{f.name}")
+                    yield Select([(c, c) for c in f.choices], value=_default(defaults, f.name),
+                                 allow_blank=False, compact=True, id=f"param-{f.name}")
                 else:
                     inp = SafeInput(placeholder=_shown(_default(defaults, f.name)), compact=True,
                                 id=f"param-{f.name}", select_on_focus=False)
@@ -172,7 +166,7 @@ class ParamsPanel(VerticalScroll, can_focus=False):
             row.remove_class("-focused")
 
     def action_leave(self) -> None:
-        self.screen.grid_view.focus()
+        self.screen.set_focus(self.screen.grid_view)    # now: the keys behind it follow
 
     def set_units(self, length_unit: str) -> None:
         if length_unit != self._unit:

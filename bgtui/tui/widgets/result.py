@@ -111,7 +111,7 @@ class ResultPanel(VerticalScroll):
 
     def _retheme(self, _theme) -> None:
         if self._shown is not None:
-            self.show_result(*self._shown)
+            self.show_result(*self._shown, home=False)   # (where the reader had scrolled to)
 
     def _colour(self, name: str) -> str:
         """A theme colour as a rich colour (rich renderables know no Textual variables)."""
@@ -126,8 +126,9 @@ class ResultPanel(VerticalScroll):
         self._body(Text(text, style="italic"))
 
     def show_result(self, result: "PlanResult", stale: str = "",
-                    units: Units = MAP_UNITS, elapsed: str = "") -> None:
-        """``stale`` says what changed since the plan ('' if nothing)."""
+                    units: Units = MAP_UNITS, elapsed: str = "", home: bool = True) -> None:
+        """``stale`` says what changed since the plan ('' if nothing); ``home``: from the top
+        (a new result), not where it was scrolled to (the same one in a new theme)."""
         self._shown = (result, stale, units, elapsed)
         cfg = result.config
         head = Text.assemble(("Result", "bold"), f"  {cfg.algorithm}, seed {cfg.seed}")
@@ -145,8 +146,16 @@ class ResultPanel(VerticalScroll):
         for name, value in rows:
             table.add_row(name, value)
         self.plain = "\n".join([head.plain, verdict] + [f"{a}: {b}" for a, b in rows])
-        self._body(Group(head, Text(verdict, style=style), table))
+        self._body(Group(head, Text(verdict, style=style), table), home)
 
-    def _body(self, content) -> None:
+    def _body(self, content, home: bool = True) -> None:
         self.query_one("#result-body", Static).update(content)
-        self.scroll_home(animate=False, immediate=True)
+        if home:
+            self.scroll_home(animate=False, immediate=True)
+        self.call_after_refresh(self._leave_if_short)
+
+    def _leave_if_short(self) -> None:
+        """Focused, and now short enough to need no scrolling (the hint of a new run): the
+        focus goes back to the map, where the keys do something again."""
+        if self.has_focus and not self.allow_focus():
+            self.screen.set_focus(self.screen.grid_view)
