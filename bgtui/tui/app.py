@@ -14,6 +14,7 @@ import gc
 import time
 from typing import Any, Callable, Iterable
 
+from textual import events
 from textual.app import App, SystemCommand
 from textual.notifications import SeverityLevel
 from textual.binding import Binding
@@ -24,6 +25,7 @@ from bgtui.printable import printable
 from bgtui.tui import userstate
 from bgtui.tui.commands import main_commands
 from bgtui.tui.screens.main import MainScreen
+from bgtui.tui.widgets.safe_input import SafeInput
 
 DEFAULT_THEME = "textual-dark"
 
@@ -58,6 +60,17 @@ class BgtuiApp(App[None]):
                 theme = None
         self._saved_theme = theme or DEFAULT_THEME
         self.theme = self._saved_theme
+
+    async def _on_key(self, event: events.Key) -> None:
+        """A key that came back up from the widget it was sent to. A field's character is
+        typed here, into the field that has the focus now, so that it keeps its place among
+        the keys bound to something, which Textual runs here too (see
+        :mod:`bgtui.tui.widgets.safe_input`)."""
+        focused = self.focused
+        if event.is_printable and isinstance(focused, SafeInput) and event.character:
+            event.prevent_default()
+            event.stop()
+            focused.type_character(event.character)
 
     def on_mount(self) -> None:
         self.theme_changed_signal.subscribe(self, self._remember_theme)

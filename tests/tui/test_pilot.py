@@ -23,6 +23,7 @@ from bgtui.tui.screens.help import HelpScreen
 from bgtui.tui.widgets.params import _BY_NAME, FIELDS, parse
 from bgtui.tui.widgets.plots import ConvergencePlot
 from bgtui.tui.widgets.result import verdict_text
+from bgtui.tui.widgets.safe_input import SafeInput
 from bgtui.tui.widgets.status import StatusLine
 from tui_helpers import (ENDLESS_RUN, SMALL_RUN, app_for, cell_offset, configure, notes,
                          set_query, settle, start_endless_run, status_text, tap)
@@ -228,6 +229,11 @@ class TestParams:
          {"crossover": "7.9"}),
         (["1", "2", "home", "3", "end", "4", "left", "delete", "5", "home", "ctrl+k", "6"],
          {"crossover": "6"}),
+        # characters behind a tab went into the field it left: 74561 in one field
+        (["7", "tab", "4", "5", "backspace", "6", "tab", "1"],
+         {"crossover": "7", "mutation": "46", "penalty": "1"}),
+        (["9", "backspace", "0", ".", "9", "tab", "0", ".", "2", "shift+tab", "ctrl+u", "5"],
+         {"crossover": "5", "mutation": "0.2"}),
     ])
     async def test_keys_typed_fast_in_a_field_go_in_in_their_order(self, paper, keys, typed):
         """Keys that come together (an SSH link sends them in one packet) ran out of order:
@@ -252,6 +258,44 @@ class TestParams:
             assert {name: text(name) for name in typed} == typed
             untouched = {f.name for f in FIELDS if f.kind != "choice"} - set(typed)
             assert all(text(name) == "" for name in untouched)
+
+    async def test_keys_typed_fast_from_the_map_reach_the_fields_and_come_back(self, paper):
+        """From the map, two settings and back, all in one burst; the keys behind the escape
+        are the map's again (an "s" behind it went into the field: a population of 12s)."""
+        from textual import events
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            app.main.grid_view.move_cursor(3, 2)
+            keys = ["tab", "tab", "4", "0", "tab", "1", "2", "escape", "s"]
+            for key in keys:
+                app._driver.send_message(events.Key(key, key if len(key) == 1 else None))
+            await settle(pilot, lambda: app.main.editor.doc.start == (3, 2))
+            await pilot.pause(0.1)
+            fields = app.main.params
+            assert fields.query_one("#param-population").value == "40"
+            assert fields.query_one("#param-generations").value == "12"
+            assert app.focused is app.main.grid_view
+
+    @pytest.mark.parametrize("keys", [["ctrl+u", "3", "2", "tab", "ctrl+u", "8", "enter"],
+                                      ["3", "2", "tab", "8", "enter"]])
+    async def test_a_new_map_typed_fast_has_the_size_typed(self, paper, keys):
+        """A review found "ctrl+u 3 2 tab ctrl+u 8 enter" sent at once made a 8 x 16 map
+        without a word, and "3 2 tab 8 enter" one of 328 x 16 (then 32 x 168): the height's
+        keys went into the width, or came before the height had selected its value."""
+        from textual import events
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("n")
+            await settle(pilot, lambda: isinstance(app.focused, SafeInput))
+            for key in keys:
+                app._driver.send_message(events.Key(key, key if len(key) == 1 else None))
+            await settle(pilot, lambda: app.screen is app.main)
+            await pilot.pause(0.2)
+            grid = app.main.editor.grid
+            assert (grid.width, grid.height) == (32, 8)
 
     async def test_a_dropdown_opens_picks_and_closes_with_its_keys(self, paper):
         """A review of the first fix for keys typed fast: with the dropdown open, its keys went
