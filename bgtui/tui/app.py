@@ -16,6 +16,8 @@ from typing import Any, Callable, Iterable
 
 from textual import events
 from textual.app import App, SystemCommand
+from textual.await_complete import AwaitComplete
+from textual.command import CommandPalette
 from textual.notifications import SeverityLevel
 from textual.binding import Binding
 from textual.screen import Screen
@@ -28,6 +30,18 @@ from bgtui.tui.screens.main import MainScreen
 from bgtui.tui.widgets.safe_input import SafeInput
 
 DEFAULT_THEME = "textual-dark"
+
+
+class Palette(CommandPalette):
+    """Textual's command palette, dismissed once only. An escape and a pick that came
+    together (typed fast, or sent in one packet by an SSH link) each dismissed it: the second
+    found the map's screen alone on the stack, and the app ended in ScreenStackError, with
+    the map's unsaved edits. (The pick's command still runs, as if it had come first.)"""
+
+    def dismiss(self, result: Any = None) -> AwaitComplete:
+        if self not in self.app.screen_stack:
+            return AwaitComplete()
+        return super().dismiss(result)
 
 
 class BgtuiApp(App[None]):
@@ -67,10 +81,27 @@ class BgtuiApp(App[None]):
         the keys bound to something, which Textual runs here too (see
         :mod:`bgtui.tui.widgets.safe_input`)."""
         focused = self.focused
-        if event.is_printable and isinstance(focused, SafeInput) and event.character:
+        if not isinstance(focused, SafeInput):
+            return
+        focused.before_key()
+        if event.is_printable and event.character:
             event.prevent_default()
             event.stop()
             focused.type_character(event.character)
+
+    def action_command_palette(self) -> None:
+        """Textual's own, with :class:`Palette`."""
+        if self.use_command_palette and not CommandPalette.is_open(self):
+            self.push_screen(Palette(id="--command-palette"))
+
+    def _on_paste(self, event: events.Paste) -> None:
+        """A paste that came back up from the field it was sent to: pasted into the field that
+        has the focus now, in its turn among the keys, as a character is typed."""
+        focused = self.focused
+        if isinstance(focused, SafeInput):
+            event.stop()
+            focused.before_key()
+            focused.paste_text(event.text)
 
     def on_mount(self) -> None:
         self.theme_changed_signal.subscribe(self, self._remember_theme)

@@ -51,6 +51,33 @@ class TestCommandPalette:
             await pilot.pause(0.1)
             assert not app.main.grid_view.zoom.detail
 
+    async def test_the_palette_dismissed_twice_leaves_the_app_running(self, paper):
+        """An escape and a pick sent together each dismissed Textual's palette; the second
+        found the map's screen alone on the stack, and the app ended in ScreenStackError
+        (a review's random bursts: 3 times in 6 on one of them)."""
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.press("ctrl+p")
+            palette = app.screen
+            assert isinstance(palette, CommandPalette)
+            palette.dismiss()
+            palette.dismiss()
+            await pilot.pause()
+            assert app.is_running and app.screen is app.main
+
+    async def test_help_asked_for_as_the_app_quits_ends_it_cleanly(self, paper):
+        """q and ? sent together: the help screen mounted empty as the app closed, its
+        query for its body failed, and the app ended in a traceback."""
+        from textual import events
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            app._driver.send_message(events.Key("q", "q"))
+            app._driver.send_message(events.Key("question_mark", "?"))
+            await pilot.pause(0.3)
+        assert app.return_code == 0
+
     async def test_quit_from_the_palette_asks_about_unsaved_edits(self, paper):
         from bgtui.tui.screens.dialogs import UnsavedDialog
 

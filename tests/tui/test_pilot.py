@@ -278,12 +278,21 @@ class TestParams:
             assert fields.query_one("#param-generations").value == "12"
             assert app.focused is app.main.grid_view
 
-    @pytest.mark.parametrize("keys", [["ctrl+u", "3", "2", "tab", "ctrl+u", "8", "enter"],
-                                      ["3", "2", "tab", "8", "enter"]])
-    async def test_a_new_map_typed_fast_has_the_size_typed(self, paper, keys):
-        """A review found "ctrl+u 3 2 tab ctrl+u 8 enter" sent at once made a 8 x 16 map
-        without a word, and "3 2 tab 8 enter" one of 328 x 16 (then 32 x 168): the height's
-        keys went into the width, or came before the height had selected its value."""
+    @pytest.mark.parametrize("keys,size", [
+        (["ctrl+u", "3", "2", "tab", "ctrl+u", "8", "enter"], (32, 8)),
+        (["3", "2", "tab", "8", "enter"], (32, 8)),
+        (["tab", "8", "9", "enter"], (16, 89)),
+        (["tab", "right", "5", "enter"], (16, 165)),
+        (["end", "1", "tab", "home", "2", "enter"], (161, 216)),
+        (["3", "tab", "tab", "5", "6", "enter"], (56, 16)),
+    ])
+    async def test_a_new_map_typed_fast_has_the_size_typed(self, paper, keys, size):
+        """Reviews found "ctrl+u 3 2 tab ctrl+u 8 enter" sent at once made a 8 x 16 map
+        without a word, and "3 2 tab 8 enter" one of 328 x 16: the height's keys went into the
+        width. Then 32 x 168: the 8 came before the height had selected its value (taking the
+        focus selects it); then 16 x 5 for "tab right 5", the selection made after the arrow;
+        and 356 x 16 for "3 tab tab 5 6", the width the focus came back to not selected. Each
+        is what the same keys make typed one at a time (the map is 16 x 16)."""
         from textual import events
 
         app = app_for(paper)
@@ -295,7 +304,27 @@ class TestParams:
             await settle(pilot, lambda: app.screen is app.main)
             await pilot.pause(0.2)
             grid = app.main.editor.grid
-            assert (grid.width, grid.height) == (32, 8)
+            assert (grid.width, grid.height) == size
+
+    async def test_a_paste_among_keys_typed_fast_goes_in_in_its_turn(self, paper):
+        """A paste went into the field at once, ahead of the keys before it, and into the
+        field a tab had left: it takes its turn among the keys now, its first line only, as
+        Textual's Input pastes."""
+        from textual import events
+
+        app = app_for(paper)
+        async with app.run_test() as pilot:
+            await pilot.pause()
+            for _ in range(5):
+                await pilot.press("tab")
+            assert app.focused.id == "param-crossover"
+            for event in (events.Key("1", "1"), events.Paste("2\n3"), events.Key("4", "4"),
+                          events.Key("tab", None), events.Paste("5")):
+                app._driver.send_message(event)
+            await pilot.pause(0.3)
+            fields = app.main.params
+            assert fields.query_one("#param-crossover").value == "124"
+            assert fields.query_one("#param-mutation").value == "5"
 
     async def test_a_dropdown_opens_picks_and_closes_with_its_keys(self, paper):
         """A review of the first fix for keys typed fast: with the dropdown open, its keys went

@@ -94,7 +94,10 @@ class HelpScreen(ModalScreen[None]):
         yield RankedFooter(compact=True)
 
     def on_mount(self) -> None:
-        self.query_one("#help-body").focus()  # so held arrows and pgdn scroll it
+        # (so held arrows and pgdn scroll it; none is there when the app quit as this opened,
+        # a "q" and a "?" typed together: the query failed, and the app ended in a traceback)
+        for body in self.query("#help-body"):
+            body.focus()
 
     def action_close(self) -> None:
         self.dismiss(None)

@@ -10,9 +10,9 @@ reaches it, but a key bound to something (backspace, an arrow, tab to the next f
 back to the map) goes on up to the app and runs when the app gets to it. Keys that came
 together (typed fast, or sent in one packet by an SSH link) ran out of order: 9, backspace,
 0.9 gave "90." (Textual's issue 6605), and "7 tab 45" put 745 in one field. Here a character
-goes up to the app too, and the app types it into the field that has the focus when its turn
-comes (:meth:`bgtui.tui.app.BgtuiApp._on_key`): every key is then taken in the order it
-came, by whatever has the focus by then. (Running the bound keys in the field instead, as
+(and a paste) goes up to the app too, and the app types it into the field that has the focus
+when its turn comes (:meth:`bgtui.tui.app.BgtuiApp._on_key`): every key is then taken in the
+order it came, by whatever has the focus by then. (Running the bound keys in the field instead, as
 Textual's proposed fix does, keeps them in order with the characters but not with the keys
 that move the focus: "ctrl+u 8 enter" after a tab acted on the field the tab had left.)
 """
@@ -40,27 +40,59 @@ class SafeInput(Input):
         if event.is_printable:
             event.prevent_default()   # (not typed here and now: the app types it in its turn)
 
-    _typed_before_focus = False
+    # Taking the focus selects the value (select_on_focus), but Textual does it when the field
+    # hears of its focus, from a Focus message in the field's own queue; the keys behind the tab
+    # that moved the focus can run first, as the app takes them. So the selection is made at
+    # the first key after the focus came, if the Focus message has not come by then, and that
+    # message then leaves the selection alone. (Made at the first character instead, an arrow
+    # before it was undone: "tab right 5" gave 5, not 165; and a field the focus left and came
+    # back to, whose Blur was still on its way, took "5 6" behind its old value.)
+    _unheard = 0           # focus-ins whose Focus message has not come yet
+    _selected_early = False  # the latest one's selection is made already
+
+    def on_mount(self) -> None:
+        self.watch(self.screen, "focused", self._focus_moved, init=False)
+
+    def _focus_moved(self, focused: object) -> None:
+        if focused is self:      # (as the app moves the focus: Screen.set_focus)
+            self._unheard += 1
+            self._selected_early = False
+
+    def before_key(self) -> None:
+        """A key is about to act on this field, which has the focus: make the selection its
+        taking the focus makes, if the field has not heard of it yet."""
+        if self._unheard and not self._selected_early:
+            self._selected_early = True
+            if self.select_on_focus:
+                self.select_all()
 
     def _on_focus(self, event: events.Focus) -> None:
-        # (Input's own runs after this one: a field that selects its value when it takes the
-        # focus must not select what was typed into it already, see type_character)
-        if self._typed_before_focus:
-            self._typed_before_focus = False
-            event.from_app_focus = True   # (which is what makes Input's own leave the selection)
+        # (Input's own runs after this one, and selects the value unless from_app_focus)
+        self._unheard = max(0, self._unheard - 1)
+        if self._unheard or self._selected_early:
+            # an older focus-in's message (the focus came back since), or one whose selection
+            # is made already: Input's own must not select what has been typed since
+            event.from_app_focus = True
+        if not self._unheard:
+            self._selected_early = False
+
+    def _on_paste(self, event: events.Paste) -> None:
+        event.prevent_default()   # (pasted by the app in its turn, as a character is typed)
 
     def type_character(self, character: str) -> None:
         """What Textual's Input does with a printable key: over the selection, or at the
-        cursor. A key typed right behind the tab that brought the focus here can come before
-        this field has heard of it: it then selects its value first, as it would have on
-        taking the focus (the new-map dialog's "3 2 tab 8" gave a height of 168, not 8)."""
+        cursor."""
         self._restart_blink()
-        if not self.has_focus and not self._typed_before_focus:
-            self._typed_before_focus = True
-            if self.select_on_focus:
-                self.select_all()
+        self._put(character)
+
+    def paste_text(self, text: str) -> None:
+        """What Textual's Input does with a paste: its first line, as if typed."""
+        if text:
+            self._put(text.splitlines()[0])
+
+    def _put(self, text: str) -> None:
         selection = self.selection
         if selection.is_empty:
-            self.insert_text_at_cursor(character)
+            self.insert_text_at_cursor(text)
         else:
-            self.replace(character, *selection)
+            self.replace(text, *selection)
