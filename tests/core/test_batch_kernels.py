@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -23,18 +23,27 @@ def test_lengths_agree_with_adaptive_quadrature_per_piece(q):
     assert got == pytest.approx(ref, rel=1e-9, abs=1e-12)
 
 
+# a near-cusp on a piece 8.1 long: one search found a peak of 762,420, the other 1,524,839
+NEAR_CUSP = np.array([[129, 129]] * 23 + [[126, 129], [129, 129], [129, -1]] + [[129, 129]] * 3
+                     ) / 8.0
+
+
 @settings(max_examples=60, deadline=None)
 @given(polygons)
+@example(NEAR_CUSP)
 def test_max_curvature_agrees_with_the_one_curve_search(q):
     path = spline.to_path(q)
     got = batch.max_abs_curvature(path.segments)
     ref = [bezier.max_abs_curvature(s) for s in path.segments]
     for a, b, seg in zip(got, ref, path.segments):
-        if bezier.arc_length(seg) < 1e-9:        # a piece that is a point has no curvature
+        length = bezier.arc_length(seg)
+        if length < 1e-9:                        # a piece that is a point has no curvature
             continue
-        # at a near-cusp the peak is a numerical spike: both must see one, of no fixed height
-        if b > 1e6:
-            assert a > 1e6
+        # at a near-cusp (a turning radius under 1/10,000 of the piece's length) the peak is a
+        # numerical spike: both must see one, of no fixed height (a bound of 1e6 on the
+        # curvature alone let the near-cusp above through as a plain peak)
+        if b * length > 1e4:
+            assert a * length > 1e4
         else:
             assert a == pytest.approx(b, rel=1e-6, abs=1e-12)
 
