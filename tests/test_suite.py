@@ -351,6 +351,51 @@ def test_resume_keeps_an_export_whose_pictures_went_to_a_device(tmp_path, capsys
     assert (out.stat().st_mtime_ns, out.read_bytes()) == kept     # (a plan's time differs)
 
 
+def test_resume_draws_again_the_pictures_of_another_plan(tmp_path, capsys):
+    """--resume looked only for the SVGs: planned again without --svg (other settings, same
+    names), the export was this plan's and the pictures the last one's, and --resume kept
+    them as this plan's. Each SVG names the plan it was drawn with now; one that names
+    another, or none (an older bgtui's), is drawn again with its plan."""
+    from bgtui.io.export import plan_digest
+    from bgtui.io.svg import MARK_BYTES, mark_of
+
+    out, pic = tmp_path / "x.json", tmp_path / "x.svg"
+    pics = [pic, tmp_path / "x.convergence.svg", tmp_path / "x.curvature.svg"]
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST, "--out", out)
+    assert run(capsys, *query, "--svg", pic, "--clearance", "4", "--quiet")[0] == Exit.OK
+    old = [p.read_bytes() for p in pics]
+    assert run(capsys, *query, "--quiet")[0] == Exit.OK      # the export only, another plan
+    assert [p.read_bytes() for p in pics] == old
+
+    def drawn_with() -> set[str | None]:
+        return {mark_of(p.read_bytes()[:MARK_BYTES]) for p in pics}
+
+    digest = plan_digest(json.loads(out.read_text()))
+    assert digest not in drawn_with()
+    assert run(capsys, *query, "--svg", pic, "--resume", "--quiet")[0] == Exit.OK
+    assert drawn_with() == {plan_digest(json.loads(out.read_text()))}
+    length = json.loads(out.read_text())["length"]
+    assert f"length {length:.3f}" in pic.read_text()               # the picture's own words
+    kept = [p.read_bytes() for p in [out, *pics]]
+    assert run(capsys, *query, "--svg", pic, "--resume", "--quiet")[0] == Exit.OK
+    assert [p.read_bytes() for p in [out, *pics]] == kept           # this plan's: kept
+    pic.write_bytes(pic.read_bytes()[MARK_BYTES:])                  # as an older bgtui drew it
+    assert run(capsys, *query, "--svg", pic, "--resume", "--quiet")[0] == Exit.OK
+    assert drawn_with() == {plan_digest(json.loads(out.read_text()))}
+
+
+def test_a_suite_stopped_by_an_output_it_cannot_write_says_stopped(tmp_path, capsys):
+    """Each run's files are checked before that run: a FIFO where the second export goes
+    stops the suite there (exit 5), and its table said "interrupted", as for a signal."""
+    scen = suite(tmp_path, [(0, 15), (240, 255), (0, 255)])
+    (tmp_path / "o").mkdir()
+    os.mkfifo(tmp_path / "o" / f"m_240-255_s{suite_seed(0, 0, 240, 255, 1)}.json")
+    code, recs, err = run(capsys, "--batch", "--scen", scen, *FAST, "--out", tmp_path / "o")
+    assert code == Exit.OUTPUT and len(recs) == 1
+    assert "stopped: 1 of 3 runs written" in err and "interrupted" not in err
+    assert "FIFO" in err.splitlines()[-1]
+
+
 def _edits():
     """Hand edits of an export (a review's), each of which ended --resume in an internal
     error or was reported as it read."""

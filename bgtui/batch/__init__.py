@@ -360,10 +360,12 @@ def _drive(args: argparse.Namespace, batch: _Batch, is_suite: bool) -> int:
             # Python only reports), and the batch failed of what it did to its helpers
             # (Dask's workers, killed by it): end as the signal would have
             exc = KeyboardInterrupt() if late == signal.SIGINT else Terminated(late)
-        if isinstance(exc, (KeyboardInterrupt, Terminated)):
+        signalled = isinstance(exc, (KeyboardInterrupt, Terminated))
+        if signalled:
             writer.recover()
-        writer.close(interrupted=True)
-        if not isinstance(exc, (KeyboardInterrupt, Terminated)):
+        # (an error's own line follows the table: the table says only that it stopped)
+        writer.close(interrupted=True, why="interrupted" if signalled else "stopped")
+        if not signalled:
             # an error: the folders made for it hold nothing (--dask with a bad address, or
             # a plan refused); an interrupted batch keeps its folder for --resume
             _remove_empty(batch.made)

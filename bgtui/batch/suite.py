@@ -234,7 +234,34 @@ def finished_export(task: Task) -> dict[str, Any] | None:
                 and isinstance(doc["length"], float) and "timings" in doc["planner"])
     except (KeyError, TypeError, ValueError, OverflowError):  # an x of 10**400
         return None
+    if same and not _pictures_of(doc, task):
+        return None
     return doc if same else None
+
+
+def _pictures_of(doc: dict[str, Any], task: Task) -> bool:
+    """Whether the SVGs asked for are the pictures of ``doc``'s plan: each names the plan it
+    was drawn with. (They were only looked for: a run without --svg, or with other settings,
+    planned again under the same names, left the pictures of another plan, which --resume
+    then kept beside this export.) An SVG written to a device cannot be read back."""
+    from bgtui.io.atomic import target_kind
+    from bgtui.io.export import plan_digest
+    from bgtui.io.svg import MARK_BYTES, mark_of
+
+    if not task.files.svgs:
+        return True
+    digest = plan_digest(doc)
+    for out in task.files.svgs:
+        if target_kind(out.path) == "device":
+            continue
+        try:
+            with open(out.path, "rb") as f:
+                head = f.read(MARK_BYTES)
+        except OSError:
+            return False
+        if mark_of(head) != digest:
+            return False
+    return True
 
 
 def _readable(doc: Any) -> bool:

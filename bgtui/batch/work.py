@@ -82,12 +82,18 @@ def plan(grid: Grid, job: Job) -> Outcome:
         result = Planner(problem, job.config).run_to_end(raise_if_received)
     except PlanError as exc:
         return Outcome(None, error=" ".join(str(exc).split()))
+    text = export.dumps(result)
     pictures: tuple[str, ...] = ()
     if job.svg:
+        import json
+
         from bgtui.io import svg
 
-        pictures = (svg.plan_svg(result), svg.convergence_svg(result), svg.curvature_svg(result))
-    return Outcome(export.dumps(result), pictures)
+        # each names its plan, so that --resume keeps only pictures of the export beside them
+        digest = export.plan_digest(json.loads(text))
+        pictures = tuple(svg.marked(picture, digest) for picture in (
+            svg.plan_svg(result), svg.convergence_svg(result), svg.curvature_svg(result)))
+    return Outcome(text, pictures)
 
 
 Handle = Callable[[], Outcome]

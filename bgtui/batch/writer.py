@@ -153,15 +153,16 @@ class Writer:
                 self.lines.stats(start, goal, stats)
         self._group, self._group_task = [], None
 
-    def close(self, interrupted: bool) -> int:
-        """The suite's table (also when interrupted: it covers what was written); the exit
-        code when the batch ran to its end."""
+    def close(self, interrupted: bool, why: str = "interrupted") -> int:
+        """The suite's table (also when interrupted, or stopped by an error: it covers what
+        was written, under a title that begins with ``why``); the exit code when the batch
+        ran to its end."""
         if not interrupted:
             self._close_group(None)
         if self.table is not None and self.console is not None and self.table.done:
             total = self.batch.total
             took = f" in {self.progress.elapsed:.1f} s" if self.progress is not None else ""
-            title = (f"interrupted: {self.done} of {total} runs written{took}" if interrupted
+            title = (f"{why}: {self.done} of {total} runs written{took}" if interrupted
                      else f"{total} runs{took}")
             if self.resumed:
                 title += f" ({self.resumed} found done by --resume)"

@@ -42,6 +42,7 @@ Non-finite numbers (an unreachable bound, the curvature at a cusp) are written a
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
@@ -182,6 +183,15 @@ def _format(obj: Any, level: int) -> str:
         items = [pad + _format(v, level + 1) for v in obj]
         return "[\n" + ",\n".join(items) + "\n" + "  " * level + "]"
     return _FLAT(obj)
+
+
+def plan_digest(doc: dict[str, Any]) -> str:
+    """SHA-256 of an export document but for its timings (which differ from run to run of
+    the same plan): the plan an SVG drawn with it names, so that ``--resume`` can tell the
+    pictures of this plan from those of another written under the same names."""
+    planner = {k: v for k, v in doc["planner"].items() if k != "timings"}
+    text = json.dumps(dict(doc, planner=planner), sort_keys=True, allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 _SURROGATES = re.compile("[\ud800-\udfff]")

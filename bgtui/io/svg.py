@@ -668,6 +668,24 @@ def _svg_open(width: float, height: float) -> str:
             f'viewBox="0 0 {_fmt(width)} {_fmt(height)}">')
 
 
+_MARK = "<!-- bgtui: drawn with the plan whose export digest is {} -->\n"
+_MARKED = re.compile(rb"<!-- bgtui: drawn with the plan whose export digest is ([0-9a-f]{64}) -->")
+#: the bytes of an SVG that hold its mark, if it has one
+MARK_BYTES = len(_MARK.format("0" * 64).encode())
+
+
+def marked(text: str, digest: str) -> str:
+    """An SVG with a comment ahead of it naming the plan it was drawn with
+    (:func:`bgtui.io.export.plan_digest`)."""
+    return _MARK.format(digest) + text
+
+
+def mark_of(head: bytes) -> str | None:
+    """The digest an SVG's first :data:`MARK_BYTES` bytes name, if they hold a mark."""
+    found = _MARKED.match(head)
+    return found.group(1).decode() if found else None
+
+
 def write_svg(text: str, path: str | os.PathLike[str]) -> None:
     """Write an SVG string to ``path`` atomically (all or nothing; see :mod:`bgtui.io.atomic`)."""
     atomic_write_text(path, text)
