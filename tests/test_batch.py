@@ -999,3 +999,33 @@ def test_a_heading_with_a_folder_of_maps_is_refused(tmp_path, capsys):
         "bgtui: error: --start-heading and --goal-heading go with --start and --goal, not "
         "with --scen or a folder")
     assert not (tmp_path / "o").exists()
+
+
+def test_an_export_of_a_map_in_metres_says_so(tmp_path, capsys):
+    """A ROS map's lengths are metres, but its export held the same fields as a MovingAI
+    map's, and the batch line wrote 'length 2.7257' bare (a review). The export's map says
+    "units": "m" (map units, as before, say nothing), the line says m and 1/m, and --resume
+    plans again an export whose units are not the map's (one of an earlier bgtui, or of the
+    same map saved in other units)."""
+    from bgtui.io.maps import load_document
+    from bgtui.io.ros import write_ros
+
+    grid = load_document(PAPER).grid
+    write_ros(grid, tmp_path / "m.yaml")
+    query = ("--batch", tmp_path / "m.yaml", *QUERY, *FAST, "--out", tmp_path / "p.json")
+    code, _, err = run(capsys, *query)
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert code == Exit.OK and doc["map"]["units"] == "m"
+    assert re.search(r"length [0-9.]+ m, gap .* over [0-9.]+ m; max \|curvature\| [0-9.]+ 1/m",
+                     err)
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", tmp_path / "q.json")
+    assert "units" not in json.loads((tmp_path / "q.json").read_text())["map"]
+    assert re.search(r"length [0-9.]+, gap .* over [0-9.]+; max \|curvature\| [0-9.]+;", err)
+    del doc["map"]["units"]                          # as an earlier bgtui wrote it
+    (tmp_path / "p.json").write_text(json.dumps(doc))
+    before = (tmp_path / "p.json").read_text()
+    assert run(capsys, *query, "--resume", "--quiet")[0] == Exit.OK
+    again = (tmp_path / "p.json").read_text()
+    assert again != before and json.loads(again)["map"]["units"] == "m"
+    assert run(capsys, *query, "--resume", "--quiet")[0] == Exit.OK
+    assert (tmp_path / "p.json").read_text() == again

@@ -226,7 +226,7 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     made = _open_outputs(layout)
     ends = (prob.start, prob.goal, prob.start_point, prob.goal_point, prob.start_heading,
             prob.goal_heading)
-    tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None), files)
+    tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None, doc.units), files)
              for i, (cfg, files) in enumerate(zip(configs, layout.plans))]
     folders = {Path(f).parent for task in tasks for f in _outputs(task)}
     return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders, made=made,

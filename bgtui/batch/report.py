@@ -121,17 +121,20 @@ class PlanLines:
             why = doc["certificate"]
         else:
             verdict, why = ("NOT feasible", "red"), failure_reason(doc)
+        # (a ROS map's lengths are metres: said, as the app says them; map units are nameless)
+        m = " m" if doc["map"].get("units") == "m" else ""
+        per = " 1/m" if m else ""
         gap = ""
         if doc["gap"] is not None:
-            gap = f", gap {doc['gap'] * 100:.2f}% over {doc['lower_bound']:.2f}"
+            gap = f", gap {doc['gap'] * 100:.2f}% over {doc['lower_bound']:.2f}{m}"
             if doc["gap"] < 0:   # (as the app says it: not a better path, one through walls)
                 gap += " (below the shortest clear path: this one is not clear)"
         planner = doc["planner"]
         self._print(
             f"{doc['start']['cell']} -> {doc['goal']['cell']} "
             f"[{planner['algorithm']}, seed {planner['seed']}]: ", verdict,
-            f" ({why}); length {doc['length']:.4f}{gap}; max |curvature| "
-            f"{_num(doc['max_curvature'], 4)}; best at generation "
+            f" ({why}); length {doc['length']:.4f}{m}{gap}; max |curvature| "
+            f"{_num(doc['max_curvature'], 4)}{per}; best at generation "
             f"{planner['generation_found']}; {planner['timings'].get('total', 0.0) * 1000:.0f} "
             f"ms -> ", target)
 

@@ -104,7 +104,7 @@ class Suite:
                     export = Output(Path(out) / name, "the export") if out_folder else \
                         Output(Path(out), "--out")
                     yield Task(index, key, problem, Job(key, (q.start, q.goal), cfg,
-                                                        svg is not None),
+                                                        svg is not None, entry.doc.units),
                                plan_files(export, svg, svg_folder), f"{path}: query {number}: ")
                     index += 1
 
@@ -226,6 +226,7 @@ def finished_export(task: Task) -> dict[str, Any] | None:
                      doc["map"]["cell_size"], doc["map"]["origin"])
                 == (map_name(grid), grid.width, grid.height, grid.cell_size, list(grid.origin))
                 and doc["map"].get("occupancy_sha256") == occupancy_digest(grid)
+                and doc["map"].get("units") == task.job.units
                 and (doc["start"]["cell"], doc["goal"]["cell"]) == task.cells
                 and (doc["start"].get("heading"), doc["goal"].get("heading"))
                 == (problem.start_heading, problem.goal_heading)

@@ -63,6 +63,7 @@ class Job:
     ends: tuple[Any, ...]  # Problem's start, goal, start_point, goal_point and headings
     config: PlanConfig
     svg: bool = False
+    units: str | None = None    # "m": the map's are metres (the export says so)
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ def plan(grid: Grid, job: Job) -> Outcome:
         result = Planner(problem, job.config).run_to_end(raise_if_received)
     except PlanError as exc:
         return Outcome(None, error=" ".join(str(exc).split()))
-    text = export.dumps(result)
+    text = export.dumps(result, job.units)
     pictures: tuple[str, ...] = ()
     if job.svg:
         import json

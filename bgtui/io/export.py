@@ -4,9 +4,11 @@ Coordinates are workspace units in the map's frame: origin at the bottom-left co
 plus the map's ``origin`` (0, 0 unless a ROS map says otherwise), x right, y up. Fields:
 
 ``format``      "bgtui.path/1"
-``map``         {name, width, height, cell_size, origin, occupancy_sha256}; the digest is of
-                the occupied cells (one byte a cell, row 0 first), so an export can be matched
-                to the walls it was planned on (``--resume`` does)
+``map``         {name, width, height, cell_size, origin[, units], occupancy_sha256}; ``units``
+                is "m" on a map in metres (a ROS map, or a JSON map saved from one) and absent
+                in map units; the digest is of the occupied cells (one byte a cell, row 0
+                first), so an export can be matched to the walls it was planned on
+                (``--resume`` does)
 ``start/goal``  {cell, col, row, x, y[, heading]}; ``cell`` = col + row * width (eq. 8
                 generalised); ``x, y`` the point itself; ``heading`` radians, if one was asked
 ``segments``    the Bezier pieces, each a list of [x, y] control points (degree = len - 1)
@@ -95,7 +97,9 @@ def occupancy_digest(grid: Grid) -> str:
                           ).hexdigest()
 
 
-def to_document(result: PlanResult) -> dict[str, Any]:
+def to_document(result: PlanResult, units: str | None = None) -> dict[str, Any]:
+    """The export of ``result``; ``units`` "m" for a map in metres (a ROS map), written as
+    the map's ``units`` (None: map units, and no key, as exports were before it)."""
     g = result.problem.grid
     samples = result.samples()
     ox, oy = g.origin
@@ -104,6 +108,7 @@ def to_document(result: PlanResult) -> dict[str, Any]:
         "format": FORMAT,
         "map": {"name": map_name(g), "width": g.width, "height": g.height,
                 "cell_size": g.cell_size, "origin": [ox, oy],
+                **({"units": units} if units is not None else {}),
                 "occupancy_sha256": occupancy_digest(g)},
         "start": _endpoint(result, "start"),
         "goal": _endpoint(result, "goal"),
@@ -161,10 +166,10 @@ def metrics(result: PlanResult) -> dict[str, Any]:
     }
 
 
-def dumps(result: PlanResult) -> str:
+def dumps(result: PlanResult, units: str | None = None) -> str:
     """The export as text: indented, with every flat list or object (a point, a sample, a
     history row) on one line, so a 2,000-sample export stays readable and diffable."""
-    return _format(to_document(result), 0) + "\n"
+    return _format(to_document(result, units), 0) + "\n"
 
 
 #: one encoder for every flat value (``json.dumps`` with an option builds a new one per call,
@@ -205,6 +210,6 @@ def map_name(grid: Grid) -> str:
     return _SURROGATES.sub("\ufffd", grid.name)
 
 
-def write(result: PlanResult, path: str) -> None:
+def write(result: PlanResult, path: str, units: str | None = None) -> None:
     """Write the export atomically (temp file in the same folder, then rename)."""
-    atomic_write_text(path, dumps(result))
+    atomic_write_text(path, dumps(result, units))

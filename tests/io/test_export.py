@@ -131,7 +131,7 @@ def test_a_failed_write_leaves_the_old_file(tmp_path, monkeypatch):
     out = tmp_path / "p.json"
     out.write_text("old")
     r = golden_result()
-    monkeypatch.setattr(export, "dumps", lambda _r: (_ for _ in ()).throw(OSError("disk")))
+    monkeypatch.setattr(export, "dumps", lambda *_: (_ for _ in ()).throw(OSError("disk")))
     with pytest.raises(OSError):
         export.write(r, str(out))
     assert out.read_text() == "old"

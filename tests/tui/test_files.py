@@ -512,12 +512,32 @@ class TestExport:
             await pilot.press("enter")
             await pilot.pause()
         data = json.loads(FsPath(expected).read_text())
+        assert "units" not in data["map"]               # map units: no name
         ox, oy = data["map"]["origin"]
         segments = tuple(np.array(s) - [ox, oy] for s in data["segments"])
         cert = certify(Path(segments), paper_doc().grid,
                        clearance=data["planner"]["parameters"]["clearance"])
         assert cert.feasible == data["collision_free"]
         assert data["feasible"] == (cert.feasible and data["curvature_ok"])
+
+    async def test_an_export_of_a_map_in_metres_says_so(self, tmp_path):
+        """The app shows a ROS map's lengths in metres; its export said nothing of them."""
+        (tmp_path / "tiny.pgm").write_bytes(b"P5\n8 4\n255\n" + bytes([254] * 32))
+        (tmp_path / "tiny.yaml").write_text("image: tiny.pgm\nresolution: 0.05\n"
+                                            "origin: [-1.0, -2.0, 0.0]\n")
+        path = str(tmp_path / "tiny.yaml")
+        app = app_for(load_document(path), path)
+        async with app.run_test() as pilot:
+            configure(pilot, SMALL_RUN)
+            await set_query(pilot, (0, 0), (7, 3))
+            await pilot.press("r")
+            await app.workers.wait_for_complete()
+            await settle(pilot, lambda: app.main.result is not None)
+            await pilot.press("e")
+            await pilot.press("enter")
+            await pilot.pause()
+        data = json.loads((tmp_path / "tiny.path.json").read_text())
+        assert data["map"]["units"] == "m" and data["map"]["cell_size"] == 0.05
 
     async def test_export_svg_writes_three_pictures(self, paper_copy):
         """v writes the map+path picture and the convergence and curvature charts beside it."""

@@ -460,7 +460,7 @@ class FileActions:
             if refused:
                 return refused
             try:
-                export.write(result, path)
+                export.write(result, path, "m" if self.units.length == "m" else None)
             except OSError as exc:
                 return f"{path}: cannot write: {exc.strerror or exc}"
             # (which run: one finished while the prompt was open is not the one exported)
