@@ -6,6 +6,7 @@ In-process through main(argv) where that is enough; real processes for signals a
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import signal
@@ -382,6 +383,39 @@ def test_resume_draws_again_the_pictures_of_another_plan(tmp_path, capsys):
     pic.write_bytes(pic.read_bytes()[MARK_BYTES:])                  # as an older bgtui drew it
     assert run(capsys, *query, "--svg", pic, "--resume", "--quiet")[0] == Exit.OK
     assert drawn_with() == {plan_digest(json.loads(out.read_text()))}
+
+
+def test_a_plan_planned_again_has_the_same_pictures(tmp_path, capsys):
+    """The pictures' mark leaves out all that measures time (planner.timings and
+    metrics.time, a review found the second): the same plan twice draws the same bytes, and
+    --resume keeps pictures of the same plan written again without --svg."""
+    pics = {}
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST,
+                 "--out", tmp_path / name / "x.json", "--svg", tmp_path / name / "x.svg")
+        assert run(capsys, *query, "--quiet")[0] == Exit.OK
+        pics[name] = [(tmp_path / name / f).read_bytes()
+                      for f in ("x.svg", "x.convergence.svg", "x.curvature.svg")]
+    assert pics["a"] == pics["b"]
+    assert run(capsys, *query[:-2], "--quiet")[0] == Exit.OK     # b's export again, no --svg
+    export = (tmp_path / "b" / "x.json").read_bytes()
+    assert run(capsys, *query, "--resume", "--quiet")[0] == Exit.OK
+    assert (tmp_path / "b" / "x.json").read_bytes() == export     # kept: its pictures' plan
+
+
+def test_resume_with_svg_plans_again_an_export_with_a_nan(tmp_path, capsys):
+    """A hand edit no export holds (a NaN, which json reads) ended --resume --svg in an
+    internal error: the pictures' check could not digest it. It is planned again."""
+    query = ("--batch", PAPER, "--start", "0", "--goal", "15", *FAST,
+             "--out", tmp_path / "x.json", "--svg", tmp_path / "x.svg")
+    assert run(capsys, *query, "--quiet")[0] == Exit.OK
+    doc = json.loads((tmp_path / "x.json").read_text())
+    doc["metrics"]["smoothness"] = math.nan
+    (tmp_path / "x.json").write_text(json.dumps(doc))
+    code, recs, err = run(capsys, *query, "--resume")
+    assert code == Exit.OK, err
+    assert math.isfinite(json.loads((tmp_path / "x.json").read_text())["metrics"]["smoothness"])
 
 
 def test_a_suite_stopped_by_an_output_it_cannot_write_says_stopped(tmp_path, capsys):

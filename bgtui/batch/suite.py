@@ -251,7 +251,10 @@ def _pictures_of(doc: dict[str, Any], task: Task) -> bool:
 
     if not task.files.svgs:
         return True
-    digest = plan_digest(doc)
+    try:
+        digest = plan_digest(doc)
+    except (KeyError, TypeError, AttributeError, ValueError):  # a hand edit: a NaN, a list
+        return False
     for out in task.files.svgs:
         if target_kind(out.path) == "device":
             continue

@@ -191,11 +191,15 @@ def _format(obj: Any, level: int) -> str:
 
 
 def plan_digest(doc: dict[str, Any]) -> str:
-    """SHA-256 of an export document but for its timings (which differ from run to run of
-    the same plan): the plan an SVG drawn with it names, so that ``--resume`` can tell the
-    pictures of this plan from those of another written under the same names."""
+    """SHA-256 of an export document but for what measures time (``planner.timings`` and
+    ``metrics.time``, which alone differ from run to run of the same plan): the plan an SVG
+    drawn with it names, so that ``--resume`` can tell the pictures of this plan from those
+    of another written under the same names. ValueError for a document no export holds
+    (a NaN)."""
     planner = {k: v for k, v in doc["planner"].items() if k != "timings"}
-    text = json.dumps(dict(doc, planner=planner), sort_keys=True, allow_nan=False)
+    metrics = {k: v for k, v in doc["metrics"].items() if k != "time"}
+    text = json.dumps(dict(doc, planner=planner, metrics=metrics), sort_keys=True,
+                      allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
