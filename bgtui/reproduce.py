@@ -125,13 +125,15 @@ def render(rows: list[dict[str, Any]], seeds: int, kmax: float, console=None) ->
             t.add_column(col, justify="left" if i == 0 else "right", no_wrap=True)
         return t
 
+    # ("medians of 1 seeds" read oddly: one seed is its own figure)
+    over = f"medians of {seeds} seeds" if seeds > 1 else "one seed"
     paper = table(f"The paper's GA (ours, faithful) beside Table I: objective and, below it, "
-                  f"the minimal generation; medians of {seeds} seeds; feas. = the share the "
+                  f"the minimal generation; {over}; feas. = the share the "
                   f"exact certifier proves collision-free",
                   ("query", "Table I\nnon-smooth", "ours\npolyline", "feas.", "Table I\nsmooth",
                    "ours\nBezier", "feas."))
     ours = table(f"bgtui: certified length, gap to the exact shortest length, feasible share; "
-                 f"medians of {seeds} seeds, without a curvature limit and with k <= {kmax:g}",
+                 f"{over}, without a curvature limit and with k <= {kmax:g}",
                  ("query", "shortest", "length", "gap", "feas.", f"length\nk<={kmax:g}", "gap",
                   "feas.", "vs Table I\nsmooth"))
 
@@ -164,7 +166,9 @@ SEEDS_MAX = 1000
 
 def main(argv: Sequence[str]) -> int:
     """``bgtui reproduce``; bad arguments raise a one-line CliError (exit 2)."""
-    ap = OneLineParser(prog="bgtui reproduce", description=__doc__.split("\n\n")[0])
+    # (the docstring's first paragraph, without its reST quotes: --help showed ``bgtui``)
+    ap = OneLineParser(prog="bgtui reproduce",
+                       description=__doc__.split("\n\n")[0].replace("``", ""))
     ap.add_argument("--seeds", type=_number(int, "--seeds"), default=10,
                     help=f"seeds per cell, 1..{SEEDS_MAX} (default 10)")
     ap.add_argument("--max-curvature", type=_number(float, "--max-curvature"), default=0.1,

@@ -51,3 +51,21 @@ def test_a_query_with_no_feasible_run_shows_a_dash():
     ours = printed().split("bgtui: certified length")[1]
     line = next(li for li in ours.splitlines() if li.startswith(" 15 -> 240"))
     assert line.split()[-4:] == ["-", "-", "0%", "-"]
+
+
+def test_one_seed_is_not_a_median_and_the_help_has_no_markup(capsys):
+    """The titles said "medians of 1 seeds", and --help showed the docstring's ``quotes``."""
+    import pytest
+
+    from bgtui.reproduce import main
+
+    buf = io.StringIO()
+    render(rows(), 1, 0.1, console=Console(file=buf, width=200, highlight=False,
+                                           color_system=None))
+    one = " ".join(buf.getvalue().split())
+    assert "one seed;" in one and "one seed, without" in one and "medians of" not in one
+    assert "medians of 10 seeds" in " ".join(printed(200).split())
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert "bgtui reproduce: the paper's Table I" in " ".join(out.split()) and "``" not in out
