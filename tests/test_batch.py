@@ -1029,3 +1029,27 @@ def test_an_export_of_a_map_in_metres_says_so(tmp_path, capsys):
     assert again != before and json.loads(again)["map"]["units"] == "m"
     assert run(capsys, *query, "--resume", "--quiet")[0] == Exit.OK
     assert (tmp_path / "p.json").read_text() == again
+
+
+def test_a_limit_given_as_a_turning_radius_is_recorded_as_one(tmp_path, capsys):
+    """--min-turn-radius R was recorded as '--max-curvature' in the export's
+    curvature_limit_source (and in a failure's reason), an option the user never typed."""
+    from bgtui.batch.suite import suite_seed
+
+    code, _, _ = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--min-turn-radius", "20",
+                     "--out", tmp_path / "r.json", "--quiet")
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert code == Exit.OK
+    assert (doc["curvature_limit"], doc["curvature_limit_source"]) == (
+        0.05, "--min-turn-radius 20")
+    run(capsys, "--batch", PAPER, *QUERY, *FAST, "--max-curvature", "0.05",
+        "--out", tmp_path / "k.json", "--quiet")
+    assert json.loads((tmp_path / "k.json").read_text())["curvature_limit_source"] == (
+        "--max-curvature")
+    (tmp_path / "m.map").write_bytes(Path(PAPER).read_bytes())
+    (tmp_path / "q.scen").write_text("version 1\n0\tm.map\t16\t16\t0\t15\t15\t15\t100\n")
+    code, _, _ = run(capsys, "--batch", "--scen", tmp_path / "q.scen", *FAST,
+                     "--min-turn-radius", "20", "--out", f"{tmp_path / 'o'}/", "--quiet")
+    [export] = (tmp_path / "o").iterdir()
+    assert export.name == f"m_0-15_s{suite_seed(0, 0, 0, 15, 1)}.json"
+    assert json.loads(export.read_text())["curvature_limit_source"] == "--min-turn-radius 20"

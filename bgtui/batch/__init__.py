@@ -226,7 +226,8 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     made = _open_outputs(layout)
     ends = (prob.start, prob.goal, prob.start_point, prob.goal_point, prob.start_heading,
             prob.goal_heading)
-    tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None, doc.units), files)
+    tasks = [Task(i, 0, prob, Job(0, ends, cfg, args.svg is not None, doc.units,
+                                  args.turn_radius), files)
              for i, (cfg, files) in enumerate(zip(configs, layout.plans))]
     folders = {Path(f).parent for task in tasks for f in _outputs(task)}
     return _Batch({0: grid}, {0: stem}, len(tasks), iter(tasks), folders=folders, made=made,
@@ -263,7 +264,7 @@ def _suite(args: argparse.Namespace, seed: int) -> _Batch:
         raise CliError(Exit.OUTPUT, str(exc))
     made = _open_outputs(layout)
     tasks = suite.tasks(lambda s: _config(args, s), seed, args.out, args.svg, out_folder,
-                        svg_folder)
+                        svg_folder, args.turn_radius)
     return _Batch({k: e.doc.grid for k, e in suite.maps.items()},
                   {k: e.stem for k, e in suite.maps.items()}, suite.total, tasks,
                   Checker(suite.inputs), [f for f, _ in folders], made)

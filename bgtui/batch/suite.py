@@ -83,8 +83,10 @@ class Suite:
         return self.runs * sum(len(queries) for _, queries, _ in self.scens)
 
     def tasks(self, config_for, seed: int, out: str, svg: str | None,
-              out_folder: bool, svg_folder: bool) -> Iterator[Task]:
-        """Every run in order; ``config_for(seed)`` gives the settings of a seed."""
+              out_folder: bool, svg_folder: bool,
+              turn_radius: float | None = None) -> Iterator[Task]:
+        """Every run in order; ``config_for(seed)`` gives the settings of a seed (and
+        ``turn_radius`` the --min-turn-radius they were given with, if any)."""
         from bgtui.core.model.problem import Problem
 
         namer = Namer()
@@ -104,7 +106,8 @@ class Suite:
                     export = Output(Path(out) / name, "the export") if out_folder else \
                         Output(Path(out), "--out")
                     yield Task(index, key, problem, Job(key, (q.start, q.goal), cfg,
-                                                        svg is not None, entry.doc.units),
+                                                        svg is not None, entry.doc.units,
+                                                        turn_radius),
                                plan_files(export, svg, svg_folder), f"{path}: query {number}: ")
                     index += 1
 

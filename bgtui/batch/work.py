@@ -20,6 +20,7 @@ of at most PIPE_BUF bytes is all or nothing.
 
 from __future__ import annotations
 
+import dataclasses
 import errno
 import os
 import pickle
@@ -64,6 +65,7 @@ class Job:
     config: PlanConfig
     svg: bool = False
     units: str | None = None    # "m": the map's are metres (the export says so)
+    turn_radius: float | None = None   # the limit given as --min-turn-radius (the export says so)
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,10 @@ def plan(grid: Grid, job: Job) -> Outcome:
         result = Planner(problem, job.config).run_to_end(raise_if_received)
     except PlanError as exc:
         return Outcome(None, error=" ".join(str(exc).split()))
+    if job.turn_radius is not None and result.curvature_limit_source == "--max-curvature":
+        # (the engine knows the limit as a curvature; the user gave it as a radius)
+        result = dataclasses.replace(
+            result, curvature_limit_source=f"--min-turn-radius {job.turn_radius:g}")
     text = export.dumps(result, job.units)
     pictures: tuple[str, ...] = ()
     if job.svg:
