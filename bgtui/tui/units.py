@@ -24,6 +24,11 @@ class Units:
     def curvature(self) -> str:
         return f"1/{self.length}"
 
+    @property
+    def saved(self) -> str | None:
+        """The units a saved map or an export names: "m", or None for map units."""
+        return "m" if self.length == "m" else None
+
     def of_length(self, value: float, digits: int = 2) -> str:
         """``203.05 u``, ``0.0042 m`` (three significant digits below 1); ``-`` for a value
         that is not finite."""

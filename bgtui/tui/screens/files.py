@@ -275,8 +275,7 @@ class FileActions:
                 return f"{unread}: fix it or clear it before saving"
             doc = self.editor.doc
             try:      # (in the units it is shown in: a ROS map's JSON reopens in metres)
-                save_document(dataclasses.replace(
-                    doc, units="m" if self.units.length == "m" else None), path)
+                save_document(dataclasses.replace(doc, units=self.units.saved), path)
             except MapError as exc:
                 return str(exc)
             self._saved_to = path
@@ -460,7 +459,7 @@ class FileActions:
             if refused:
                 return refused
             try:
-                export.write(result, path, "m" if self.units.length == "m" else None)
+                export.write(result, path, self.units.saved)
             except OSError as exc:
                 return f"{path}: cannot write: {exc.strerror or exc}"
             # (which run: one finished while the prompt was open is not the one exported)
