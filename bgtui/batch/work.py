@@ -89,15 +89,14 @@ def plan(grid: Grid, job: Job) -> Outcome:
         # (the engine knows the limit as a curvature; the user gave it as a radius)
         result = dataclasses.replace(
             result, curvature_limit_source=f"--min-turn-radius {job.turn_radius:g}")
-    text = export.dumps(result, job.units)
+    doc = export.to_document(result, job.units)
+    text = export.document_text(doc)
     pictures: tuple[str, ...] = ()
     if job.svg:
-        import json
-
         from bgtui.io import svg
 
         # each names its plan, so that --resume keeps only pictures of the export beside them
-        digest = export.plan_digest(json.loads(text))
+        digest = export.plan_digest(doc)
         pictures = tuple(svg.marked(picture, digest) for picture in (
             svg.plan_svg(result), svg.convergence_svg(result), svg.curvature_svg(result)))
     return Outcome(text, pictures)

@@ -169,7 +169,12 @@ def metrics(result: PlanResult) -> dict[str, Any]:
 def dumps(result: PlanResult, units: str | None = None) -> str:
     """The export as text: indented, with every flat list or object (a point, a sample, a
     history row) on one line, so a 2,000-sample export stays readable and diffable."""
-    return _format(to_document(result, units), 0) + "\n"
+    return document_text(to_document(result, units))
+
+
+def document_text(doc: dict[str, Any]) -> str:
+    """:func:`dumps` of a document :func:`to_document` made."""
+    return _format(doc, 0) + "\n"
 
 
 #: one encoder for every flat value (``json.dumps`` with an option builds a new one per call,
@@ -194,8 +199,9 @@ def plan_digest(doc: dict[str, Any]) -> str:
     """SHA-256 of an export document but for what measures time (``planner.timings`` and
     ``metrics.time``, which alone differ from run to run of the same plan): the plan an SVG
     drawn with it names, so that ``--resume`` can tell the pictures of this plan from those
-    of another written under the same names. ValueError for a document no export holds
-    (a NaN)."""
+    of another written under the same names: the same for the document :func:`to_document`
+    makes as for that document written and read back. ValueError for a document no export
+    holds (a NaN)."""
     planner = {k: v for k, v in doc["planner"].items() if k != "timings"}
     metrics = {k: v for k, v in doc["metrics"].items() if k != "time"}
     text = json.dumps(dict(doc, planner=planner, metrics=metrics), sort_keys=True,

@@ -142,3 +142,22 @@ def test_non_finite_values_are_written_as_null():
     r = dataclasses.replace(golden_result(), lower_bound=math.inf, max_curvature=math.inf)
     doc = json.loads(export.dumps(r))
     assert doc["lower_bound"] is None and doc["gap"] is None and doc["max_curvature"] is None
+
+
+@pytest.mark.parametrize("curve", ["polyline", "bezier"])
+def test_the_plan_digest_is_the_same_for_a_document_and_its_file(curve):
+    """A batch worker marks its SVGs with the digest of the document it writes, and --resume
+    compares it with the digest of the file read back: the two must agree (also with the
+    units a ROS map adds), and what measures time must not enter it."""
+    import json
+
+    result = golden_result(curve)
+    for units in (None, "m"):
+        doc = export.to_document(result, units)
+        read = json.loads(export.dumps(result, units))
+        assert export.plan_digest(doc) == export.plan_digest(read)
+        read["planner"]["timings"] = {"total": 123.0}
+        read["metrics"]["time"] = 123.0
+        assert export.plan_digest(doc) == export.plan_digest(read)
+        read["length"] += 1e-9
+        assert export.plan_digest(doc) != export.plan_digest(read)
