@@ -16,7 +16,6 @@ from typing import Any, Callable, Iterable
 
 from textual import events
 from textual.app import App, SystemCommand
-from textual.await_complete import AwaitComplete
 from textual.command import CommandPalette
 from textual.notifications import SeverityLevel
 from textual.binding import Binding
@@ -27,21 +26,10 @@ from bgtui.printable import printable
 from bgtui.tui import userstate
 from bgtui.tui.commands import main_commands
 from bgtui.tui.screens.main import MainScreen
+from bgtui.tui.screens.palette import Palette
 from bgtui.tui.widgets.safe_input import SafeInput
 
 DEFAULT_THEME = "textual-dark"
-
-
-class Palette(CommandPalette):
-    """Textual's command palette, dismissed once only. An escape and a pick that came
-    together (typed fast, or sent in one packet by an SSH link) each dismissed it: the second
-    found the map's screen alone on the stack, and the app ended in ScreenStackError, with
-    the map's unsaved edits. (The pick's command still runs, as if it had come first.)"""
-
-    def dismiss(self, result: Any = None) -> AwaitComplete:
-        if self not in self.app.screen_stack:
-            return AwaitComplete()
-        return super().dismiss(result)
 
 
 class BgtuiApp(App[None]):
