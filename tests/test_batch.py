@@ -427,6 +427,35 @@ def test_a_single_impossible_query_is_its_runs_result_as_in_a_suite(
     assert list(tmp_path.iterdir()) == []
 
 
+def test_an_impossible_run_names_the_files_an_earlier_batch_left_at_its_names(tmp_path, capsys):
+    """A batch planned 0 -> 15; the map was edited (the goal walled in) and the same batch run
+    again: the query is impossible now, and its old export and pictures stayed in the folder
+    with no word, as if this batch had made them (a black-box review). They are still left
+    as they were, byte for byte, but the run's line lists them and a warning names them."""
+    m = copy_map(tmp_path)
+    out_dir = tmp_path / "out"
+    argv = ["--batch", m, *QUERY, *FAST, "--out", f"{out_dir}/", "--svg", f"{out_dir}/"]
+    code, _, _ = run(capsys, *argv)
+    assert code == Exit.OK
+    before = {p.name: p.read_bytes() for p in out_dir.iterdir()}
+    assert len(before) == 4
+    lines = m.read_text().split("\n")
+    row = lines.index("map") + 16          # row 0 is the last line; the goal is cell (15, 0)
+    lines[row] = lines[row][:15] + "@"
+    m.write_text("\n".join(lines))
+    code, out, err = run(capsys, *argv)
+    assert code == Exit.QUERY
+    (record,) = [json.loads(line) for line in out.splitlines()]
+    assert record["type"] == "impossible" and record["error"].startswith("goal cell 15")
+    assert sorted(Path(p).name for p in record["stale"]) == sorted(before)
+    assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
+    assert err.splitlines()[0] == (
+        f"bgtui: warning: 4 files at the names of impossible runs were not written by this "
+        f"batch (left as they were); first {record['stale'][0]}")
+    code, out, err = run(capsys, "--batch", m, *QUERY, *FAST, "--out", tmp_path / "new.json")
+    assert code == Exit.QUERY and "stale" not in json.loads(out) and "warning" not in err
+
+
 def test_out_dash_is_refused_not_a_file_named_dash(tmp_path, capsys, monkeypatch):
     """--out - wrote a file named '-' (a review); most tools read '-' as stdout, which here
     carries the JSON lines. It is refused, and ./- still names such a file."""

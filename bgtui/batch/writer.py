@@ -43,6 +43,7 @@ class Writer:
         self.progress = None
         self.failures: list[dict[str, Any]] = []
         self.impossible: list[str] = []
+        self.stale: list[str] = []  # files at impossible runs' names, from an earlier batch
         self.done = self.resumed = 0
         self._group: list[Figures] = []
         self._group_task = None
@@ -61,11 +62,16 @@ class Writer:
             start, goal = task.cells
             if self.args.strict:
                 raise CliError(Exit.QUERY, f"{task.where}{outcome.error}")
-            with held():
-                emit({"type": "impossible", "map": stem, "start": start, "goal": goal,
+            record = {"type": "impossible", "map": stem, "start": start, "goal": goal,
                       "algorithm": task.job.config.algorithm, "seed": task.job.config.seed,
-                      "error": outcome.error})
+                      "error": outcome.error}
+            stale = _stale(task)
+            if stale:
+                record["stale"] = stale
+            with held():
+                emit(record)
                 self.impossible.append(f"{task.where}{start} -> {goal}: {outcome.error}")
+                self.stale += stale
                 self._count(stem, None, False)
             return
         self._current = task
@@ -175,8 +181,25 @@ class Writer:
                   f"feasible; first {doc['start']['cell']} -> {doc['goal']['cell']} seed "
                   f"{doc['planner']['seed']}: {failure_reason(doc)}", file=sys.stderr)
             return int(Exit.INFEASIBLE)
+        if self.stale:
+            n = len(self.stale)
+            which = ("1 file at the name of an impossible run was" if n == 1 else
+                     f"{n} files at the names of impossible runs were")
+            first = ":" if n == 1 else "; first"
+            print(f"bgtui: warning: {which} not written by this batch (left as "
+                  f"{'it was' if n == 1 else 'they were'}){first} {printable(self.stale[0])}",
+                  file=sys.stderr)
         if self.impossible:
             print(f"bgtui: {len(self.impossible)} of {self.done} runs were impossible "
                   f"queries; first {printable(self.impossible[0])}", file=sys.stderr)
             return int(Exit.QUERY)
         return int(Exit.OK)
+
+
+def _stale(task) -> list[str]:
+    """The files already at an impossible run's names (its export, its SVGs): most likely an
+    earlier batch's, planned when the query was possible (a map edited since). They are left
+    as they were -- never delete what the user has -- and named, so that nobody takes them for
+    this batch's."""
+    outs = (task.files.export, *task.files.svgs)
+    return [str(out.path) for out in outs if os.path.lexists(out.path)]
