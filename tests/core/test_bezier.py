@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from bgtui.core.curves import bezier
+from bgtui.core.curves import batch, bezier
 
 coords = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
 ctrl_polys = st.integers(1, 9).flatmap(lambda n: arrays(float, (n + 1, 2), elements=coords))
@@ -208,6 +208,42 @@ class TestPath:
         k = bezier.curvature(ctrl, np.linspace(0, 1, 100_001))
         assert bezier.Path.single(ctrl).max_abs_curvature() == pytest.approx(k.max(), rel=1e-9)
         assert 0.1 < k.max() < 0.101
+
+
+# the paper's GA on a 5x3 map, --seed 2 (a review): a degree-8 curve whose speed nearly
+# vanishes at t ~ 0.93606, where it turns sharply; its curvature on the measuring grid peaks
+# at 44.09 elsewhere, and the export said 44.09
+SPIKE = np.array([[5.0, 5.0], [15.0, 15.0], [25.0, 35.0], [35.0, 15.0], [15.0, 25.0],
+                  [65.0, 25.0], [55.0, 25.0], [35.0, 25.0], [45.0, 25.0]])
+
+
+def test_max_curvature_finds_a_spike_between_grid_points_away_from_the_grid_peak():
+    dense = np.abs(bezier.curvature(SPIKE, np.linspace(0.9355, 0.9365, 1_000_001))).max()
+    assert dense > 6.6e5
+    assert bezier.max_abs_curvature(SPIKE) == pytest.approx(dense, rel=1e-6)
+    assert batch.max_abs_curvature((SPIKE,))[0] == pytest.approx(dense, rel=1e-6)
+    assert bezier.Path.single(SPIKE).max_abs_curvature() == pytest.approx(dense, rel=1e-6)
+
+
+# control points at cell centres of a small map, as the paper's GA lays them: near-cusps
+cell_polys = st.integers(3, 9).flatmap(
+    lambda n: arrays(float, (n + 1, 2), elements=st.integers(0, 6).map(lambda v: 10.0 * v + 5)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(cell_polys)
+@example(SPIKE)
+def test_max_curvature_is_never_below_what_a_dense_grid_sees(ctrl):
+    """The measured maximum is at least the curvature at each of 20,001 parameters (each
+    search zooms in from a grid of 257, so nothing a finer grid sees may be above it)."""
+    k = np.abs(bezier.curvature(ctrl, np.linspace(0.0, 1.0, 20_001)))
+    got = bezier.max_abs_curvature(ctrl)
+    assert batch.max_abs_curvature((ctrl,))[0] == got or (
+        got == pytest.approx(batch.max_abs_curvature((ctrl,))[0], rel=1e-9))
+    if math.isinf(got):
+        return                                      # a cusp or a turn on the spot
+    assert np.isfinite(k).all()
+    assert got >= k.max() * (1 - 1e-9)
 
 
 def test_convex_hull_of_a_square_with_its_centre():

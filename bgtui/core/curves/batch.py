@@ -10,8 +10,9 @@ each step is one vectorised evaluation over all of them. The methods of
   ``rtol`` times the control polygon's length, intervals wider than 1/8 always split);
 * :func:`sample` -- points about ``spacing`` apart in arc length with exact arc length, heading
   and signed curvature;
-* :func:`max_abs_curvature` -- a grid, then zooming in on each piece's peak; ``inf`` at a cusp or
-  where two pieces meet at an angle.
+* :func:`max_abs_curvature` -- a grid, then zooming in on each piece's peak and on its slowest
+  points (where a spike can hide between grid points); ``inf`` at a cusp or where two pieces
+  meet at an angle.
 """
 
 from __future__ import annotations
@@ -278,7 +279,9 @@ def sample(segments: tuple[np.ndarray, ...], spacing: float, min_per_segment: in
 def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
                       rounds: int = 6) -> np.ndarray:
     """max |kappa| of every piece (0 for straight pieces; inf at a cusp on the grid, or where
-    the piece turns back between two grid points: :func:`bezier.turns_back`)."""
+    the piece turns back between two grid points: :func:`bezier.turns_back`): a grid, then
+    zooming in on each place a peak can be (:func:`bezier.peak_places`), as
+    :func:`bezier.max_abs_curvature` does for one curve."""
     out = np.zeros(len(segments))
     t = np.linspace(0.0, 1.0, grid)
     for m, (idx, ctrl) in groups(segments).items():
@@ -286,27 +289,32 @@ def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
             continue
         k = np.abs(bezier.curvature(ctrl, t))              # (K, grid)
         finite = np.isfinite(k).all(axis=1) & ~bezier.turns_back(ctrl, t)
-        i = np.argmax(np.where(np.isfinite(k), k, -1.0), axis=1)
-        best = k[np.arange(len(idx)), i]
-        t0 = t[i]
-        h = np.full(len(idx), 1.0 / (grid - 1))
         h1 = (m - 1) * np.diff(ctrl, axis=1)
         h2 = (m - 2) * np.diff(h1, axis=1)
-        rows = np.repeat(np.arange(len(idx)), 33)
+        v = bezier.bernstein(m - 2, t) @ h1                 # (K, grid, 2)
+        piece, i = bezier.peak_places(np.where(np.isfinite(k), k, -1.0),
+                                      v[..., 0] ** 2 + v[..., 1] ** 2, m - 1)
+        best = k[piece, i]
+        t0 = t[i]
+        h = np.full(len(piece), 1.0 / (grid - 1))
+        rows = np.repeat(piece, 33)
+        at = np.arange(len(piece))
         for _ in range(rounds):
             tt = np.clip(t0[:, None] + h[:, None] * np.linspace(-1.0, 1.0, 33)[None, :], 0, 1)
             # Horner's rule (low degrees), not Bernstein powers: t**i was most of the cost
-            d1 = _eval(m - 2, h1, rows, tt.ravel()).reshape(len(idx), 33, 2)
-            d2 = _eval(m - 3, h2, rows, tt.ravel()).reshape(len(idx), 33, 2)
+            d1 = _eval(m - 2, h1, rows, tt.ravel()).reshape(len(piece), 33, 2)
+            d2 = _eval(m - 3, h2, rows, tt.ravel()).reshape(len(piece), 33, 2)
             cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
             s2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
             with np.errstate(divide="ignore", invalid="ignore"):
                 kk = np.abs(np.where(s2 > 0, cross / (s2 * np.sqrt(s2)), np.inf))
             j = np.argmax(kk, axis=1)
-            val = kk[np.arange(len(idx)), j]
+            val = kk[at, j]
             better = val > best
             best = np.where(better, val, best)
-            t0 = np.where(better, tt[np.arange(len(idx)), j], t0)
+            t0 = np.where(better, tt[at, j], t0)
             h = h / 16.0
-        out[idx] = np.where(finite, best, np.inf)
+        peak = k.max(axis=1, initial=0.0, where=np.isfinite(k))
+        np.maximum.at(peak, piece, best)
+        out[idx] = np.where(finite, peak, np.inf)
     return out

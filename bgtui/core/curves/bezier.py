@@ -448,27 +448,58 @@ def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
 
 
 def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> float:
-    """max over t in [0, 1] of |kappa(t)| for one curve: a grid, then zooming in on the peak.
+    """max over t in [0, 1] of |kappa(t)| for one curve: a grid, then zooming in on each place
+    a peak can be (:func:`peak_places`: the grid's peak and the speed's slowest points).
 
-    Each round samples 33 points across the two grid intervals around the current peak, which
-    shrinks the bracket 16-fold; six rounds pin the peak's parameter to ~1e-10. ``inf`` if the
-    curve has a cusp (zero speed) on the grid, or turns back between two grid points
+    Each round samples 33 points across the two grid intervals around a place's best so far,
+    which shrinks the bracket 16-fold; six rounds pin the peak's parameter to ~1e-10. ``inf``
+    if the curve has a cusp (zero speed) on the grid, or turns back between two grid points
     (:func:`turns_back`).
     """
+    ctrl = np.asarray(ctrl, dtype=float)
     t = np.linspace(0.0, 1.0, grid)
     k = np.abs(curvature(ctrl, t))
-    if not np.all(np.isfinite(k)) or turns_back(np.asarray(ctrl, dtype=float)[None], t)[0]:
+    if not np.all(np.isfinite(k)) or turns_back(ctrl[None], t)[0]:
         return float("inf")
-    i = int(np.argmax(k))
-    best, t0, h = float(k[i]), float(t[i]), 1.0 / (grid - 1)
-    for _ in range(rounds):
-        tt = np.clip(np.linspace(t0 - h, t0 + h, 33), 0.0, 1.0)
-        kk = np.abs(curvature(ctrl, tt))
-        j = int(np.argmax(kk))
-        if kk[j] > best:
-            best, t0 = float(kk[j]), float(tt[j])
-        h /= 16.0
+    d1 = derivative(ctrl, t, 1)
+    places = peak_places(k[None], (d1[:, 0] ** 2 + d1[:, 1] ** 2)[None], len(ctrl) - 1)[1]
+    best = float(k.max())
+    for i in places.tolist():
+        peak, t0, h = float(k[i]), float(t[i]), 1.0 / (grid - 1)
+        for _ in range(rounds):
+            tt = np.clip(np.linspace(t0 - h, t0 + h, 33), 0.0, 1.0)
+            kk = np.abs(curvature(ctrl, tt))
+            j = int(np.argmax(kk))
+            if kk[j] > peak:
+                peak, t0 = float(kk[j]), float(tt[j])
+            h /= 16.0
+        best = max(best, peak)
     return best
+
+
+def peak_places(k: np.ndarray, speed2: np.ndarray, degree: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Where on a grid (curves x parameters: ``k`` = |kappa|, ``speed2`` = squared speed) the
+    curvature's maximum can be, as (curve, grid index) pairs: each curve's peak on the grid,
+    and its slowest points -- the grid's local minima of the speed, at most ``degree`` of
+    them, the slowest first. kappa = cross / speed^3, so a sharp turn where the speed nearly
+    vanishes is a spike narrower than the grid's step: the grid's own peak, elsewhere, was no
+    guide to it (a review found a degree-8 curve measured at 44.09 whose curvature reaches
+    6.69e5). The speed is smooth, so the grid sees its dip even when it misses the spike; a
+    degree-n curve's squared speed has at most n - 2 dips inside, so n + 1 keeps the ends
+    too."""
+    n = k.shape[1]
+    lower = np.ones(speed2.shape, dtype=bool)
+    lower[:, 1:] &= speed2[:, 1:] < speed2[:, :-1]         # strictly: a plateau is no dip
+    lower[:, :-1] &= speed2[:, :-1] <= speed2[:, 1:]
+    ranked = np.argsort(np.where(lower, speed2, np.inf), axis=1, kind="stable")
+    keep = min(degree + 1, n)
+    slow = ranked[:, :keep]
+    peak = np.argmax(k, axis=1)
+    ok = np.take_along_axis(lower, slow, axis=1) & (slow != peak[:, None])   # once each
+    curves = np.repeat(np.arange(len(k))[:, None], keep, axis=1)[ok]
+    return (np.concatenate([np.arange(len(k)), curves]),
+            np.concatenate([peak, slow[ok]]))
 
 
 def convex_hull(points: ArrayLike) -> np.ndarray:
