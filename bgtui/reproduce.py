@@ -64,10 +64,23 @@ def measure(seeds: int, kmax: float, progress=None) -> list[dict[str, Any]]:
     return rows
 
 
+#: Fig. 5's claim: "the maximal curvature is lower than 0.1 according to the coordinates of the
+#: workspace"
+FIG5_LEVEL = 0.1
+
+
 def _summary(results) -> dict[str, Any]:
+    """The figures of one cell of the tables; ``results`` are in seed order (seed i at i)."""
     feas = [r for r in results if r.feasible]
     lengths = [r.length for r in feas]
+    # the run Figs. 3-5 are drawn from: the lower median by objective (an actual run)
+    by_objective = sorted(range(len(results)), key=lambda i: (results[i].objective, i))
     return {
+        "median_run_seed": by_objective[(len(results) - 1) // 2],
+        "max_curvature_median": statistics.median(r.max_curvature for r in results),
+        "curvature_below_fig5": sum(r.max_curvature < FIG5_LEVEL for r in results),
+        "certified_below_fig5": sum(r.max_curvature < FIG5_LEVEL for r in feas),
+        "certified": len(feas),
         "objective_median": statistics.median(r.objective for r in results),
         "objective_best": min(r.objective for r in results),
         "generation_median": statistics.median(r.generation_found for r in results),
@@ -125,11 +138,12 @@ def render(rows: list[dict[str, Any]], seeds: int, kmax: float, console=None) ->
             t.add_column(col, justify="left" if i == 0 else "right", no_wrap=True)
         return t
 
-    # ("medians of 1 seeds" read oddly: one seed is its own figure)
-    over = f"medians of {seeds} seeds" if seeds > 1 else "one seed"
+    # ("medians of 1 seeds" read oddly: one seed is its own figure); the seeds are named, so
+    # that any figure can be planned again
+    over = f"medians over seeds 0-{seeds - 1}" if seeds > 1 else "seed 0"
     paper = table(f"The paper's GA (ours, faithful) beside Table I: objective and, below it, "
-                  f"the minimal generation; {over}; feas. = the share the "
-                  f"exact certifier proves collision-free",
+                  f"the minimal generation; {over}; feas. = the share of exported curves "
+                  f"(after Remark 3's reduction) the exact certifier proves collision-free",
                   ("query", "Table I\nnon-smooth", "ours\npolyline", "feas.", "Table I\nsmooth",
                    "ours\nBezier", "feas."))
     ours = table(f"bgtui: certified length, gap to the exact shortest length, feasible share; "
@@ -137,8 +151,20 @@ def render(rows: list[dict[str, Any]], seeds: int, kmax: float, console=None) ->
                  ("query", "shortest", "length", "gap", "feas.", f"length\nk<={kmax:g}", "gap",
                   "feas.", "vs Table I\nsmooth"))
 
-    def gen(obj: float, generation: float) -> str:
-        return f"{obj:.2f}\n({generation:.0f})"
+    fig5 = table(f"Fig. 5 (the paper's GA, Bezier): max |curvature|, {over}; the runs whose "
+                 f"maximum is below {FIG5_LEVEL:g}, of all and of the certified; the seed of "
+                 f"the median run (by objective)",
+                 ("query", "max |k|\nmedian", f"< {FIG5_LEVEL:g}\nall runs",
+                  f"< {FIG5_LEVEL:g}\ncertified", "median\nrun's seed"))
+    below: list[float] = []
+
+    def gen(obj: float, generation: float, bound: float | None = None) -> str:
+        # an objective below the shortest clear length is a curve through walls (its
+        # penalty cheaper than the detour, or the walls between its samples)
+        mark = "*" if bound is not None and obj < bound else ""
+        if mark:
+            below.append(obj)
+        return f"{obj:.2f}{mark}\n({generation:.0f})"
 
     def share(x: dict[str, Any]) -> str:
         return f"{x['feasible_rate'] * 100:.0f}%"
@@ -147,18 +173,32 @@ def render(rows: list[dict[str, Any]], seeds: int, kmax: float, console=None) ->
         ti = r["table_i"]
         pp, pb, b, bk = r["paper_polyline"], r["paper_bezier"], r["bgtui"], r["bgtui_kmax"]
         query = f"{r['start']} -> {r['goal']}"
+        bound = r["lower_bound"]
         paper.add_row(query, gen(ti[1], ti[0]) if ti else "-",
-                      gen(pp["objective_median"], pp["generation_median"]), share(pp),
+                      gen(pp["objective_median"], pp["generation_median"], bound), share(pp),
                       gen(ti[3], ti[2]) if ti else "-",
-                      gen(pb["objective_median"], pb["generation_median"]), share(pb))
+                      gen(pb["objective_median"], pb["generation_median"], bound), share(pb))
+        fig5.add_row(query, _f(pb["max_curvature_median"], "{:.3f}"),
+                     f"{pb['curvature_below_fig5']}/{seeds}",
+                     f"{pb['certified_below_fig5']}/{pb['certified']}",
+                     str(pb["median_run_seed"]))
         vs = "-"
         if ti and bk["length_median"] is not None:
             vs = f"{bk['length_median'] / ti[3] - 1:+.1%}"
         ours.add_row(query, f"{r['lower_bound']:.2f}", _f(b["length_median"]),
                      _f(b["gap_median"], "{:.2%}"), share(b), _f(bk["length_median"]),
                      _f(bk["gap_median"], "{:.2%}"), share(bk), vs)
+    if below:
+        paper.caption = ("* below the shortest clear length (the next table's 'shortest'): "
+                         "that median is a curve through walls")
+        paper.caption_justify = "left"
+    fig5.caption = ("Figs. 3-5 of a run: bgtui --batch MAP --algorithm paper --start S "
+                    "--goal G --seed N --out run.json --svg run.svg (its picture, "
+                    "run.convergence.svg and run.curvature.svg)")
+    fig5.caption_justify = "left"
     console.print(paper)
     console.print(ours)
+    console.print(fig5)
 
 
 SEEDS_MAX = 1000

@@ -11,7 +11,9 @@ from bgtui.reproduce import QUERIES, TABLE_I, render
 
 
 def summary(obj, gen, feas, length, gap):
-    return {"objective_median": obj, "objective_best": obj, "generation_median": gen,
+    return {"median_run_seed": 3, "max_curvature_median": 0.0871, "curvature_below_fig5": 6,
+            "certified_below_fig5": min(2, round(10 * feas)), "certified": round(10 * feas),
+            "objective_median": obj, "objective_best": obj, "generation_median": gen,
             "feasible_rate": feas, "length_best": length, "length_median": length,
             "gap_median": gap, "gap_max": gap, "max_curvature_max": 0.09, "time_median": 0.05}
 
@@ -53,6 +55,29 @@ def test_a_query_with_no_feasible_run_shows_a_dash():
     assert line.split()[-4:] == ["-", "-", "0%", "-"]
 
 
+def test_a_median_objective_below_the_shortest_clear_length_is_marked():
+    """Printed beside Table I, a median of 208.45 for 0 -> 240 (shortest clear length 224.09)
+    read as the paper beaten, where those runs go through walls (a review): it is marked, and
+    the caption says what the mark means. Nothing is marked when no median is below."""
+    data = rows()
+    data[3]["lower_bound"] = 224.09
+    data[3]["paper_bezier"] = summary(208.45, 82, 0.1, 230.0, 0.02)
+    buf = io.StringIO()
+    render(data, 10, 0.1, console=Console(file=buf, width=80, highlight=False,
+                                          color_system=None))
+    text = buf.getvalue()
+    assert "208.45*" in text and text.count("*") == 1 + text.count("* below")
+    assert "* below the shortest clear length" in text and "through walls" in text
+    assert "*" not in printed().split("bgtui: certified")[0]
+
+
+def test_fig5_table_gives_the_curvature_counts_and_the_median_runs_seed():
+    fig5 = printed().split("Fig. 5 (the paper's GA, Bezier)")[1]
+    line = next(li for li in fig5.splitlines() if li.startswith(" 0 -> 255"))
+    assert line.split()[3:] == ["0.087", "6/10", "1/1", "3"]
+    assert "--seed N --out run.json --svg run.svg" in " ".join(fig5.split())
+
+
 def test_one_seed_is_not_a_median_and_the_help_has_no_markup(capsys):
     """The titles said "medians of 1 seeds", and --help showed the docstring's ``quotes``."""
     import pytest
@@ -63,8 +88,8 @@ def test_one_seed_is_not_a_median_and_the_help_has_no_markup(capsys):
     render(rows(), 1, 0.1, console=Console(file=buf, width=200, highlight=False,
                                            color_system=None))
     one = " ".join(buf.getvalue().split())
-    assert "one seed;" in one and "one seed, without" in one and "medians of" not in one
-    assert "medians of 10 seeds" in " ".join(printed(200).split())
+    assert "seed 0;" in one and "seed 0, without" in one and "medians" not in one
+    assert "medians over seeds 0-9;" in " ".join(printed(200).split())
     with pytest.raises(SystemExit):
         main(["--help"])
     out = capsys.readouterr().out
