@@ -565,13 +565,16 @@ def _xy(s: Series) -> tuple[np.ndarray, np.ndarray]:
 
 
 def convergence_svg(result: Any) -> str:
-    """Fig. 4: the best objective so far per generation, and the population's mean objective as
-    a lighter second line; the generation at which the final best was first reached is marked.
-    A mean far above the best (a first generation of wild guesses) is cut off at the top, as
-    in the app, so that it does not flatten the best."""
+    """Fig. 4: the best objective so far per generation, the best of each generation (the
+    paper's "optimum chromosome in each generation": with no elitism, as in the paper's GA, it
+    can rise again) and the population's mean objective as a lighter line, as the app draws
+    them; the generation at which the final best was first reached is marked. A mean far above
+    the best (a first generation of wild guesses) is cut off at the top, as in the app, so that
+    it does not flatten the best."""
     rows = tuple(result.history)
     gens = [float(r.generation) for r in rows]
     best = [float(r.best) for r in rows]
+    generation_best = [float(r.population_best) for r in rows]
     mean = [float(r.mean) for r in rows]
     markers = []
     found = getattr(result, "generation_found", None)
@@ -584,6 +587,7 @@ def convergence_svg(result: Any) -> str:
     one = (min(gens), min(gens) + 1.0) if len(gens) == 1 else ()  # a lone generation: 0..1
     return line_chart(
         [Series(gens, best, "best objective", RED, 2.0),
+         Series(gens, generation_best, "generation best", GREEN, 1.25, opacity=0.8),
          Series(gens, mean, "population mean", BLUE, 1.5, opacity=0.45, bound=False)],
         title="Optimum objective function value per generation", x_label="generation",
         y_label="objective (length + penalty)", markers=markers, x_integer=True,

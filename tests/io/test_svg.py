@@ -273,19 +273,34 @@ def test_convergence_chart_of_a_constant_series_draws_both_lines():
     flat = tuple(HistoryRow(i, 100.0, 100.0, 100.0, 1.0) for i in range(10))
     root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC), history=flat)))
     lines = root.findall(".//s:g[@class='series']/s:path", NS)
-    assert len(lines) == 2
+    assert len(lines) == 3
     ys = np.array(numbers(lines[0].attrib["d"])).reshape(-1, 2)[:, 1]
     assert np.all(np.isfinite(ys)) and np.ptp(ys) == 0
 
 
 def test_convergence_chart_puts_best_below_mean():
     root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC))))
-    best, mean = root.findall(".//s:g[@class='series']/s:path", NS)
+    best, generation, mean = root.findall(".//s:g[@class='series']/s:path", NS)
     y_best = np.array(numbers(best.attrib["d"])).reshape(-1, 2)[:, 1]
     y_mean = np.array(numbers(mean.attrib["d"])).reshape(-1, 2)[:, 1]
     assert np.all(y_best > y_mean)  # smaller objective is lower on the page: larger SVG y
     labels = [t.text for t in root.iter(f"{{{svg.SVG_NS}}}text")]
     assert "generation" in labels and "best objective" in labels and "population mean" in labels
+    assert "generation best" in labels and generation.attrib["stroke"] == svg.GREEN
+
+
+def test_convergence_chart_draws_each_generations_best_where_it_rises_again():
+    """The paper's Fig. 4 is "the optimum chromosome in each generation": the paper's GA keeps
+    no elite, so a generation's best can be worse than an earlier one. The chart drew only the
+    best so far (a review); the generation's own best is a line of its own."""
+    rows = [HistoryRow(0, 300.0, 300.0, 900.0, 0.0), HistoryRow(1, 250.0, 250.0, 800.0, 0.0),
+            HistoryRow(2, 250.0, 280.0, 700.0, 0.0), HistoryRow(3, 240.0, 240.0, 600.0, 0.0)]
+    root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC), history=tuple(rows))))
+    best, generation, _ = root.findall(".//s:g[@class='series']/s:path", NS)
+    y_best = np.array(numbers(best.attrib["d"])).reshape(-1, 2)[:, 1]
+    y_gen = np.array(numbers(generation.attrib["d"])).reshape(-1, 2)[:, 1]
+    assert y_gen[2] < y_best[2] and y_gen[2] < y_gen[1]       # 280 is drawn above 250
+    assert y_gen[[0, 1, 3]].tolist() == y_best[[0, 1, 3]].tolist()
 
 
 def test_a_far_mean_is_cut_off_and_does_not_flatten_the_best():
@@ -296,8 +311,8 @@ def test_a_far_mean_is_cut_off_and_does_not_flatten_the_best():
         for g in range(1, 9)]
     root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC), history=tuple(rows))))
     groups = root.findall(".//s:g[@class='series']", NS)
-    assert "clip-path" not in groups[0].attrib
-    assert groups[1].attrib["clip-path"] == f"url(#{svg.CLIP_ID})"
+    assert "clip-path" not in groups[0].attrib and "clip-path" not in groups[1].attrib
+    assert groups[2].attrib["clip-path"] == f"url(#{svg.CLIP_ID})"
     clip = root.find(f".//s:clipPath[@id='{svg.CLIP_ID}']/s:rect", NS)
     axes = root.find(".//s:rect[@class='axes']", NS)
     assert all(clip.attrib[k] == axes.attrib[k] for k in ("x", "y", "width", "height"))
