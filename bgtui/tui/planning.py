@@ -9,6 +9,7 @@ Whatever goes wrong, from building the planner to certifying its result, ends as
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -26,6 +27,11 @@ RASTER_INTERVAL = 0.25
 #: the UI thread, which then takes the interpreter from the engine (a polish on maze-128 made
 #: hundreds of steps a second). A new phase, generation or drawing is posted at once.
 POST_INTERVAL = 0.05
+#: ... and while a dialog covers the screen (``Ticket.covered``): Textual draws the screen under
+#: a dialog again, whole and dimmed, for every message it takes (76 ms a time on the nav2
+#: warehouse at 120x34), and a 7 s plan took 12-14 s with the help screen open, the UI thread
+#: using 4-6 s of it where it used 1 (a review)
+COVERED_INTERVAL = 1.0
 
 
 @dataclass
@@ -44,6 +50,9 @@ class Ticket:
     started: bool = False
     #: set once the screen has shown a best path of the run: escape keeps and certifies it
     has_best: bool = False
+    #: set by the screen while a dialog, the help or the palette is over it: the worker then
+    #: posts its progress once a COVERED_INTERVAL
+    covered: bool = False
 
 
 def failure_text(exc: BaseException | None, what: str = "planning failed") -> str:
@@ -78,7 +87,7 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
     drawn_at = -RASTER_INTERVAL
     overlay = curvature = None
     # the last post: when, of what phase and generation, with what drawing
-    posted_at, posted_as, posted_overlay = -POST_INTERVAL, None, None
+    posted_at, posted_as, posted_overlay = -math.inf, None, None
 
     def rasterised(path, points) -> raster.Overlay:
         drawn = raster.overlay(path, points, grid)
@@ -100,7 +109,12 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
                 overlay = rasterised(progress.path, best.points)
                 curvature = raster.curvature_profile(progress.path)
         what = (progress.phase, progress.generation)
-        if what != posted_as or overlay is not posted_overlay or now - posted_at >= POST_INTERVAL:
+        if ticket.covered:
+            due = now - posted_at >= COVERED_INTERVAL
+        else:
+            due = (what != posted_as or overlay is not posted_overlay
+                   or now - posted_at >= POST_INTERVAL)
+        if due:
             posted_at, posted_as, posted_overlay = now, what, overlay
             post(Progress(ticket.run_id, progress, overlay, curvature))
         if is_cancelled():              # and before the engine's next step

@@ -551,6 +551,39 @@ class TestRun:
             await pilot.pause(0.2)
             assert not any(isinstance(m, Progress) for m in seen[count:])  # the thread stopped
 
+    async def test_a_dialog_over_a_run_slows_its_progress_and_stops_the_clock(self, paper):
+        """With the help open over a run, Textual drew the screen under it again for every
+        progress message and clock tick: a 7 s plan on the warehouse took 12-14 s (a review).
+        While covered the run is told so (its ticket) and the clock stops; once the help
+        closes both go back, and the run goes on."""
+        seen: list = []
+        app = app_for(paper)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await start_endless_run(pilot, seen)
+            main = app.main
+            ticket = main._ticket
+            ticks: list[str] = []
+            real = main.status.set_clock
+            main.status.set_clock = lambda text: (ticks.append(text), real(text))[1]
+
+            async def over(seconds: float) -> tuple[int, int]:
+                count, clock = len(seen), len(ticks)
+                await pilot.pause(seconds)
+                return sum(isinstance(m, Progress) for m in seen[count:]), len(ticks) - clock
+
+            await tap(pilot, "question_mark")
+            await settle(pilot, lambda: app.screen is not main)
+            await pilot.pause(0.3)                   # a status line already on its way
+            progress, clock = await over(1.0)
+            # once a second at most, and the clock moves only with a progress shown
+            assert progress <= 2 and clock <= progress
+            await tap(pilot, "escape")
+            await settle(pilot, lambda: app.screen is main)
+            assert main._ticket is ticket
+            progress, clock = await over(0.6)
+            assert progress >= 3 and clock >= 2
+            main._supersede_run()
+
     async def test_escape_before_the_first_path_stops_the_run_and_says_so(self, paper,
                                                                          monkeypatch):
         """Escape while the engine checks the room for the robot (seconds on a big map) stops

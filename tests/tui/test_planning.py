@@ -71,6 +71,32 @@ class TestDrive:
                 b.progress.phase, b.progress.generation) or a.overlay is not b.overlay
         assert type(posted[-1]) is RunFinished
 
+    def test_a_covered_screen_gets_one_progress_a_covered_interval(self, monkeypatch):
+        """While a dialog is over the screen (Ticket.covered), Textual draws the screen under
+        it again whole for each message it takes: the worker posts its progress once a
+        COVERED_INTERVAL, whatever changed, and the result as ever. Here the interval is
+        longer than the run: the first step only; uncovered, every phase and generation."""
+        monkeypatch.setattr(planning, "COVERED_INTERVAL", 1e9)
+        posted: list = []
+        drive(problem(), CONFIG, Ticket(1, covered=True), posted.append, lambda: False)
+        assert [type(m) for m in posted] == [Progress, RunFinished]
+        assert posted[0].progress.phase == "reach" and not posted[1].result.cancelled
+        ticket, posted = Ticket(1, covered=True), []
+        real = planning.Planner
+
+        class Uncovered(real):
+            def run(self):
+                for progress in super().run():
+                    if progress.phase == "GA":     # the dialog closes mid-run
+                        ticket.covered = False
+                    yield progress
+
+        monkeypatch.setattr(planning, "Planner", Uncovered)
+        drive(problem(), CONFIG, ticket, posted.append, lambda: False)
+        gens = [m.progress.generation for m in posted[:-1] if m.progress.phase == "GA"]
+        assert posted[0].progress.phase == "reach" and gens == list(range(6))
+        assert not any(m.progress.phase in ("lower bound", "seed") for m in posted[:-1])
+
     def test_nothing_is_drawn_or_posted_once_cancelled(self, monkeypatch):
         """Escape pressed while the engine computes a step: the step that ends is neither
         drawn nor posted; only the result's own curve is rasterised after the cancel."""

@@ -138,7 +138,8 @@ class RunActions:
     def start_run(self, problem: Problem, config: PlanConfig) -> None:
         self._supersede_run(restore=False)
         self._runs += 1
-        self._ticket = Ticket(self._runs, query=self.editor.doc.query)
+        self._ticket = Ticket(self._runs, query=self.editor.doc.query,
+                              covered=self.app.screen is not self)
         self._started = self._clock()
         self._last_plot, self._plotted_rows = 0.0, -1
         self._frame_epoch += 1  # drop plot updates still pending from the last result
@@ -182,7 +183,25 @@ class RunActions:
         if self._ticket is None:
             self._clock_timer.pause()
             return
+        if self._ticket.covered:      # a tick under way as the timer paused (see below)
+            return
         self.status.set_clock(self._elapsed())
+
+    # -- under a dialog ---------------------------------------------------------------------------
+    def on_screen_suspend(self) -> None:
+        """A dialog, the help or the palette is over this screen. Textual draws a screen under
+        a dialog again whole for every message it takes (see ``planning.COVERED_INTERVAL``):
+        the clock stops ticking and the worker posts its progress seldom until it closes."""
+        if self._ticket is not None:
+            self._ticket.covered = True
+        if self._clock_timer is not None:
+            self._clock_timer.pause()
+
+    def on_screen_resume(self) -> None:
+        if self._ticket is not None:
+            self._ticket.covered = False
+            self._start_clock()
+            self.status.set_clock(self._elapsed())
 
     def _stop_clock(self) -> None:
         """The run is over (finished, failed or superseded): the clock stops, Stop goes."""
