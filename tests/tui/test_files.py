@@ -21,8 +21,9 @@ from bgtui.io.maps import load_document
 from bgtui.tui.screens import files
 from bgtui.tui.screens.dialogs import PromptDialog, UnsavedDialog
 from bgtui.tui.screens.open_dialog import MapTree, OpenDialog, PathSuggester
+from bgtui.tui.messages import RunFinished
 from tui_helpers import (PAPER_MAP, SMALL_RUN, app_for, configure, notes, paper_doc, set_query,
-                         settle, start_endless_run, status_text)
+                         settle, start_endless_run, status_text, tap)
 
 RESCUE_SECONDS = 10.0  # a read that froze the app is released after this, to fail, not hang
 
@@ -575,6 +576,36 @@ class TestExport:
             assert ", not the running one's" in str(app.screen.query_one(".dialog-title")
                                                     .render())
 
+    @pytest.mark.parametrize("key", ["e", "v"])
+    async def test_a_run_that_finishes_while_the_prompt_is_open_is_the_one_exported(
+            self, paper_copy, tmp_path, key):
+        """The prompt was opened during run B, B finished while it was open, and enter wrote
+        run A, the screen showing B (a review). Enter writes the last finished run as it is
+        then -- the one on screen -- and the note names its seed."""
+        seen: list = []
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test(message_hook=seen.append) as pilot:
+            await self._planned(pilot, app)                      # run A, seed 0
+            configure(pilot, {**SMALL_RUN, "generations": 400, "seed": 7})
+            mark = len(seen)
+            await tap(pilot, "r")
+            await settle(pilot, lambda: app.main.running)
+            await tap(pilot, key)
+            await settle(pilot, lambda: isinstance(app.screen, PromptDialog))
+            assert app.main.running                              # B is still going
+            await settle(pilot, lambda: any(isinstance(m, RunFinished)
+                                            for m in seen[mark:]), timeout=60)
+            assert app.main.result.config.seed == 7
+            out = tmp_path / ("b.json" if key == "e" else "b.svg")
+            assert await self._enter(pilot, app, out) == ""
+            if key == "e":
+                doc = json.loads(out.read_text())
+                assert doc["planner"]["seed"] == 7
+                assert doc["length"] == pytest.approx(app.main.result.length, rel=1e-12)
+            else:
+                assert f"{app.main.result.length:.1f}"[:4] in out.read_text()
+            assert "(paper, seed 7)" in notes(seen)[-1]
+
     async def _planned(self, pilot, app) -> None:
         configure(pilot, SMALL_RUN)
         await set_query(pilot)
@@ -713,7 +744,8 @@ class TestExport:
             assert not isinstance(app.screen, PromptDialog)
             assert notes(seen, "warning")[-1] == (
                 "the map was edited since this plan, and its certificate is for the map "
-                "before: plan again (r), or undo the edits, to export it")
+                "before: plan again (r), or undo (u) or redo (U) the edits back to the walls "
+                "it was planned on, to export it")
             await pilot.press("u")                           # undo: the walls as planned
             app.main.grid_view.move_cursor(14, 15)
             app.main.action_set_goal()

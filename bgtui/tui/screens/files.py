@@ -419,10 +419,21 @@ class FileActions:
         return self.result
 
     def _which(self, result: "PlanResult") -> str:
-        """The run an export wrote, in a few words: cells and length."""
+        """The run an export wrote, in a few words: cells, planner, seed and length."""
         grid, problem = result.problem.grid, result.problem
-        return (f"the plan {grid.number(*problem.start)} -> {grid.number(*problem.goal)}, "
+        return (f"the plan {grid.number(*problem.start)} -> {grid.number(*problem.goal)} "
+                f"({result.config.algorithm}, seed {result.config.seed}), "
                 f"length {self.units.of_length(result.length)}")
+
+    def _to_export(self) -> "tuple[PlanResult | None, str]":
+        """The result an export prompt writes when enter is pressed -- the last finished run's
+        then, which is the one on screen: a run that finished while the prompt was open is
+        that one (a review found the run before it written, the screen showing the new one)
+        -- or why there is none to write."""
+        if self.result is None:
+            return None, "nothing to export yet: plan first (r)"
+        changed = self._walls_changed()
+        return (None, changed) if changed else (self.result, "")
 
     def _export_title(self, what: str) -> str:
         """The export prompt's title; during a run it says which result goes (the map shows
@@ -439,7 +450,8 @@ class FileActions:
         if dataclasses.replace(planned, name=now.name) == now:
             return ""
         return ("the map was edited since this plan, and its certificate is for the map "
-                "before: plan again (r), or undo the edits, to export it")
+                "before: plan again (r), or undo (u) or redo (U) the edits back to the walls "
+                "it was planned on, to export it")
 
     def action_export(self) -> None:
         result = self._need_result()
@@ -455,6 +467,9 @@ class FileActions:
         def write(path: str) -> str | None:
             from bgtui.io import export
 
+            result, why = self._to_export()
+            if result is None:
+                return why
             refused = guard.check([path], "the export")
             if refused:
                 return refused
@@ -462,7 +477,6 @@ class FileActions:
                 export.write(result, path, self.units.saved)
             except OSError as exc:
                 return f"{path}: cannot write: {exc.strerror or exc}"
-            # (which run: one finished while the prompt was open is not the one exported)
             self.app.say(f"exported {path}: {self._which(result)}")
             return None
 
@@ -483,6 +497,9 @@ class FileActions:
         def write(path: str) -> str | None:
             from bgtui.io import svg
 
+            result, why = self._to_export()
+            if result is None:
+                return why
             base = path[:-4] if path.lower().endswith(".svg") else path
             files = [(path, svg.plan_svg), (f"{base}.convergence.svg", svg.convergence_svg),
                      (f"{base}.curvature.svg", svg.curvature_svg)]
