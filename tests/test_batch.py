@@ -456,6 +456,18 @@ def test_an_impossible_run_names_the_files_an_earlier_batch_left_at_its_names(tm
     assert code == Exit.QUERY and "stale" not in json.loads(out) and "warning" not in err
 
 
+def test_a_read_only_export_is_refused_before_planning(tmp_path, capsys):
+    """--out onto a file nobody may write (chmod a-w) replaced it: the atomic rename needs only
+    the folder's permission. It is an output error before any plan, the file as it was."""
+    out = tmp_path / "kept.json"
+    out.write_text("the user's")
+    out.chmod(0o444)
+    code, stdout, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", out)
+    assert code == Exit.OUTPUT and stdout == "" and out.read_text() == "the user's"
+    assert one_line(err) == (f"bgtui: error: {out}: cannot write --out: it is read-only (mode "
+                             f"0444); bgtui does not replace a file that may not be written")
+
+
 def test_out_dash_is_refused_not_a_file_named_dash(tmp_path, capsys, monkeypatch):
     """--out - wrote a file named '-' (a review); most tools read '-' as stdout, which here
     carries the JSON lines. It is refused, and ./- still names such a file."""

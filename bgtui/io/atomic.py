@@ -16,6 +16,12 @@ The rename must never replace something that is not a regular file:
   file one of the process's standard streams is open on (``/dev/stdout`` redirected to a
   file: replacing it would lose what was written there).
 
+The rename must not replace a file that may not be written either: one whose permission bits
+let nobody write it (``chmod a-w``: read-only, even for root), or that this process could not
+write in place (another user's). A rename needs only the folder's permission, so it would
+replace them silently; such a target is refused with :class:`ReadOnlyFileError`, before
+anything is written.
+
 The new file keeps the permission bits of the file it replaces, or gets ``0o644`` when there was
 none (a temporary file is created ``0o600``, which would be surprising for a saved map).
 """
@@ -33,15 +39,35 @@ from pathlib import Path
 
 from bgtui.io.reading import file_kind
 
-__all__ = ["NotRegularFileError", "atomic_write_all", "atomic_write_bytes", "atomic_write_text",
-           "creatable", "name_too_long", "target_kind", "temp_stem", "temp_stem_of",
-           "write_target"]
+__all__ = ["NotRegularFileError", "ReadOnlyFileError", "atomic_write_all", "atomic_write_bytes",
+           "atomic_write_text", "creatable", "name_too_long", "read_only", "target_kind",
+           "temp_stem", "temp_stem_of", "write_target"]
 
 _NEW_FILE_MODE = 0o644
 
 
 class NotRegularFileError(OSError):
     """The target exists and is neither a regular file nor a character device."""
+
+
+class ReadOnlyFileError(OSError):
+    """The target is a regular file that may not be written (see the module docstring)."""
+
+
+def read_only(path: str | os.PathLike[str]) -> str | None:
+    """Why the existing regular file at ``path`` (a link's target) may not be replaced --
+    'it is read-only (mode 0444)', 'this user may not write it' -- or None."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    if not stat.S_ISREG(info.st_mode):
+        return None
+    if not info.st_mode & 0o222:
+        return f"it is read-only (mode {stat.S_IMODE(info.st_mode):04o})"
+    if not os.access(path, os.W_OK):
+        return "this user may not write it"
+    return None
 
 
 def target_kind(path: str | os.PathLike[str]) -> str:
@@ -185,6 +211,9 @@ def atomic_write_all(files: list[tuple[str | os.PathLike[str], bytes]],
                       else f"it is {kind}, not a regular file")
             raise NotRegularFileError(errno.EINVAL, f"{reason}; refusing to replace it",
                                       str(path))
+        locked = read_only(path) if kind == "file" else None
+        if locked:
+            raise ReadOnlyFileError(errno.EACCES, f"{locked}; refusing to replace it", str(path))
     staged: list[tuple[str, Path, str]] = []
     try:
         for (path, data), kind in zip(files, kinds):

@@ -31,7 +31,7 @@ import re
 from collections.abc import Collection, Sequence
 from pathlib import Path
 
-from bgtui.io.atomic import creatable, name_too_long, target_kind, write_target
+from bgtui.io.atomic import creatable, name_too_long, read_only, target_kind, write_target
 
 __all__ = ["Checker", "Layout", "Namer", "Output", "OutputError", "PlanFiles", "check",
            "check_folders", "create_folders", "export_names", "lay_out", "plan_files",
@@ -271,6 +271,10 @@ def _check_file(output: Output, checked_parent: bool) -> None:
                           f"writes regular files and character devices such as /dev/null only")
     if kind == "device":
         return
+    locked = read_only(output.path) if kind == "file" else None
+    if locked:
+        raise OutputError(f"{output.path}: cannot write {output.role}: {locked}; bgtui does not "
+                          f"replace a file that may not be written")
     target = write_target(output.path)
     parent = target.parent
     if name_too_long(target):         # (in a folder still to be made too: 255 bytes)

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from bgtui.core.model.grid import MAX_CELL, MIN_CELL, ORIGIN_CELLS, Grid, MapError
 from bgtui.io import atomic, maps
-from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
+from bgtui.io.atomic import atomic_write_all, atomic_write_bytes, atomic_write_text
 from bgtui.io.ros import read_ros_yaml
 from bgtui.io.maps import (
     MapDocument,
@@ -361,6 +361,27 @@ def test_save_document_serialisation_failure_leaves_file(tmp_path, monkeypatch):
         save_document(MapDocument(Grid.empty(1, 1)), path)
     assert path.read_text() == "original"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.json"]
+
+
+def test_atomic_write_refuses_a_file_that_may_not_be_written(tmp_path):
+    """A rename needs only the folder's permission: a read-only file (chmod a-w) was replaced
+    without a word, even by a save of the open map (a review). It is refused before anything is
+    written, through a link too; a file that may be written is replaced as before."""
+    path = tmp_path / "f.txt"
+    path.write_text("mine")
+    path.chmod(0o444)
+    link = tmp_path / "link.txt"
+    link.symlink_to(path)
+    for target in (path, link):
+        with pytest.raises(atomic.ReadOnlyFileError) as caught:
+            atomic_write_all([(tmp_path / "other.txt", b"x"), (target, b"new")])
+        assert caught.value.strerror == "it is read-only (mode 0444); refusing to replace it"
+        assert caught.value.filename == str(target)
+    assert path.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "f.txt", "link.txt"]                       # the other file was not written either
+    path.chmod(0o644)
+    atomic_write_bytes(link, b"new")
+    assert path.read_bytes() == b"new" and link.is_symlink()
 
 
 def test_atomic_write_keeps_mode_and_cleans_up_on_interrupt(tmp_path, monkeypatch):

@@ -309,6 +309,20 @@ class TestFiles:
                 assert "would overwrite the open map's file" in await save_as(pilot, twin)
             assert app.main.editor.path == paper_copy and app.main.editor.dirty
 
+    async def test_a_save_never_replaces_a_read_only_map(self, paper_copy):
+        """w on a map file nobody may write (chmod a-w) replaced it, saying only "saved" (a
+        review). The prompt says why not; the edits stay, unsaved, for a save elsewhere."""
+        FsPath(paper_copy).chmod(0o444)
+        before = FsPath(paper_copy).read_bytes()
+        app = app_for(load_document(paper_copy), paper_copy)
+        async with app.run_test() as pilot:
+            await pilot.press("space", "w")
+            error = await save_as(pilot, paper_copy)
+            assert "it is read-only (mode 0444); refusing to replace it" in error
+            assert app.main.editor.dirty and FsPath(paper_copy).read_bytes() == before
+            other = FsPath(paper_copy).with_name("elsewhere.map")
+            assert await save_as(pilot, other) == "" and other.exists()
+
     async def test_a_save_never_replaces_the_open_ros_maps_image(self, tmp_path):
         """A save onto a link to the open ROS map's image asked once and then wrote the JSON
         map into the image, read-only as it was; it is refused like an export onto it."""
