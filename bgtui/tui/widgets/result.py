@@ -36,7 +36,8 @@ def verdict_text(result: "PlanResult") -> str:
 def result_rows(result: "PlanResult", units: Units,
                 elapsed: str = "") -> list[tuple[str, str]]:
     """(label, value) rows of the panel, in order; ``elapsed`` is the run's time as the app's
-    clock measured it (the engine's own timings go to the export)."""
+    clock measured it, labelled so: the engine's own timings go to the export, whose
+    ``metrics.time`` leaves out the app's share (a review read 2.9 s here against 2.52 s)."""
     cfg = result.config
     clearance = float(cfg.clearance)
     if result.collision_free:
@@ -69,7 +70,7 @@ def result_rows(result: "PlanResult", units: Units,
     else:
         rows.append(("found at", f"generation {result.generation_found} of {cfg.generations}"))
     if elapsed:
-        rows.append(("time", elapsed))
+        rows.append(("app time", elapsed))
     return rows
 
 
