@@ -5,8 +5,10 @@ Glyphs tell the cells apart without colour (NO_COLOR):
 * detail view: free ``·`` (one dot at a cell's top-left), occupied ``█`` (the whole cell),
   start ``S`` and goal ``G`` (their cell in their colour; with a heading, the arrow of its
   nearest eighth after the letter: ``S→``, ``G↖``), the cursor ``[`` before the cell's key
-  glyph, its cell in reverse video; the curve in braille dots, control points ``o``, the
-  convex hull as dashed braille; where the curve crosses an occupied cell it is in reverse video.
+  glyph, its cell in reverse video (on a start or goal with a heading, two characters a cell,
+  the arrow stays and the bracket goes: it was hidden right after ``s`` or ``g``); the curve
+  in braille dots, control points ``o``, the convex hull as dashed braille; where the curve
+  crosses an occupied cell it is in reverse video.
 * overview: occupied blocks as braille dots; the curve's characters in reverse video (its dots
   are the holes), so it stands out from the walls' dots without colour, and underlined too
   where it crosses an occupied dot; ``S`` and ``G`` in the character that holds them, the
@@ -118,7 +120,12 @@ def detail_line(occupied: np.ndarray, z: int, line: int, c0: int, c1: int,
         if sub == 0:
             key = ("S" if scene.start == (col, row) else "G" if scene.goal == (col, row)
                    else BLOCKED if occupied[row, col] else FREE)
-            codes[j], codes[j + 1] = ord("["), ord(key)
+            heading = (scene.start_heading if key == "S" else
+                       scene.goal_heading if key == "G" else None)
+            glyphs = "[" + key + (arrow(heading) if heading is not None else "")
+            if len(glyphs) > k:            # two characters a cell: the arrow, not the bracket
+                glyphs = glyphs[1:]        # (the cell's reverse video marks the cursor)
+            codes[j:j + len(glyphs)] = [ord(g) for g in glyphs]
         styles[j:j + k] = CURSOR_S
     return codes, styles
 

@@ -49,7 +49,9 @@ class TestDetail:
 
     def test_headings_are_arrows_after_the_letters(self):
         """A heading is the arrow of its nearest eighth in the character after S or G (in the
-        cell's style); at zoom 2 only on the cell's first line; the cursor's ``[S`` hides it."""
+        cell's style); at zoom 2 only on the cell's first line. The cursor on S or G keeps it
+        (``[S`` hid it, so the arrow never showed right after s or g: a review): at two
+        characters a cell the bracket gives way, the reverse video marking the cursor."""
         import math
 
         occ = np.zeros((1, 3), bool)
@@ -61,9 +63,14 @@ class TestDetail:
         first, _ = cells.detail_line(occ, 2, 0, 0, 3, scene(**ends, start_heading=0.0))
         second, _ = cells.detail_line(occ, 2, 1, 0, 3, scene(**ends, start_heading=0.0))
         assert text(first) == "S→  ·   G   " and text(second) == " " * 12
-        codes, _ = cells.detail_line(occ, 1, 0, 0, 3, scene(**ends, cursor=(0, 0),
-                                                            start_heading=0.0))
-        assert text(codes) == "[S· G "
+        codes, styles = cells.detail_line(occ, 1, 0, 0, 3, scene(**ends, cursor=(0, 0),
+                                                                 start_heading=0.0))
+        assert text(codes) == "S→· G " and list(styles[:2]) == [cells.CURSOR_S] * 2
+        codes, _ = cells.detail_line(occ, 2, 0, 0, 3, scene(**ends, cursor=(2, 0),
+                                                            goal_heading=math.radians(90)))
+        assert text(codes) == "S   ·   [G↑ "
+        codes, _ = cells.detail_line(occ, 1, 0, 0, 3, scene(**ends, cursor=(0, 0)))
+        assert text(codes) == "[S· G "                 # no heading: the bracket as ever
 
     @pytest.mark.parametrize("deg, want", [(0, "→"), (22, "→"), (23, "↗"), (90, "↑"),
                                            (135, "↖"), (180, "←"), (-180, "←"), (-90, "↓"),
