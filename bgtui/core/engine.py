@@ -78,6 +78,9 @@ class Planner:
         self._best_shown: Candidate | None = None
         self._result: "PlanResult | None" = None
         self._verdict: tuple[np.ndarray, Verdict] | None = None
+        #: the polished points, once the algorithm's finish has made them: a run stopped after
+        #: that (certifying, measuring) has the finished plan, not the GA's raw best
+        self._finished_points: np.ndarray | None = None
         self._inner: Iterator[Progress] | None = None  # the one pipeline run() drives
         self._failed: Exception | None = None           # what ended it, if it raised
 
@@ -291,6 +294,7 @@ class Planner:
         self.phase = "polish"
         yield self._progress("polishing the best path")
         points = yield from self._phases(algorithm.finish(self.best))
+        self._finished_points = points
         self._result = yield from self._conclude(points, cancelled=False)
         self.finished = True
 
@@ -409,12 +413,21 @@ class Planner:
     def result_steps(self) -> Generator[Progress, None, "PlanResult"]:
         """:meth:`result` as a generator: certifying and measuring a stopped run's best takes a
         while on a long path, so it yields a Progress per step (the caller may give up between
-        them) and returns the result. Raises NoResult if there is no candidate."""
+        them) and returns the result. Raises NoResult if there is no candidate.
+
+        A run stopped once its plan was polished (while certifying or measuring it) has that
+        plan, and it is not cancelled: only what was still to be measured was left, and is
+        done here (its verdict, if given, is reused). Stopped before, it has the GA's best
+        so far, unpolished, cancelled. (A stop in the measuring re-certified the raw best,
+        taking longer than finishing and reporting a worse path as cancelled: a review.)"""
         if self._result is not None:
             return self._result
         if self.best is None or self._algorithm is None:
             raise NoResult("stopped before any path was found")
-        gen = self._conclude(self.best.points, cancelled=True)
+        if self._finished_points is not None:
+            gen = self._conclude(self._finished_points, cancelled=False)
+        else:
+            gen = self._conclude(self.best.points, cancelled=True)
         while True:
             self._mark = time.perf_counter()
             try:

@@ -109,6 +109,30 @@ def test_a_run_stopped_in_the_ga_keeps_its_best_and_one_stopped_before_has_none(
         early.result()
 
 
+@pytest.mark.parametrize("phase", ["certify", "measure"])
+def test_a_run_stopped_after_its_polish_has_the_finished_plan(phase):
+    """Stopped while its polished plan was certified or measured, a run re-certified the GA's
+    raw best instead -- slower than finishing, a worse path, and labelled cancelled (a review).
+    It has the plan the finished run has, not cancelled; stopped in the polish, the raw best,
+    cancelled."""
+    prob = Problem(PAPER, PAPER.cell(0), PAPER.cell(255))
+    whole = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK)).run_to_end()
+    stopped = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK))
+    for p in stopped.run():
+        if p.phase == phase:
+            break
+    r = stopped.result()
+    assert not r.cancelled and r.feasible
+    assert np.array_equal(r.control_points, whole.control_points) and r.length == whole.length
+    assert r.generations_run == whole.generations_run
+    polishing = Planner(prob, PlanConfig.for_algorithm("bgtui", **QUICK))
+    for p in polishing.run():
+        if p.phase == "polish":
+            break
+    raw = polishing.result()
+    assert raw.cancelled and not np.array_equal(raw.control_points, whole.control_points)
+
+
 def test_a_stopped_run_is_certified_in_steps_that_can_be_abandoned():
     """result_steps yields the certify and measure phases one step at a time and returns what
     result() returns; a caller that gives up between steps leaves no result behind."""

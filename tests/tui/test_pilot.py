@@ -666,6 +666,11 @@ class TestRun:
                 assert not main.running and main.result is None
                 assert status_text(app) == ("run stopped: its best path was not certified "
                                             "(escape again)")
+                # with no earlier result, the panel said "No plan yet", as if none had run
+                await pilot.pause()
+                shown = " ".join(main.result_panel.plain.split())
+                assert shown.startswith("No plan to show: the last run was stopped before its "
+                                        "best path was certified. r plans again.")
             finally:
                 release.set()
             await pilot.pause(0.3)

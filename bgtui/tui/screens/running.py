@@ -304,8 +304,10 @@ class RunActions:
         curvature.units = self.units
         if done is None:
             self.grid_view.set_overlay(None)
-            self.result_panel.show_hint("No plan yet: r plans (s and g move the start and the "
-                                        "goal).")
+            # (after a run that left nothing, "no plan yet" read as if none had run)
+            self.result_panel.show_hint(
+                f"No plan to show: {earlier}. r plans again." if earlier else
+                "No plan yet: r plans (s and g move the start and the goal).")
             self._frames(lambda: convergence.show_history(()),
                          lambda: curvature.show_profile(None, None))
             return
