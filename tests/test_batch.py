@@ -1072,6 +1072,20 @@ def test_an_export_of_a_map_in_metres_says_so(tmp_path, capsys):
     assert (tmp_path / "p.json").read_text() == again
 
 
+def test_an_impossible_robot_on_a_map_in_metres_names_the_metres(tmp_path, capsys):
+    """The refusal of a robot too wide on a ROS map gave its lengths bare, where the rest of
+    the batch says m (a review)."""
+    from bgtui.io.maps import load_document
+    from bgtui.io.ros import write_ros
+
+    write_ros(load_document(PAPER).grid, tmp_path / "m.yaml")       # 10 m cells
+    code, out, _ = run(capsys, "--batch", tmp_path / "m.yaml", *QUERY, "--clearance", "6",
+                       "--out", tmp_path / "p.json")
+    assert code == Exit.QUERY
+    assert json.loads(out)["error"] == ("the start (5, 5) is 5 m from the map border; a robot "
+                                        "of radius 6 m does not fit there")
+
+
 def test_a_limit_given_as_a_turning_radius_is_recorded_as_one(tmp_path, capsys):
     """--min-turn-radius R was recorded as '--max-curvature' in the export's
     curvature_limit_source (and in a failure's reason), an option the user never typed."""

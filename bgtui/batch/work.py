@@ -79,7 +79,7 @@ class Outcome:
 
 def plan(grid: Grid, job: Job) -> Outcome:
     """Plan ``job`` on ``grid``; an impossible query (PlanError) is the outcome, not an error."""
-    problem = Problem(grid, *job.ends)
+    problem = Problem(grid, *job.ends, units=job.units)
     try:
         # a Ctrl+C whose exception Python's import machinery swallowed stops it at its next step
         result = Planner(problem, job.config).run_to_end(raise_if_received)

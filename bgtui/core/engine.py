@@ -131,9 +131,10 @@ class Planner:
         cs = self.cs
         turn = math.degrees(diagonal * k * 1.00001)
         rho = 1.0 / k * cs
-        rho_text = f"{rho:.4g}" if math.isfinite(rho) else f"1/{k / cs:.4g}"
+        u = self._unit()
+        rho_text = f"{rho:.4g}{u}" if math.isfinite(rho) else f"1/({k / cs:.4g}{u})"
         raise PlanError(f"a turning radius of {rho_text} is more than "
-                        f"{STRAIGHT_ONLY:g} times the map's diagonal ({diagonal * cs:.4g}): "
+                        f"{STRAIGHT_ONLY:g} times the map's diagonal ({diagonal * cs:.4g}{u}): "
                         f"such a robot turns at most {turn:.2g} deg inside the map, so it can "
                         f"only drive straight across it; bgtui plans robots that turn")
 
@@ -166,13 +167,18 @@ class Planner:
                 side, verb, when = (("behind", "arrive", "before") if back
                                     else ("ahead of", "leave", "after"))
                 pronoun = "it" if blocker == "the map border" else "them"
+                u = self._unit()
                 meets = (f"meets {pronoun}" if radius == 0 else
-                         f"comes within the robot's radius {radius * cs:.4g} of {pronoun}")
+                         f"comes within the robot's radius {radius * cs:.4g}{u} of {pronoun}")
                 raise PlanError(
                     f"the {what} {at} has {blocker} too near {side} it to {verb} along its "
                     f"heading of {math.degrees(h):.4g} deg: turning no tighter than a radius "
-                    f"of {cs / k:.4g}, every such path {meets} {s * cs:.3g} {when} "
+                    f"of {cs / k:.4g}{u}, every such path {meets} {s * cs:.3g}{u} {when} "
                     f"the {what}")
+
+    def _unit(self) -> str:
+        """What follows a length in a message: ' m' on a map in metres, else nothing."""
+        return f" {self.problem.units}" if self.problem.units else ""
 
     # -- the loop --------------------------------------------------------------------------
     def run(self) -> Iterator[Progress]:
@@ -258,7 +264,8 @@ class Planner:
                                     "checking start and goal")
         start, goal = problem.ends_in_cells()
         radius = cfg.clearance / cs
-        for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin):
+        for step in reach.check(ws, start, goal, radius, unit=cs, origin=problem.grid.origin,
+                                units=problem.units):
             yield self._progress(f"checking {step}")
         self.check_turning_radius()
         for what in self._headings_possible(ws, start, goal, radius):
@@ -270,7 +277,8 @@ class Planner:
             "lower bound", shortest.lower_bound_path(ws, start, goal, radius),
             "searching the shortest path")
         if bound is None:
-            raise PlanError(f"no route keeps a clearance of {cfg.clearance:g} between start "
+            raise PlanError(f"no route keeps a clearance of {cfg.clearance:g}{self._unit()} "
+                            f"between start "
                             f"and goal")
         kappa, self._limit_source = self.curvature_limit()
         self._ctx = Context(problem, cfg, ws, start, goal, problem.start_heading,

@@ -50,6 +50,28 @@ def test_an_end_within_the_certifiers_tolerance_of_the_radius_is_refused_at_once
     check(rows, (0.5, 0.5), (15.5, 15.5), 0.4999, unit=10.0)      # 1e-3 over: it fits
 
 
+def test_lengths_are_named_on_a_map_in_metres():
+    """On a ROS map the messages gave "0.285 from occupied cell (6,29); a robot of radius 3"
+    with no unit, where the app and the batch line say m (a review): each length is named."""
+    rows = ["....", "....", "....", "...."]
+    ws = Workspace(Grid.from_rows(rows).occupied)
+    with pytest.raises(PlanError) as err:
+        for _ in reach.check(ws, (0.5, 0.5), (3.5, 3.5), 0.6, unit=0.05, units="m"):
+            pass
+    assert str(err.value) == ("the start (0.025, 0.025) is 0.025 m from the map border; a "
+                              "robot of radius 0.03 m does not fit there")
+    room = ["....@....", "....@....", "....@....", ".........", "....@....", "....@....",
+            "....@...."]
+    ws = Workspace(Grid.from_rows(room).occupied)
+    with pytest.raises(PlanError) as err:
+        for _ in reach.check(ws, (1.5, 3.5), (7.5, 3.5), 0.6, unit=0.05, units="m"):
+            pass
+    assert str(err.value).startswith("no route for a robot of radius 0.03 m: the widest "
+                                     "passage between")
+    assert "leaves room for a radius below 0.02" in str(err.value)
+    assert " m (a test that gives the robot a little more room lets " in str(err.value)
+
+
 def test_goal_next_to_a_wall_names_the_cell():
     rows = ["......", "......", "......", "..@...", "......", "......"]
     with pytest.raises(PlanError, match=r"goal \(2.5, 3.5\) is 0.5 from occupied cell \(2,2\)"):

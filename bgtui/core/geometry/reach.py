@@ -38,11 +38,15 @@ def _at(v: float) -> str:
 
 
 def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float = 1.0,
-          origin: Point = (0.0, 0.0)) -> Generator[str, None, None]:
+          origin: Point = (0.0, 0.0), units: str | None = None) -> Generator[str, None, None]:
     """Raise PlanError if no path with clearance ``radius`` can join start and goal.
 
-    A generator yielding a short description before each step that may take a while.
+    A generator yielding a short description before each step that may take a while. The
+    messages give lengths in map units (``unit`` of them a cell), followed by ``units`` when
+    they have a name ("m" on a ROS map).
     """
+    u = f" {units}" if units else ""
+
     def where(p: Point) -> str:
         return f"({_at(p[0] * unit + origin[0])}, {_at(p[1] * unit + origin[1])})"
 
@@ -57,10 +61,10 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
             if radius == 0:
                 raise PlanError(f"the {what} {where(p)} touches {near}")
             shown, rshown = apart(d * unit, radius * unit, 4)
-            hair = (f" (it is {(d - radius) * unit:.2g} over it, within the certifier's "
-                    f"tolerance of {eps * unit:.2g})" if d > radius else "")
-            raise PlanError(f"the {what} {where(p)} is {shown} from {near}; a robot "
-                            f"of radius {rshown} does not fit there{hair}")
+            hair = (f" (it is {(d - radius) * unit:.2g}{u} over it, within the certifier's "
+                    f"tolerance of {eps * unit:.2g}{u})" if d > radius else "")
+            raise PlanError(f"the {what} {where(p)} is {shown}{u} from {near}; a robot "
+                            f"of radius {rshown}{u} does not fit there{hair}")
     yield "free space"
     mesh = yield from relay(ws.mesh_steps(), "free space")
     yield "free space"                      # (the flood fill next: a few hundredths of a second)
@@ -80,7 +84,7 @@ def check(ws: Workspace, start: Point, goal: Point, radius: float, unit: float =
         yield "room for the robot"
     if ws.connected(mesh, start, goal):
         return
-    message = yield from _too_narrow(ws, start, goal, radius, where, unit, mesh)
+    message = yield from _too_narrow(ws, start, goal, radius, where, unit, mesh, u)
     raise PlanError(message)
 
 
@@ -103,7 +107,7 @@ def _above(v: float) -> str:
 
 
 def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
-                unit: float, mesh) -> Generator[str, None, str]:
+                unit: float, mesh, u: str = "") -> Generator[str, None, str]:
     """The message for a route that exists but is too narrow: how wide it can be, and where.
 
     ``mesh`` is the free space the relaxed test left at ``radius`` (start and goal apart). The
@@ -136,14 +140,14 @@ def _too_narrow(ws: Workspace, start: Point, goal: Point, radius: float, where,
     at = f"; the start's side and the goal's come closest near {where(spot)}" if (
         spot is not None) else ""
     ends = f"the start {where(start)} and the goal {where(goal)}"
-    head = f"no route for a robot of radius {_fmt(radius * unit)}"
+    head = f"no route for a robot of radius {_fmt(radius * unit)}{u}"
     # the estimate: what a test that gives the robot more room than it has lets through
-    through = (f" (a test that gives the robot a little more room lets {_fmt(lo * unit)} "
+    through = (f" (a test that gives the robot a little more room lets {_fmt(lo * unit)}{u} "
                f"through)" if lo > 0 else "")
     if hi >= radius:                 # no radius tried was stopped: the bound is the one asked
         return f"{head}: the passages between {ends} are too narrow for it{through}{at}"
     return (f"{head}: the widest passage between {ends} leaves room for a radius below "
-            f"{_above(hi * unit)}{through}{at}")
+            f"{_above(hi * unit)}{u}{through}{at}")
 
 
 #: rectangle pairs the closest approach of the start's side and the goal's may weigh (it weighs

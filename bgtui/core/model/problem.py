@@ -50,6 +50,9 @@ class Problem:
     goal_point: Point | None = None
     start_heading: float | None = None
     goal_heading: float | None = None
+    #: "m" when the map's lengths are metres (a ROS map): the messages about the query name
+    #: them; None: map units, which have no name
+    units: str | None = None
 
     def validate(self) -> None:
         """Raise PlanError unless start and goal are distinct free points of the map."""

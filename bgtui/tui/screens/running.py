@@ -111,7 +111,7 @@ class RunActions:
             self._refuse_run(str(exc), "check the settings", pane="plan")
             return
         problem = Problem(doc.grid, doc.start, doc.goal, start_heading=headings[0],
-                          goal_heading=headings[1])
+                          goal_heading=headings[1], units=self.units.saved)
         try:
             problem.validate()
         except PlanError as exc:
