@@ -766,6 +766,11 @@ class TestExport:
             await pilot.pause()
             await pilot.press(key)
             assert isinstance(app.screen, PromptDialog)
+            # the plan of the query before: the title says which, and that the goal moved
+            title = str(app.screen.query_one(".dialog-title").render())
+            assert title.endswith("the plan 0 -> 255 (paper, seed 0), length "
+                                  f"{app.main.units.of_length(app.main.result.length)} "
+                                  "(the start, goal or a heading changed since)")
 
     async def test_export_before_a_run_says_so(self, paper):
         """e with no result yet is a warning, not a prompt."""

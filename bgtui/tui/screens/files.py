@@ -439,6 +439,10 @@ class FileActions:
         """The export prompt's title; during a run it says which result goes (the map shows
         the running one's best, and nothing said it was not the one exported)."""
         if self._ticket is None:
+            if self.result is not None and self._stale_reason():
+                # the plan of another query than the map's now: say which (a review found it
+                # exported without a word, where an edit of the walls is refused)
+                return f"Export {what}: {self._which(self.result)} ({self._stale_reason()})"
             return f"Export {what}"
         return f"Export the last finished run's {what}, not the running one's"
 
