@@ -260,7 +260,7 @@ class TestResultPanel:
             assert panel.scroll_y == panel.max_scroll_y > 0
             body = panel.query_one("#result-body")
             last = body.render_line(body.size.height - 1).text.strip()
-            assert last.split() == ["time", "3.1", "s"]
+            assert last.split() == ["app", "time", "3.1", "s"]
             assert panel.region.y < body.region.bottom <= panel.region.bottom  # on screen
             # a new theme redraws it where it was (it went back to the top: a review)
             app.theme = "textual-light"
