@@ -568,3 +568,25 @@ def grown(dots: np.ndarray) -> np.ndarray:
             out[max(dr, 0):h + min(dr, 0), max(dc, 0):w + min(dc, 0)] |= \
                 dots[max(-dr, 0):h + min(-dr, 0), max(-dc, 0):w + min(-dc, 0)]
     return out
+
+
+@pytest.mark.parametrize("text, width, lines", [
+    ("max 0.09627 1/u, limit 0.1 1/u: ok", 30, ["max 0.09627 1/u,", "limit 0.1 1/u: ok"]),
+    ("max 0.09627 1/u, limit 0.1 1/u: ok", 40, ["max 0.09627 1/u, limit 0.1 1/u: ok"]),
+    ("certified clear by > 0.28 m", 25, ["certified clear by >", "0.28 m"]),
+    ("min 0.162 u", 9, ["min", "0.162 u"]),
+    ("0.16 %", 3, ["0.1", "6 %"]),                  # wider than the row: folded, as ever
+])
+def test_a_wrapped_row_keeps_each_figure_with_its_unit(text, width, lines):
+    """At 120x34 the panel wrapped "clear by > 0.28" / "m" and "limit 3.571" / "1/m: ok" (a
+    review): a row breaks after a comma first, then at spaces, never before a unit."""
+    import io
+
+    from rich.console import Console
+
+    from bgtui.tui.widgets.result import Figures
+
+    buf = io.StringIO()
+    Console(file=buf, width=width, color_system=None).print(Figures(text))
+    assert [line.rstrip() for line in buf.getvalue().splitlines()] == lines
+

@@ -10,6 +10,7 @@ cut off, with no way to see them). Then tab reaches the panel too, and the arrow
 from __future__ import annotations
 
 import math
+import re
 from typing import TYPE_CHECKING
 
 from rich.console import Group
@@ -22,6 +23,52 @@ from bgtui.tui.units import MAP_UNITS, Units
 
 if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
+
+
+#: what follows a figure as its unit, which a wrapped row keeps on the figure's line
+_UNIT = re.compile(r"^(?:m|u|1/m|1/u|%|s)[,:;)]*$")
+
+
+class Figures:
+    """A row's value, wrapped after its commas first, then at spaces, but never between a
+    figure and its unit: "clear by > 0.28" and "m" on two lines, or "limit 3.571" and "1/m:
+    ok", read as other figures (a review, at 120x34)."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    @staticmethod
+    def _words(text: str) -> list[str]:
+        words: list[str] = []
+        for word in text.split(" "):
+            if words and _UNIT.match(word):
+                words[-1] += " " + word
+            else:
+                words.append(word)
+        return words
+
+    def __rich_console__(self, console, options):
+        width = max(1, options.max_width)
+        lines = [""]
+        phrases = [p + "," for p in self.text.split(", ")]
+        phrases[-1] = phrases[-1][:-1]
+        for phrase in phrases:
+            # a phrase whole where it fits (this line, else a line of its own), else by words
+            pieces = [phrase] if len(phrase) <= width else self._words(phrase)
+            for piece in pieces:
+                if lines[-1] and len(lines[-1]) + 1 + len(piece) > width:
+                    lines.append(piece)
+                else:
+                    lines[-1] = f"{lines[-1]} {piece}" if lines[-1] else piece
+        for line in lines:
+            yield from Text(line).wrap(console, width)      # (a word wider than the row: folded)
+
+    def __rich_measure__(self, console, options):
+        from rich.measure import Measurement
+
+        longest = max((len(w) for w in self._words(self.text)), default=0)
+        return Measurement(min(longest, options.max_width), min(len(self.text),
+                                                                options.max_width))
 
 
 def verdict_text(result: "PlanResult") -> str:
@@ -145,7 +192,7 @@ class ResultPanel(VerticalScroll):
         table.add_column(overflow="fold")
         rows = result_rows(result, units, elapsed)
         for name, value in rows:
-            table.add_row(name, value)
+            table.add_row(name, Figures(value))
         self.plain = "\n".join([head.plain, verdict] + [f"{a}: {b}" for a, b in rows])
         self._body(Group(head, Text(verdict, style=style), table), home)
 
