@@ -483,7 +483,7 @@ class TestFiles:
             await pilot.press("enter")
             await pilot.pause()
             error = str(app.screen.query_one("#new-error").render())
-            assert error == "width must be between 1 and 1024, got 999999999999… (5000 digits)"
+            assert error == "width must be between 1 and 4096, got 999999999999… (5000 digits)"
             assert app.is_running and app.main.editor.grid.width == 16
 
     @staticmethod
@@ -508,6 +508,11 @@ class TestFiles:
             await self._new_map(pilot, "40", "20")
             grid = app.main.editor.grid
             assert (grid.width, grid.height) == (40, 20) and not grid.occupied.any()
+            # the size of the real maps the app opens (1024 a side at most refused the nav2
+            # warehouse's 1006 x 1674: a review)
+            await self._new_map(pilot, "1006", "1674")
+            grid = app.main.editor.grid
+            assert (grid.width, grid.height) == (1006, 1674) and not grid.occupied.any()
 
 
 class TestExport:

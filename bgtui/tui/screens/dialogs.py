@@ -15,7 +15,10 @@ from bgtui.io.values import quoted
 from bgtui.printable import printable
 from bgtui.tui.widgets.safe_input import SafeInput
 
-MAX_SIDE = 1024
+#: a new map's side, at most: real maps are 256 to 2,000 cells a side, and the app opens
+#: 5000 x 5000 (benchmarks/tui_latency.py); 1024 refused a new map the size of the nav2
+#: warehouse it had just opened (a review)
+MAX_SIDE = 4096
 
 
 class UnsavedDialog(ModalScreen[str]):
