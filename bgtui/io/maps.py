@@ -84,6 +84,21 @@ def load_document(path: PathLike) -> MapDocument:
                    f"(bgtui reads .map, .yaml, .yml and .json)")
 
 
+def _crlf(path: PathLike) -> bool:
+    """Whether the regular file at ``path`` ends its first line with CRLF: a save that
+    replaces it keeps its line ends (two edited cells of a MovingAI map rewrote all 1,050
+    lines from CRLF to LF: a review)."""
+    try:
+        if not os.path.isfile(path):
+            return False
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    end = head.find(b"\n")
+    return end > 0 and head[end - 1:end] == b"\r"
+
+
 def save_document(doc: MapDocument, path: PathLike) -> None:
     """Write ``doc`` as ``.json`` (keeps start and goal) or ``.map`` (occupancy only), atomically.
 
@@ -95,6 +110,8 @@ def save_document(doc: MapDocument, path: PathLike) -> None:
                               doc.goal_heading, doc.units)
     elif ext == ".map":
         text = write_movingai(doc.grid)
+        if _crlf(path):        # as the file it replaces has them (MovingAI's own maps do)
+            text = text.replace("\n", "\r\n")
     else:
         raise MapError(f"{path}: cannot save a map as {ext or '(no extension)'!r} "
                        f"(use .json or .map)")

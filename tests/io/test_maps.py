@@ -363,6 +363,25 @@ def test_save_document_serialisation_failure_leaves_file(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["keep.json"]
 
 
+def test_a_save_keeps_the_line_ends_of_the_map_it_replaces(tmp_path):
+    """MovingAI's maps end their lines with CRLF: a save of two edited cells rewrote every line
+    with LF (a review). A save over such a file keeps CRLF; a new file, or one with LF, gets
+    LF; either reads back the same map."""
+    from bgtui.io.bundled import path_of
+    from bgtui.io.maps import load_document, save_document
+
+    doc = load_document(str(path_of("paper_fig2.map")))
+    crlf, lf, new = tmp_path / "crlf.map", tmp_path / "lf.map", tmp_path / "new.map"
+    text = path_of("paper_fig2.map").read_text()
+    crlf.write_bytes(text.replace("\n", "\r\n").encode())
+    lf.write_text(text)
+    for target in (crlf, lf, new):
+        save_document(doc, target)
+        assert np.array_equal(load_document(str(target)).grid.occupied, doc.grid.occupied)
+    assert crlf.read_bytes().count(b"\r\n") == crlf.read_bytes().count(b"\n") == 20
+    assert b"\r" not in lf.read_bytes() and b"\r" not in new.read_bytes()
+
+
 def test_atomic_write_refuses_a_file_that_may_not_be_written(tmp_path):
     """A rename needs only the folder's permission: a read-only file (chmod a-w) was replaced
     without a word, even by a save of the open map (a review). It is refused before anything is
