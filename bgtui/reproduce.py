@@ -4,8 +4,10 @@ For each query on the paper's Fig. 2 map (Table I's four rows, plus the two diag
 Fig. 3) and each of ``--seeds`` seeds, runs the paper's GA with its own settings on the polyline
 (the non-smooth baseline) and on the Bezier curve, then bgtui's planner with its curvature limit
 lifted (``--max-curvature none``) and with ``--max-curvature`` (default 0.1: the paper's Fig. 5
-level, and bgtui's own default of one turn per cell on this map). Prints one table to stdout
-(``--json`` prints the figures as one JSON document instead); progress goes to stderr.
+level, and bgtui's own default of one turn per cell on this map). Prints three tables to
+stdout -- the paper's GA beside Table I, bgtui beside the exact shortest length, and Fig. 5's
+claim counted over the runs (``--json`` prints the figures as one JSON document instead);
+progress goes to stderr.
 
 Paper mode figures are the GA's objective (length + penalty, what Table I reports) and the
 certified share of feasible results; bgtui figures are certified lengths and their gap to the
@@ -123,8 +125,8 @@ def _f(v: float | None, fmt: str = "{:.2f}") -> str:
 
 
 def render(rows: list[dict[str, Any]], seeds: int, kmax: float, console=None) -> None:
-    """Two tables that each fit 80 columns whole (no number is ever cut to ``190.…``): the
-    paper's GA beside Table I, then bgtui beside the exact shortest length."""
+    """Three tables that each fit 80 columns whole (no number is ever cut to ``190.…``): the
+    paper's GA beside Table I, bgtui beside the exact shortest length, and Fig. 5's claim."""
     from rich import box
     from rich.console import Console
     from rich.table import Table

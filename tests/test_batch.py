@@ -454,6 +454,10 @@ def test_an_impossible_run_names_the_files_an_earlier_batch_left_at_its_names(tm
         f"batch (left as they were); first {record['stale'][0]}")
     code, out, err = run(capsys, "--batch", m, *QUERY, *FAST, "--out", tmp_path / "new.json")
     assert code == Exit.QUERY and "stale" not in json.loads(out) and "warning" not in err
+    # a device takes any run's output: it is nobody's stale file (a review)
+    code, out, err = run(capsys, "--batch", m, *QUERY, *FAST, "--out", "/dev/null",
+                         "--svg", "/dev/null")
+    assert code == Exit.QUERY and "stale" not in json.loads(out) and "warning" not in err
 
 
 def test_a_read_only_export_is_refused_before_planning(tmp_path, capsys):

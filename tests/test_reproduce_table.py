@@ -94,3 +94,28 @@ def test_one_seed_is_not_a_median_and_the_help_has_no_markup(capsys):
         main(["--help"])
     out = capsys.readouterr().out
     assert "bgtui reproduce: the paper's Table I" in " ".join(out.split()) and "``" not in out
+
+
+def test_the_summary_counts_fig5_and_names_the_median_run():
+    """_summary's figures from runs in seed order: the lower median by objective (ties to the
+    lower seed) is the run Figs. 3-5 are drawn from; the runs below Fig. 5's 0.1, of all and
+    of the certified ones."""
+    from types import SimpleNamespace
+
+    from bgtui.reproduce import _summary
+
+    def run(objective, kmax, feasible):
+        return SimpleNamespace(objective=objective, max_curvature=kmax, feasible=feasible,
+                               generation_found=3, length=objective, gap=0.01,
+                               timings={"GA": 0.1})
+
+    runs = [run(210.0, 0.05, True), run(200.0, 0.2, False), run(205.0, 0.09, True),
+            run(205.0, 0.3, True), run(190.0, 0.08, False)]
+    got = _summary(runs)
+    # by objective: 190 (4), 200 (1), 205 (2), 205 (3), 210 (0): the third is seed 2
+    assert got["median_run_seed"] == 2
+    assert (got["curvature_below_fig5"], got["certified_below_fig5"], got["certified"]) == (
+        3, 2, 3)
+    assert got["max_curvature_median"] == 0.09
+    assert _summary(runs[:4])["median_run_seed"] == 2      # lower median of 200, 205, 205, 210
+

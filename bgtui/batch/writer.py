@@ -201,5 +201,11 @@ def _stale(task) -> list[str]:
     earlier batch's, planned when the query was possible (a map edited since). They are left
     as they were -- never delete what the user has -- and named, so that nobody takes them for
     this batch's."""
-    outs = (task.files.export, *task.files.svgs)
-    return [str(out.path) for out in outs if os.path.lexists(out.path)]
+    from bgtui.io.atomic import target_kind
+
+    seen: list[str] = []
+    for out in (task.files.export, *task.files.svgs):
+        # a file, not a device (/dev/null takes every run's output) nor a name given twice
+        if target_kind(out.path) == "file" and str(out.path) not in seen:
+            seen.append(str(out.path))
+    return seen

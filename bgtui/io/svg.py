@@ -566,9 +566,10 @@ def _xy(s: Series) -> tuple[np.ndarray, np.ndarray]:
 
 def convergence_svg(result: Any) -> str:
     """Fig. 4: the best objective so far per generation, the best of each generation (the
-    paper's "optimum chromosome in each generation": with no elitism, as in the paper's GA, it
-    can rise again) and the population's mean objective as a lighter line, as the app draws
-    them; the generation at which the final best was first reached is marked. A mean far above
+    paper's "optimum chromosome in each generation": with no elitism, as bgtui reads the
+    paper's GA, it can rise again) and the population's mean objective as a lighter line --
+    the three series the app plots; the generation at which the final best was first reached
+    is marked. A mean far above
     the best (a first generation of wild guesses) is cut off at the top, as in the app, so that
     it does not flatten the best."""
     rows = tuple(result.history)

@@ -28,9 +28,16 @@ NEAR_CUSP = np.array([[129, 129]] * 23 + [[126, 129], [129, 129], [129, -1]] + [
                      ) / 8.0
 
 
+# a straight piece that stops at its end, next to one that turns back: zooming in on the
+# stop (a dip of the speed), one search rounded its speed to 0 and called it a spike, the other
+# to 1e-32 and found no turn (hypothesis)
+STOP = np.array([[51, 51], [51, 51], [51, 51], [-15, 51], [51, 51], [51, 51], [51, 51]]) / 8.0
+
+
 @settings(max_examples=60, deadline=None)
 @given(polygons)
 @example(NEAR_CUSP)
+@example(STOP)
 def test_max_curvature_agrees_with_the_one_curve_search(q):
     path = spline.to_path(q)
     got = batch.max_abs_curvature(path.segments)

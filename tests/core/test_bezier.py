@@ -230,12 +230,28 @@ cell_polys = st.integers(3, 9).flatmap(
     lambda n: arrays(float, (n + 1, 2), elements=st.integers(0, 6).map(lambda v: 10.0 * v + 5)))
 
 
+# a review's two misses of the search that zoomed in on the grid's peak and the speed's dips
+# only: two near-equal peaks ranked wrong by the grid (0.627263 measured, 0.629900 true), and
+# a near-cusp's peak 1.5 grid steps from the dip (13653.2 measured, 14515.2 true)
+TWIN_PEAKS = np.array([[45, 15], [25, 25], [45, 5], [45, 55], [15, 25], [55, 55], [5, 45],
+                       [5, 25], [45, 25], [55, 55]], dtype=float)
+BESIDE_THE_DIP = np.array([[94.43528351196072, 21.891389120624904],
+                           [99.43676408160266, 21.891345388889203],
+                           [92.59829312477132, 21.894354569804136],
+                           [101.94846097687032, 21.9004091758045]])
+
+
 @settings(max_examples=150, deadline=None)
 @given(cell_polys)
 @example(SPIKE)
+@example(TWIN_PEAKS)
+@example(BESIDE_THE_DIP)
 def test_max_curvature_is_never_below_what_a_dense_grid_sees(ctrl):
-    """The measured maximum is at least the curvature at each of 20,001 parameters (each
-    search zooms in from a grid of 257, so nothing a finer grid sees may be above it)."""
+    """The measured maximum is at least the curvature at each of 20,001 parameters: the
+    search zooms in, from a grid of 257, on every place a peak may be (the grid's highest
+    peaks, the speed's dips; bezier.peak_places), and no place it leaves out should hold one
+    a finer grid sees. (The review's own search of 20,000 such curves and 150,000 random ones
+    of degrees 3, 5 and 9 found none below an 8,001-point grid.)"""
     k = np.abs(bezier.curvature(ctrl, np.linspace(0.0, 1.0, 20_001)))
     got = bezier.max_abs_curvature(ctrl)
     assert batch.max_abs_curvature((ctrl,))[0] == got or (

@@ -269,7 +269,7 @@ def test_convergence_chart_of_a_single_generation():
     assert root.findall(".//s:g[@class='series']/s:circle", NS)  # a lone point is a dot
 
 
-def test_convergence_chart_of_a_constant_series_draws_both_lines():
+def test_convergence_chart_of_a_constant_series_draws_every_line():
     flat = tuple(HistoryRow(i, 100.0, 100.0, 100.0, 1.0) for i in range(10))
     root = parse(svg.convergence_svg(fake_result(Path.single(CUBIC), history=flat)))
     lines = root.findall(".//s:g[@class='series']/s:path", NS)

@@ -10,9 +10,9 @@ each step is one vectorised evaluation over all of them. The methods of
   ``rtol`` times the control polygon's length, intervals wider than 1/8 always split);
 * :func:`sample` -- points about ``spacing`` apart in arc length with exact arc length, heading
   and signed curvature;
-* :func:`max_abs_curvature` -- a grid, then zooming in on each piece's peak and on its slowest
-  points (where a spike can hide between grid points); ``inf`` at a cusp or where two pieces
-  meet at an angle.
+* :func:`max_abs_curvature` -- a grid, then zooming in on each piece's highest peaks and its
+  slowest points (where a spike can hide between grid points); ``inf`` at a cusp or where two
+  pieces meet at an angle.
 """
 
 from __future__ import annotations
@@ -292,11 +292,11 @@ def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
         h1 = (m - 1) * np.diff(ctrl, axis=1)
         h2 = (m - 2) * np.diff(h1, axis=1)
         v = bezier.bernstein(m - 2, t) @ h1                 # (K, grid, 2)
-        piece, i = bezier.peak_places(np.where(np.isfinite(k), k, -1.0),
-                                      v[..., 0] ** 2 + v[..., 1] ** 2, m - 1)
+        piece, i, width = bezier.peak_places(np.where(np.isfinite(k), k, -1.0),
+                                             v[..., 0] ** 2 + v[..., 1] ** 2, m - 1)
         best = k[piece, i]
         t0 = t[i]
-        h = np.full(len(piece), 1.0 / (grid - 1))
+        h = width / (grid - 1)
         rows = np.repeat(piece, 33)
         at = np.arange(len(piece))
         for _ in range(rounds):
@@ -304,10 +304,7 @@ def max_abs_curvature(segments: tuple[np.ndarray, ...], grid: int = 257,
             # Horner's rule (low degrees), not Bernstein powers: t**i was most of the cost
             d1 = _eval(m - 2, h1, rows, tt.ravel()).reshape(len(piece), 33, 2)
             d2 = _eval(m - 3, h2, rows, tt.ravel()).reshape(len(piece), 33, 2)
-            cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
-            s2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
-            with np.errstate(divide="ignore", invalid="ignore"):
-                kk = np.abs(np.where(s2 > 0, cross / (s2 * np.sqrt(s2)), np.inf))
+            kk = bezier.zoomed_curvature(d1, d2)
             j = np.argmax(kk, axis=1)
             val = kk[at, j]
             better = val > best

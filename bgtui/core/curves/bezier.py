@@ -449,10 +449,11 @@ def turns_back(ctrl: np.ndarray, t: np.ndarray, rounds: int = 60) -> np.ndarray:
 
 def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> float:
     """max over t in [0, 1] of |kappa(t)| for one curve: a grid, then zooming in on each place
-    a peak can be (:func:`peak_places`: the grid's peak and the speed's slowest points).
+    a peak may be (:func:`peak_places`: the grid's highest peaks and the speed's slowest
+    points).
 
-    Each round samples 33 points across the two grid intervals around a place's best so far,
-    which shrinks the bracket 16-fold; six rounds pin the peak's parameter to ~1e-10. ``inf``
+    Each round samples 33 points across the window around a place's best so far, which
+    shrinks it 16-fold; six rounds pin the peak's parameter to ~1e-10. ``inf``
     if the curve has a cusp (zero speed) on the grid, or turns back between two grid points
     (:func:`turns_back`).
     """
@@ -462,13 +463,14 @@ def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> flo
     if not np.all(np.isfinite(k)) or turns_back(ctrl[None], t)[0]:
         return float("inf")
     d1 = derivative(ctrl, t, 1)
-    places = peak_places(k[None], (d1[:, 0] ** 2 + d1[:, 1] ** 2)[None], len(ctrl) - 1)[1]
+    _, places, widths = peak_places(k[None], (d1[:, 0] ** 2 + d1[:, 1] ** 2)[None],
+                                    len(ctrl) - 1)
     best = float(k.max())
-    for i in places.tolist():
-        peak, t0, h = float(k[i]), float(t[i]), 1.0 / (grid - 1)
+    for i, width in zip(places.tolist(), widths.tolist()):
+        peak, t0, h = float(k[i]), float(t[i]), width / (grid - 1)
         for _ in range(rounds):
             tt = np.clip(np.linspace(t0 - h, t0 + h, 33), 0.0, 1.0)
-            kk = np.abs(curvature(ctrl, tt))
+            kk = zoomed_curvature(derivative(ctrl, tt, 1), derivative(ctrl, tt, 2))
             j = int(np.argmax(kk))
             if kk[j] > peak:
                 peak, t0 = float(kk[j]), float(tt[j])
@@ -477,29 +479,67 @@ def max_abs_curvature(ctrl: np.ndarray, grid: int = 257, rounds: int = 6) -> flo
     return best
 
 
+def zoomed_curvature(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """|kappa| from first and second derivatives (..., 2), as a zoom measures it: where the
+    speed is 0 to rounding and the cross product too, 0 -- a straight piece that stops at an
+    end (its two last control points a bit apart, or not) has no turn there, and a cusp is
+    found by the grid and :func:`turns_back`, not by where a zoom's samples round to zero;
+    with a cross product left, a spike: inf."""
+    cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    s2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.abs(cross / (s2 * np.sqrt(s2)))
+    return np.where(s2 > 0, k, np.where(cross == 0, 0.0, np.inf))
+
+
+#: grid local maxima of |kappa| a curve's search zooms in on, the highest first, and how near
+#: the grid's highest they must be: two peaks within a grid step's rounding of each other are
+#: ranked by luck (a review: 0.6268 at t=0.707 zoomed, 0.6266 at t=0.098 not, whose true peak
+#: is 0.6299). A smooth peak's grid value is within a fraction of a percent of its top; one
+#: far above its grid values is a spike, which stands where the speed dips
+PEAKS, NEAR_PEAK = 3, 0.9
+
+
 def peak_places(k: np.ndarray, speed2: np.ndarray, degree: int
-                ) -> tuple[np.ndarray, np.ndarray]:
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where on a grid (curves x parameters: ``k`` = |kappa|, ``speed2`` = squared speed) the
-    curvature's maximum can be, as (curve, grid index) pairs: each curve's peak on the grid,
-    and its slowest points -- the grid's local minima of the speed, at most ``degree`` of
-    them, the slowest first. kappa = cross / speed^3, so a sharp turn where the speed nearly
-    vanishes is a spike narrower than the grid's step: the grid's own peak, elsewhere, was no
-    guide to it (a review found a degree-8 curve measured at 44.09 whose curvature reaches
-    6.69e5). The speed is smooth, so the grid sees its dip even when it misses the spike; a
-    degree-n curve's squared speed has at most n - 2 dips inside, so n + 1 keeps the ends
-    too."""
+    curvature's maximum may be, as (curve, grid index, half-width in grid steps) triples, the
+    windows a search zooms in on:
+
+    * the grid's highest local maxima of |kappa| (:data:`PEAKS` a curve, those within
+      :data:`NEAR_PEAK` of the highest), one step either side: the peak they stand for is
+      between their neighbours;
+    * its slowest points: the grid's local minima of the speed (ends included), the slowest
+      first, two steps either side. kappa = cross / speed^3, so a sharp turn where the speed
+      nearly vanishes is a spike narrower than the grid's step, or two spikes beside the dip
+      (a review found one 1.5 steps from it): the grid's own peaks, elsewhere, were no guide
+      (a degree-8 curve measured at 44.09 reaches 6.69e5). The speed is smooth, so the grid
+      sees its dip even when it misses the spike. The squared speed of a degree-n curve has
+      degree 2n - 2, so at most n - 1 dips inside; with the two ends, n + 1 are kept.
+
+    A place is a window the zoom searches, not a proof: a peak of |kappa| that is neither near
+    a grid peak nor near a dip -- one narrower than a grid step and away from every dip of the
+    speed -- can still be missed."""
     n = k.shape[1]
-    lower = np.ones(speed2.shape, dtype=bool)
-    lower[:, 1:] &= speed2[:, 1:] < speed2[:, :-1]         # strictly: a plateau is no dip
-    lower[:, :-1] &= speed2[:, :-1] <= speed2[:, 1:]
-    ranked = np.argsort(np.where(lower, speed2, np.inf), axis=1, kind="stable")
-    keep = min(degree + 1, n)
-    slow = ranked[:, :keep]
-    peak = np.argmax(k, axis=1)
-    ok = np.take_along_axis(lower, slow, axis=1) & (slow != peak[:, None])   # once each
-    curves = np.repeat(np.arange(len(k))[:, None], keep, axis=1)[ok]
-    return (np.concatenate([np.arange(len(k)), curves]),
-            np.concatenate([peak, slow[ok]]))
+    rows = np.arange(len(k))
+
+    def extrema(v: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """The grid's local minima of ``v`` (strictly below the point before: a plateau is
+        none), the ``count`` lowest a curve: (curve, index)."""
+        low = np.ones(v.shape, dtype=bool)
+        low[:, 1:] &= v[:, 1:] < v[:, :-1]
+        low[:, :-1] &= v[:, :-1] <= v[:, 1:]
+        keep = min(count, n)
+        ranked = np.argsort(np.where(low, v, np.inf), axis=1, kind="stable")[:, :keep]
+        ok = np.take_along_axis(low, ranked, axis=1)
+        return np.repeat(rows[:, None], keep, axis=1)[ok], ranked[ok]
+
+    peak = np.argmax(k, axis=1)              # (a plateau's first point is a peak too)
+    pc, pi = extrema(-k, PEAKS)
+    other = (pi != peak[pc]) & (k[pc, pi] >= NEAR_PEAK * k[pc, peak[pc]])
+    sc, si = extrema(speed2, degree + 1)
+    return (np.concatenate([rows, pc[other], sc]), np.concatenate([peak, pi[other], si]),
+            np.concatenate([np.ones(len(k) + int(other.sum())), np.full(len(sc), 2.0)]))
 
 
 def convex_hull(points: ArrayLike) -> np.ndarray:
