@@ -470,6 +470,17 @@ def test_a_read_only_export_is_refused_before_planning(tmp_path, capsys):
     assert code == Exit.OUTPUT and stdout == "" and out.read_text() == "the user's"
     assert one_line(err) == (f"bgtui: error: {out}: cannot write --out: it is read-only (mode "
                              f"0444); bgtui does not replace a file that may not be written")
+    # a finished export made read-only to keep it: --resume only reads it (a review found
+    # --resume refusing it, exit 5), and a run still to plan there is refused when written
+    done = tmp_path / "done.json"
+    assert run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", done)[0] == Exit.OK
+    done.chmod(0o444)
+    kept = done.read_bytes()
+    code, stdout, _ = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", done, "--resume")
+    assert code == Exit.OK and json.loads(stdout)["type"] == "run" and done.read_bytes() == kept
+    code, _, err = run(capsys, "--batch", PAPER, *QUERY, *FAST, "--out", out, "--resume")
+    assert code == Exit.OUTPUT and out.read_text() == "the user's"
+    assert "it is read-only (mode 0444); refusing to replace it" in one_line(err)
 
 
 def test_out_dash_is_refused_not_a_file_named_dash(tmp_path, capsys, monkeypatch):
@@ -1088,6 +1099,16 @@ def test_an_impossible_robot_on_a_map_in_metres_names_the_metres(tmp_path, capsy
     assert code == Exit.QUERY
     assert json.loads(out)["error"] == ("the start (5, 5) is 5 m from the map border; a robot "
                                         "of radius 6 m does not fit there")
+    code, out, _ = run(capsys, "--batch", tmp_path / "m.yaml", *QUERY, "--max-curvature",
+                       "1e-320", "--out", tmp_path / "p.json")
+    assert code == Exit.QUERY and json.loads(out)["error"].startswith(
+        "a turning radius of 1/(1e-320 1/m) is more than 1000 times the map's diagonal "
+        "(226.3 m)")
+    code, out, _ = run(capsys, "--batch", tmp_path / "m.yaml", "--start", "@5,5", "--goal",
+                       "@5.000000001,5", "--out", tmp_path / "p.json")
+    assert code == Exit.QUERY and json.loads(out)["error"] == (
+        "start and goal are 1e-09 m apart, closer than 1e-05 m (a millionth of a cell): the "
+        "same point for planning")
 
 
 def test_a_limit_given_as_a_turning_radius_is_recorded_as_one(tmp_path, capsys):

@@ -201,7 +201,7 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
                                        f"GA cannot leave or arrive along a heading") from None
     heads = [None if h is None else heading_radians(h) for h in degrees]
     try:
-        prob = Problem.parse(grid, start, goal, *heads)
+        prob = Problem.parse(grid, start, goal, *heads, units=doc.units)
     except PlanError as exc:              # not a point of this map: a bad argument
         raise CliError(Exit.QUERY, str(exc))
     refused = None
@@ -220,7 +220,7 @@ def _single(args: argparse.Namespace, seed: int) -> _Batch:
     roles = ["the map file"] + ["the map's image"] * (len(doc.sources) - 1)
     try:
         layout = lay_out(args.out, args.svg, stem, [(*cells, c.seed) for c in configs])
-        check(layout, list(zip(doc.sources or (args.map,), roles)))
+        check(layout, list(zip(doc.sources or (args.map,), roles)), args.resume)
     except OutputError as exc:
         raise CliError(Exit.OUTPUT, str(exc))
     made = _open_outputs(layout)
@@ -267,7 +267,7 @@ def _suite(args: argparse.Namespace, seed: int) -> _Batch:
                         svg_folder, args.turn_radius)
     return _Batch({k: e.doc.grid for k, e in suite.maps.items()},
                   {k: e.stem for k, e in suite.maps.items()}, suite.total, tasks,
-                  Checker(suite.inputs), [f for f, _ in folders], made)
+                  Checker(suite.inputs, args.resume), [f for f, _ in folders], made)
 
 
 def _open_outputs(layout) -> list[Path]:

@@ -132,7 +132,9 @@ class Planner:
         turn = math.degrees(diagonal * k * 1.00001)
         rho = 1.0 / k * cs
         u = self._unit()
-        rho_text = f"{rho:.4g}{u}" if math.isfinite(rho) else f"1/({k / cs:.4g}{u})"
+        # (a radius beyond a float is given as one over its curvature, per map unit)
+        per = f"1/({k / cs:.4g} 1/{u[1:]})" if u else f"1/{k / cs:.4g}"
+        rho_text = f"{rho:.4g}{u}" if math.isfinite(rho) else per
         raise PlanError(f"a turning radius of {rho_text} is more than "
                         f"{STRAIGHT_ONLY:g} times the map's diagonal ({diagonal * cs:.4g}{u}): "
                         f"such a robot turns at most {turn:.2g} deg inside the map, so it can "

@@ -66,6 +66,9 @@ def read_only(path: str | os.PathLike[str]) -> str | None:
     if not info.st_mode & 0o222:
         return f"it is read-only (mode {stat.S_IMODE(info.st_mode):04o})"
     if not os.access(path, os.W_OK):
+        with contextlib.suppress(OSError):
+            if os.statvfs(path).f_flag & os.ST_RDONLY:
+                return "it is on a read-only file system"
         return "this user may not write it"
     return None
 

@@ -139,16 +139,18 @@ def plan_files(export: Output, svg: str | None, svg_folder: bool) -> PlanFiles:
                               Output(curv, f"{role}'s curvature plot")))
 
 
-def check(layout: Layout, inputs: Sequence[tuple[str, str]]) -> None:
-    """Refuse a layout that would lose data or fail part-way; ``inputs`` are (path, role)."""
-    checker = Checker(inputs)
+def check(layout: Layout, inputs: Sequence[tuple[str, str]], resume: bool = False) -> None:
+    """Refuse a layout that would lose data or fail part-way; ``inputs`` are (path, role).
+    With ``resume`` a read-only output is let through: it may be a finished export that
+    ``--resume`` only reads (the write, if one comes, refuses it then)."""
+    checker = Checker(inputs, resume)
     for output in layout.outputs():
         checker.clash(output)
     for folder, option in layout.folders:
         _check_folder(folder, option)
     in_folders = {folder for folder, _ in layout.folders}
     for output in layout.outputs():
-        _check_file(output, checked_parent=output.path.parent in in_folders)
+        _check_file(output, output.path.parent in in_folders, resume)
 
 
 class Checker:
@@ -156,7 +158,8 @@ class Checker:
     suite checks its folders first (:func:`check_folders`) and each plan's files just before
     that plan, so the first plan does not wait for every output of a long suite."""
 
-    def __init__(self, inputs: Sequence[tuple[str, str]]) -> None:
+    def __init__(self, inputs: Sequence[tuple[str, str]], resume: bool = False) -> None:
+        self._resume = resume
         self._inputs: dict[object, tuple[str, str]] = {}
         for path, role in inputs:
             for key in _identity(Path(path)):
@@ -182,13 +185,13 @@ class Checker:
         """Every check of one output file: not an input or another output, a regular file
         (or a character device) in a folder it can be written in."""
         self.clash(output)
-        _check_file(output, checked_parent=False)
+        _check_file(output, False, self._resume)
 
     def plan(self, files: PlanFiles, folders: Collection[Path] = ()) -> None:
         """Every check of one plan's files; ``folders`` are those already checked."""
         for output in (files.export, *files.svgs):
             self.clash(output)
-            _check_file(output, checked_parent=output.path.parent in folders)
+            _check_file(output, output.path.parent in folders, self._resume)
 
 
 def check_folders(layout: Layout) -> None:
@@ -259,7 +262,7 @@ def _check_folder(folder: Path, option: str) -> None:
                           f"in {ancestor}")
 
 
-def _check_file(output: Output, checked_parent: bool) -> None:
+def _check_file(output: Output, checked_parent: bool, resume: bool = False) -> None:
     kind = target_kind(output.path)
     if kind == "a directory":
         raise OutputError(f"{output.path}: {output.role} is a folder; give a file name")
@@ -271,7 +274,7 @@ def _check_file(output: Output, checked_parent: bool) -> None:
                           f"writes regular files and character devices such as /dev/null only")
     if kind == "device":
         return
-    locked = read_only(output.path) if kind == "file" else None
+    locked = read_only(output.path) if kind == "file" and not resume else None
     if locked:
         raise OutputError(f"{output.path}: cannot write {output.role}: {locked}; bgtui does not "
                           f"replace a file that may not be written")

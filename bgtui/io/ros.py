@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from bgtui.core.model.grid import Grid, MapError
-from bgtui.io.atomic import atomic_write_bytes, atomic_write_text
+from bgtui.io.atomic import atomic_write_all
 from bgtui.io.document import MapDocument
 from bgtui.io.images import Raster, read_image
 from bgtui.io.reading import os_reason, read_bytes, read_text
@@ -258,9 +258,7 @@ def write_ros(grid: Grid, yaml_path: str | os.PathLike[str]) -> None:
             f"negate: 0\n"
             f"occupied_thresh: 0.65\n"
             f"free_thresh: 0.196\n")
-    for path, write, data in ((image, atomic_write_bytes, header + pixels.tobytes()),
-                              (yaml_path, atomic_write_text, text)):
-        try:
-            write(path, data)
-        except OSError as exc:
-            raise MapError(f"{path}: cannot write: {os_reason(exc)}") from None
+    try:                 # both or neither (one after the other left a new image, old YAML)
+        atomic_write_all([(image, header + pixels.tobytes()), (yaml_path, text.encode())])
+    except OSError as exc:
+        raise MapError(f"{exc.filename}: cannot write: {os_reason(exc)}") from None

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from bgtui.core.model.grid import MapError
-from bgtui.io.atomic import atomic_write_text
+from bgtui.io.atomic import ReadOnlyFileError, atomic_write_text
 from bgtui.io.reading import read_text
 
 QUERIES_KEPT = 200
@@ -75,9 +75,19 @@ def _write(name: str, data: dict[str, Any]) -> str:
             kept = _aside(target)
             note = f"{target} could not be used: kept as {kept.name}, and a new one written"
         atomic_write_text(target, json.dumps(data, indent=1, sort_keys=True) + "\n")
+    except ReadOnlyFileError as exc:
+        # made read-only on purpose, most likely: said once, not at every s or g (a review)
+        if str(target) in _READ_ONLY:
+            return ""
+        _READ_ONLY.add(str(target))
+        return f"{target}: not written: {exc.strerror} (said once)"
     except OSError as exc:
         return f"{target}: cannot write: {exc.strerror or exc}"
     return note
+
+
+#: the settings files found read-only this session (see _write)
+_READ_ONLY: set[str] = set()
 
 
 def _aside(path: Path) -> Path:

@@ -310,6 +310,17 @@ def test_write_ros_files(tmp_path):
     assert load_ros(tmp_path / "pair.yaml") == g.with_name("pair")
 
 
+def test_write_ros_writes_both_files_or_neither(tmp_path):
+    """A read-only YAML was refused after the image had been replaced beside it (a review): a
+    ROS map's two files are written together, or neither is."""
+    write_ros(Grid.from_rows([".@", ".."]), tmp_path / "pair.yaml")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    (tmp_path / "pair.yaml").chmod(0o444)
+    with pytest.raises(MapError, match=r"pair.yaml: cannot write: it is read-only"):
+        write_ros(Grid.from_rows(["@@", ".."]), tmp_path / "pair.yaml")
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
 def test_a_ros_document_lists_both_of_its_files(tmp_path):
     write_ros(Grid.from_rows([".@"]), tmp_path / "two.yaml")
     doc = load_document(tmp_path / "two.yaml")

@@ -501,6 +501,22 @@ class TestFiles:
             await self._new_map(pilot, "0000000064", "8")
             assert (app.main.editor.grid.width, app.main.editor.grid.height) == (64, 8)
 
+    async def test_a_new_map_from_a_wider_map_offers_the_largest_size(self):
+        """With a map wider than a new one may be open, n offered its size, and enter refused
+        it (a review): it offers the largest a new map may have."""
+        from bgtui.core.model.grid import Grid
+        from bgtui.io.maps import MapDocument
+        from bgtui.tui.screens.dialogs import MAX_SIDE
+
+        app = app_for(MapDocument(Grid.empty(MAX_SIDE + 904, 5)))
+        async with app.run_test() as pilot:
+            await pilot.press("n")
+            await pilot.pause()
+            await pilot.press("enter")
+            await pilot.pause()
+            grid = app.main.editor.grid
+            assert (grid.width, grid.height) == (MAX_SIDE, 5)
+
     async def test_new_map_of_a_chosen_size(self, paper):
         """n asks for the size and replaces the map with an empty one."""
         app = app_for(paper)
@@ -592,8 +608,9 @@ class TestExport:
             await pilot.press(key)
             assert str(app.screen.query_one(".dialog-title").render()).startswith(
                 f"Export the last finished run's {what}")
-            assert ", not the running one's" in str(app.screen.query_one(".dialog-title")
-                                                    .render())
+            # enter writes the last run finished then, which may be the one running now
+            assert " when enter is pressed, not a running one's" in str(
+                app.screen.query_one(".dialog-title").render())
 
     @pytest.mark.parametrize("key", ["e", "v"])
     async def test_a_run_that_finishes_while_the_prompt_is_open_is_the_one_exported(

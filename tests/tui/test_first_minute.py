@@ -270,6 +270,23 @@ def test_the_theme_file_is_not_written_over_either_and_a_fifo_neither_hangs_nor_
     assert fifo.is_fifo()
 
 
+def test_a_read_only_queries_file_is_kept_and_said_once(config_home, monkeypatch):
+    """A settings file made read-only is not replaced (the atomic writes refuse it), and the
+    app said so at every s or g (a review): once a session now."""
+    from bgtui.tui import userstate
+
+    monkeypatch.setattr(userstate, "_READ_ONLY", set())
+    q = userstate.Queries.load()
+    assert q.remember("/m.map", (4, 4), (0, 0), None) == ""
+    path = config_home / "queries.json"
+    path.chmod(0o444)
+    kept = path.read_bytes()
+    first = q.remember("/m.map", (4, 4), (1, 1), None)
+    assert first == (f"{path}: not written: it is read-only (mode 0444); refusing to replace "
+                     f"it (said once)")
+    assert q.remember("/m.map", (4, 4), (2, 2), None) == "" and path.read_bytes() == kept
+
+
 def test_queries_keep_a_heading_only_with_its_end_and_read_back_only_numbers(config_home):
     from bgtui.tui.userstate import Queries, Recalled
 

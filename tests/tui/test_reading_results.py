@@ -573,7 +573,7 @@ def grown(dots: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("text, width, lines", [
     ("max 0.09627 1/u, limit 0.1 1/u: ok", 30, ["max 0.09627 1/u,", "limit 0.1 1/u: ok"]),
     ("max 0.09627 1/u, limit 0.1 1/u: ok", 40, ["max 0.09627 1/u, limit 0.1 1/u: ok"]),
-    ("certified clear by > 0.28 m", 25, ["certified clear by >", "0.28 m"]),
+    ("certified clear by > 0.28 m", 25, ["certified clear by", "> 0.28 m"]),
     ("min 0.162 u", 9, ["min", "0.162 u"]),
     ("0.16 %", 3, ["0.1", "6 %"]),                  # wider than the row: folded, as ever
 ])

@@ -77,9 +77,10 @@ class Problem:
                             and self.goal_point is None else "start and goal are the same point")
         apart = float(np.hypot(*(self.goal_xy - self.start_xy))) / g.cell_size
         if apart < SAME_POINT:
-            raise PlanError(f"start and goal are {apart * g.cell_size:.3g} apart, closer than "
-                            f"{SAME_POINT * g.cell_size:g} (a millionth of a cell): the same "
-                            f"point for planning")
+            u = f" {self.units}" if self.units else ""
+            raise PlanError(f"start and goal are {apart * g.cell_size:.3g}{u} apart, closer "
+                            f"than {SAME_POINT * g.cell_size:g}{u} (a millionth of a cell): the "
+                            f"same point for planning")
 
     @property
     def start_xy(self) -> np.ndarray:
@@ -109,7 +110,7 @@ class Problem:
 
     @classmethod
     def parse(cls, grid: Grid, start: str, goal: str, start_heading: float | None = None,
-              goal_heading: float | None = None) -> "Problem":
+              goal_heading: float | None = None, units: str | None = None) -> "Problem":
         """From user text -- ``N`` (a cell number), ``col,row``, or ``@x,y``: a point in the map
         frame (the map's own units and origin; metres on a ROS map) -- and headings in radians.
         Raises PlanError with the argument named."""
@@ -124,7 +125,7 @@ class Problem:
             except MapError as exc:
                 raise PlanError(str(exc)) from None
         (s, sp), (g, gp) = ends
-        return cls(grid, s, g, sp, gp, start_heading, goal_heading)
+        return cls(grid, s, g, sp, gp, start_heading, goal_heading, units)
 
 
 def parse_point(grid: Grid, text: str, what: str = "point") -> Point:

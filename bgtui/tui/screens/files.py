@@ -57,7 +57,7 @@ from bgtui.io.outputs import Checker, Output, OutputError
 from bgtui.tui.editor import placeable
 from bgtui.tui.planning import failure_text
 from bgtui.tui.threads import in_daemon_thread
-from bgtui.tui.screens.dialogs import NewMapDialog, PromptDialog, UnsavedDialog
+from bgtui.tui.screens.dialogs import MAX_SIDE, NewMapDialog, PromptDialog, UnsavedDialog
 from bgtui.tui.screens.open_dialog import OpenDialog
 from bgtui.tui.userstate import Queries
 
@@ -400,8 +400,10 @@ class FileActions:
             self._replace_document(MapDocument(Grid.empty(*size, cell_size=g.cell_size)), None)
             self.app.say(f"new {size[0]}x{size[1]} map", timeout=3)
 
-        self.app.push_screen(NewMapDialog(g.width, g.height, cursor_blink=self._cursor_blink),
-                             create)
+        # (a map opened wider than a new one may be offers the largest: its own size was
+        # refused at enter, a review)
+        self.app.push_screen(NewMapDialog(min(g.width, MAX_SIDE), min(g.height, MAX_SIDE),
+                                          cursor_blink=self._cursor_blink), create)
 
     def action_quit(self) -> None:
         self._guard_unsaved("quit", self._quit)
@@ -444,7 +446,8 @@ class FileActions:
                 # exported without a word, where an edit of the walls is refused)
                 return f"Export {what}: {self._which(self.result)} ({self._stale_reason()})"
             return f"Export {what}"
-        return f"Export the last finished run's {what}, not the running one's"
+        # (enter writes the last run finished then: one that finishes while this is open)
+        return f"Export the last finished run's {what} when enter is pressed, not a running one's"
 
     def _walls_changed(self) -> str:
         """'' when the result was planned on the map as it is now (walls, cell size, origin;

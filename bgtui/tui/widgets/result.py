@@ -25,14 +25,17 @@ if TYPE_CHECKING:
     from bgtui.core.model.result import PlanResult
 
 
-#: what follows a figure as its unit, which a wrapped row keeps on the figure's line
+#: what follows a figure as its unit, and what comes before one as its comparison: a wrapped
+#: row keeps them on the figure's line
 _UNIT = re.compile(r"^(?:m|u|1/m|1/u|%|s)[,:;)]*$")
+_COMPARISON = re.compile(r"^[<>=≤≥]+$")
 
 
 class Figures:
     """A row's value, wrapped after its commas first, then at spaces, but never between a
-    figure and its unit: "clear by > 0.28" and "m" on two lines, or "limit 3.571" and "1/m:
-    ok", read as other figures (a review, at 120x34)."""
+    figure and its unit or the comparison before it: "clear by > 0.28" and "m" on two lines,
+    "limit 3.571" and "1/m: ok", or "clear by >" and "0.28 m", read as other figures (two
+    reviews, at 120x34)."""
 
     def __init__(self, text: str) -> None:
         self.text = text
@@ -41,7 +44,7 @@ class Figures:
     def _words(text: str) -> list[str]:
         words: list[str] = []
         for word in text.split(" "):
-            if words and _UNIT.match(word):
+            if words and (_UNIT.match(word) or _COMPARISON.match(words[-1])):
                 words[-1] += " " + word
             else:
                 words.append(word)
