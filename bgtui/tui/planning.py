@@ -101,7 +101,7 @@ def _drive(problem: Problem, config: PlanConfig, ticket: Ticket,
         if is_cancelled():              # checked before any drawing: escape stops at once
             break
         now = time.monotonic()
-        if best is not None:
+        if best is not None and not ticket.covered:     # (nobody sees it under a dialog)
             # a new best is drawn at most every RASTER_INTERVAL: drawing competes with the
             # engine and the UI for the interpreter
             if best is not drawn and (drawn is None or now - drawn_at >= RASTER_INTERVAL):
