@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from bgtui.core.model.grid import Grid, MapError
 
 __all__ = ["UNITS", "Cell", "MapDocument", "check_cell"]
@@ -36,6 +38,9 @@ class MapDocument:
     #: "m" when the map's units are metres (a ROS map, or a JSON map saved from one); None:
     #: map units, which have no name
     units: str | None = dataclasses.field(default=None, compare=False)
+    #: a MovingAI map's letters (ASCII codes, row 0 at the bottom), so that a save keeps its
+    #: terrain (``T``, ``S``, ``W``...) where the cells are as the letters say; None: none
+    terrain: np.ndarray | None = dataclasses.field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", check_cell(self.grid, self.start, "start"))

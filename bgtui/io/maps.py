@@ -30,7 +30,8 @@ from bgtui.io.atomic import atomic_write_text
 from bgtui.io.document import MapDocument
 from bgtui.io.images import read_pgm
 from bgtui.io.jsonmap import JSON_FORMAT, read_json_document, read_json_map, write_json_map
-from bgtui.io.movingai import ScenQuery, read_movingai, read_scen, write_movingai
+from bgtui.io.movingai import (ScenQuery, read_movingai, read_movingai_terrain, read_scen,
+                              write_movingai)
 from bgtui.io.reading import os_reason, read_text, refuse_non_regular
 from bgtui.io.ros import load_ros, load_ros_document, write_ros
 
@@ -71,9 +72,9 @@ def load_document(path: PathLike) -> MapDocument:
     stem = Path(path).stem
     if ext == ".map":
         notes: list[str] = []
-        grid = _in_file(path, read_movingai, read_text(path), stem, notes)
+        grid, terrain = _in_file(path, read_movingai_terrain, read_text(path), stem, notes)
         return MapDocument(grid, warnings=tuple(f"{path}: {n}" for n in notes),
-                           sources=(str(path),))
+                           sources=(str(path),), terrain=terrain)
     if ext in (".yaml", ".yml"):
         return load_ros_document(path)
     if ext == ".json":
@@ -109,7 +110,7 @@ def save_document(doc: MapDocument, path: PathLike) -> None:
         text = write_json_map(doc.grid, doc.start, doc.goal, doc.start_heading,
                               doc.goal_heading, doc.units)
     elif ext == ".map":
-        text = write_movingai(doc.grid)
+        text = write_movingai(doc.grid, doc.terrain)
         if _crlf(path):        # as the file it replaces has them (MovingAI's own maps do)
             text = text.replace("\n", "\r\n")
     else:

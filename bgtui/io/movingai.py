@@ -14,8 +14,10 @@ lines must come in this order. Text after the last row is ignored, because copie
 benchmark often carry a citation there; but when the lines right after the last row look like
 more map rows (W map characters each), the header most likely counts too few rows, and the
 reader says so in a warning instead of dropping them silently. The format has no cell size or
-origin, so a loaded map gets the Grid defaults and :func:`write_movingai` keeps only the
-occupancy.
+origin, so a loaded map gets the Grid defaults. :func:`read_movingai_terrain` also gives the
+letters, and :func:`write_movingai` given them writes each cell's own letter back where the
+cell is still free or blocked as that letter says (a tree stays ``T``, swamp ``S``), and
+``.`` or ``@`` where it was edited: a saved game map keeps its terrain.
 
 Scenarios: a ``version N`` line, then one query per line with nine fields separated by tabs (or,
 for hand-written files without tabs, by spaces)::
@@ -38,7 +40,7 @@ from bgtui.core.model.grid import Grid, MapError
 from bgtui.io.document import Cell
 from bgtui.io.values import FLOAT, INT
 
-__all__ = ["ScenQuery", "read_movingai", "read_scen", "write_movingai"]
+__all__ = ["ScenQuery", "read_movingai", "read_movingai_terrain", "read_scen", "write_movingai"]
 
 _FREE = ".GS"
 _BLOCKED = "@OTW"
@@ -72,6 +74,13 @@ _LINE_END = re.compile("\r*\n|\r")
 
 def read_movingai(text: str, name: str = "", warnings: list[str] | None = None) -> Grid:
     """Parse a MovingAI grid map (see the module docstring); notes go to ``warnings``."""
+    return read_movingai_terrain(text, name, warnings)[0]
+
+
+def read_movingai_terrain(text: str, name: str = "", warnings: list[str] | None = None
+                          ) -> tuple[Grid, np.ndarray]:
+    """:func:`read_movingai`, and the map's letters as ASCII codes (uint8, row 0 at the bottom
+    as in the grid), for :func:`write_movingai` to keep."""
     lines = _lines(text)
     if lines[-1] == "":
         lines.pop()  # the end of the last line, not an empty line
@@ -114,12 +123,20 @@ def read_movingai(text: str, name: str = "", warnings: list[str] | None = None) 
         warnings.append(f"line {5 + height}: the header says height {height}, but "
                         f"{rows_word}; {used}")
     codes = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(height, width)
-    return Grid(_LUT[codes][::-1], name=name)
+    terrain = codes[::-1].copy()
+    terrain.flags.writeable = False
+    return Grid(_LUT[codes][::-1], name=name), terrain
 
 
-def write_movingai(grid: Grid) -> str:
-    """MovingAI text of ``grid`` ('.' free, '@' blocked); cell size, origin and name are lost."""
-    body = "\n".join(grid.to_rows(free=".", blocked="@"))
+def write_movingai(grid: Grid, terrain: np.ndarray | None = None) -> str:
+    """MovingAI text of ``grid``: '.' free, '@' blocked, or where ``terrain`` (the letters the
+    map was read with, :func:`read_movingai_terrain`) agrees with the cell, its letter; cell
+    size, origin and name are lost."""
+    blocked = grid.occupied
+    codes = np.where(blocked, np.uint8(ord("@")), np.uint8(ord(".")))
+    if terrain is not None and terrain.shape == blocked.shape:
+        codes = np.where(_LUT[terrain] == blocked, terrain, codes)
+    body = "\n".join(row.tobytes().decode("ascii") for row in codes[::-1])
     return f"type octile\nheight {grid.height}\nwidth {grid.width}\nmap\n{body}\n"
 
 

@@ -59,6 +59,46 @@ def test_movingai_hand_checked_orientation_and_characters():
     assert g.cell_size == 10.0 and g.origin == (0.0, 0.0)
 
 
+terrain_rows = st.integers(1, 6).flatmap(lambda w: st.lists(
+    st.text(alphabet=".GS@OTW", min_size=w, max_size=w), min_size=1, max_size=6))
+
+
+@settings(max_examples=200)
+@given(terrain_rows, st.data())
+def test_a_saved_movingai_map_keeps_its_letters_where_its_cells_are_unchanged(rows, data):
+    """A save wrote '.' and '@' only: a game map's trees, water, swamp and out-of-bounds cells
+    (T, W, S, O; G) were lost at the first save (a review). Read and written back it is the
+    same text; a toggled cell is '.' or '@', every other keeps its letter."""
+    grid, terrain = maps.read_movingai_terrain(movingai(rows))
+    assert write_movingai(grid, terrain) == movingai(rows)
+    assert write_movingai(grid) == movingai(grid.to_rows())      # without letters: '.' '@'
+    col = data.draw(st.integers(0, grid.width - 1))
+    row = data.draw(st.integers(0, grid.height - 1))
+    edited = grid.with_cells({(col, row): not grid.occupied[row, col]})
+    out = write_movingai(edited, terrain).split("\n")[4:4 + grid.height]
+    for y, line in enumerate(out):
+        for x, ch in enumerate(line):
+            if (x, grid.height - 1 - y) == (col, row):
+                assert ch == ("@" if edited.occupied[row, col] else ".")
+            else:
+                assert ch == rows[y][x]
+
+
+def test_a_movingai_maps_letters_survive_the_app_s_save(tmp_path):
+    """Through the document the app edits and saves: loaded, one cell toggled as the editor
+    does it (dataclasses.replace of the grid), saved."""
+    import dataclasses
+
+    path = tmp_path / "game.map"
+    path.write_text(movingai(["TT..W", "T.GSO", "@@..."]))
+    doc = load_document(path)
+    grid = doc.grid.with_cells({(1, 1): True})
+    save_document(dataclasses.replace(doc, grid=grid), path)
+    assert path.read_text() == movingai(["TT..W", "T@GSO", "@@..."])
+    save_document(MapDocument(grid), tmp_path / "plain.map")       # no letters: as before
+    assert (tmp_path / "plain.map").read_text() == movingai(["@@..@", "@@..@", "@@..."])
+
+
 def test_movingai_citation_footer_is_accepted_without_a_warning():
     notes: list[str] = []
     text = movingai(["@...", "...."], tail="Map from Sturtevant, Benchmarks for Grid-Based "
