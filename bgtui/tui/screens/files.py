@@ -415,10 +415,14 @@ class FileActions:
         self.app.exit()
 
     # -- export -----------------------------------------------------------------------------------
-    def _need_result(self) -> "PlanResult | None":
-        if self.result is None:
-            self.app.say("nothing to export yet: plan first (r)", severity="warning")
-        return self.result
+    def _export_refused(self) -> bool:
+        """Whether an export may not begin -- no plan yet, or walls edited since -- said in a
+        warning (:meth:`_to_export`'s reasons; the prompt asks them again at enter)."""
+        result, why = self._to_export()
+        if result is None:
+            self.app.say(why, severity="warning",
+                         title="cannot export" if self.result is not None else "")
+        return result is None
 
     def _which(self, result: "PlanResult") -> str:
         """The run an export wrote, in a few words: cells, planner, seed and length."""
@@ -461,12 +465,7 @@ class FileActions:
                 "it was planned on, to export it")
 
     def action_export(self) -> None:
-        result = self._need_result()
-        if result is None:
-            return
-        changed = self._walls_changed()
-        if changed:
-            self.app.say(changed, severity="warning", title="cannot export")
+        if self._export_refused():
             return
 
         guard = Overwrite(self._map_files())
@@ -491,12 +490,7 @@ class FileActions:
                      write)
 
     def action_export_svg(self) -> None:
-        result = self._need_result()
-        if result is None:
-            return
-        changed = self._walls_changed()
-        if changed:
-            self.app.say(changed, severity="warning", title="cannot export")
+        if self._export_refused():
             return
 
         guard = Overwrite(self._map_files())
